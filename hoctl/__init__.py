@@ -1,0 +1,61 @@
+"""hoctl: model-driven control of robot arms.
+
+Load any serial arm from a URDF (dynamics by Pinocchio), control it with classic and high-order
+sliding-mode controllers with neural compensation, tune them with particle swarms, and compare.
+
+``import hoctl`` is fast: the heavy dependencies (Pinocchio, SciPy, matplotlib, meshcat) are
+imported only when the feature that needs them is first used.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+from hoctl.errors import (
+    HoctlError,
+    InvalidParameterError,
+    RobotNotFoundError,
+    ShapeError,
+    URDFError,
+)
+
+__version__ = "0.1.0"
+
+# Public name -> module that defines it (imported on first access).
+_LAZY: dict[str, str] = {
+    "Robot": "hoctl.robot",
+    "load_robot": "hoctl.robot",
+    "list_robots": "hoctl.robot",
+    "RobotInfo": "hoctl.robot",
+}
+
+__all__ = [
+    "HoctlError",
+    "InvalidParameterError",
+    "Robot",
+    "RobotInfo",
+    "RobotNotFoundError",
+    "ShapeError",
+    "URDFError",
+    "__version__",
+    "list_robots",
+    "load_robot",
+]
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'hoctl' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
+
+if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
+    from hoctl.robot import Robot, RobotInfo, list_robots, load_robot

@@ -1,0 +1,5 @@
+import sys
+
+from hoctl.cli import main
+
+sys.exit(main())

@@ -1,0 +1,150 @@
+"""``hoctl robots`` and ``hoctl info ROBOT``."""
+
+from __future__ import annotations
+
+import argparse
+
+from hoctl.cli._common import add_command, format_table, print_json
+
+__all__ = ["register"]
+
+
+def register(sub) -> None:
+    p = add_command(
+        sub,
+        "robots",
+        "List the robots loadable by name (bundled and example-robot-data).",
+        "hoctl robots --fixed-base",
+    )
+    p.add_argument("--fixed-base", action="store_true", help="only fixed-base robots (arms)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(run=run_robots)
+
+    p = add_command(
+        sub,
+        "info",
+        "Show a robot's joints, limits, masses, armature and sizes.",
+        "hoctl info panda --joints panda_joint1 panda_joint2 panda_joint3 panda_joint4 "
+        "panda_joint5 panda_joint6 panda_joint7",
+    )
+    p.add_argument("robot", help="bundled or example-robot-data name, or a URDF path")
+    add_robot_options(p, robot=False)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(run=run_info)
+
+
+def add_robot_options(p: argparse.ArgumentParser, *, robot: bool = True) -> None:
+    """``--robot``, ``--joints``, ``--package-dir``, ``--gravity`` (shared by subcommands)."""
+    if robot:
+        p.add_argument(
+            "--robot",
+            default="three_joint_arm",
+            help="bundled or example-robot-data name, or a URDF path (default: three_joint_arm)",
+        )
+    p.add_argument("--joints", nargs="+", metavar="JOINT", help="joints to control (others locked)")
+    p.add_argument(
+        "--package-dir", action="append", default=None, metavar="DIR", help="package:// search folder"
+    )
+    p.add_argument("--gravity", type=float, default=None, help="gravity magnitude [m/s^2]")
+
+
+def load_from_args(args: argparse.Namespace, source: str):
+    from hoctl.robot import load_robot
+
+    return load_robot(
+        source, joints=args.joints, package_dirs=args.package_dir, gravity=args.gravity
+    )
+
+
+def run_robots(args: argparse.Namespace) -> int:
+    from hoctl.robot import list_robots
+
+    robots = list_robots(include_floating=not args.fixed_base)
+    if args.json:
+        print_json(
+            {
+                "robots": [
+                    {
+                        "name": r.name,
+                        "origin": r.origin,
+                        "floating_base": r.floating_base,
+                        "description": r.description,
+                    }
+                    for r in robots
+                ]
+            }
+        )
+        return 0
+    rows = [
+        (r.name, r.origin, "floating (needs --joints)" if r.floating_base else "fixed", r.description)
+        for r in robots
+    ]
+    print(format_table(("name", "origin", "base", "description"), rows))
+    return 0
+
+
+def robot_summary(robot) -> dict:
+    """Everything ``hoctl info`` shows, as plain data."""
+    lo, hi = robot.position_limits
+    return {
+        "name": robot.name,
+        "source": robot.description.source,
+        "nq": robot.nq,
+        "nv": robot.nv,
+        "gravity": robot.gravity_vector,
+        "total_mass": robot.total_mass,
+        "locked_joints": list(robot.description.locked_joints),
+        "joints": [
+            {
+                "name": name,
+                "continuous": name in robot.description.continuous,
+                "lower": lo[i],
+                "upper": hi[i],
+                "velocity_limit": robot.velocity_limits[i],
+                "effort_limit": robot.effort_limits[i],
+                "armature": robot.armature[i],
+                "body_mass": robot.body_masses[i],
+            }
+            for i, name in enumerate(robot.joint_names)
+        ],
+    }
+
+
+def run_info(args: argparse.Namespace) -> int:
+    robot = load_from_args(args, args.robot)
+    info = robot_summary(robot)
+    if args.json:
+        print_json(info)
+        return 0
+    print(f"robot    {info['name']}")
+    print(f"source   {info['source']}")
+    print(f"nq = nv  {info['nq']}")
+    g = info["gravity"]
+    print(f"gravity  ({g[0]:g}, {g[1]:g}, {g[2]:g}) m/s^2")
+    print(f"mass     {info['total_mass']:.6g} kg (moving bodies)")
+    if info["locked_joints"]:
+        print(f"locked   {', '.join(info['locked_joints'])}")
+    print()
+    rows = [
+        (
+            j["name"] + (" (continuous)" if j["continuous"] else ""),
+            float(j["lower"]),
+            float(j["upper"]),
+            float(j["velocity_limit"]),
+            float(j["effort_limit"]),
+            float(j["armature"]),
+            float(j["body_mass"]),
+        )
+        for j in info["joints"]
+    ]
+    headers = (
+        "joint",
+        "lower [rad|m]",
+        "upper [rad|m]",
+        "vel. limit",
+        "effort limit",
+        "armature [kg m^2]",
+        "body mass [kg]",
+    )
+    print(format_table(headers, rows))
+    return 0

@@ -1,0 +1,39 @@
+"""Exceptions raised by hoctl.
+
+Every error hoctl raises on purpose derives from :class:`HoctlError`, and its message says what is
+wrong and what to do about it. The subclasses also derive from the matching builtin exception
+(``ValueError``, ``FileNotFoundError``, ...) so generic handlers keep working.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "HoctlError",
+    "InvalidParameterError",
+    "RobotNotFoundError",
+    "ShapeError",
+    "URDFError",
+]
+
+
+class HoctlError(Exception):
+    """Base class of every error raised by hoctl."""
+
+
+class URDFError(HoctlError, ValueError):
+    """A URDF file is missing, malformed, unsafe or describes a non-physical robot."""
+
+
+class RobotNotFoundError(HoctlError, KeyError):
+    """A robot name is neither bundled with hoctl nor known to example-robot-data."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0]) if self.args else ""
+
+
+class ShapeError(HoctlError, ValueError):
+    """An array argument has the wrong shape or contains non-finite values."""
+
+
+class InvalidParameterError(HoctlError, ValueError):
+    """A parameter (gain, option, joint name, ...) is outside its valid range."""

@@ -1,0 +1,19 @@
+"""Robot models: URDF → Pinocchio → :class:`Robot` with batched rigid-body dynamics."""
+
+from hoctl.robot.loader import load_robot
+from hoctl.robot.model import Robot, RobotDescription, gravity_vector
+from hoctl.robot.sources import BUNDLED_ROBOTS, RobotInfo, list_robots, resolve_source
+from hoctl.robot.urdf import URDFDocument, read_urdf
+
+__all__ = [
+    "BUNDLED_ROBOTS",
+    "Robot",
+    "RobotDescription",
+    "RobotInfo",
+    "URDFDocument",
+    "gravity_vector",
+    "list_robots",
+    "load_robot",
+    "read_urdf",
+    "resolve_source",
+]

@@ -1,0 +1,237 @@
+""":func:`load_robot`: URDF (file, bundled name or example-robot-data name) → :class:`Robot`."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from hoctl.errors import InvalidParameterError, URDFError
+from hoctl.robot.model import Robot, RobotDescription
+from hoctl.robot.sources import resolve_source
+from hoctl.robot.urdf import read_urdf
+
+__all__ = ["load_robot"]
+
+
+def _search_dirs(urdf: Path, package_dirs: Sequence[str | os.PathLike] | None, extra) -> list[str]:
+    """User dirs first, then the source's own, then the URDF's ancestors (ROS workspace layout)."""
+    dirs: list[str] = [str(Path(d).expanduser()) for d in (package_dirs or ())]
+    dirs += list(extra)
+    parent = urdf.parent
+    for _ in range(3):
+        parent = parent.parent
+        dirs.append(str(parent))
+    seen: set[str] = set()
+    return [d for d in dirs if not (d in seen or seen.add(d))]
+
+
+def _build_model(xml: str, where: str):
+    import pinocchio as pin
+
+    try:
+        return pin.buildModelFromXML(xml)
+    except (RuntimeError, ValueError) as exc:
+        raise URDFError(f"Pinocchio could not build a model from {where}: {exc}") from exc
+
+
+def _select_joints(model, doc, joints, floating_base: bool, where: str):
+    """Return (actuated joint names in model order, locked joint ids)."""
+    movable = [model.names[j] for j in range(1, model.njoints)]
+    spec = doc.joint_map
+    if joints is None:
+        if floating_base:
+            raise InvalidParameterError(
+                f"{where} is a floating-base robot; hoctl controls fixed-base chains. Pass "
+                f"joints=[...] to choose the chain to control (the base is then fixed in the world). "
+                f"Its joints: {movable}."
+            )
+        free = [n for n in movable if spec[n].type in ("floating", "planar")]
+        if free:
+            raise InvalidParameterError(
+                f"{where} has floating/planar joints {free}; lock them by passing joints=[...] "
+                "with the joints to control."
+            )
+        selected = [n for n in movable if spec[n].mimic is None]
+    else:
+        if isinstance(joints, str):
+            joints = [joints]
+        joints = list(joints)
+        if not joints:
+            raise InvalidParameterError("joints=[] selects nothing; give at least one joint name.")
+        dup = sorted({j for j in joints if joints.count(j) > 1})
+        if dup:
+            raise InvalidParameterError(f"joints lists {dup} more than once.")
+        for j in joints:
+            if j not in spec:
+                raise InvalidParameterError(
+                    f"unknown joint '{j}' in {where}; its movable joints are {movable}."
+                )
+            if spec[j].type == "fixed":
+                raise InvalidParameterError(
+                    f"joint '{j}' of {where} is fixed; choose among the movable joints {movable}."
+                )
+            if spec[j].type in ("floating", "planar"):
+                raise InvalidParameterError(
+                    f"joint '{j}' of {where} is a {spec[j].type} joint; hoctl controls revolute, "
+                    "continuous and prismatic joints only."
+                )
+            if spec[j].mimic is not None:
+                raise InvalidParameterError(
+                    f"joint '{j}' of {where} mimics '{spec[j].mimic}'; a mimic joint cannot be "
+                    "controlled independently. Leave it out (it is then locked)."
+                )
+        selected = [n for n in movable if n in set(joints)]
+    locked = [model.getJointId(n) for n in movable if n not in set(selected)]
+    return selected, locked
+
+
+def _reference_configuration(model, source, q_locked, locked_ids, where: str) -> np.ndarray:
+    import pinocchio as pin
+
+    q_ref = pin.neutral(model)
+    if source.srdf is not None and source.ref_posture:
+        try:
+            pin.loadReferenceConfigurations(model, str(source.srdf), False)
+            if source.ref_posture in model.referenceConfigurations:
+                q_ref = np.array(model.referenceConfigurations[source.ref_posture])
+        except (RuntimeError, ValueError):  # a broken SRDF leaves the neutral posture
+            pass
+    if q_locked is None:
+        return q_ref
+    locked_names = [model.names[j] for j in locked_ids]
+    if isinstance(q_locked, Mapping):
+        values = dict(q_locked)
+    else:
+        arr = np.asarray(q_locked, dtype=float).ravel()
+        if arr.shape != (len(locked_names),):
+            raise InvalidParameterError(
+                f"q_locked has {arr.size} values but {len(locked_names)} joints are locked "
+                f"({locked_names}); pass one value per locked joint or a mapping name → value."
+            )
+        values = dict(zip(locked_names, arr.tolist(), strict=True))
+    for name, value in values.items():
+        if name not in locked_names:
+            raise InvalidParameterError(
+                f"q_locked names joint '{name}', which is not locked in {where}; "
+                f"the locked joints are {locked_names}."
+            )
+        jid = model.getJointId(name)
+        joint = model.joints[jid]
+        if joint.nq != 1:
+            raise InvalidParameterError(
+                f"q_locked: joint '{name}' has {joint.nq} coordinates; only scalar joints can be set."
+            )
+        value = float(value)
+        if not np.isfinite(value):
+            raise InvalidParameterError(f"q_locked['{name}'] = {value} is not finite.")
+        q_ref[joint.idx_q] = value
+    return q_ref
+
+
+def _apply_rotor_srdf(model, source) -> None:
+    import pinocchio as pin
+
+    if not (source.rotor_srdf and source.srdf is not None):
+        return
+    try:
+        pin.loadRotorParameters(model, str(source.srdf), False)
+        model.armature = np.multiply(
+            np.asarray(model.rotorInertia).ravel(), np.square(np.asarray(model.rotorGearRatio).ravel())
+        )
+    except (RuntimeError, ValueError):  # no rotor parameters after all
+        pass
+
+
+def load_robot(
+    source: str | os.PathLike,
+    *,
+    joints: Sequence[str] | None = None,
+    q_locked: Mapping[str, float] | Sequence[float] | None = None,
+    armature: float | Sequence[float] | Mapping[str, float] | None = None,
+    package_dirs: Sequence[str | os.PathLike] | None = None,
+    gravity: float | Sequence[float] | None = None,
+    check_meshes: bool = True,
+    n_threads: int | None = None,
+) -> Robot:
+    """Load a robot arm and its dynamics.
+
+    Args:
+        source: A bundled name (``"three_joint_arm"``), an example-robot-data name (``"ur5"``,
+            ``"panda"``, ...; see ``hoctl robots``) or the path of a URDF file.
+        joints: Names of the joints to control; every other movable joint is locked (Pinocchio
+            ``buildReducedModel``) at ``q_locked``. Default: all movable joints (mimic joints are
+            locked). The robot's joint order is the kinematic-tree order, see
+            :attr:`Robot.joint_names`.
+        q_locked: Positions of the locked joints [rad or m]: a mapping name → value, or one value
+            per locked joint in tree order. Default: the SRDF reference posture of
+            example-robot-data robots, else zero.
+        armature: Override the rotor inertias [kg·m²]: one value for all joints, ``(n,)`` values
+            or a mapping joint name → value. Default: from the URDF's ``<transmission>`` blocks
+            (``<drake:rotor_inertia>`` · ``<drake:gear_ratio>``²), else zero.
+        package_dirs: Folders searched for ``package://`` meshes (before example-robot-data's and
+            the URDF's ancestor folders).
+        gravity: Gravity magnitude along −z [m/s²] or a ``(3,)`` vector. Default: 9.8 for the
+            paper's ``three_joint_arm`` (as in the paper), 9.81 otherwise.
+        check_meshes: If true, a mesh file that cannot be found is an error (the message lists the
+            paths searched); if false, geometry that cannot be found is dropped.
+        n_threads: Threads for batched dynamics.
+
+    Returns:
+        The :class:`Robot`.
+
+    Raises:
+        RobotNotFoundError: Unknown name (the message lists the known ones).
+        URDFError: Missing, unsafe, malformed or non-physical URDF, or a missing mesh.
+        InvalidParameterError: Unknown joint names, floating base without ``joints``, bad options.
+    """
+    import pinocchio as pin
+
+    src = resolve_source(source)
+    where = f"robot '{src.name}' ({src.urdf})"
+    dirs = _search_dirs(src.urdf, package_dirs, src.package_dirs)
+    doc = read_urdf(src.urdf, package_dirs=dirs, check_meshes=check_meshes)
+    model = _build_model(doc.xml, where)
+    model.name = src.name
+    arm = np.array(model.armature, dtype=float)
+    for name, value in doc.armature.items():
+        jid = model.getJointId(name)
+        if jid < model.njoints and model.joints[jid].nv == 1:
+            arm[model.joints[jid].idx_v] = value
+    model.armature = arm
+    _apply_rotor_srdf(model, src)
+
+    selected, locked_ids = _select_joints(model, doc, joints, src.floating_base, where)
+    q_ref = _reference_configuration(model, src, q_locked, locked_ids, where)
+    locked_names = tuple(model.names[j] for j in locked_ids)
+    if locked_ids:
+        model = pin.buildReducedModel(model, locked_ids, q_ref)
+        model.name = src.name
+
+    spec = doc.joint_map
+    continuous = tuple(n for n in selected if spec[n].type == "continuous")
+    lower = np.array([spec[n].lower for n in selected])
+    upper = np.array([spec[n].upper for n in selected])
+    robot = Robot(
+        model,
+        name=src.name,
+        position_limits=np.vstack([lower, upper]),
+        velocity_limits=np.array([spec[n].velocity for n in selected]),
+        effort_limits=np.array([spec[n].effort for n in selected]),
+        description=RobotDescription(
+            source=str(src.urdf),
+            xml=doc.xml,
+            package_dirs=tuple(dirs),
+            locked_joints=locked_names,
+            q_reference=tuple(float(x) for x in q_ref),
+            continuous=continuous,
+        ),
+        n_threads=n_threads,
+    )
+    robot = robot.with_gravity(src.gravity if gravity is None else gravity)
+    if armature is not None:
+        robot = robot.with_armature(armature)
+    return robot
+

@@ -1,0 +1,570 @@
+"""The :class:`Robot`: one serial arm, its Pinocchio model and its rigid-body dynamics.
+
+Dynamics follow ``M(q) q̈ + C(q, q̇) q̇ + G(q) = τ`` with ``M`` including the rotor inertias
+(``model.armature``) on its diagonal. Every method accepts one state ``(n,)`` or a batch ``(B, n)``
+and returns the matching shape; batches use Pinocchio's ``ModelPool`` with
+``rneaInParallel``/``abaInParallel`` (OpenMP threads), single states the plain calls.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from hoctl.errors import InvalidParameterError, ShapeError
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pinocchio as pin
+
+__all__ = ["Robot", "RobotDescription"]
+
+# Joint models with one configuration and one velocity coordinate (nq = nv = 1).
+_SCALAR_JOINTS = (
+    "JointModelRX",
+    "JointModelRY",
+    "JointModelRZ",
+    "JointModelRevoluteUnaligned",
+    "JointModelPX",
+    "JointModelPY",
+    "JointModelPZ",
+    "JointModelPrismaticUnaligned",
+)
+
+
+@dataclass(frozen=True)
+class RobotDescription:
+    """Where a :class:`Robot` came from, enough to rebuild its geometry for visualisation.
+
+    Attributes:
+        source: The URDF file (``None`` when built from a bare ``pin.Model``).
+        xml: Sanitised URDF text (absolute mesh paths), or ``None``.
+        package_dirs: Folders searched for ``package://`` meshes.
+        locked_joints: Names of the joints locked by :func:`~hoctl.load_robot`.
+        q_reference: Configuration of the full model used to lock them (Pinocchio layout).
+        continuous: Names of the joints that are continuous in the URDF.
+    """
+
+    source: str | None = None
+    xml: str | None = None
+    package_dirs: tuple[str, ...] = ()
+    locked_joints: tuple[str, ...] = ()
+    q_reference: tuple[float, ...] = ()
+    continuous: tuple[str, ...] = ()
+
+
+def _default_threads() -> int:
+    return max(1, min(os.cpu_count() or 1, 8))
+
+
+class Robot:
+    """A fixed-base serial (or tree) arm with ``nq = nv = n`` scalar joints.
+
+    Build one with :func:`hoctl.load_robot`; the constructor wraps an existing ``pin.Model``.
+    The model is owned by the robot and treated as immutable: derive variants with
+    :meth:`perturbed`, :meth:`with_gravity` or :meth:`with_armature`.
+
+    Args:
+        model: A Pinocchio model whose joints are all revolute or prismatic (one coordinate each).
+        name: Robot name.
+        position_limits: ``(2, n)`` lower/upper position limits [rad or m]; default from the model.
+        velocity_limits: ``(n,)`` velocity limits [rad/s or m/s]; default from the model.
+        effort_limits: ``(n,)`` effort limits [N·m or N]; default from the model (0 → ``inf``).
+        description: Provenance (URDF text, locked joints) for visualisation.
+        n_threads: Threads used for batched dynamics (default: the machine's cores, at most 8).
+
+    Raises:
+        InvalidParameterError: The model has a joint hoctl cannot control as a plain coordinate
+            (free-flyer, planar, spherical, unbounded revolute with (cos, sin) coordinates).
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        *,
+        name: str | None = None,
+        position_limits: np.ndarray | None = None,
+        velocity_limits: np.ndarray | None = None,
+        effort_limits: np.ndarray | None = None,
+        description: RobotDescription | None = None,
+        n_threads: int | None = None,
+    ) -> None:
+        import pinocchio as pin
+
+        if not isinstance(model, pin.Model):
+            raise InvalidParameterError(
+                f"Robot() needs a pinocchio.Model, got {type(model).__name__}; "
+                "use hoctl.load_robot(...) to load a URDF or a robot name."
+            )
+        bad = [
+            (model.names[j], model.joints[j].shortname())
+            for j in range(1, model.njoints)
+            if model.joints[j].shortname() not in _SCALAR_JOINTS
+        ]
+        if bad:
+            raise InvalidParameterError(
+                f"the model has joints hoctl cannot use as plain coordinates: {bad}. hoctl controls "
+                "fixed-base arms with revolute/prismatic joints: load the URDF with "
+                "hoctl.load_robot(...), which rewrites continuous joints and locks the others."
+            )
+        if model.nv == 0:
+            raise InvalidParameterError("the model has no moving joint; nothing to control.")
+        self._model = model
+        self._data = model.createData()
+        self._name = name or model.name or "robot"
+        n = model.nv
+        self._n = n
+        self._zeros = np.zeros(n)
+        self._joint_names = tuple(model.names[j] for j in range(1, model.njoints))
+
+        def _vec(value, default, what, shape):
+            arr = np.array(default if value is None else value, dtype=float)
+            if arr.shape != shape:
+                raise ShapeError(f"{what} must have shape {shape}, got {arr.shape}.")
+            arr.setflags(write=False)
+            return arr
+
+        self._position_limits = _vec(
+            position_limits,
+            np.vstack([model.lowerPositionLimit, model.upperPositionLimit]),
+            "position_limits",
+            (2, n),
+        )
+        eff = np.array(model.effortLimit, dtype=float)
+        eff[eff <= 0] = np.inf
+        vel = np.array(model.velocityLimit, dtype=float)
+        vel[vel <= 0] = np.inf
+        self._velocity_limits = _vec(velocity_limits, vel, "velocity_limits", (n,))
+        self._effort_limits = _vec(effort_limits, eff, "effort_limits", (n,))
+        self._description = description or RobotDescription()
+        self._n_threads = int(n_threads) if n_threads else _default_threads()
+        if self._n_threads < 1:
+            raise InvalidParameterError(f"n_threads must be >= 1, got {n_threads}.")
+        self._pool = None
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def name(self) -> str:
+        """Robot name."""
+        return self._name
+
+    @property
+    def model(self) -> pin.Model:
+        """The Pinocchio model (do not modify it: derive a new robot instead)."""
+        return self._model
+
+    @property
+    def data(self) -> pin.Data:
+        """The Pinocchio data used by single-state calls."""
+        return self._data
+
+    @property
+    def nq(self) -> int:
+        """Number of configuration coordinates (equals :attr:`nv`)."""
+        return self._n
+
+    @property
+    def nv(self) -> int:
+        """Number of velocity coordinates (joints)."""
+        return self._n
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Names of the controlled joints, in the order of every ``(n,)`` array."""
+        return self._joint_names
+
+    @property
+    def position_limits(self) -> np.ndarray:
+        """``(2, n)`` lower and upper position limits [rad or m] (±inf for continuous joints)."""
+        return self._position_limits
+
+    @property
+    def velocity_limits(self) -> np.ndarray:
+        """``(n,)`` velocity limits [rad/s or m/s] (inf where the URDF gives none)."""
+        return self._velocity_limits
+
+    @property
+    def effort_limits(self) -> np.ndarray:
+        """``(n,)`` effort limits [N·m or N] (inf where the URDF gives none)."""
+        return self._effort_limits
+
+    @property
+    def armature(self) -> np.ndarray:
+        """``(n,)`` rotor inertias added to the diagonal of M [kg·m² or kg]."""
+        return np.array(self._model.armature, dtype=float)
+
+    @property
+    def gravity_vector(self) -> np.ndarray:
+        """``(3,)`` gravity acceleration in the world frame [m/s²]."""
+        return np.array(self._model.gravity.linear, dtype=float)
+
+    @property
+    def body_masses(self) -> np.ndarray:
+        """``(n,)`` mass carried by each joint's body [kg] (fixed children merged in)."""
+        return np.array([self._model.inertias[j].mass for j in range(1, self._model.njoints)])
+
+    @property
+    def total_mass(self) -> float:
+        """Total moving mass [kg]."""
+        return float(self.body_masses.sum())
+
+    @property
+    def description(self) -> RobotDescription:
+        """Provenance of the robot (URDF text, locked joints)."""
+        return self._description
+
+    @property
+    def n_threads(self) -> int:
+        """Threads used by batched calls."""
+        return self._n_threads
+
+    def __repr__(self) -> str:
+        return f"Robot({self._name!r}, n={self._n}, joints={list(self._joint_names)})"
+
+    # ------------------------------------------------------------------ input checks
+    def _arg(self, x: Any, what: str) -> tuple[np.ndarray, bool]:
+        """Validate one ``(n,)`` or ``(B, n)`` argument; return (array, batched)."""
+        if type(x) is not np.ndarray or x.dtype != np.float64:
+            try:
+                x = np.asarray(x, dtype=float)
+            except (TypeError, ValueError) as exc:
+                raise ShapeError(f"{what} must be an array of numbers: {exc}") from None
+        n = self._n
+        if x.shape == (n,):
+            if not math.isfinite(x.dot(self._zeros)):
+                raise ShapeError(f"{what} contains NaN or inf: {x}")
+            return x, False
+        if x.ndim == 2 and x.shape[1] == n:
+            if not np.isfinite(x).all():
+                rows = np.unique(np.nonzero(~np.isfinite(x))[0])[:5].tolist()
+                raise ShapeError(f"{what} contains NaN or inf (batch rows {rows}).")
+            return x, True
+        raise ShapeError(
+            f"{what} must have shape ({n},) or (B, {n}) for robot '{self._name}' with {n} joints; "
+            f"got {x.shape}."
+        )
+
+    def _args(self, *pairs: tuple[Any, str]) -> tuple[list[np.ndarray], bool]:
+        arrays, flags = zip(*(self._arg(x, w) for x, w in pairs), strict=True)
+        batched = flags[0]
+        if any(f != batched for f in flags) or (
+            batched and any(a.shape[0] != arrays[0].shape[0] for a in arrays)
+        ):
+            shapes = ", ".join(f"{w}{a.shape}" for a, (_, w) in zip(arrays, pairs, strict=True))
+            raise ShapeError(f"arguments must all be single states or batches of one size: {shapes}.")
+        return list(arrays), batched
+
+    # ------------------------------------------------------------------ batch engine
+    def _pool_get(self):
+        if self._pool is None:
+            import pinocchio as pin
+
+            self._pool = pin.ModelPool(self._model, self._n_threads)
+        return self._pool
+
+    def _rnea_batch(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        import pinocchio as pin
+
+        out = np.empty(q.shape)
+        pin.rneaInParallel(
+            self._n_threads,
+            self._pool_get(),
+            np.ascontiguousarray(q).T,
+            np.ascontiguousarray(v).T,
+            np.ascontiguousarray(a).T,
+            out.T,
+        )
+        return out
+
+    def _aba_batch(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        import pinocchio as pin
+
+        out = np.empty(q.shape)
+        pin.abaInParallel(
+            self._n_threads,
+            self._pool_get(),
+            np.ascontiguousarray(q).T,
+            np.ascontiguousarray(v).T,
+            np.ascontiguousarray(tau).T,
+            out.T,
+        )
+        return out
+
+    # ------------------------------------------------------------------ dynamics
+    def mass_matrix(self, q: Any) -> np.ndarray:
+        """Joint-space inertia matrix M(q), armature included (CRBA).
+
+        Args:
+            q: ``(n,)`` or ``(B, n)`` joint positions [rad or m].
+
+        Returns:
+            ``(n, n)`` or ``(B, n, n)`` symmetric positive-definite M [kg·m²].
+        """
+        import pinocchio as pin
+
+        q, batched = self._arg(q, "q")
+        m, d = self._model, self._data
+        if not batched:
+            return pin.crba(m, d, q)
+        out = np.empty((q.shape[0], self._n, self._n))
+        for i, qi in enumerate(q):
+            out[i] = pin.crba(m, d, qi)
+        return out
+
+    def coriolis_matrix(self, q: Any, dq: Any) -> np.ndarray:
+        """Coriolis/centrifugal matrix C(q, q̇) with Ṁ = C + Cᵀ (Pinocchio's factorisation).
+
+        C is not unique; only C(q, q̇) q̇ is. Args and batch rules as :meth:`mass_matrix`.
+
+        Args:
+            q: ``(n,)`` or ``(B, n)`` joint positions [rad or m].
+            dq: Joint velocities, same shape as ``q`` [rad/s or m/s].
+
+        Returns:
+            ``(n, n)`` or ``(B, n, n)`` matrix [kg·m²/s].
+        """
+        import pinocchio as pin
+
+        (q, dq), batched = self._args((q, "q"), (dq, "dq"))
+        m, d = self._model, self._data
+        if not batched:
+            return pin.computeCoriolisMatrix(m, d, q, dq)
+        out = np.empty((q.shape[0], self._n, self._n))
+        for i in range(q.shape[0]):
+            out[i] = pin.computeCoriolisMatrix(m, d, q[i], dq[i])
+        return out
+
+    def gravity(self, q: Any) -> np.ndarray:
+        """Generalised gravity G(q) = RNEA(q, 0, 0).
+
+        Args:
+            q: ``(n,)`` or ``(B, n)`` joint positions [rad or m].
+
+        Returns:
+            ``(n,)`` or ``(B, n)`` gravity torques [N·m or N].
+        """
+        import pinocchio as pin
+
+        q, batched = self._arg(q, "q")
+        if not batched:
+            return pin.computeGeneralizedGravity(self._model, self._data, q)
+        z = np.zeros_like(q)
+        return self._rnea_batch(q, z, z)
+
+    def nonlinear_effects(self, q: Any, dq: Any) -> np.ndarray:
+        """Bias torques C(q, q̇) q̇ + G(q) = RNEA(q, q̇, 0).
+
+        Args:
+            q: ``(n,)`` or ``(B, n)`` joint positions [rad or m].
+            dq: Joint velocities, same shape [rad/s or m/s].
+
+        Returns:
+            ``(n,)`` or ``(B, n)`` torques [N·m or N].
+        """
+        import pinocchio as pin
+
+        (q, dq), batched = self._args((q, "q"), (dq, "dq"))
+        if not batched:
+            return pin.nonLinearEffects(self._model, self._data, q, dq)
+        return self._rnea_batch(q, dq, np.zeros_like(q))
+
+    def inverse_dynamics(self, q: Any, dq: Any, ddq: Any) -> np.ndarray:
+        """Joint torques τ = M q̈ + C q̇ + G (RNEA).
+
+        Args:
+            q: ``(n,)`` or ``(B, n)`` joint positions [rad or m].
+            dq: Joint velocities, same shape [rad/s or m/s].
+            ddq: Joint accelerations, same shape [rad/s² or m/s²].
+
+        Returns:
+            ``(n,)`` or ``(B, n)`` torques [N·m or N].
+        """
+        import pinocchio as pin
+
+        (q, dq, ddq), batched = self._args((q, "q"), (dq, "dq"), (ddq, "ddq"))
+        if not batched:
+            return pin.rnea(self._model, self._data, q, dq, ddq)
+        return self._rnea_batch(q, dq, ddq)
+
+    def forward_dynamics(self, q: Any, dq: Any, tau: Any) -> np.ndarray:
+        """Joint accelerations q̈ = M⁻¹(τ − C q̇ − G) (ABA).
+
+        Args:
+            q: ``(n,)`` or ``(B, n)`` joint positions [rad or m].
+            dq: Joint velocities, same shape [rad/s or m/s].
+            tau: Joint torques, same shape [N·m or N].
+
+        Returns:
+            ``(n,)`` or ``(B, n)`` accelerations [rad/s² or m/s²].
+        """
+        import pinocchio as pin
+
+        (q, dq, tau), batched = self._args((q, "q"), (dq, "dq"), (tau, "tau"))
+        if not batched:
+            return pin.aba(self._model, self._data, q, dq, tau)
+        return self._aba_batch(q, dq, tau)
+
+    # ------------------------------------------------------------------ variants
+    def _derive(self, model: pin.Model, name: str | None = None) -> Robot:
+        return Robot(
+            model,
+            name=name or self._name,
+            position_limits=self._position_limits,
+            velocity_limits=self._velocity_limits,
+            effort_limits=self._effort_limits,
+            description=self._description,
+            n_threads=self._n_threads,
+        )
+
+    def _per_joint(self, value: Any, what: str) -> np.ndarray:
+        if isinstance(value, Mapping):
+            unknown = sorted(set(value) - set(self._joint_names))
+            if unknown:
+                raise InvalidParameterError(
+                    f"{what}: unknown joint names {unknown}; the joints are {list(self._joint_names)}."
+                )
+            return np.array([float(value.get(j, np.nan)) for j in self._joint_names])
+        arr = np.asarray(value, dtype=float)
+        if arr.ndim == 0:
+            return np.full(self._n, float(arr))
+        if arr.shape != (self._n,):
+            raise ShapeError(
+                f"{what} must be a number, a mapping joint → value or have shape ({self._n},); "
+                f"got shape {arr.shape}."
+            )
+        return arr
+
+    def with_armature(self, armature: float | Sequence[float] | Mapping[str, float]) -> Robot:
+        """A copy with other rotor inertias.
+
+        Args:
+            armature: One value for every joint, ``(n,)`` values, or a mapping joint name → value
+                (joints not named keep theirs) [kg·m²].
+        """
+        import pinocchio as pin
+
+        values = self._per_joint(armature, "armature")
+        current = self.armature
+        values = np.where(np.isnan(values), current, values)
+        if not np.all(np.isfinite(values)) or np.any(values < 0):
+            raise InvalidParameterError(f"armature must be finite and >= 0, got {values.tolist()}.")
+        model = pin.Model(self._model)
+        model.armature = values
+        return self._derive(model)
+
+    def with_gravity(self, gravity: float | Sequence[float]) -> Robot:
+        """A copy with another gravity: a magnitude along −z [m/s²] or a ``(3,)`` vector."""
+        import pinocchio as pin
+
+        model = pin.Model(self._model)
+        model.gravity = pin.Motion(np.r_[gravity_vector(gravity), 0.0, 0.0, 0.0])
+        return self._derive(model)
+
+    def perturbed(
+        self,
+        *,
+        mass_scale: float | Sequence[float] = 1.0,
+        inertia_scale: float | Sequence[float] | None = None,
+        payload: float = 0.0,
+        payload_offset: Sequence[float] | None = None,
+        armature_scale: float | Sequence[float] = 1.0,
+        mass_std: float = 0.0,
+        rng: int | np.random.Generator | None = None,
+    ) -> Robot:
+        """A copy with changed inertial parameters, for plant/model mismatch.
+
+        Args:
+            mass_scale: Factor on each body's mass (one value or ``(n,)``, one per joint's body).
+            inertia_scale: Factor on each body's rotational inertia (default: ``mass_scale``).
+            payload: Extra point mass on the last body [kg].
+            payload_offset: ``(3,)`` payload position in the last joint's frame [m]; default: the
+                origin of the last frame attached to that joint (for example the tool link).
+            armature_scale: Factor on the rotor inertias (one value or ``(n,)``).
+            mass_std: Relative standard deviation of a random mass factor per body
+                (``1 + mass_std·N(0, 1)``, clipped to [0.1, 10]), applied on top of ``mass_scale``.
+            rng: Seed or generator for ``mass_std`` (required when ``mass_std > 0``).
+
+        Returns:
+            A new :class:`Robot`; this one is unchanged.
+        """
+        import pinocchio as pin
+
+        ms = self._per_joint(mass_scale, "mass_scale")
+        isc = ms if inertia_scale is None else self._per_joint(inertia_scale, "inertia_scale")
+        asc = self._per_joint(armature_scale, "armature_scale")
+        for what, arr in (("mass_scale", ms), ("inertia_scale", isc), ("armature_scale", asc)):
+            if not np.all(np.isfinite(arr)) or np.any(arr < 0):
+                raise InvalidParameterError(f"{what} must be finite and >= 0, got {arr.tolist()}.")
+        if mass_std < 0 or not math.isfinite(mass_std):
+            raise InvalidParameterError(f"mass_std must be >= 0, got {mass_std}.")
+        if mass_std > 0:
+            if rng is None:
+                raise InvalidParameterError("mass_std > 0 needs an explicit rng (seed or Generator).")
+            gen = np.random.default_rng(rng)
+            factor = np.clip(1.0 + mass_std * gen.standard_normal(self._n), 0.1, 10.0)
+            ms, isc = ms * factor, isc * factor
+        if not math.isfinite(payload) or payload < 0:
+            raise InvalidParameterError(f"payload must be a mass >= 0 [kg], got {payload}.")
+        model = pin.Model(self._model)
+        for k, j in enumerate(range(1, model.njoints)):
+            inertia = model.inertias[j]
+            model.inertias[j] = pin.Inertia(
+                inertia.mass * ms[k], inertia.lever, inertia.inertia * isc[k]
+            )
+        if payload > 0:
+            last = model.njoints - 1
+            if payload_offset is None:
+                frames = [f for f in model.frames if f.parentJoint == last]
+                offset = frames[-1].placement.translation if frames else np.zeros(3)
+            else:
+                offset = np.asarray(payload_offset, dtype=float)
+                if offset.shape != (3,) or not np.all(np.isfinite(offset)):
+                    raise ShapeError(f"payload_offset must be 3 finite numbers [m], got {offset}.")
+            model.inertias[last] = model.inertias[last] + pin.Inertia(
+                payload, np.array(offset, dtype=float), np.zeros((3, 3))
+            )
+        model.armature = np.asarray(model.armature) * asc
+        return self._derive(model, name=f"{self._name} (perturbed)")
+
+    # ------------------------------------------------------------------ geometry
+    def visual_model(self):
+        """Build the visual ``pin.GeometryModel`` matching this robot (locked joints applied).
+
+        Returns:
+            ``(model, geometry_model)``: a Pinocchio model with this robot's joints and the
+            visual geometry placed on it.
+
+        Raises:
+            InvalidParameterError: The robot was not loaded from a URDF.
+        """
+        import pinocchio as pin
+
+        desc = self._description
+        if desc.xml is None:
+            raise InvalidParameterError(
+                f"robot '{self._name}' was not loaded from a URDF; it has no visual geometry."
+            )
+        full = pin.buildModelFromXML(desc.xml)
+        geom = pin.buildGeomFromUrdfString(
+            full, desc.xml, pin.GeometryType.VISUAL, package_dirs=list(desc.package_dirs)
+        )
+        if desc.locked_joints:
+            ids = [full.getJointId(n) for n in desc.locked_joints]
+            _, geom = pin.buildReducedModel(full, geom, ids, np.array(desc.q_reference))
+        return self._model, geom
+
+
+def gravity_vector(gravity: float | Sequence[float]) -> np.ndarray:
+    """``(3,)`` gravity vector from a magnitude along −z [m/s²] or a 3-vector."""
+    g = np.asarray(gravity, dtype=float)
+    if g.ndim == 0:
+        g = np.array([0.0, 0.0, -float(g)])
+    if g.shape != (3,) or not np.all(np.isfinite(g)):
+        raise InvalidParameterError(
+            f"gravity must be a magnitude [m/s²] or a vector of 3 finite numbers, got {gravity!r}."
+        )
+    return g

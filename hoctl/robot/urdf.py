@@ -1,0 +1,489 @@
+"""Safe URDF reading: validation before Pinocchio's C++ parser ever sees a file.
+
+Pinocchio's URDF parser (urdfdom) trusts its input. hoctl reads every URDF here first:
+
+1. size cap and a refusal of any ``<!DOCTYPE``/``<!ENTITY`` (URDF never needs a DTD; this refuses
+   XML entity bombs before any parser expands them);
+2. strict XML parsing with lxml (entity resolution, DTD loading and network access off);
+3. structural validation with yourdfpy (required attributes, joint types, limits);
+4. hoctl's own checks: unique names, a single kinematic tree, finite numbers, non-negative masses,
+   physically consistent inertias (positive semi-definite, triangle inequality), limits with
+   ``lower <= upper``;
+5. mesh filenames resolved (``package://``, ``file://``, relative to the URDF's folder): a missing
+   mesh is reported with every path searched;
+6. rotor inertias read from Drake's ``<drake:rotor_inertia>``/``<drake:gear_ratio>`` in
+   ``<transmission>`` blocks (armature = rotor_inertia · gear_ratio²).
+
+The result is a :class:`URDFDocument` whose :attr:`~URDFDocument.xml` is a sanitised copy: continuous
+joints rewritten as unbounded revolute joints (so configurations are plain angles, nq = nv) and mesh
+filenames replaced by absolute paths.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from hoctl.errors import URDFError
+
+__all__ = [
+    "MAX_URDF_BYTES",
+    "JointSpec",
+    "URDFDocument",
+    "read_urdf",
+    "resolve_mesh",
+]
+
+#: Largest URDF file accepted [bytes]. Real robot descriptions are a few hundred kB.
+MAX_URDF_BYTES = 32 * 1024 * 1024
+
+#: Position limit given to continuous joints in the sanitised XML (Pinocchio needs a number).
+_UNBOUNDED = 1.0e10
+
+_JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
+_DRAKE_NS = "http://drake.mit.edu"
+_INERTIA_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class JointSpec:
+    """One joint of the URDF as read from the file.
+
+    Attributes:
+        name: Joint name.
+        type: URDF joint type (``revolute``, ``continuous``, ``prismatic``, ``fixed``, ...).
+        parent: Parent link name.
+        child: Child link name.
+        lower: Lower position limit [rad or m] (``-inf`` for continuous joints).
+        upper: Upper position limit [rad or m] (``+inf`` for continuous joints).
+        velocity: Velocity limit [rad/s or m/s] (``inf`` if not given).
+        effort: Effort limit [N·m or N] (``inf`` if not given or zero).
+        mimic: Name of the joint this one mimics, or ``None``.
+    """
+
+    name: str
+    type: str
+    parent: str
+    child: str
+    lower: float = -math.inf
+    upper: float = math.inf
+    velocity: float = math.inf
+    effort: float = math.inf
+    mimic: str | None = None
+
+
+@dataclass(frozen=True)
+class URDFDocument:
+    """A validated, sanitised URDF.
+
+    Attributes:
+        name: The ``<robot name=...>``.
+        path: The file it was read from (``None`` for a string).
+        xml: Sanitised XML for Pinocchio (continuous → unbounded revolute, absolute mesh paths).
+        joints: Every joint of the file, in file order.
+        link_masses: Mass of every link [kg] (0 for links without ``<inertial>``).
+        armature: Reflected rotor inertia per joint name [kg·m²] from ``<transmission>`` blocks.
+        meshes: Resolved absolute path of every mesh file referenced.
+    """
+
+    name: str
+    path: Path | None
+    xml: str
+    joints: tuple[JointSpec, ...]
+    link_masses: dict[str, float]
+    armature: dict[str, float] = field(default_factory=dict)
+    meshes: tuple[str, ...] = ()
+
+    @property
+    def joint_map(self) -> dict[str, JointSpec]:
+        """Joints by name."""
+        return {j.name: j for j in self.joints}
+
+    @property
+    def movable_joints(self) -> tuple[JointSpec, ...]:
+        """Joints that carry a degree of freedom (everything but ``fixed``)."""
+        return tuple(j for j in self.joints if j.type != "fixed")
+
+
+def _where(path: Path | None) -> str:
+    return f"URDF '{path}'" if path is not None else "URDF string"
+
+
+def _read_bytes(path: Path) -> bytes:
+    if not path.exists():
+        raise URDFError(f"URDF file '{path}' does not exist; check the path.")
+    if not path.is_file():
+        raise URDFError(f"URDF path '{path}' is not a file; pass the path of a .urdf file.")
+    size = path.stat().st_size
+    if size > MAX_URDF_BYTES:
+        raise URDFError(
+            f"URDF file '{path}' is {size / 1e6:.1f} MB, more than the {MAX_URDF_BYTES / 1e6:.0f} MB "
+            "hoctl accepts; is this really a URDF?"
+        )
+    try:
+        return path.read_bytes()
+    except OSError as exc:
+        raise URDFError(f"cannot read URDF file '{path}': {exc.strerror}; check permissions.") from exc
+
+
+def _parse_xml(data: bytes, where: str):
+    from lxml import etree
+
+    head = data.lower()
+    if b"<!doctype" in head or b"<!entity" in head:
+        raise URDFError(
+            f"{where} contains a DOCTYPE/ENTITY declaration; URDF needs none and hoctl refuses them "
+            "(they allow entity-expansion attacks). Remove the declaration."
+        )
+    parser = etree.XMLParser(
+        resolve_entities=False,
+        load_dtd=False,
+        no_network=True,
+        huge_tree=False,
+        remove_comments=True,
+        remove_pis=True,
+    )
+    try:
+        root = etree.fromstring(data, parser)
+    except etree.XMLSyntaxError as exc:
+        raise URDFError(f"{where} is not well-formed XML: {exc}. Fix the file.") from exc
+    if not isinstance(root.tag, str) or etree.QName(root).localname != "robot":
+        raise URDFError(f"{where}: the root element must be <robot>, found <{root.tag}>.")
+    return root
+
+
+def _floats(text: str | None, n: int, what: str, where: str) -> list[float] | None:
+    if text is None:
+        return None
+    parts = text.split()
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        raise URDFError(f"{where}: {what} = '{text}' is not a list of numbers.") from None
+    if len(values) != n:
+        raise URDFError(f"{where}: {what} = '{text}' must have {n} numbers, has {len(values)}.")
+    if not all(math.isfinite(v) for v in values):
+        raise URDFError(f"{where}: {what} = '{text}' contains a non-finite number.")
+    return values
+
+
+def _check_numbers(root, where: str) -> None:
+    """Every numeric attribute the dynamics use must parse and be finite."""
+    for el in root.iter("origin"):
+        _floats(el.get("xyz"), 3, "<origin xyz>", where)
+        _floats(el.get("rpy"), 3, "<origin rpy>", where)
+    for el in root.iter("axis"):
+        axis = _floats(el.get("xyz"), 3, "<axis xyz>", where)
+        if axis is not None and math.hypot(*axis) < 1e-12:
+            raise URDFError(f"{where}: an <axis xyz> is the zero vector; give a unit direction.")
+    for tag, attrs in (
+        ("mass", ("value",)),
+        ("inertia", ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")),
+        ("limit", ("lower", "upper", "effort", "velocity")),
+    ):
+        for el in root.iter(tag):
+            for a in attrs:
+                text = el.get(a)
+                if text is not None:
+                    _floats(text, 1, f"<{tag} {a}>", where)
+
+
+def _check_tree(root, where: str) -> None:
+    links = [el.get("name") for el in root.findall("link")]
+    if not links:
+        raise URDFError(f"{where} has no <link>; a robot needs at least one.")
+    if any(not n for n in links):
+        raise URDFError(f"{where}: a <link> has no name.")
+    dup = sorted({n for n in links if links.count(n) > 1})
+    if dup:
+        raise URDFError(f"{where}: duplicate link names {dup}; link names must be unique.")
+    link_set = set(links)
+    joints = root.findall("joint")
+    names = [el.get("name") for el in joints]
+    if any(not n for n in names):
+        raise URDFError(f"{where}: a <joint> has no name.")
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise URDFError(f"{where}: duplicate joint names {dup}; joint names must be unique.")
+    parent_of: dict[str, str] = {}
+    for el in joints:
+        name, jtype = el.get("name"), el.get("type")
+        if jtype not in _JOINT_TYPES:
+            raise URDFError(
+                f"{where}: joint '{name}' has type '{jtype}'; expected one of {list(_JOINT_TYPES)}."
+            )
+        p, c = el.find("parent"), el.find("child")
+        parent = p.get("link") if p is not None else None
+        child = c.get("link") if c is not None else None
+        for role, link in (("parent", parent), ("child", child)):
+            if link is None:
+                raise URDFError(f"{where}: joint '{name}' has no <{role} link=...>.")
+            if link not in link_set:
+                raise URDFError(
+                    f"{where}: joint '{name}' names {role} link '{link}', which is not defined."
+                )
+        if child in parent_of:
+            raise URDFError(
+                f"{where}: link '{child}' is the child of two joints; a URDF must be a tree."
+            )
+        parent_of[child] = parent
+    roots = [n for n in links if n not in parent_of]
+    if len(roots) != 1:
+        detail = f"roots {roots}" if roots else "a cycle"
+        raise URDFError(f"{where}: the links do not form one tree ({detail}).")
+    for start in links:  # cycle check: walk up to the root
+        seen, node = set(), start
+        while node in parent_of:
+            if node in seen:
+                raise URDFError(f"{where}: the joints form a cycle through link '{node}'.")
+            seen.add(node)
+            node = parent_of[node]
+
+
+def _yourdfpy_model(data: bytes, where: str):
+    import yourdfpy
+
+    try:
+        urdf = yourdfpy.URDF.load(
+            io.BytesIO(data), build_scene_graph=False, load_meshes=False, mesh_dir=""
+        )
+    except Exception as exc:  # yourdfpy raises ValueError/TypeError/AttributeError on bad data
+        raise URDFError(f"{where} could not be read: {exc}. Fix the file.") from exc
+    if not urdf.validate():
+        msgs = "; ".join(str(e) for e in urdf.errors)
+        raise URDFError(f"{where} is not a valid URDF: {msgs}")
+    return urdf
+
+
+def _check_inertial(link, where: str) -> float:
+    inertial = link.inertial
+    if inertial is None:
+        return 0.0
+    mass = float(inertial.mass or 0.0)
+    if not math.isfinite(mass) or mass < 0.0:
+        raise URDFError(
+            f"{where}: link '{link.name}' has mass {mass}; masses must be finite and >= 0 [kg]."
+        )
+    inertia = inertial.inertia
+    if inertia is None:
+        return mass
+    inertia = np.asarray(inertia, dtype=float)
+    if not np.all(np.isfinite(inertia)):
+        raise URDFError(f"{where}: link '{link.name}' has a non-finite inertia tensor.")
+    eig = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
+    scale = max(1.0, float(np.max(np.abs(eig))))
+    tol = _INERTIA_TOL * scale
+    if eig[0] < -tol:
+        raise URDFError(
+            f"{where}: link '{link.name}' has a non-physical inertia tensor (eigenvalues "
+            f"{np.round(eig, 9).tolist()} [kg·m²]; one is negative). Fix <inertia>."
+        )
+    a, b, c = eig
+    if a + b < c - tol:
+        raise URDFError(
+            f"{where}: link '{link.name}' has a non-physical inertia tensor: principal moments "
+            f"{np.round(eig, 9).tolist()} [kg·m²] violate the triangle inequality I1 + I2 >= I3."
+        )
+    if mass == 0.0 and eig[-1] > tol:
+        raise URDFError(
+            f"{where}: link '{link.name}' has zero mass but a non-zero inertia tensor; "
+            "give it a positive mass."
+        )
+    return mass
+
+
+def _joint_specs(urdf, where: str) -> tuple[JointSpec, ...]:
+    specs = []
+    for j in urdf.robot.joints:
+        lim = j.limit
+        lower, upper = -math.inf, math.inf
+        velocity, effort = math.inf, math.inf
+        if lim is not None:
+            if lim.velocity is not None:
+                velocity = float(lim.velocity)
+            if lim.effort is not None:
+                effort = float(lim.effort)
+            if velocity < 0 or effort < 0:
+                raise URDFError(
+                    f"{where}: joint '{j.name}' has a negative velocity or effort limit; "
+                    "limits must be >= 0."
+                )
+            velocity = velocity if velocity > 0 else math.inf
+            effort = effort if effort > 0 else math.inf
+            if j.type in ("revolute", "prismatic"):
+                lower, upper = float(lim.lower), float(lim.upper)
+                if lower > upper:
+                    raise URDFError(
+                        f"{where}: joint '{j.name}' has lower limit {lower} > upper limit {upper}."
+                    )
+        specs.append(
+            JointSpec(
+                name=j.name,
+                type=j.type,
+                parent=j.parent,
+                child=j.child,
+                lower=lower,
+                upper=upper,
+                velocity=velocity,
+                effort=effort,
+                mimic=j.mimic.joint if j.mimic is not None else None,
+            )
+        )
+    return tuple(specs)
+
+
+def _read_armature(root, joint_names: set[str], where: str) -> dict[str, float]:
+    """Rotor inertias in Drake's convention inside ``<transmission>`` blocks."""
+    armature: dict[str, float] = {}
+    for tr in root.iter("transmission"):
+        joint_el = tr.find("joint")
+        actuator = tr.find("actuator")
+        if joint_el is None or actuator is None:
+            continue
+        rotor = actuator.find(f"{{{_DRAKE_NS}}}rotor_inertia")
+        if rotor is None:
+            continue
+        jname = joint_el.get("name")
+        if jname not in joint_names:
+            raise URDFError(
+                f"{where}: transmission '{tr.get('name')}' names joint '{jname}', which is not defined."
+            )
+        inertia = _floats(rotor.get("value"), 1, "<drake:rotor_inertia value>", where)
+        if inertia is None:
+            raise URDFError(f"{where}: <drake:rotor_inertia> of joint '{jname}' has no value.")
+        gear_el = actuator.find(f"{{{_DRAKE_NS}}}gear_ratio")
+        gear = [1.0]
+        if gear_el is not None:
+            gear = _floats(gear_el.get("value"), 1, "<drake:gear_ratio value>", where) or [1.0]
+        if inertia[0] < 0:
+            raise URDFError(
+                f"{where}: joint '{jname}' has negative rotor inertia {inertia[0]} [kg·m²]."
+            )
+        armature[jname] = inertia[0] * gear[0] ** 2
+    return armature
+
+
+def resolve_mesh(filename: str, base_dir: Path | None, package_dirs: Sequence[str | os.PathLike]):
+    """Find a mesh file referenced by a URDF.
+
+    Args:
+        filename: The ``<mesh filename>``: ``package://pkg/rest``, ``file:///abs`` or a path
+            (absolute, or relative to the URDF's folder).
+        base_dir: Folder of the URDF file (``None`` for a string).
+        package_dirs: Folders that contain ROS packages (``<dir>/<pkg>/...``), searched in order,
+            followed by the folders of the ``ROS_PACKAGE_PATH`` environment variable.
+
+    Returns:
+        tuple: ``(path, candidates)``: the absolute path found (or ``None``) and every path tried.
+    """
+    candidates: list[Path] = []
+    if filename.startswith("package://"):
+        rest = filename[len("package://") :]
+        dirs = [Path(d) for d in package_dirs]
+        dirs += [Path(d) for d in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if d]
+        for d in dirs:
+            candidates.append(d / rest)
+            # ROS_PACKAGE_PATH entries may point at the package folder itself
+            pkg, _, sub = rest.partition("/")
+            if d.name == pkg and sub:
+                candidates.append(d / sub)
+    elif filename.startswith("file://"):
+        candidates.append(Path(filename[len("file://") :]))
+    else:
+        p = Path(filename)
+        candidates.append(p if p.is_absolute() or base_dir is None else base_dir / p)
+    for c in candidates:
+        if c.is_file():
+            return c.resolve(), candidates
+    return None, candidates
+
+
+def _rewrite(root, base_dir: Path | None, package_dirs, where: str, check_meshes: bool):
+    """Continuous joints → unbounded revolute; mesh filenames → absolute paths."""
+    from lxml import etree
+
+    for el in root.findall("joint"):
+        if el.get("type") == "continuous":
+            el.set("type", "revolute")
+            lim = el.find("limit")
+            if lim is None:
+                lim = etree.SubElement(el, "limit", effort="0", velocity="0")
+            lim.set("lower", repr(-_UNBOUNDED))
+            lim.set("upper", repr(_UNBOUNDED))
+    meshes: list[str] = []
+    for mesh in list(root.iter("mesh")):
+        fname = mesh.get("filename")
+        if not fname:
+            raise URDFError(f"{where}: a <mesh> has no filename.")
+        found, tried = resolve_mesh(fname, base_dir, package_dirs)
+        if found is None:
+            if not check_meshes:
+                mesh.getparent().getparent().remove(mesh.getparent())
+                continue
+            tried_s = "\n  ".join(str(t) for t in tried) or "(no package_dirs given)"
+            raise URDFError(
+                f"{where}: mesh '{fname}' not found. Searched:\n  {tried_s}\n"
+                "Pass package_dirs=[...] (the folder that contains the package) or fix the path; "
+                "check_meshes=False drops the geometry that cannot be found."
+            )
+        mesh.set("filename", str(found))
+        meshes.append(str(found))
+    return etree.tostring(root, encoding="unicode"), tuple(meshes)
+
+
+def read_urdf(
+    source: str | os.PathLike,
+    *,
+    package_dirs: Sequence[str | os.PathLike] = (),
+    check_meshes: bool = True,
+    from_string: bool = False,
+) -> URDFDocument:
+    """Read, validate and sanitise a URDF.
+
+    Args:
+        source: Path of a ``.urdf`` file, or the XML itself with ``from_string=True``.
+        package_dirs: Folders searched for ``package://`` meshes.
+        check_meshes: If true (default), a mesh that cannot be found is an error; if false, the
+            visual/collision element that uses it is dropped (dynamics are unaffected).
+        from_string: Treat ``source`` as XML text.
+
+    Returns:
+        The validated :class:`URDFDocument`.
+
+    Raises:
+        URDFError: The file is missing, unsafe, malformed, or describes a non-physical robot.
+    """
+    if from_string:
+        path, base_dir = None, None
+        data = source.encode() if isinstance(source, str) else bytes(source)
+        if len(data) > MAX_URDF_BYTES:
+            raise URDFError(f"URDF string is larger than {MAX_URDF_BYTES / 1e6:.0f} MB.")
+    else:
+        path = Path(source).expanduser()
+        data = _read_bytes(path)
+        path = path.resolve()
+        base_dir = path.parent
+    where = _where(path)
+    root = _parse_xml(data, where)
+    _check_numbers(root, where)
+    _check_tree(root, where)
+    urdf = _yourdfpy_model(data, where)
+    masses = {link.name: _check_inertial(link, where) for link in urdf.robot.links}
+    joints = _joint_specs(urdf, where)
+    armature = _read_armature(root, {j.name for j in joints}, where)
+    xml, meshes = _rewrite(root, base_dir, package_dirs, where, check_meshes)
+    return URDFDocument(
+        name=urdf.robot.name or (path.stem if path else "robot"),
+        path=path,
+        xml=xml,
+        joints=joints,
+        link_masses=masses,
+        armature=armature,
+        meshes=meshes,
+    )
