@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 from hoctl.errors import (
     HoctlError,
+    HoctlWarning,
     InvalidParameterError,
     RobotNotFoundError,
     ShapeError,
@@ -32,6 +33,7 @@ _LAZY: dict[str, str] = {
 
 __all__ = [
     "HoctlError",
+    "HoctlWarning",
     "InvalidParameterError",
     "Robot",
     "RobotInfo",

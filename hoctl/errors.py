@@ -9,6 +9,7 @@ from __future__ import annotations
 
 __all__ = [
     "HoctlError",
+    "HoctlWarning",
     "InvalidParameterError",
     "RobotNotFoundError",
     "ShapeError",
@@ -18,6 +19,10 @@ __all__ = [
 
 class HoctlError(Exception):
     """Base class of every error raised by hoctl."""
+
+
+class HoctlWarning(UserWarning):
+    """Something suspicious that hoctl accepted (e.g. a slightly non-physical inertia in a URDF)."""
 
 
 class URDFError(HoctlError, ValueError):

@@ -154,6 +154,7 @@ def load_robot(
     package_dirs: Sequence[str | os.PathLike] | None = None,
     gravity: float | Sequence[float] | None = None,
     check_meshes: bool = True,
+    strict_inertia: bool = False,
     n_threads: int | None = None,
 ) -> Robot:
     """Load a robot arm and its dynamics.
@@ -177,6 +178,8 @@ def load_robot(
             paper's ``three_joint_arm`` (as in the paper), 9.81 otherwise.
         check_meshes: If true, a mesh file that cannot be found is an error (the message lists the
             paths searched); if false, geometry that cannot be found is dropped.
+        strict_inertia: Refuse slightly non-physical inertias (triangle inequality violated,
+            massless link with inertia) instead of warning about them.
         n_threads: Threads for batched dynamics.
 
     Returns:
@@ -192,7 +195,9 @@ def load_robot(
     src = resolve_source(source)
     where = f"robot '{src.name}' ({src.urdf})"
     dirs = _search_dirs(src.urdf, package_dirs, src.package_dirs)
-    doc = read_urdf(src.urdf, package_dirs=dirs, check_meshes=check_meshes)
+    doc = read_urdf(
+        src.urdf, package_dirs=dirs, check_meshes=check_meshes, strict_inertia=strict_inertia
+    )
     model = _build_model(doc.xml, where)
     model.name = src.name
     arm = np.array(model.armature, dtype=float)
@@ -233,5 +238,21 @@ def load_robot(
     robot = robot.with_gravity(src.gravity if gravity is None else gravity)
     if armature is not None:
         robot = robot.with_armature(armature)
+    _check_invertible(robot, where)
     return robot
+
+
+def _check_invertible(robot: Robot, where: str) -> None:
+    """Refuse joints that move no inertia: M(q) would be singular and ABA meaningless."""
+    lo, hi = robot.position_limits
+    q = np.where(np.isfinite(lo) & np.isfinite(hi), 0.5 * (lo + hi), 0.0)
+    diag = np.diag(robot.mass_matrix(q))
+    scale = max(1.0, float(diag.max()))
+    massless = [n for n, m in zip(robot.joint_names, diag, strict=True) if m <= 1e-12 * scale]
+    if massless:
+        raise InvalidParameterError(
+            f"joints {massless} of {where} move no mass or inertia, so M(q) is singular and the "
+            "dynamics are undefined. Leave them out with joints=[...] (they are then locked) or "
+            "give them rotor inertia with armature={...}."
+        )
 

@@ -24,13 +24,15 @@ from __future__ import annotations
 import io
 import math
 import os
+import re
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from hoctl.errors import URDFError
+from hoctl.errors import HoctlWarning, URDFError
 
 __all__ = [
     "MAX_URDF_BYTES",
@@ -49,6 +51,10 @@ _UNBOUNDED = 1.0e10
 _JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 _DRAKE_NS = "http://drake.mit.edu"
 _INERTIA_TOL = 1e-9
+#: Negative inertia eigenvalues smaller than this [kg·m²] are warned about, not refused
+#: (rounding in published URDFs); anything more negative is a non-physical inertia.
+_NEGLIGIBLE_INERTIA = 1e-6
+_MISSING_BOUND = re.compile(r"missing attribute '(lower|upper)'")
 
 
 @dataclass(frozen=True)
@@ -178,10 +184,17 @@ def _check_numbers(root, where: str) -> None:
     for el in root.iter("origin"):
         _floats(el.get("xyz"), 3, "<origin xyz>", where)
         _floats(el.get("rpy"), 3, "<origin rpy>", where)
-    for el in root.iter("axis"):
+    for joint in root.findall("joint"):
+        el = joint.find("axis")
+        if el is None:
+            continue
         axis = _floats(el.get("xyz"), 3, "<axis xyz>", where)
-        if axis is not None and math.hypot(*axis) < 1e-12:
-            raise URDFError(f"{where}: an <axis xyz> is the zero vector; give a unit direction.")
+        moving = joint.get("type") in ("revolute", "continuous", "prismatic", "planar")
+        if moving and axis is not None and math.hypot(*axis) < 1e-12:
+            raise URDFError(
+                f"{where}: joint '{joint.get('name')}' has the zero vector as <axis xyz>; "
+                "give a unit direction."
+            )
     for tag, attrs in (
         ("mass", ("value",)),
         ("inertia", ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")),
@@ -255,13 +268,21 @@ def _yourdfpy_model(data: bytes, where: str):
         )
     except Exception as exc:  # yourdfpy raises ValueError/TypeError/AttributeError on bad data
         raise URDFError(f"{where} could not be read: {exc}. Fix the file.") from exc
-    if not urdf.validate():
-        msgs = "; ".join(str(e) for e in urdf.errors)
+    urdf.validate(validation_fn=lambda errors: True)
+    fatal = [e for e in urdf.errors if not _MISSING_BOUND.search(str(e))]
+    if fatal:
+        msgs = "; ".join(str(e) for e in fatal)
         raise URDFError(f"{where} is not a valid URDF: {msgs}")
     return urdf
 
 
-def _check_inertial(link, where: str) -> float:
+def _suspicious(message: str, strict: bool) -> None:
+    if strict:
+        raise URDFError(message + " (strict_inertia=True refuses it)")
+    warnings.warn(message + " hoctl accepts it as Pinocchio does.", HoctlWarning, stacklevel=4)
+
+
+def _check_inertial(link, where: str, strict: bool) -> float:
     inertial = link.inertial
     if inertial is None:
         return 0.0
@@ -279,22 +300,26 @@ def _check_inertial(link, where: str) -> float:
     eig = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
     scale = max(1.0, float(np.max(np.abs(eig))))
     tol = _INERTIA_TOL * scale
-    if eig[0] < -tol:
+    if -_NEGLIGIBLE_INERTIA <= eig[0] < -tol:
+        _suspicious(
+            f"{where}: link '{link.name}' has an inertia tensor with a slightly negative "
+            f"eigenvalue {eig[0]:.3g} [kg·m²] (above -{_NEGLIGIBLE_INERTIA:g}).",
+            strict,
+        )
+    elif eig[0] < -tol:
         raise URDFError(
             f"{where}: link '{link.name}' has a non-physical inertia tensor (eigenvalues "
             f"{np.round(eig, 9).tolist()} [kg·m²]; one is negative). Fix <inertia>."
         )
     a, b, c = eig
     if a + b < c - tol:
-        raise URDFError(
+        _suspicious(
             f"{where}: link '{link.name}' has a non-physical inertia tensor: principal moments "
-            f"{np.round(eig, 9).tolist()} [kg·m²] violate the triangle inequality I1 + I2 >= I3."
+            f"{np.round(eig, 9).tolist()} [kg·m²] violate the triangle inequality I1 + I2 >= I3.",
+            strict,
         )
     if mass == 0.0 and eig[-1] > tol:
-        raise URDFError(
-            f"{where}: link '{link.name}' has zero mass but a non-zero inertia tensor; "
-            "give it a positive mass."
-        )
+        _suspicious(f"{where}: link '{link.name}' has zero mass but a non-zero inertia tensor.", strict)
     return mass
 
 
@@ -317,7 +342,8 @@ def _joint_specs(urdf, where: str) -> tuple[JointSpec, ...]:
             velocity = velocity if velocity > 0 else math.inf
             effort = effort if effort > 0 else math.inf
             if j.type in ("revolute", "prismatic"):
-                lower, upper = float(lim.lower), float(lim.upper)
+                lower = -math.inf if lim.lower is None else float(lim.lower)
+                upper = math.inf if lim.upper is None else float(lim.upper)
                 if lower > upper:
                     raise URDFError(
                         f"{where}: joint '{j.name}' has lower limit {lower} > upper limit {upper}."
@@ -384,7 +410,7 @@ def resolve_mesh(filename: str, base_dir: Path | None, package_dirs: Sequence[st
     """
     candidates: list[Path] = []
     if filename.startswith("package://"):
-        rest = filename[len("package://") :]
+        rest = filename[len("package://") :].lstrip("/")
         dirs = [Path(d) for d in package_dirs]
         dirs += [Path(d) for d in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if d]
         for d in dirs:
@@ -442,6 +468,7 @@ def read_urdf(
     *,
     package_dirs: Sequence[str | os.PathLike] = (),
     check_meshes: bool = True,
+    strict_inertia: bool = False,
     from_string: bool = False,
 ) -> URDFDocument:
     """Read, validate and sanitise a URDF.
@@ -451,6 +478,9 @@ def read_urdf(
         package_dirs: Folders searched for ``package://`` meshes.
         check_meshes: If true (default), a mesh that cannot be found is an error; if false, the
             visual/collision element that uses it is dropped (dynamics are unaffected).
+        strict_inertia: Refuse inertias that violate the triangle inequality and massless links
+            with inertia (by default: a :class:`~hoctl.HoctlWarning`; a negative mass or a
+            non-positive-semi-definite inertia is always an error).
         from_string: Treat ``source`` as XML text.
 
     Returns:
@@ -474,7 +504,7 @@ def read_urdf(
     _check_numbers(root, where)
     _check_tree(root, where)
     urdf = _yourdfpy_model(data, where)
-    masses = {link.name: _check_inertial(link, where) for link in urdf.robot.links}
+    masses = {link.name: _check_inertial(link, where, strict_inertia) for link in urdf.robot.links}
     joints = _joint_specs(urdf, where)
     armature = _read_armature(root, {j.name for j in joints}, where)
     xml, meshes = _rewrite(root, base_dir, package_dirs, where, check_meshes)

@@ -1,0 +1,222 @@
+"""Loading robots: names, paths, joint selection, armature, meshes, packaging."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+import hoctl
+
+PANDA_ARM = tuple(f"panda_joint{i}" for i in range(1, 8))
+
+REPO = Path(__file__).resolve().parents[1]
+BUNDLED = REPO / "urdf" / "three_joint_arm.urdf"
+
+
+def test_bundled_by_name_and_by_path_agree(arm):
+    by_path = hoctl.load_robot(BUNDLED, gravity=9.8)
+    q = np.array([0.1, 0.2, 0.3])
+    assert_allclose(by_path.mass_matrix(q), arm.mass_matrix(q))
+    assert_allclose(by_path.gravity(q), arm.gravity(q))
+
+
+def test_default_gravity_is_981_for_other_urdf_paths():
+    assert_allclose(hoctl.load_robot(BUNDLED).gravity_vector, [0, 0, -9.81])
+
+
+def test_armature_override_forms(arm):
+    assert_allclose(hoctl.load_robot("three_joint_arm", armature=0.0).armature, 0.0)
+    assert_allclose(hoctl.load_robot("three_joint_arm", armature=[1, 2, 3]).armature, [1, 2, 3])
+    partial = hoctl.load_robot("three_joint_arm", armature={"joint2": 0.5})
+    assert_allclose(partial.armature, [5.04, 0.5, 10.54])
+    q = np.zeros(3)
+    assert_allclose(
+        arm.mass_matrix(q) - hoctl.load_robot("three_joint_arm", armature=0.0).mass_matrix(q),
+        np.diag([5.04, 10.99, 10.54]),
+        atol=1e-12,
+    )
+
+
+def test_ur5_and_panda_load_by_name(ur5, panda7):
+    assert ur5.nv == 6 and ur5.joint_names[0] == "shoulder_pan_joint"
+    assert_allclose(ur5.effort_limits, [150, 150, 150, 28, 28, 28])
+    assert panda7.nv == 7 and panda7.joint_names == PANDA_ARM
+    # the fingers are locked and their mass is carried by the last body
+    assert set(panda7.description.locked_joints) == {"panda_finger_joint1", "panda_finger_joint2"}
+
+
+def test_panda_default_locks_mimic_finger():
+    full = hoctl.load_robot("panda")
+    assert "panda_finger_joint2" not in full.joint_names  # mimic joint locked
+    assert "panda_finger_joint1" in full.joint_names
+    with pytest.raises(hoctl.InvalidParameterError, match="mimic"):
+        hoctl.load_robot("panda", joints=[*PANDA_ARM, "panda_finger_joint2"])
+
+
+def test_joint_subset_of_ur5_equals_locked_full_model(ur5):
+    sub = hoctl.load_robot("ur5", joints=["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint"])
+    assert sub.nv == 3
+    rng = np.random.default_rng(0)
+    q3, dq3 = rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3)
+    q6 = np.r_[q3, 0.0, 0.0, 0.0]
+    dq6 = np.r_[dq3, 0.0, 0.0, 0.0]
+    # the sub-model's dynamics are the full model's restricted to the first 3 joints
+    assert_allclose(sub.mass_matrix(q3), ur5.mass_matrix(q6)[:3, :3], atol=1e-10)
+    assert_allclose(sub.nonlinear_effects(q3, dq3), ur5.nonlinear_effects(q6, dq6)[:3], atol=1e-10)
+
+
+def test_q_locked_sets_the_locked_posture(ur5):
+    names = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint"]
+    wrist = {"wrist_1_joint": 0.5, "wrist_2_joint": -0.4, "wrist_3_joint": 0.3}
+    by_map = hoctl.load_robot("ur5", joints=names, q_locked=wrist)
+    by_seq = hoctl.load_robot("ur5", joints=names, q_locked=[0.5, -0.4, 0.3])
+    q3 = np.array([0.1, -0.7, 0.9])
+    q6 = np.r_[q3, 0.5, -0.4, 0.3]
+    assert_allclose(by_map.gravity(q3), ur5.gravity(q6)[:3], atol=1e-10)
+    assert_allclose(by_seq.gravity(q3), by_map.gravity(q3), atol=1e-12)
+    with pytest.raises(hoctl.InvalidParameterError, match="locked joints are"):
+        hoctl.load_robot("ur5", joints=names, q_locked={"elbow_joint": 0.1})
+    with pytest.raises(hoctl.InvalidParameterError, match="3 joints are locked"):
+        hoctl.load_robot("ur5", joints=names, q_locked=[0.1])
+
+
+def test_list_robots_contains_bundled_and_erd():
+    robots = {r.name: r for r in hoctl.list_robots()}
+    assert robots["three_joint_arm"].origin == "bundled"
+    assert robots["ur5"].origin == "example-robot-data" and not robots["ur5"].floating_base
+    assert robots["talos"].floating_base
+    fixed = {r.name for r in hoctl.list_robots(include_floating=False)}
+    assert "panda" in fixed and "talos" not in fixed
+
+
+@pytest.mark.parametrize(
+    "name", [r.name for r in hoctl.list_robots(include_floating=False) if r.origin != "bundled"]
+)
+def test_every_fixed_base_example_robot_loads(name):
+    """Real published URDFs load (with warnings for their sloppy inertias, never a crash)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", hoctl.HoctlWarning)
+        try:
+            robot = hoctl.load_robot(name)
+        except hoctl.InvalidParameterError as exc:  # massless gripper joints: refused, named
+            assert "move no mass" in str(exc) and "joints=" in str(exc)
+            return
+    q = np.zeros(robot.nv)
+    assert np.isfinite(robot.gravity(q)).all()
+    assert np.linalg.eigvalsh(robot.mass_matrix(q)).min() > 0
+
+
+def test_massless_joint_is_refused_with_its_name():
+    with pytest.raises(hoctl.InvalidParameterError, match=r"move no mass") as info:
+        # arm locked pointing straight up: every point mass sits on the joint-1 axis
+        hoctl.load_robot(
+            "three_joint_arm", armature=0.0, joints=["joint1"], q_locked={"joint2": np.pi / 2}
+        )
+    assert "joint1" in str(info.value)
+    ok = hoctl.load_robot("three_joint_arm", joints=["joint1"], q_locked={"joint2": np.pi / 2})
+    assert ok.mass_matrix(np.zeros(1))[0, 0] > 5.0
+
+
+def test_floating_base_robot_needs_joints():
+    with pytest.raises(hoctl.InvalidParameterError, match="floating-base"):
+        hoctl.load_robot("solo12")
+    leg = hoctl.load_robot("solo12", joints=["FL_HAA", "FL_HFE", "FL_KFE"])
+    assert leg.nv == 3
+
+
+def test_visual_model_builds_for_mesh_and_primitive_arms(arm, ur5, panda7):
+    for robot, expect_mesh in ((arm, False), (ur5, True), (panda7, True)):
+        model, geom = robot.visual_model()
+        assert geom.ngeoms > 0
+        has_mesh = any(os.path.isabs(o.meshPath) for o in geom.geometryObjects)
+        assert has_mesh == expect_mesh
+        for o in geom.geometryObjects:
+            if os.path.isabs(o.meshPath):
+                assert os.path.isfile(o.meshPath)
+        assert max(o.parentJoint for o in geom.geometryObjects) <= model.njoints - 1
+
+
+def _copy_arm_with_mesh(tmp_path: Path, filename: str) -> Path:
+    text = BUNDLED.read_text().replace(
+        '<geometry><box size="0.121 0.04 0.04"/></geometry>',
+        f'<geometry><mesh filename="{filename}"/></geometry>',
+    )
+    out = tmp_path / "urdf" / "arm.urdf"
+    out.parent.mkdir(parents=True)
+    out.write_text(text)
+    return out
+
+
+def _make_stl(path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(
+        "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0.1 0 0\nvertex 0 0.1 0\n"
+        "endloop\nendfacet\nendsolid t\n"
+    )
+
+
+def test_relative_and_package_meshes_resolve(tmp_path):
+    # relative to the URDF's folder
+    urdf = _copy_arm_with_mesh(tmp_path / "rel", "meshes/link3.stl")
+    _make_stl(urdf.parent / "meshes" / "link3.stl")
+    robot = hoctl.load_robot(urdf)
+    _, geom = robot.visual_model()
+    assert any(o.meshPath.endswith("link3.stl") for o in geom.geometryObjects)
+    # package:// with an explicit package dir
+    pkg_root = tmp_path / "ws"
+    _make_stl(pkg_root / "my_arm" / "meshes" / "link3.stl")
+    urdf2 = _copy_arm_with_mesh(tmp_path / "pkg", "package://my_arm/meshes/link3.stl")
+    robot2 = hoctl.load_robot(urdf2, package_dirs=[pkg_root])
+    assert any(m.endswith("link3.stl") for m in robot2.description.xml.split('"'))
+
+
+def test_missing_mesh_lists_paths_searched(tmp_path):
+    urdf = _copy_arm_with_mesh(tmp_path, "package://nowhere/meshes/missing.stl")
+    with pytest.raises(hoctl.URDFError, match="Searched") as info:
+        hoctl.load_robot(urdf, package_dirs=[tmp_path / "pkgs"])
+    assert str(tmp_path / "pkgs" / "nowhere" / "meshes" / "missing.stl") in str(info.value)
+    # dynamics-only loading without the mesh is possible on request
+    robot = hoctl.load_robot(urdf, check_meshes=False)
+    assert robot.nv == 3
+
+
+@pytest.mark.slow
+def test_plain_non_editable_install_ships_the_urdf(tmp_path):
+    """`pip install .` (not editable) must carry urdf/three_joint_arm.urdf inside the package."""
+    if shutil.which("git") is None:
+        pytest.skip("git is needed to copy the tree")
+    src = tmp_path / "src"
+    shutil.copytree(REPO, src, ignore=shutil.ignore_patterns(".git", "*.egg-info", "build", "__pycache__", ".venv", "venv"))
+    target = tmp_path / "site"
+    subprocess.run(
+        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation",
+         "--target", str(target), str(src)],
+        check=True,
+        capture_output=True,
+    )
+    assert (target / "hoctl" / "urdf" / "three_joint_arm.urdf").is_file()
+    shutil.rmtree(src)  # nothing may point back into the source tree
+    code = textwrap.dedent(
+        """
+        import hoctl, numpy as np
+        r = hoctl.load_robot("three_joint_arm")
+        assert "site" in hoctl.__file__, hoctl.__file__
+        print(r.nv, float(r.mass_matrix(np.zeros(3))[0, 0]))
+        """
+    )
+    env = {**os.environ, "PYTHONPATH": str(target)}
+    out = subprocess.run([sys.executable, "-c", code], env=env, cwd=tmp_path, check=True,
+                         capture_output=True, text=True)
+    nv, m11 = out.stdout.split()
+    assert int(nv) == 3
+    assert float(m11) == pytest.approx(5.04 + 1.0997 + 0.0380 + 2 * 0.18222, abs=1e-3)
