@@ -127,7 +127,9 @@ def test_gravity_and_coriolis_from_rnea(robots, name):
         assert_allclose(
             robot.coriolis_matrix(q, dq) @ dq, robot.inverse_dynamics(q, dq, zero) - G, atol=1e-9
         )
-        assert_allclose(robot.nonlinear_effects(q, dq), robot.inverse_dynamics(q, dq, zero), atol=1e-10)
+        assert_allclose(
+            robot.nonlinear_effects(q, dq), robot.inverse_dynamics(q, dq, zero), atol=1e-10
+        )
 
 
 @pytest.mark.parametrize("name", ROBOTS)
@@ -153,9 +155,7 @@ def test_forward_inverts_inverse_dynamics(robots, name):
         tau = robot.inverse_dynamics(q, dq, ddq)
         assert_allclose(robot.forward_dynamics(q, dq, tau), ddq, atol=1e-8)
         # and M q̈ + h = τ
-        assert_allclose(
-            robot.mass_matrix(q) @ ddq + robot.nonlinear_effects(q, dq), tau, atol=1e-8
-        )
+        assert_allclose(robot.mass_matrix(q) @ ddq + robot.nonlinear_effects(q, dq), tau, atol=1e-8)
 
 
 @pytest.mark.parametrize("name", ROBOTS)

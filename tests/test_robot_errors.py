@@ -22,7 +22,12 @@ def write(tmp_path: Path, text: str, name: str = "robot.urdf") -> Path:
 
 
 def test_all_errors_derive_from_hoctl_error():
-    for cls in (hoctl.URDFError, hoctl.RobotNotFoundError, hoctl.ShapeError, hoctl.InvalidParameterError):
+    for cls in (
+        hoctl.URDFError,
+        hoctl.RobotNotFoundError,
+        hoctl.ShapeError,
+        hoctl.InvalidParameterError,
+    ):
         assert issubclass(cls, hoctl.HoctlError)
 
 
@@ -58,9 +63,7 @@ def test_malformed_xml(tmp_path, text, match):
 
 
 def test_entity_bomb_is_refused_quickly(tmp_path):
-    lol = "".join(
-        f'<!ENTITY lol{i} "{"&lol%d;" % (i - 1) * 10}">' for i in range(1, 10)
-    )
+    lol = "".join(f'<!ENTITY lol{i} "{f"&lol{i - 1};" * 10}">' for i in range(1, 10))
     bomb = f'<?xml version="1.0"?><!DOCTYPE r [<!ENTITY lol0 "lol">{lol}]><robot name="&lol9;"><link name="a"/></robot>'
     path = write(tmp_path, bomb)
     t0 = time.perf_counter()
@@ -87,13 +90,29 @@ def test_external_entity_is_refused(tmp_path):
         ('<limit lower="-2.6" upper="2.6"', '<limit lower="2.6" upper="-2.6"', "lower limit"),
         ('<axis xyz="0 0 1"/>', '<axis xyz="0 0 0"/>', "zero vector"),
         ('<axis xyz="0 0 1"/>', '<axis xyz="0 0 nan"/>', "non-finite"),
-        ('<origin xyz="0.29 0 0" rpy="0 0 0"/>', '<origin xyz="0.29 0" rpy="0 0 0"/>', "must have 3 numbers"),
+        (
+            '<origin xyz="0.29 0 0" rpy="0 0 0"/>',
+            '<origin xyz="0.29 0" rpy="0 0 0"/>',
+            "must have 3 numbers",
+        ),
         ('<parent link="link2"/>', '<parent link="link9"/>', "not defined"),
         ('<child link="link3"/>', '<child link="link2"/>', "child of two joints"),
-        ('<joint name="joint3" type="revolute">', '<joint name="joint2" type="revolute">', "duplicate joint"),
-        ('<joint name="joint3" type="revolute">', '<joint name="joint3" type="hinge">', "has type 'hinge'"),
+        (
+            '<joint name="joint3" type="revolute">',
+            '<joint name="joint2" type="revolute">',
+            "duplicate joint",
+        ),
+        (
+            '<joint name="joint3" type="revolute">',
+            '<joint name="joint3" type="hinge">',
+            "has type 'hinge'",
+        ),
         ('<mass value="10.386"/>', '<mass value="heavy"/>', "not a list of numbers"),
-        ('<drake:rotor_inertia value="10.54"/>', '<drake:rotor_inertia value="-1"/>', "negative rotor inertia"),
+        (
+            '<drake:rotor_inertia value="10.54"/>',
+            '<drake:rotor_inertia value="-1"/>',
+            "negative rotor inertia",
+        ),
     ],
 )
 def test_invalid_urdf_content(tmp_path, old, new, match):
@@ -130,7 +149,7 @@ def test_cycle_is_refused(tmp_path):
     text = """<robot name="c"><link name="a"/><link name="b"/>
       <joint name="j1" type="fixed"><parent link="a"/><child link="b"/></joint>
       <joint name="j2" type="fixed"><parent link="b"/><child link="a"/></joint></robot>"""
-    with pytest.raises(hoctl.URDFError, match="one tree|cycle"):
+    with pytest.raises(hoctl.URDFError, match=r"one tree|cycle"):
         hoctl.load_robot(write(tmp_path, text))
 
 
@@ -145,7 +164,9 @@ def test_fixed_joint_cannot_be_selected():
 
 
 def test_floating_joint_in_urdf_needs_locking(tmp_path):
-    text = ARM_XML.replace('<joint name="base_fixed" type="fixed">', '<joint name="base_fixed" type="floating">')
+    text = ARM_XML.replace(
+        '<joint name="base_fixed" type="fixed">', '<joint name="base_fixed" type="floating">'
+    )
     path = write(tmp_path, text)
     with pytest.raises(hoctl.InvalidParameterError, match="floating"):
         hoctl.load_robot(path)
@@ -214,7 +235,7 @@ def test_bad_variants(arm):
 def test_robot_rejects_non_model_and_unsupported_joints():
     import pinocchio as pin
 
-    with pytest.raises(hoctl.InvalidParameterError, match="pinocchio.Model"):
+    with pytest.raises(hoctl.InvalidParameterError, match=r"pinocchio\.Model"):
         hoctl.Robot("not a model")
     model = pin.Model()
     model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "base")

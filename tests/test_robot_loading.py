@@ -62,7 +62,9 @@ def test_panda_default_locks_mimic_finger():
 
 
 def test_joint_subset_of_ur5_equals_locked_full_model(ur5):
-    sub = hoctl.load_robot("ur5", joints=["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint"])
+    sub = hoctl.load_robot(
+        "ur5", joints=["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint"]
+    )
     assert sub.nv == 3
     rng = np.random.default_rng(0)
     q3, dq3 = rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3)
@@ -196,11 +198,27 @@ def test_plain_non_editable_install_ships_the_urdf(tmp_path):
     if shutil.which("git") is None:
         pytest.skip("git is needed to copy the tree")
     src = tmp_path / "src"
-    shutil.copytree(REPO, src, ignore=shutil.ignore_patterns(".git", "*.egg-info", "build", "__pycache__", ".venv", "venv"))
+    shutil.copytree(
+        REPO,
+        src,
+        ignore=shutil.ignore_patterns(
+            ".git", "*.egg-info", "build", "__pycache__", ".venv", "venv"
+        ),
+    )
     target = tmp_path / "site"
     subprocess.run(
-        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation",
-         "--target", str(target), str(src)],
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--no-deps",
+            "--no-build-isolation",
+            "--target",
+            str(target),
+            str(src),
+        ],
         check=True,
         capture_output=True,
     )
@@ -215,8 +233,14 @@ def test_plain_non_editable_install_ships_the_urdf(tmp_path):
         """
     )
     env = {**os.environ, "PYTHONPATH": str(target)}
-    out = subprocess.run([sys.executable, "-c", code], env=env, cwd=tmp_path, check=True,
-                         capture_output=True, text=True)
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        env=env,
+        cwd=tmp_path,
+        check=True,
+        capture_output=True,
+        text=True,
+    )
     nv, m11 = out.stdout.split()
     assert int(nv) == 3
     assert float(m11) == pytest.approx(5.04 + 1.0997 + 0.0380 + 2 * 0.18222, abs=1e-3)

@@ -16,9 +16,7 @@ from hoctl.errors import HoctlError
 __all__ = ["COMMANDS", "build_parser", "main"]
 
 #: Subcommand modules, in the order ``hoctl --help`` lists them.
-COMMANDS: tuple[str, ...] = (
-    "hoctl.cli.robots",
-)
+COMMANDS: tuple[str, ...] = ("hoctl.cli.robots",)
 
 EXIT_OK, EXIT_ERROR, EXIT_USAGE = 0, 1, 2
 

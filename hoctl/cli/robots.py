@@ -43,7 +43,11 @@ def add_robot_options(p: argparse.ArgumentParser, *, robot: bool = True) -> None
         )
     p.add_argument("--joints", nargs="+", metavar="JOINT", help="joints to control (others locked)")
     p.add_argument(
-        "--package-dir", action="append", default=None, metavar="DIR", help="package:// search folder"
+        "--package-dir",
+        action="append",
+        default=None,
+        metavar="DIR",
+        help="package:// search folder",
     )
     p.add_argument("--gravity", type=float, default=None, help="gravity magnitude [m/s^2]")
 
@@ -76,7 +80,12 @@ def run_robots(args: argparse.Namespace) -> int:
         )
         return 0
     rows = [
-        (r.name, r.origin, "floating (needs --joints)" if r.floating_base else "fixed", r.description)
+        (
+            r.name,
+            r.origin,
+            "floating (needs --joints)" if r.floating_base else "fixed",
+            r.description,
+        )
         for r in robots
     ]
     print(format_table(("name", "origin", "base", "description"), rows))

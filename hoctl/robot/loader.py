@@ -45,7 +45,8 @@ def _select_joints(model, doc, joints, floating_base: bool, where: str):
         if floating_base:
             raise InvalidParameterError(
                 f"{where} is a floating-base robot; hoctl controls fixed-base chains. Pass "
-                f"joints=[...] to choose the chain to control (the base is then fixed in the world). "
+                "joints=[...] to choose the chain to control (the base is then fixed in the "
+                "world). "
                 f"Its joints: {movable}."
             )
         free = [n for n in movable if spec[n].type in ("floating", "planar")]
@@ -122,7 +123,8 @@ def _reference_configuration(model, source, q_locked, locked_ids, where: str) ->
         joint = model.joints[jid]
         if joint.nq != 1:
             raise InvalidParameterError(
-                f"q_locked: joint '{name}' has {joint.nq} coordinates; only scalar joints can be set."
+                f"q_locked: joint '{name}' has {joint.nq} coordinates; "
+                "only scalar joints can be set."
             )
         value = float(value)
         if not np.isfinite(value):
@@ -139,7 +141,8 @@ def _apply_rotor_srdf(model, source) -> None:
     try:
         pin.loadRotorParameters(model, str(source.srdf), False)
         model.armature = np.multiply(
-            np.asarray(model.rotorInertia).ravel(), np.square(np.asarray(model.rotorGearRatio).ravel())
+            np.asarray(model.rotorInertia).ravel(),
+            np.square(np.asarray(model.rotorGearRatio).ravel()),
         )
     except (RuntimeError, ValueError):  # no rotor parameters after all
         pass
@@ -245,7 +248,9 @@ def load_robot(
 def _check_invertible(robot: Robot, where: str) -> None:
     """Refuse joints that move no inertia: M(q) would be singular and ABA meaningless."""
     lo, hi = robot.position_limits
-    q = np.where(np.isfinite(lo) & np.isfinite(hi), 0.5 * (lo + hi), 0.0)
+    bounded = np.isfinite(lo) & np.isfinite(hi)
+    q = np.zeros(robot.nv)
+    q[bounded] = 0.5 * (lo[bounded] + hi[bounded])
     diag = np.diag(robot.mass_matrix(q))
     scale = max(1.0, float(diag.max()))
     massless = [n for n, m in zip(robot.joint_names, diag, strict=True) if m <= 1e-12 * scale]
@@ -255,4 +260,3 @@ def _check_invertible(robot: Robot, where: str) -> None:
             "dynamics are undefined. Leave them out with joints=[...] (they are then locked) or "
             "give them rotor inertia with armature={...}."
         )
-

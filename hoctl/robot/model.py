@@ -107,7 +107,8 @@ class Robot:
         ]
         if bad:
             raise InvalidParameterError(
-                f"the model has joints hoctl cannot use as plain coordinates: {bad}. hoctl controls "
+                f"the model has joints hoctl cannot use as plain coordinates: {bad}. "
+                "hoctl controls "
                 "fixed-base arms with revolute/prismatic joints: load the URDF with "
                 "hoctl.load_robot(...), which rewrites continuous joints and locks the others."
             )
@@ -255,7 +256,9 @@ class Robot:
             batched and any(a.shape[0] != arrays[0].shape[0] for a in arrays)
         ):
             shapes = ", ".join(f"{w}{a.shape}" for a, (_, w) in zip(arrays, pairs, strict=True))
-            raise ShapeError(f"arguments must all be single states or batches of one size: {shapes}.")
+            raise ShapeError(
+                f"arguments must all be single states or batches of one size: {shapes}."
+            )
         return list(arrays), batched
 
     # ------------------------------------------------------------------ batch engine
@@ -425,7 +428,8 @@ class Robot:
             unknown = sorted(set(value) - set(self._joint_names))
             if unknown:
                 raise InvalidParameterError(
-                    f"{what}: unknown joint names {unknown}; the joints are {list(self._joint_names)}."
+                    f"{what}: unknown joint names {unknown}; "
+                    f"the joints are {list(self._joint_names)}."
                 )
             return np.array([float(value.get(j, np.nan)) for j in self._joint_names])
         arr = np.asarray(value, dtype=float)
@@ -503,7 +507,9 @@ class Robot:
             raise InvalidParameterError(f"mass_std must be >= 0, got {mass_std}.")
         if mass_std > 0:
             if rng is None:
-                raise InvalidParameterError("mass_std > 0 needs an explicit rng (seed or Generator).")
+                raise InvalidParameterError(
+                    "mass_std > 0 needs an explicit rng (seed or Generator)."
+                )
             gen = np.random.default_rng(rng)
             factor = np.clip(1.0 + mass_std * gen.standard_normal(self._n), 0.1, 10.0)
             ms, isc = ms * factor, isc * factor

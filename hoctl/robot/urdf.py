@@ -14,9 +14,9 @@ Pinocchio's URDF parser (urdfdom) trusts its input. hoctl reads every URDF here 
 6. rotor inertias read from Drake's ``<drake:rotor_inertia>``/``<drake:gear_ratio>`` in
    ``<transmission>`` blocks (armature = rotor_inertia · gear_ratio²).
 
-The result is a :class:`URDFDocument` whose :attr:`~URDFDocument.xml` is a sanitised copy: continuous
-joints rewritten as unbounded revolute joints (so configurations are plain angles, nq = nv) and mesh
-filenames replaced by absolute paths.
+The result is a :class:`URDFDocument` whose :attr:`~URDFDocument.xml` is a sanitised copy:
+continuous joints rewritten as unbounded revolute joints (so configurations are plain angles,
+nq = nv) and mesh filenames replaced by absolute paths.
 """
 
 from __future__ import annotations
@@ -129,13 +129,16 @@ def _read_bytes(path: Path) -> bytes:
     size = path.stat().st_size
     if size > MAX_URDF_BYTES:
         raise URDFError(
-            f"URDF file '{path}' is {size / 1e6:.1f} MB, more than the {MAX_URDF_BYTES / 1e6:.0f} MB "
+            f"URDF file '{path}' is {size / 1e6:.1f} MB, "
+            f"more than the {MAX_URDF_BYTES / 1e6:.0f} MB "
             "hoctl accepts; is this really a URDF?"
         )
     try:
         return path.read_bytes()
     except OSError as exc:
-        raise URDFError(f"cannot read URDF file '{path}': {exc.strerror}; check permissions.") from exc
+        raise URDFError(
+            f"cannot read URDF file '{path}': {exc.strerror}; check permissions."
+        ) from exc
 
 
 def _parse_xml(data: bytes, where: str):
@@ -144,7 +147,8 @@ def _parse_xml(data: bytes, where: str):
     head = data.lower()
     if b"<!doctype" in head or b"<!entity" in head:
         raise URDFError(
-            f"{where} contains a DOCTYPE/ENTITY declaration; URDF needs none and hoctl refuses them "
+            f"{where} contains a DOCTYPE/ENTITY declaration; URDF needs none and hoctl "
+            "refuses them "
             "(they allow entity-expansion attacks). Remove the declaration."
         )
     parser = etree.XMLParser(
@@ -319,7 +323,9 @@ def _check_inertial(link, where: str, strict: bool) -> float:
             strict,
         )
     if mass == 0.0 and eig[-1] > tol:
-        _suspicious(f"{where}: link '{link.name}' has zero mass but a non-zero inertia tensor.", strict)
+        _suspicious(
+            f"{where}: link '{link.name}' has zero mass but a non-zero inertia tensor.", strict
+        )
     return mass
 
 
@@ -378,7 +384,8 @@ def _read_armature(root, joint_names: set[str], where: str) -> dict[str, float]:
         jname = joint_el.get("name")
         if jname not in joint_names:
             raise URDFError(
-                f"{where}: transmission '{tr.get('name')}' names joint '{jname}', which is not defined."
+                f"{where}: transmission '{tr.get('name')}' names joint '{jname}', "
+                "which is not defined."
             )
         inertia = _floats(rotor.get("value"), 1, "<drake:rotor_inertia value>", where)
         if inertia is None:
