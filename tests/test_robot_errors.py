@@ -208,6 +208,14 @@ def test_non_finite_inputs(arm, bad):
     Q[3, 1] = bad
     with pytest.raises(hoctl.ShapeError, match=r"rows \[3\]"):
         arm.gravity(Q)
+    for call in (
+        lambda: arm.forward_dynamics(Q, np.zeros((5, 3)), np.zeros((5, 3))),
+        lambda: arm.inverse_dynamics(np.zeros((5, 3)), Q, np.zeros((5, 3))),
+        lambda: arm.nonlinear_effects(Q, np.zeros((5, 3))),
+        lambda: arm.mass_matrix(Q),
+    ):
+        with pytest.raises(hoctl.ShapeError, match=r"rows \[3\]"):
+            call()
 
 
 def test_huge_finite_input_is_not_mistaken_for_nan(arm):

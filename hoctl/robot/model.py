@@ -57,6 +57,12 @@ class RobotDescription:
     continuous: tuple[str, ...] = ()
 
 
+# Errors Pinocchio/eigenpy raise on arguments of the wrong size or type (the lean paths fall back
+# to full validation on them, which raises a ShapeError naming the argument).
+# (Boost.Python's ArgumentError is a TypeError.)
+_PIN_ERRORS = (ValueError, RuntimeError, TypeError, ArithmeticError)
+
+
 def _default_threads() -> int:
     return max(1, min(os.cpu_count() or 1, 8))
 
@@ -142,10 +148,14 @@ class Robot:
         self._velocity_limits = _vec(velocity_limits, vel, "velocity_limits", (n,))
         self._effort_limits = _vec(effort_limits, eff, "effort_limits", (n,))
         self._description = description or RobotDescription()
+        self._pin = pin
+        self._crba, self._rnea, self._aba = pin.crba, pin.rnea, pin.aba
+        self._nle, self._gravity = pin.nonLinearEffects, pin.computeGeneralizedGravity
         self._n_threads = int(n_threads) if n_threads else _default_threads()
         if self._n_threads < 1:
             raise InvalidParameterError(f"n_threads must be >= 1, got {n_threads}.")
         self._pool = None
+        self._zeros_cache: dict[tuple[int, int], np.ndarray] = {}
 
     # ------------------------------------------------------------------ properties
     @property
@@ -227,8 +237,12 @@ class Robot:
         return f"Robot({self._name!r}, n={self._n}, joints={list(self._joint_names)})"
 
     # ------------------------------------------------------------------ input checks
-    def _arg(self, x: Any, what: str) -> tuple[np.ndarray, bool]:
-        """Validate one ``(n,)`` or ``(B, n)`` argument; return (array, batched)."""
+    def _arg(self, x: Any, what: str, batch_finite: bool = True) -> tuple[np.ndarray, bool]:
+        """Validate one ``(n,)`` or ``(B, n)`` argument; return (array, batched).
+
+        ``batch_finite=False`` skips the NaN/inf scan of batches (the batched calls check their
+        result instead and re-validate only when it is not finite).
+        """
         if type(x) is not np.ndarray or x.dtype != np.float64:
             try:
                 x = np.asarray(x, dtype=float)
@@ -240,7 +254,7 @@ class Robot:
                 raise ShapeError(f"{what} contains NaN or inf: {x}")
             return x, False
         if x.ndim == 2 and x.shape[1] == n:
-            if not np.isfinite(x).all():
+            if batch_finite and not np.isfinite(x).all():
                 rows = np.unique(np.nonzero(~np.isfinite(x))[0])[:5].tolist()
                 raise ShapeError(f"{what} contains NaN or inf (batch rows {rows}).")
             return x, True
@@ -249,8 +263,13 @@ class Robot:
             f"got {x.shape}."
         )
 
-    def _args(self, *pairs: tuple[Any, str]) -> tuple[list[np.ndarray], bool]:
-        arrays, flags = zip(*(self._arg(x, w) for x, w in pairs), strict=True)
+    def _args(self, *pairs: tuple[Any, str], batch_finite: bool = True):
+        arrays = []
+        flags = []
+        for x, w in pairs:
+            a, b = self._arg(x, w, batch_finite)
+            arrays.append(a)
+            flags.append(b)
         batched = flags[0]
         if any(f != batched for f in flags) or (
             batched and any(a.shape[0] != arrays[0].shape[0] for a in arrays)
@@ -259,7 +278,39 @@ class Robot:
             raise ShapeError(
                 f"arguments must all be single states or batches of one size: {shapes}."
             )
-        return list(arrays), batched
+        return arrays, batched
+
+    def _is_plain_batch(self, *xs: Any) -> bool:
+        """True for C-contiguous float64 ``(B, n)`` arrays of one shape (the batched fast lane)."""
+        x0 = xs[0]
+        if type(x0) is not np.ndarray or x0.ndim != 2 or x0.shape[1] != self._n:
+            return False
+        shape = x0.shape
+        for x in xs:
+            if (
+                type(x) is not np.ndarray
+                or x.shape != shape
+                or x.dtype != np.float64
+                or not x.flags.c_contiguous
+            ):
+                return False
+        return True
+
+    def _zeros_batch(self, shape: tuple[int, int]) -> np.ndarray:
+        z = self._zeros_cache.get(shape)
+        if z is None:
+            z = np.zeros(shape)
+            z.setflags(write=False)
+            self._zeros_cache = {shape: z}
+        return z
+
+    def _checked_batch(self, out: np.ndarray, what: str, *pairs: tuple[Any, str]) -> np.ndarray:
+        """Return a batched result, or name the non-finite input rows."""
+        if math.isfinite(out.sum()):
+            return out
+        for x, name in pairs:
+            self._arg(x, name, batch_finite=True)
+        raise ShapeError(f"{what} is not finite for finite inputs; check the model's parameters.")
 
     # ------------------------------------------------------------------ batch engine
     def _pool_get(self):
@@ -270,34 +321,28 @@ class Robot:
         return self._pool
 
     def _rnea_batch(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
-        import pinocchio as pin
-
         out = np.empty(q.shape)
-        pin.rneaInParallel(
-            self._n_threads,
-            self._pool_get(),
-            np.ascontiguousarray(q).T,
-            np.ascontiguousarray(v).T,
-            np.ascontiguousarray(a).T,
-            out.T,
-        )
+        c = np.ascontiguousarray
+        self._pin.rneaInParallel(self._n_threads, self._pool_get(), c(q).T, c(v).T, c(a).T, out.T)
         return out
 
     def _aba_batch(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        import pinocchio as pin
-
         out = np.empty(q.shape)
-        pin.abaInParallel(
-            self._n_threads,
-            self._pool_get(),
-            np.ascontiguousarray(q).T,
-            np.ascontiguousarray(v).T,
-            np.ascontiguousarray(tau).T,
-            out.T,
-        )
+        c = np.ascontiguousarray
+        self._pin.abaInParallel(self._n_threads, self._pool_get(), c(q).T, c(v).T, c(tau).T, out.T)
         return out
 
     # ------------------------------------------------------------------ dynamics
+    # Each public call first tries a lean path for the common case (1-D float arrays of the right
+    # size): Pinocchio checks sizes itself, and NaN/inf inputs are caught from the non-finite
+    # result (x·0 is 0 only for finite x). Anything else goes through full validation, which
+    # produces the precise error message and handles batches.
+
+    def _nonfinite(self, what: str, *args: tuple[Any, str]):
+        for x, name in args:
+            self._arg(x, name)  # raises with the offending argument named
+        return ShapeError(f"{what} is not finite for finite inputs; check the model's parameters.")
+
     def mass_matrix(self, q: Any) -> np.ndarray:
         """Joint-space inertia matrix M(q), armature included (CRBA).
 
@@ -307,21 +352,25 @@ class Robot:
         Returns:
             ``(n, n)`` or ``(B, n, n)`` symmetric positive-definite M [kg·m²].
         """
-        import pinocchio as pin
-
+        if type(q) is np.ndarray and q.ndim == 1:
+            try:
+                if q.dot(self._zeros) == 0.0:
+                    return self._crba(self._model, self._data, q)
+            except _PIN_ERRORS:
+                pass
         q, batched = self._arg(q, "q")
         m, d = self._model, self._data
         if not batched:
-            return pin.crba(m, d, q)
+            return self._crba(m, d, q)
         out = np.empty((q.shape[0], self._n, self._n))
         for i, qi in enumerate(q):
-            out[i] = pin.crba(m, d, qi)
+            out[i] = self._crba(m, d, qi)
         return out
 
     def coriolis_matrix(self, q: Any, dq: Any) -> np.ndarray:
         """Coriolis/centrifugal matrix C(q, q̇) with Ṁ = C + Cᵀ (Pinocchio's factorisation).
 
-        C is not unique; only C(q, q̇) q̇ is. Args and batch rules as :meth:`mass_matrix`.
+        C is not unique; only C(q, q̇) q̇ is.
 
         Args:
             q: ``(n,)`` or ``(B, n)`` joint positions [rad or m].
@@ -330,15 +379,14 @@ class Robot:
         Returns:
             ``(n, n)`` or ``(B, n, n)`` matrix [kg·m²/s].
         """
-        import pinocchio as pin
-
         (q, dq), batched = self._args((q, "q"), (dq, "dq"))
         m, d = self._model, self._data
+        coriolis = self._pin.computeCoriolisMatrix
         if not batched:
-            return pin.computeCoriolisMatrix(m, d, q, dq)
+            return coriolis(m, d, q, dq)
         out = np.empty((q.shape[0], self._n, self._n))
         for i in range(q.shape[0]):
-            out[i] = pin.computeCoriolisMatrix(m, d, q[i], dq[i])
+            out[i] = coriolis(m, d, q[i], dq[i])
         return out
 
     def gravity(self, q: Any) -> np.ndarray:
@@ -350,13 +398,22 @@ class Robot:
         Returns:
             ``(n,)`` or ``(B, n)`` gravity torques [N·m or N].
         """
-        import pinocchio as pin
-
-        q, batched = self._arg(q, "q")
+        if type(q) is np.ndarray and q.ndim == 1:
+            try:
+                out = self._gravity(self._model, self._data, q)
+            except _PIN_ERRORS:
+                pass
+            else:
+                if out.dot(self._zeros) == 0.0:
+                    return out
+        q, batched = self._arg(q, "q", batch_finite=False)
         if not batched:
-            return pin.computeGeneralizedGravity(self._model, self._data, q)
-        z = np.zeros_like(q)
-        return self._rnea_batch(q, z, z)
+            out = self._gravity(self._model, self._data, q)
+            if out.dot(self._zeros) != 0.0:
+                raise self._nonfinite("G(q)", (q, "q"))
+            return out
+        z = self._zeros_batch(q.shape)
+        return self._checked_batch(self._rnea_batch(q, z, z), "G(q)", (q, "q"))
 
     def nonlinear_effects(self, q: Any, dq: Any) -> np.ndarray:
         """Bias torques C(q, q̇) q̇ + G(q) = RNEA(q, q̇, 0).
@@ -368,12 +425,26 @@ class Robot:
         Returns:
             ``(n,)`` or ``(B, n)`` torques [N·m or N].
         """
-        import pinocchio as pin
-
-        (q, dq), batched = self._args((q, "q"), (dq, "dq"))
+        if type(q) is np.ndarray and type(dq) is np.ndarray and q.ndim == 1 and dq.ndim == 1:
+            try:
+                out = self._nle(self._model, self._data, q, dq)
+            except _PIN_ERRORS:
+                pass
+            else:
+                if out.dot(self._zeros) == 0.0:
+                    return out
+        elif self._is_plain_batch(q, dq):
+            out = self._rnea_batch(q, dq, self._zeros_batch(q.shape))
+            if math.isfinite(out.sum()):
+                return out
+        (q, dq), batched = self._args((q, "q"), (dq, "dq"), batch_finite=False)
         if not batched:
-            return pin.nonLinearEffects(self._model, self._data, q, dq)
-        return self._rnea_batch(q, dq, np.zeros_like(q))
+            out = self._nle(self._model, self._data, q, dq)
+            if out.dot(self._zeros) != 0.0:
+                raise self._nonfinite("C(q, dq) dq + G(q)", (q, "q"), (dq, "dq"))
+            return out
+        out = self._rnea_batch(q, dq, self._zeros_batch(q.shape))
+        return self._checked_batch(out, "C(q, dq) dq + G(q)", (q, "q"), (dq, "dq"))
 
     def inverse_dynamics(self, q: Any, dq: Any, ddq: Any) -> np.ndarray:
         """Joint torques τ = M q̈ + C q̇ + G (RNEA).
@@ -386,12 +457,34 @@ class Robot:
         Returns:
             ``(n,)`` or ``(B, n)`` torques [N·m or N].
         """
-        import pinocchio as pin
-
-        (q, dq, ddq), batched = self._args((q, "q"), (dq, "dq"), (ddq, "ddq"))
+        nd = np.ndarray
+        if (
+            type(q) is nd
+            and type(dq) is nd
+            and type(ddq) is nd
+            and q.ndim == 1
+            and dq.ndim == 1
+            and ddq.ndim == 1
+        ):
+            try:
+                out = self._rnea(self._model, self._data, q, dq, ddq)
+            except _PIN_ERRORS:
+                pass
+            else:
+                if out.dot(self._zeros) == 0.0:
+                    return out
+        elif self._is_plain_batch(q, dq, ddq):
+            out = self._rnea_batch(q, dq, ddq)
+            if math.isfinite(out.sum()):
+                return out
+        pairs = (q, "q"), (dq, "dq"), (ddq, "ddq")
+        (q, dq, ddq), batched = self._args(*pairs, batch_finite=False)
         if not batched:
-            return pin.rnea(self._model, self._data, q, dq, ddq)
-        return self._rnea_batch(q, dq, ddq)
+            out = self._rnea(self._model, self._data, q, dq, ddq)
+            if out.dot(self._zeros) != 0.0:
+                raise self._nonfinite("RNEA", *pairs)
+            return out
+        return self._checked_batch(self._rnea_batch(q, dq, ddq), "RNEA", *pairs)
 
     def forward_dynamics(self, q: Any, dq: Any, tau: Any) -> np.ndarray:
         """Joint accelerations q̈ = M⁻¹(τ − C q̇ − G) (ABA).
@@ -404,12 +497,34 @@ class Robot:
         Returns:
             ``(n,)`` or ``(B, n)`` accelerations [rad/s² or m/s²].
         """
-        import pinocchio as pin
-
-        (q, dq, tau), batched = self._args((q, "q"), (dq, "dq"), (tau, "tau"))
+        nd = np.ndarray
+        if (
+            type(q) is nd
+            and type(dq) is nd
+            and type(tau) is nd
+            and q.ndim == 1
+            and dq.ndim == 1
+            and tau.ndim == 1
+        ):
+            try:
+                out = self._aba(self._model, self._data, q, dq, tau)
+            except _PIN_ERRORS:
+                pass
+            else:
+                if out.dot(self._zeros) == 0.0:
+                    return out
+        elif self._is_plain_batch(q, dq, tau):
+            out = self._aba_batch(q, dq, tau)
+            if math.isfinite(out.sum()):
+                return out
+        pairs = (q, "q"), (dq, "dq"), (tau, "tau")
+        (q, dq, tau), batched = self._args(*pairs, batch_finite=False)
         if not batched:
-            return pin.aba(self._model, self._data, q, dq, tau)
-        return self._aba_batch(q, dq, tau)
+            out = self._aba(self._model, self._data, q, dq, tau)
+            if out.dot(self._zeros) != 0.0:
+                raise self._nonfinite("ABA", *pairs)
+            return out
+        return self._checked_batch(self._aba_batch(q, dq, tau), "ABA", *pairs)
 
     # ------------------------------------------------------------------ variants
     def _derive(self, model: pin.Model, name: str | None = None) -> Robot:
