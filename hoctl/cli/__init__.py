@@ -16,7 +16,10 @@ from hoctl.errors import HoctlError
 __all__ = ["COMMANDS", "build_parser", "main"]
 
 #: Subcommand modules, in the order ``hoctl --help`` lists them.
-COMMANDS: tuple[str, ...] = ("hoctl.cli.robots",)
+COMMANDS: tuple[str, ...] = (
+    "hoctl.cli.robots",
+    "hoctl.cli.bench_pso",
+)
 
 EXIT_OK, EXIT_ERROR, EXIT_USAGE = 0, 1, 2
 

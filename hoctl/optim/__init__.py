@@ -1,0 +1,55 @@
+"""Particle swarm optimisers: standard PSO and the paper's improved PSO (IPSO).
+
+The core is a scipy.optimize-like function over a vectorised objective::
+
+    from hoctl.optim import ipso, sphere
+    res = ipso(sphere, [(-100, 100)] * 10, rng=1)
+    res.x, res.fun, res.nit, res.nfev, res.history.best
+
+``fun`` receives all particles at once, shape ``(m, dim)``, and returns ``(m,)``. Randomness comes
+only from ``rng``. :class:`Swarm` is the engine behind both functions (ask/tell stepping,
+checkpoint/resume through :class:`SwarmState`, and R independent swarms batched into one array
+computation for :func:`pso_batch`/:func:`ipso_batch`). :mod:`hoctl.optim.table2` reproduces the
+paper's Table 2 protocol. See ``docs/optim.md``.
+"""
+
+from __future__ import annotations
+
+from hoctl.optim.functions import (
+    BENCHMARKS,
+    BenchmarkFunction,
+    ackley,
+    get_benchmark,
+    noncontinuous_rastrigin,
+    rastrigin,
+    rosenbrock,
+    sphere,
+)
+from hoctl.optim.ipso import ipso, ipso_batch
+from hoctl.optim.options import IPSOOptions, PSOOptions
+from hoctl.optim.pso import pso, pso_batch, resume
+from hoctl.optim.result import History, OptimizeResult
+from hoctl.optim.state import SwarmState
+from hoctl.optim.swarm import Swarm
+
+__all__ = [
+    "BENCHMARKS",
+    "BenchmarkFunction",
+    "History",
+    "IPSOOptions",
+    "OptimizeResult",
+    "PSOOptions",
+    "Swarm",
+    "SwarmState",
+    "ackley",
+    "get_benchmark",
+    "ipso",
+    "ipso_batch",
+    "noncontinuous_rastrigin",
+    "pso",
+    "pso_batch",
+    "rastrigin",
+    "resume",
+    "rosenbrock",
+    "sphere",
+]

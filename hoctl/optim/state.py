@@ -1,0 +1,234 @@
+"""The complete state of one or more swarms, for checkpoint and resume."""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from hoctl.errors import InvalidParameterError
+from hoctl.optim.options import PSOOptions, options_from_dict, options_to_dict
+
+__all__ = ["SwarmState"]
+
+_FORMAT = "hoctl.optim.SwarmState/1"
+_BIT_GENERATORS = ("PCG64", "PCG64DXSM", "MT19937", "Philox", "SFC64")
+_ARRAYS = (
+    "bounds",
+    "x",
+    "v",
+    "f",
+    "pbest_x",
+    "pbest_f",
+    "gbest_x",
+    "gbest_f",
+    "nfev",
+    "n_nonfinite",
+    "n_escapes",
+    "hist_best",
+    "hist_mean",
+    "hist_diversity",
+    "hist_delta2",
+    "hist_escaped",
+)
+
+
+def _encode(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {k: _encode(v) for k, v in obj.items()}
+    if isinstance(obj, np.ndarray):
+        return {"__ndarray__": obj.tolist(), "dtype": str(obj.dtype)}
+    if isinstance(obj, np.integer):
+        return int(obj)
+    return obj
+
+
+def _decode(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        if "__ndarray__" in obj:
+            return np.asarray(obj["__ndarray__"], dtype=obj["dtype"])
+        return {k: _decode(v) for k, v in obj.items()}
+    return obj
+
+
+def generator_from_state(state: dict) -> np.random.Generator:
+    """A ``Generator`` whose bit generator is restored from ``bit_generator.state``."""
+    name = state.get("bit_generator") if isinstance(state, dict) else None
+    if name not in _BIT_GENERATORS:
+        raise InvalidParameterError(
+            f"cannot restore a random generator of type {name!r}; "
+            f"supported: {', '.join(_BIT_GENERATORS)}"
+        )
+    bit_generator = getattr(np.random, name)()
+    bit_generator.state = state
+    return np.random.Generator(bit_generator)
+
+
+@dataclass
+class SwarmState:
+    """Everything needed to continue R independent swarms exactly where they stopped.
+
+    Arrays carry a leading run axis of length ``R`` (1 for a single optimisation). Save it with
+    :meth:`save`, restore it with :meth:`load`, continue with :func:`hoctl.optim.resume` or
+    :meth:`hoctl.optim.Swarm.from_state`: the continued run gives bit-identical results to an
+    uninterrupted one.
+
+    Attributes:
+        options: The optimiser's options (their type selects PSO or IPSO).
+        max_iter: Total number of iterations (the schedules depend on it).
+        nit: Iterations done.
+        started: Whether the initial swarm has been evaluated.
+        stopped: Whether a callback stopped the run.
+        bounds: Search box, shape ``(dim, 2)``.
+        x: Positions, shape ``(R, n, dim)``.
+        v: Velocities, shape ``(R, n, dim)``.
+        f: Fitness of ``x`` (non-finite values stored as ``+inf``), shape ``(R, n)``.
+        pbest_x: Personal best positions, shape ``(R, n, dim)``.
+        pbest_f: Personal best values, shape ``(R, n)``.
+        gbest_x: Global best positions, shape ``(R, dim)``.
+        gbest_f: Global best values, shape ``(R,)``.
+        nfev: Objective evaluations per run, shape ``(R,)``.
+        n_nonfinite: Non-finite objective values per run, shape ``(R,)``.
+        n_escapes: Iterations with the variance gate open, per run, shape ``(R,)``.
+        hist_best: Best-so-far per iteration, shape ``(R, max_iter + 1)`` (``nan`` not yet run).
+        hist_mean: Mean finite fitness per iteration.
+        hist_diversity: Swarm diversity per iteration.
+        hist_delta2: Group fitness variance per iteration.
+        hist_escaped: Gate open for the move into that iteration, shape ``(R, max_iter + 1)``.
+        rng_states: ``Generator.bit_generator.state`` of each run's generator.
+    """
+
+    options: PSOOptions
+    max_iter: int
+    nit: int
+    started: bool
+    stopped: bool
+    bounds: np.ndarray
+    x: np.ndarray
+    v: np.ndarray
+    f: np.ndarray
+    pbest_x: np.ndarray
+    pbest_f: np.ndarray
+    gbest_x: np.ndarray
+    gbest_f: np.ndarray
+    nfev: np.ndarray
+    n_nonfinite: np.ndarray
+    n_escapes: np.ndarray
+    hist_best: np.ndarray
+    hist_mean: np.ndarray
+    hist_diversity: np.ndarray
+    hist_delta2: np.ndarray
+    hist_escaped: np.ndarray
+    rng_states: list[dict] = field(default_factory=list)
+
+    @property
+    def n_runs(self) -> int:
+        """Number of independent swarms ``R``."""
+        return int(self.x.shape[0])
+
+    @property
+    def n_particles(self) -> int:
+        return int(self.x.shape[1])
+
+    @property
+    def dim(self) -> int:
+        return int(self.x.shape[2])
+
+    def copy(self) -> SwarmState:
+        """A deep copy."""
+        arrays = {name: getattr(self, name).copy() for name in _ARRAYS}
+        return self._copy_with(arrays, [_decode(_encode(s)) for s in self.rng_states])
+
+    def _copy_with(self, arrays: dict[str, np.ndarray], rng_states: list[dict]) -> SwarmState:
+        return SwarmState(
+            options=self.options,
+            max_iter=self.max_iter,
+            nit=self.nit,
+            started=self.started,
+            stopped=self.stopped,
+            rng_states=rng_states,
+            **arrays,
+        )
+
+    def select(self, run: int) -> SwarmState:
+        """The state of run ``run`` alone (``R = 1``), e.g. to continue one run of a batch."""
+        if not -self.n_runs <= run < self.n_runs:
+            raise InvalidParameterError(f"run index {run} out of range for {self.n_runs} run(s)")
+        run = run % self.n_runs
+        arrays = {
+            name: (
+                getattr(self, name).copy()
+                if name == "bounds"
+                else getattr(self, name)[run : run + 1].copy()
+            )
+            for name in _ARRAYS
+        }
+        return self._copy_with(arrays, [_decode(_encode(self.rng_states[run]))])
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write the state to ``path`` (NumPy ``.npz``; written atomically).
+
+        Raises:
+            InvalidParameterError: ``path`` cannot be written.
+        """
+        meta = {
+            "format": _FORMAT,
+            "options": options_to_dict(self.options),
+            "max_iter": int(self.max_iter),
+            "nit": int(self.nit),
+            "started": bool(self.started),
+            "stopped": bool(self.stopped),
+            "rng_states": _encode(self.rng_states),
+        }
+        path = os.fspath(path)
+        folder = os.path.dirname(os.path.abspath(path))
+        tmp = os.path.join(folder, f".{os.path.basename(path)}.{os.getpid()}.tmp")
+        try:
+            with open(tmp, "wb") as fh:
+                np.savez(
+                    fh,
+                    meta=np.array(json.dumps(meta)),
+                    **{name: getattr(self, name) for name in _ARRAYS},
+                )
+            os.replace(tmp, path)
+        except OSError as exc:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise InvalidParameterError(
+                f"cannot write the swarm state to {path!r} ({exc.strerror or exc}); "
+                "choose a writable path"
+            ) from exc
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> SwarmState:
+        """Read a state written by :meth:`save`.
+
+        Raises:
+            InvalidParameterError: the file is missing or is not a saved swarm state.
+        """
+        path = os.fspath(path)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                meta = json.loads(str(data["meta"]))
+                arrays = {name: np.array(data[name]) for name in _ARRAYS}
+        except (OSError, KeyError, ValueError) as exc:
+            raise InvalidParameterError(
+                f"{path!r} is not a readable hoctl swarm state ({exc}); "
+                "pass a file written by SwarmState.save"
+            ) from exc
+        if meta.get("format") != _FORMAT:
+            raise InvalidParameterError(
+                f"{path!r} has format {meta.get('format')!r}, expected {_FORMAT!r}"
+            )
+        return cls(
+            options=options_from_dict(meta["options"]),
+            max_iter=int(meta["max_iter"]),
+            nit=int(meta["nit"]),
+            started=bool(meta["started"]),
+            stopped=bool(meta["stopped"]),
+            rng_states=_decode(meta["rng_states"]),
+            **arrays,
+        )

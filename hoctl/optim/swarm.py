@@ -1,0 +1,550 @@
+"""The swarm engine shared by PSO and IPSO: R independent swarms advanced in lock-step.
+
+One :class:`Swarm` holds ``R >= 1`` independent swarms (``R = 1`` for :func:`~hoctl.optim.pso`
+and :func:`~hoctl.optim.ipso`). Every run has its own random generator and draws from it in the
+same order whatever ``R`` is, and every computation is independent per run, so run ``r`` of a
+batch is bit-identical to the same run alone. The objective of a batch is evaluated once per
+iteration on the rows of all runs stacked (run-major).
+
+Stepping protocol (ask/tell)::
+
+    swarm = Swarm(bounds, options=IPSOOptions(), rng=1)
+    while not swarm.done:
+        rows = swarm.ask()          # (m, dim), read-only
+        swarm.tell(fun(rows))       # (m,)
+    result = swarm.result()
+
+The first ``ask`` returns the initial swarm; every later one returns the moved swarm of the next
+iteration, followed (IPSO, gate open, mutation on) by one mutated global best per run.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from hoctl.errors import InvalidParameterError, ShapeError
+from hoctl.optim.options import IPSOOptions, PSOOptions
+from hoctl.optim.result import History, OptimizeResult
+from hoctl.optim.state import SwarmState, generator_from_state
+
+__all__ = ["Swarm", "as_bounds", "evaluate"]
+
+#: Logistic-map starting values closer than this to 0, 1/4, 1/2, 3/4 or 1 are redrawn.
+_CHAOS_GUARD = 1e-3
+
+
+def as_bounds(bounds) -> np.ndarray:
+    """Validate a search box: ``(dim, 2)`` rows ``[lo, hi]`` or an object with ``lb``/``ub``.
+
+    Raises:
+        ShapeError: wrong shape or non-finite entries.
+        InvalidParameterError: some ``lo >= hi``.
+    """
+    if hasattr(bounds, "lb") and hasattr(bounds, "ub"):  # scipy.optimize.Bounds
+        lb = np.atleast_1d(np.asarray(bounds.lb, dtype=float))
+        ub = np.atleast_1d(np.asarray(bounds.ub, dtype=float))
+        if lb.shape != ub.shape or lb.ndim != 1:
+            raise ShapeError(
+                f"Bounds.lb and Bounds.ub must be 1-D of one length, got {lb.shape} and {ub.shape}"
+            )
+        b = np.stack([lb, ub], axis=1)
+    else:
+        try:
+            b = np.array(bounds, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ShapeError(
+                f"bounds must be a (dim, 2) array of [lo, hi] rows; could not read {bounds!r}"
+            ) from exc
+    if b.ndim != 2 or b.shape[1] != 2 or b.shape[0] < 1:
+        raise ShapeError(
+            f"bounds must have shape (dim, 2) with one [lo, hi] row per dimension, got {b.shape}"
+        )
+    if not np.all(np.isfinite(b)):
+        raise ShapeError("bounds must be finite: a swarm needs a bounded box to start in")
+    bad = np.flatnonzero(b[:, 0] >= b[:, 1])
+    if bad.size:
+        i = int(bad[0])
+        raise InvalidParameterError(
+            f"bounds need lo < hi in every dimension; dimension {i} has lo={b[i, 0]:g}, "
+            f"hi={b[i, 1]:g}"
+        )
+    return b
+
+
+def _check_count(name: str, value, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise InvalidParameterError(f"`{name}` must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def evaluate(fun: Callable[[np.ndarray], np.ndarray], rows: np.ndarray) -> np.ndarray:
+    """Call a vectorised objective and check it returned one value per row."""
+    out = np.asarray(fun(rows), dtype=float)
+    if out.shape != (rows.shape[0],):
+        raise ShapeError(
+            f"the objective must return one value per row: called with shape {rows.shape}, "
+            f"it returned shape {out.shape}; make `fun` map (m, dim) -> (m,)"
+        )
+    return out
+
+
+@dataclass
+class _Pending:
+    kind: str  # "init" or "move"
+    rows: np.ndarray  # (m, d)
+    gate: np.ndarray | None = None  # (R,) bool
+    mutant_runs: np.ndarray | None = None  # indices of runs with a mutated global best row
+    mutants: np.ndarray | None = None  # (k, d)
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    view = a.view()
+    view.flags.writeable = False
+    return view
+
+
+class Swarm:
+    """R independent particle swarms advanced in lock-step (PSO or IPSO by ``options`` type).
+
+    Args:
+        bounds: Search box, ``(dim, 2)`` rows ``[lo, hi]`` (or ``scipy.optimize.Bounds``).
+        n_particles: Particles per swarm (``>= 2``).
+        max_iter: Iterations (``>= 1``); the time-varying schedules run over this horizon.
+        options: :class:`PSOOptions` (standard PSO) or :class:`IPSOOptions` (IPSO).
+        rng: Seed or ``Generator`` of a single swarm (``np.random.default_rng(rng)``).
+        rngs: One seed or ``Generator`` per swarm, for a batch; excludes ``rng``.
+
+    Raises:
+        InvalidParameterError: bad counts, options or ``lo >= hi``.
+        ShapeError: malformed bounds.
+    """
+
+    def __init__(
+        self,
+        bounds,
+        *,
+        n_particles: int = 50,
+        max_iter: int = 200,
+        options: PSOOptions | None = None,
+        rng=None,
+        rngs: Sequence | None = None,
+    ) -> None:
+        options = PSOOptions() if options is None else options
+        if not isinstance(options, PSOOptions):
+            raise InvalidParameterError(
+                f"`options` must be a PSOOptions or IPSOOptions, got {type(options).__name__}"
+            )
+        b = as_bounds(bounds)
+        n = _check_count("n_particles", n_particles, 2)
+        max_iter = _check_count("max_iter", max_iter, 1)
+        if rngs is not None:
+            if rng is not None:
+                raise InvalidParameterError("pass either `rng` (one swarm) or `rngs` (a batch)")
+            if isinstance(rngs, (str, bytes)) or not isinstance(rngs, Sequence) or not rngs:
+                raise InvalidParameterError(
+                    "`rngs` must be a non-empty sequence with one seed or Generator per run"
+                )
+            gens = [np.random.default_rng(r) for r in rngs]
+            if len({id(g) for g in gens}) != len(gens):
+                raise InvalidParameterError(
+                    "`rngs` contains the same Generator twice; give every run its own"
+                )
+        else:
+            gens = [np.random.default_rng(rng)]
+        d = b.shape[0]
+        lo, hi = b[:, 0], b[:, 1]
+        width = hi - lo
+        chaotic = isinstance(options, IPSOOptions) and options.chaotic_init
+        xs, vs = [], []
+        for g in gens:
+            if chaotic:
+                lam = _logistic_sequence(g, n, d)
+            else:
+                lam = g.random((n, d))
+            xs.append(np.clip(lo + lam * width, lo, hi))
+            vs.append((2.0 * g.random((n, d)) - 1.0) * (options.init_velocity * width))
+        R = len(gens)
+        nan_hist = np.full((R, max_iter + 1), np.nan)
+        state = SwarmState(
+            options=options,
+            max_iter=max_iter,
+            nit=0,
+            started=False,
+            stopped=False,
+            bounds=b,
+            x=np.stack(xs),
+            v=np.stack(vs),
+            f=np.full((R, n), np.inf),
+            pbest_x=np.stack(xs),
+            pbest_f=np.full((R, n), np.inf),
+            gbest_x=np.stack([x[0] for x in xs]),
+            gbest_f=np.full(R, np.inf),
+            nfev=np.zeros(R, dtype=np.int64),
+            n_nonfinite=np.zeros(R, dtype=np.int64),
+            n_escapes=np.zeros(R, dtype=np.int64),
+            hist_best=nan_hist.copy(),
+            hist_mean=nan_hist.copy(),
+            hist_diversity=nan_hist.copy(),
+            hist_delta2=nan_hist.copy(),
+            hist_escaped=np.zeros((R, max_iter + 1), dtype=bool),
+        )
+        self._attach(state, gens)
+
+    # ------------------------------------------------------------------ construction helpers
+    def _attach(self, state: SwarmState, gens: list[np.random.Generator]) -> None:
+        self._s = state
+        self._gens = gens
+        self._pending: _Pending | None = None
+        o = state.options
+        self._ipso = isinstance(o, IPSOOptions)
+        lo, hi = state.bounds[:, 0], state.bounds[:, 1]
+        self._lo, self._hi = lo, hi
+        self._width = hi - lo
+        self._inv_width = 1.0 / self._width
+        self._vmax = None if o.velocity_clamp is None else o.velocity_clamp * self._width
+        self._inertia = o.inertia if self._ipso else "linear"
+        self._draw_w = self._inertia in ("adaptive", "literal")
+        R, n, d = state.x.shape
+        self._ar = np.arange(R)
+        self._xbuf = np.empty((R, n, d))
+        self._vbuf = np.empty((R, n, d))
+        self._tmp = np.empty((R, n, d))
+        self._ubuf = np.empty((R, 2 * n * d + (n if self._draw_w else 0)))
+
+    @classmethod
+    def from_state(cls, state: SwarmState) -> Swarm:
+        """Continue from a :class:`SwarmState` (the state is copied, never modified)."""
+        if not isinstance(state, SwarmState):
+            raise InvalidParameterError(f"expected a SwarmState, got {type(state).__name__}")
+        s = state.copy()
+        R, n, d = s.x.shape
+        if s.bounds.shape != (d, 2) or len(s.rng_states) != R or s.f.shape != (R, n):
+            raise ShapeError(
+                f"inconsistent swarm state: x {s.x.shape}, bounds {s.bounds.shape}, "
+                f"{len(s.rng_states)} rng states; was it edited by hand?"
+            )
+        if not 0 <= s.nit <= s.max_iter:
+            raise InvalidParameterError(f"state has nit={s.nit} outside [0, {s.max_iter}]")
+        obj = cls.__new__(cls)
+        obj._attach(s, [generator_from_state(st) for st in s.rng_states])
+        return obj
+
+    # ------------------------------------------------------------------ public properties
+    @property
+    def n_runs(self) -> int:
+        return self._s.n_runs
+
+    @property
+    def nit(self) -> int:
+        """Iterations done."""
+        return self._s.nit
+
+    @property
+    def done(self) -> bool:
+        """``max_iter`` iterations done, or stopped."""
+        return self._s.stopped or self._s.nit >= self._s.max_iter
+
+    @property
+    def options(self) -> PSOOptions:
+        return self._s.options
+
+    @property
+    def state(self) -> SwarmState:
+        """A copy of the complete state (positions, velocities, bests, counters, rng states).
+
+        Raises:
+            InvalidParameterError: between an :meth:`ask` of a move and its :meth:`tell` (the
+                random numbers of that move are already drawn).
+        """
+        if self._pending is not None and self._pending.kind == "move":
+            raise InvalidParameterError(
+                "the state is defined between iterations only: call tell() with the values of "
+                "the pending ask() first"
+            )
+        s = self._s
+        s.rng_states = [g.bit_generator.state for g in self._gens]
+        return s.copy()
+
+    def stop(self) -> None:
+        """Mark the run as stopped (what a callback returning ``True`` does)."""
+        self._pending = None
+        self._s.stopped = True
+
+    # ------------------------------------------------------------------ ask / tell
+    def ask(self) -> np.ndarray:
+        """Rows to evaluate next, shape ``(m, dim)`` (read-only); the same until :meth:`tell`.
+
+        Raises:
+            InvalidParameterError: the run is already done.
+        """
+        if self._pending is None:
+            if self.done:
+                raise InvalidParameterError(
+                    f"the swarm is done ({self._s.nit} of {self._s.max_iter} iterations"
+                    f"{', stopped' if self._s.stopped else ''}); read result() instead"
+                )
+            if not self._s.started:
+                R, n, d = self._s.x.shape
+                self._pending = _Pending("init", self._s.x.reshape(R * n, d))
+            else:
+                self._pending = self._propose()
+        return _readonly(self._pending.rows)
+
+    def tell(self, values) -> None:
+        """Give the objective values of the rows of the last :meth:`ask`.
+
+        Non-finite values (``nan``, ``+-inf``) are treated as ``+inf`` and counted.
+
+        Raises:
+            InvalidParameterError: no pending :meth:`ask`.
+            ShapeError: ``values`` is not one number per row.
+        """
+        p = self._pending
+        if p is None:
+            raise InvalidParameterError("tell() without a pending ask(): call ask() first")
+        vals = np.asarray(values, dtype=float)
+        m = p.rows.shape[0]
+        if vals.shape != (m,):
+            raise ShapeError(f"expected {m} objective values (shape ({m},)), got {vals.shape}")
+        s = self._s
+        R, n = s.f.shape
+        bad = ~np.isfinite(vals)
+        if bad.any():
+            vals = np.where(bad, np.inf, vals)
+            s.n_nonfinite += bad[: R * n].reshape(R, n).sum(axis=1)
+            if p.mutant_runs is not None:
+                np.add.at(s.n_nonfinite, p.mutant_runs, bad[R * n :])
+        fx = vals[: R * n].reshape(R, n)
+        if p.kind == "init":
+            s.f[...] = fx
+            s.pbest_x[...] = s.x
+            s.pbest_f[...] = fx
+            i = np.argmin(fx, axis=1)
+            s.gbest_f[...] = fx[self._ar, i]
+            s.gbest_x[...] = s.x[self._ar, i]
+            s.nfev += n
+            s.started = True
+            self._record(0, np.zeros(R, dtype=bool))
+        else:
+            # Commit the move: the proposal buffers become the current swarm.
+            self._xbuf, s.x = s.x, self._xbuf
+            self._vbuf, s.v = s.v, self._vbuf
+            s.f[...] = fx
+            better = fx < s.pbest_f
+            np.copyto(s.pbest_x, s.x, where=better[..., None])
+            np.copyto(s.pbest_f, fx, where=better)
+            i = np.argmin(s.pbest_f, axis=1)
+            cand = s.pbest_f[self._ar, i]
+            upd = cand < s.gbest_f
+            if upd.any():
+                s.gbest_f[upd] = cand[upd]
+                s.gbest_x[upd] = s.pbest_x[self._ar[upd], i[upd]]
+            s.nfev += n
+            if p.mutant_runs is not None:
+                mvals = vals[R * n :]
+                s.nfev[p.mutant_runs] += 1
+                keep = mvals < s.gbest_f[p.mutant_runs]
+                runs = p.mutant_runs[keep]
+                s.gbest_f[runs] = mvals[keep]
+                s.gbest_x[runs] = p.mutants[keep]
+            s.n_escapes += p.gate
+            s.nit += 1
+            self._record(s.nit, p.gate)
+        self._pending = None
+
+    def step(self, fun: Callable[[np.ndarray], np.ndarray]) -> None:
+        """One :meth:`ask`/:meth:`tell` round with ``fun`` (the first round evaluates the
+        initial swarm)."""
+        rows = self.ask()
+        self.tell(evaluate(fun, rows))
+
+    def run(self, fun: Callable[[np.ndarray], np.ndarray]) -> Swarm:
+        """Step until done; returns ``self``."""
+        while not self.done:
+            self.step(fun)
+        return self
+
+    # ------------------------------------------------------------------ results
+    def result(self, run: int = 0, *, with_state: bool = True) -> OptimizeResult:
+        """The result of run ``run`` so far (``state`` included unless ``with_state=False``)."""
+        s = self._s
+        if not -s.n_runs <= run < s.n_runs:
+            raise InvalidParameterError(f"run index {run} out of range for {s.n_runs} run(s)")
+        k = s.nit + 1 if s.started else 0
+        fun = float(s.gbest_f[run])
+        if s.stopped:
+            status, message = 1, "stopped by the callback"
+        elif s.nit >= s.max_iter:
+            status, message = 0, "maximum number of iterations reached"
+        else:
+            status, message = 2, "in progress"
+        history = History(
+            best=s.hist_best[run, :k].copy(),
+            mean=s.hist_mean[run, :k].copy(),
+            diversity=s.hist_diversity[run, :k].copy(),
+            delta2=s.hist_delta2[run, :k].copy(),
+            escaped=s.hist_escaped[run, :k].copy(),
+        )
+        state = self.state.select(run) if with_state and self._pending is None else None
+        return OptimizeResult(
+            x=s.gbest_x[run].copy(),
+            fun=fun,
+            nit=int(s.nit),
+            nfev=int(s.nfev[run]),
+            n_nonfinite=int(s.n_nonfinite[run]),
+            n_escapes=int(s.n_escapes[run]),
+            success=bool(np.isfinite(fun)),
+            status=status,
+            message=message,
+            method=s.options.method,
+            history=history,
+            state=state,
+        )
+
+    def results(self, *, with_state: bool = False) -> list[OptimizeResult]:
+        """The result of every run."""
+        return [self.result(r, with_state=with_state) for r in range(self.n_runs)]
+
+    # ------------------------------------------------------------------ internals
+    def _fitness_stats(self, f: np.ndarray):
+        """Mean of the finite values ``(R,)``, their mask, and ``delta2`` ``(R,)``."""
+        fin = np.isfinite(f)
+        if fin.all():
+            fbar = f.mean(axis=1)
+            dev = f - fbar[:, None]
+            cnt = np.full(f.shape[0], f.shape[1])
+        else:
+            cnt = fin.sum(axis=1)
+            fz = np.where(fin, f, 0.0)
+            fbar = fz.sum(axis=1) / np.maximum(cnt, 1)
+            dev = np.where(fin, f - fbar[:, None], 0.0)
+        scale = np.maximum(1.0, np.abs(dev).max(axis=1))
+        z = dev / scale[:, None]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            delta2 = np.where(cnt > 0, (z * z).sum(axis=1) / cnt, np.nan)
+            mean = np.where(cnt > 0, fbar, np.nan)
+        return mean, fin, delta2
+
+    def _record(self, t: int, gate: np.ndarray) -> None:
+        s = self._s
+        mean, _, delta2 = self._fitness_stats(s.f)
+        R, n, d = s.x.shape
+        z = self._tmp
+        centre = np.einsum("rnd->rd", s.x) / n  # faster than mean(axis=1) for short rows
+        np.subtract(s.x, centre[:, None, :], out=z)
+        z *= self._inv_width
+        z2 = z.reshape(R, n * d)
+        s.hist_best[:, t] = s.gbest_f
+        s.hist_mean[:, t] = mean
+        s.hist_diversity[:, t] = np.sqrt(np.einsum("ij,ij->i", z2, z2) / (n * d))
+        s.hist_delta2[:, t] = delta2
+        s.hist_escaped[:, t] = gate
+
+    def _inertia_weights(self, u_w: np.ndarray | None):
+        """Scalar or ``(R, n, 1)`` inertia for the next move."""
+        o = self._s.options
+        if self._inertia == "linear":
+            return o.linear_inertia(self._s.nit, self._s.max_iter)
+        f = self._s.f
+        fbar, fin, _ = self._fitness_stats(f)
+        fbar = np.where(np.isfinite(fbar), fbar, 0.0)[:, None]
+        span = o.w_max - o.w_min
+        xi = (self._s.max_iter - self._s.nit) / self._s.max_iter  # (T - t) / T
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            if self._inertia == "adaptive":
+                phi = np.clip((f - fbar) / np.maximum(np.abs(fbar), 1e-12), -1.0, 1.0)
+                w = np.clip(o.w_min + 0.5 * span * phi + xi * u_w * span, o.w_min, o.w_max)
+            elif self._inertia == "literal":
+                den = np.where(np.abs(fbar) < 1e-12, np.copysign(1e-12, fbar), fbar)
+                w = o.w_min + 0.5 * span * (f - fbar) / den + xi * u_w * span
+                w = np.where(np.isfinite(w), w, o.w_max)
+            else:  # "aiwf"
+                fmin = np.where(fin, f, np.inf).min(axis=1, keepdims=True)
+                den = fbar - fmin
+                ratio = np.where(den > 0, (f - fmin) / np.where(den > 0, den, 1.0), 0.0)
+                w = np.where(f <= fbar, o.w_min + span * ratio, o.w_max)
+        return w[..., None]
+
+    def _propose(self) -> _Pending:
+        s, o = self._s, self._s.options
+        R, n, d = s.x.shape
+        nd = n * d
+        c1, c2 = o.accelerations(s.nit, s.max_iter)
+        u = self._ubuf
+        for r, g in enumerate(self._gens):
+            g.random(out=u[r])
+        r1 = u[:, :nd].reshape(R, n, d)
+        r2 = u[:, nd : 2 * nd].reshape(R, n, d)
+        w = self._inertia_weights(u[:, 2 * nd :] if self._draw_w else None)
+        x, v, gbest = s.x, s.v, s.gbest_x
+        xn, vn, tmp = self._xbuf, self._vbuf, self._tmp
+        # v' = w v + c1 r1 (p - x) + c2 r2 (g - x), clamped; x' = x + v'
+        np.subtract(s.pbest_x, x, out=tmp)
+        tmp *= r1
+        tmp *= c1
+        np.multiply(v, w, out=vn)
+        vn += tmp
+        np.subtract(gbest[:, None, :], x, out=tmp)
+        tmp *= r2
+        tmp *= c2
+        vn += tmp
+        if self._vmax is not None:
+            np.maximum(vn, -self._vmax, out=vn)
+            np.minimum(vn, self._vmax, out=vn)
+        np.add(x, vn, out=xn)
+
+        gate = np.zeros(R, dtype=bool)
+        mutant_runs = mutants = None
+        if self._ipso:
+            gate = s.hist_delta2[:, s.nit] < o.epsilon
+            if o.escape:
+                for r in np.flatnonzero(gate):
+                    # Escape: x <- x + r (g - x) replaces this iteration's velocity move.
+                    re = self._gens[r].random((n, d))
+                    xn[r] = x[r] + re * (gbest[r] - x[r])
+                    vn[r] = v[r]
+        self._apply_boundary(xn, vn)
+        if self._ipso and o.mutation and gate.any():
+            mutant_runs = np.flatnonzero(gate)
+            eta = np.stack([self._gens[r].standard_normal(d) for r in mutant_runs])
+            mutants = np.clip(
+                gbest[mutant_runs] * (1.0 + o.mutation_scale * eta), self._lo, self._hi
+            )
+            rows = np.concatenate([xn.reshape(R * n, d), mutants])
+        else:
+            rows = xn.reshape(R * n, d)
+        return _Pending("move", rows, gate=gate, mutant_runs=mutant_runs, mutants=mutants)
+
+    def _apply_boundary(self, xn: np.ndarray, vn: np.ndarray) -> None:
+        lo, hi = self._lo, self._hi
+        if self._s.options.boundary == "clip":
+            out = xn < lo
+            out |= xn > hi
+            np.maximum(xn, lo, out=xn)
+            np.minimum(xn, hi, out=xn)
+            np.putmask(vn, out, 0.0)
+        else:  # "reflect"
+            over, under = xn > hi, xn < lo
+            np.copyto(xn, 2.0 * hi - xn, where=over)
+            np.copyto(xn, 2.0 * lo - xn, where=under)
+            np.negative(vn, out=vn, where=over | under)
+            np.clip(xn, lo, hi, out=xn)
+
+
+def _logistic_sequence(g: np.random.Generator, n: int, d: int) -> np.ndarray:
+    """``(n, d)`` values of the logistic map ``l <- 4 l (1 - l)``, one sequence per dimension."""
+    lam = g.random(d)
+    special = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
+    while True:
+        near = (np.abs(lam[:, None] - special) < _CHAOS_GUARD).any(axis=1)
+        if not near.any():
+            break
+        lam[near] = g.random(int(near.sum()))
+    out = np.empty((n, d))
+    for i in range(n):
+        out[i] = lam
+        lam = 4.0 * lam * (1.0 - lam)
+    return out
