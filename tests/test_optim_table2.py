@@ -1,0 +1,167 @@
+"""The Table 2 protocol and the ``hoctl bench-pso`` command (tiny protocols)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from hoctl.cli import main
+from hoctl.errors import InvalidParameterError
+from hoctl.optim import IPSOOptions, get_benchmark, ipso, pso
+from hoctl.optim.table2 import (
+    PAPER_RELIABLE,
+    PAPER_TABLE2,
+    RunStats,
+    Table2Protocol,
+    ablation_variants,
+    plot_convergence,
+    run_table2,
+    save_figure,
+)
+
+TINY = Table2Protocol(runs=4, iters=12, pop=8, dim=4, functions=("f1", "ackley"), seed=3)
+
+
+def test_protocol_runs_equal_independent_single_runs():
+    result = run_table2(TINY)
+    assert list(result.curves) == ["f1", "f3"]
+    seeds = TINY.seeds()
+    for key in ("f1", "f3"):
+        b = get_benchmark(key)
+        for r, seed in enumerate(seeds):
+            kw = {"n_particles": 8, "max_iter": 12, "rng": seed}
+            assert result.finals[key]["pso"][r] == pso(b, b.bounds(4), **kw).fun
+            assert result.finals[key]["ipso"][r] == ipso(b, b.bounds(4), **kw).fun
+            amended = ipso(b, b.bounds(4), options=IPSOOptions.amended(), **kw)
+            assert result.finals[key]["ipso_amended"][r] == amended.fun
+        for label in result.methods:
+            curve = result.curves[key][label]
+            assert curve.shape == (13,) and np.all(np.diff(curve) <= 0)
+            assert_allclose(curve[-1], result.finals[key][label].mean(), rtol=1e-12)
+
+
+def test_run_stats_use_the_sample_std():
+    st = RunStats.of(np.array([1.0, 2.0, 3.0, 6.0]))
+    assert (st.best, st.mean, st.median, st.worst) == (1.0, 3.0, 2.5, 6.0)
+    assert_allclose(st.std, np.std([1, 2, 3, 6], ddof=1), rtol=1e-15)
+
+
+def test_paper_values_and_reliability():
+    assert set(PAPER_TABLE2) == set(PAPER_RELIABLE) == {"f1", "f2", "f3", "f4", "f5"}
+    assert PAPER_TABLE2["f1"]["ipso"]["mean"] == 1.103658e-17
+    assert not PAPER_RELIABLE["f4"] and not PAPER_RELIABLE["f5"] and PAPER_RELIABLE["f3"]
+    # What makes f4 unreliable: 50 values >= 2.152 with mean 2.69 cannot have std 8.43.
+    best, mean, std = (PAPER_TABLE2["f4"]["pso"][k] for k in ("best", "mean", "std"))
+    n = 50
+    # Largest possible sample std given the minimum and the mean: all mass at best except one.
+    top = n * mean - (n - 1) * best
+    max_std = np.std([best] * (n - 1) + [top], ddof=1)
+    assert std > max_std
+
+
+def test_ablation_variants_switch_one_thing_each():
+    base = IPSOOptions()
+    variants = ablation_variants(base)
+    assert variants["full"] == base
+    for label, opt in variants.items():
+        if label != "full":
+            diff = [f for f in base.__dataclass_fields__ if getattr(opt, f) != getattr(base, f)]
+            assert len(diff) == 1, (label, diff)
+    assert "TVAC (spec)" not in variants and "TVAC (spec)" in ablation_variants(
+        IPSOOptions.amended()
+    )
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {"runs": 0},
+        {"pop": 1},
+        {"iters": 0},
+        {"seed": -1},
+        {"functions": ()},
+        {"functions": ("f9",)},
+        {"functions": ("f2",), "dim": 1},
+    ],
+)
+def test_bad_protocol(kw):
+    with pytest.raises(InvalidParameterError):
+        Table2Protocol(**kw)
+
+
+def test_plot_is_written_atomically(tmp_path):
+    fig = plot_convergence(run_table2(TINY))
+    path = save_figure(fig, tmp_path / "c.png")
+    assert open(path, "rb").read(8) == b"\x89PNG\r\n\x1a\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["c.png"]  # no temporary file left behind
+    with pytest.raises(InvalidParameterError, match="writable"):
+        save_figure(fig, tmp_path / "missing" / "c.png")
+
+
+ARGS = [
+    "bench-pso",
+    "--runs",
+    "3",
+    "--iters",
+    "10",
+    "--pop",
+    "6",
+    "--dim",
+    "3",
+    "--functions",
+    "f1",
+    "f5",
+]
+
+
+def test_cli_json(tmp_path, capsys):
+    assert main([*ARGS, "--json", "--out", str(tmp_path / "out")]) == 0
+    obj = json.loads(capsys.readouterr().out)
+    assert {"protocol", "results", "paper", "wall_s"} <= set(obj)
+    assert obj["protocol"]["runs"] == 3 and obj["protocol"]["functions"] == ["f1", "f5"]
+    assert set(obj["results"]) == {"f1", "f5"}
+    for key in ("f1", "f5"):
+        for method in ("pso", "ipso", "ipso_amended"):
+            stats = obj["results"][key][method]
+            assert {"best", "mean", "std"} <= set(stats)
+            assert 0 <= stats["best"] <= stats["mean"]
+    assert obj["paper"]["f5"]["reliable"] is False and obj["paper"]["f1"]["reliable"] is True
+    assert obj["paper"]["f1"]["ipso"]["mean"] == 1.103658e-17
+    assert obj["wall_s"] > 0
+    png = tmp_path / "out" / "pso_convergence.png"
+    assert obj["png"] == str(png)
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_cli_table_and_ablation(tmp_path, capsys):
+    assert main([*ARGS, "--ablation", "--no-plot", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "paper row unreliable" in out and "ablation around ipso" in out
+    assert "no chaotic init" in out and "gate always open" in out
+    assert not any(tmp_path.iterdir())  # --no-plot writes nothing
+
+
+def test_cli_ablation_json(tmp_path, capsys):
+    assert main([*ARGS, "--functions", "f1", "--ablation", "--json", "--no-plot"]) == 0
+    obj = json.loads(capsys.readouterr().out)
+    assert set(obj["ablation"]) == {"ipso", "ipso_amended"}
+    assert "f1" in obj["ablation"]["ipso"]["full"]["mean"]
+
+
+def test_cli_unwritable_out_is_a_clear_error(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert main([*ARGS, "--out", str(blocker / "sub")]) == 2
+    err = capsys.readouterr().err
+    assert "--out" in err and "writable" in err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_cli_bad_input_is_a_clear_error(capsys):
+    assert main([*ARGS, "--functions", "f9", "--no-plot"]) == 2
+    assert "unknown benchmark" in capsys.readouterr().err
+    assert main([*ARGS, "--pop", "1", "--no-plot"]) == 2
+    assert "pop" in capsys.readouterr().err
