@@ -332,6 +332,22 @@ class Robot:
         self._pin.abaInParallel(self._n_threads, self._pool_get(), c(q).T, c(v).T, c(tau).T, out.T)
         return out
 
+    # ------------------------------------------------------------------ unchecked (inner loops)
+    def rnea_unchecked(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """RNEA on already-validated float arrays ``(n,)`` or ``(B, n)``, without any checks.
+
+        For inner loops (simulator, controllers): a NaN in one batch row stays in that row.
+        """
+        if q.ndim == 1:
+            return self._rnea(self._model, self._data, q, v, a)
+        return self._rnea_batch(q, v, a)
+
+    def aba_unchecked(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """ABA on already-validated float arrays ``(n,)`` or ``(B, n)``, without any checks."""
+        if q.ndim == 1:
+            return self._aba(self._model, self._data, q, v, tau)
+        return self._aba_batch(q, v, tau)
+
     # ------------------------------------------------------------------ dynamics
     # Each public call first tries a lean path for the common case (1-D float arrays of the right
     # size): Pinocchio checks sizes itself, and NaN/inf inputs are caught from the non-finite

@@ -1,0 +1,74 @@
+"""Controllers: the paper's SMC, HOSMC and HOSMC-NNA, plus PD and computed-torque baselines.
+
+Every controller is a small class deriving from :class:`Controller`, registered by name in
+:data:`REGISTRY`; :func:`make_controller` builds one by name.
+"""
+
+from __future__ import annotations
+
+from hoctl.controllers.base import Controller, RefSample, gain, sig
+from hoctl.controllers.computed_torque import ComputedTorque
+from hoctl.controllers.hosmc import ADAPTATION_LAWS, HOSMC, VARIANTS, super_twisting_lyapunov
+from hoctl.controllers.hosmc_nna import HOSMCNNA
+from hoctl.controllers.knowledge import UNCERTAINTY_MODES, Knowledge, as_knowledge
+from hoctl.controllers.pd import PD
+from hoctl.controllers.rbf import RBFNetwork
+from hoctl.controllers.smc import SMC
+from hoctl.errors import InvalidParameterError
+
+__all__ = [
+    "ADAPTATION_LAWS",
+    "HOSMC",
+    "HOSMCNNA",
+    "PD",
+    "REGISTRY",
+    "SMC",
+    "UNCERTAINTY_MODES",
+    "VARIANTS",
+    "ComputedTorque",
+    "Controller",
+    "Knowledge",
+    "RBFNetwork",
+    "RefSample",
+    "as_knowledge",
+    "available_controllers",
+    "gain",
+    "make_controller",
+    "register",
+    "sig",
+    "super_twisting_lyapunov",
+]
+
+#: Controller classes by name.
+REGISTRY: dict[str, type[Controller]] = {}
+
+
+def register(cls: type[Controller]) -> type[Controller]:
+    """Register a controller class under ``cls.name`` (usable as a class decorator)."""
+    if not (isinstance(cls, type) and issubclass(cls, Controller)):
+        raise InvalidParameterError(f"{cls!r} is not a Controller subclass.")
+    REGISTRY[cls.name] = cls
+    return cls
+
+
+for _cls in (PD, ComputedTorque, SMC, HOSMC, HOSMCNNA):
+    register(_cls)
+
+
+def available_controllers() -> list[str]:
+    """The registered controller names."""
+    return sorted(REGISTRY)
+
+
+def make_controller(name: str, model, **params) -> Controller:
+    """Build the controller registered as ``name`` for ``model``.
+
+    Raises:
+        InvalidParameterError: Unknown name (the message lists the known ones).
+    """
+    cls = REGISTRY.get(name)
+    if cls is None:
+        raise InvalidParameterError(
+            f"unknown controller {name!r}; available: {', '.join(available_controllers())}."
+        )
+    return cls(model, **params)

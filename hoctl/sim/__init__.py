@@ -1,0 +1,17 @@
+"""Closed-loop simulation: :func:`simulate` → :class:`SimResult`."""
+
+from hoctl.sim.disturbance import Disturbance, Sinusoidal, as_disturbance, paper_disturbance
+from hoctl.sim.result import SimResult, atomic_write
+from hoctl.sim.simulate import INTEGRATORS, DivergenceError, simulate
+
+__all__ = [
+    "INTEGRATORS",
+    "Disturbance",
+    "DivergenceError",
+    "SimResult",
+    "Sinusoidal",
+    "as_disturbance",
+    "atomic_write",
+    "paper_disturbance",
+    "simulate",
+]

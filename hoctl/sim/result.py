@@ -1,0 +1,211 @@
+"""The :class:`SimResult` of a closed-loop simulation: plain arrays, saved as ``.npz``."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hoctl.errors import HoctlError
+
+__all__ = ["SimResult", "atomic_write"]
+
+_ARRAYS = ("t", "q", "dq", "q_ref", "dq_ref", "ddq_ref", "tau", "tau_cmd", "tau_d")
+_FORMAT = "hoctl.SimResult/1"
+
+
+def atomic_write(path: str | os.PathLike, write) -> Path:
+    """Write a file atomically: ``write(tmp_path)`` into a temporary file beside ``path``, then
+    rename it over ``path`` (never a half-written file)."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    except OSError as exc:
+        raise HoctlError(f"cannot write '{path}': {exc.strerror}; choose a writable folder.") from exc
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, float) and not np.isfinite(x):
+        return str(x)
+    return x
+
+
+@dataclass
+class SimResult:
+    """A closed-loop run, sampled at the control instants ``t_k = k · control_dt``.
+
+    Arrays are ``(K, n)`` for a single run and ``(K, B, n)`` for a batch of B runs (the reference
+    and the disturbance are shared: always ``(K, n)``). ``tau[k]`` is the torque applied on
+    ``[t_k, t_{k+1})`` (after saturation), ``tau_cmd[k]`` the controller's command.
+
+    Attributes:
+        t: ``(K,)`` times [s].
+        q, dq: Joint positions [rad] and velocities [rad/s].
+        q_ref, dq_ref, ddq_ref: The reference ``(K, n)``.
+        tau, tau_cmd: Applied and commanded torques [N·m].
+        tau_d: ``(K, n)`` disturbance at ``t_k`` [N·m].
+        signals: Controller signals by name, time first (e.g. ``alpha``, ``beta``, ``W_norm``).
+        diverged: True (or ``(B,)`` bools) if the run diverged; its arrays stop (single run) or
+            hold the last finite state (batch) from then on.
+        diverged_at: Time of the divergence [s] (NaN if none), float or ``(B,)``.
+        saturated_fraction: ``(n,)`` or ``(B, n)`` fraction of control steps at the torque limit.
+        message: Human-readable notes (divergence reason, saturation).
+        meta: Scenario description (robot, controller and parameters, T, dt, ...).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    q_ref: np.ndarray
+    dq_ref: np.ndarray
+    ddq_ref: np.ndarray
+    tau: np.ndarray
+    tau_cmd: np.ndarray
+    tau_d: np.ndarray
+    signals: dict[str, np.ndarray] = field(default_factory=dict)
+    diverged: bool | np.ndarray = False
+    diverged_at: float | np.ndarray = float("nan")
+    saturated_fraction: np.ndarray | None = None
+    message: str = ""
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    # ------------------------------------------------------------------ views
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return self.q.shape[-1]
+
+    @property
+    def batch(self) -> int | None:
+        """Batch size B, or ``None`` for a single run."""
+        return self.q.shape[1] if self.q.ndim == 3 else None
+
+    @property
+    def dt(self) -> float:
+        """Control period [s]."""
+        return float(self.meta.get("control_dt", self.t[1] - self.t[0] if self.t.size > 1 else 0))
+
+    def _ref(self, x: np.ndarray) -> np.ndarray:
+        return x[:, None, :] if self.q.ndim == 3 else x
+
+    @property
+    def e(self) -> np.ndarray:
+        """Tracking error ``q − q_ref`` [rad]."""
+        return self.q - self._ref(self.q_ref)
+
+    @property
+    def de(self) -> np.ndarray:
+        """Velocity error ``dq − dq_ref`` [rad/s]."""
+        return self.dq - self._ref(self.dq_ref)
+
+    @property
+    def saturated(self) -> bool:
+        """True if the torque limit was reached at least once."""
+        return self.saturated_fraction is not None and bool(np.any(self.saturated_fraction > 0))
+
+    def select(self, b: int) -> SimResult:
+        """Batch element ``b`` as a single-run result."""
+        if self.batch is None:
+            raise HoctlError("select() needs a batched result.")
+        sel = {k: getattr(self, k) for k in _ARRAYS}
+        for k in ("q", "dq", "tau", "tau_cmd"):
+            sel[k] = sel[k][:, b]
+        signals = {k: (v[:, b] if v.ndim >= 2 and v.shape[1] == self.batch else v) for k, v in self.signals.items()}
+        div = np.asarray(self.diverged)
+        at = np.asarray(self.diverged_at)
+        sat = None if self.saturated_fraction is None else self.saturated_fraction[b]
+        return SimResult(
+            **sel,
+            signals=signals,
+            diverged=bool(div[b]) if div.ndim else bool(div),
+            diverged_at=float(at[b]) if at.ndim else float(at),
+            saturated_fraction=sat,
+            message=self.message,
+            meta={**self.meta, "batch_index": b},
+        )
+
+    # ------------------------------------------------------------------ I/O
+    def save(self, path: str | os.PathLike) -> Path:
+        """Save as ``.npz`` (atomically: temporary file, then rename)."""
+        path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_suffix(path.suffix + ".npz") if path.suffix else path.with_suffix(".npz")
+        payload = {k: getattr(self, k) for k in _ARRAYS}
+        payload.update({f"signal:{k}": v for k, v in self.signals.items()})
+        payload["diverged"] = np.asarray(self.diverged)
+        payload["diverged_at"] = np.asarray(self.diverged_at, dtype=float)
+        if self.saturated_fraction is not None:
+            payload["saturated_fraction"] = self.saturated_fraction
+        header = {"format": _FORMAT, "message": self.message, "meta": _jsonable(self.meta)}
+        payload["header"] = np.array(json.dumps(header))
+
+        def write(tmp):
+            with open(tmp, "wb") as fh:
+                np.savez_compressed(fh, **payload)
+
+        return atomic_write(path, write)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> SimResult:
+        """Load a result written by :meth:`save`.
+
+        Raises:
+            HoctlError: Missing file, or not a hoctl result.
+        """
+        path = Path(path)
+        if not path.is_file():
+            raise HoctlError(f"result file '{path}' does not exist; run `hoctl simulate --out DIR` first.")
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                header = json.loads(str(data["header"]))
+                if header.get("format") != _FORMAT:
+                    raise KeyError("format")
+                arrays = {k: np.array(data[k]) for k in _ARRAYS}
+                signals = {k.split(":", 1)[1]: np.array(data[k]) for k in data.files if k.startswith("signal:")}
+                div = np.array(data["diverged"])
+                at = np.array(data["diverged_at"])
+                sat = np.array(data["saturated_fraction"]) if "saturated_fraction" in data.files else None
+        except (OSError, ValueError, KeyError, json.JSONDecodeError) as exc:
+            raise HoctlError(f"'{path}' is not a hoctl simulation result ({exc}).") from exc
+        return cls(
+            **arrays,
+            signals=signals,
+            diverged=bool(div) if div.ndim == 0 else div,
+            diverged_at=float(at) if at.ndim == 0 else at,
+            saturated_fraction=sat,
+            message=header.get("message", ""),
+            meta=header.get("meta", {}),
+        )
+
+    def __repr__(self) -> str:
+        shape = "x".join(str(s) for s in self.q.shape)
+        return (
+            f"SimResult(controller={self.meta.get('controller')!r}, robot={self.meta.get('robot')!r}, "
+            f"q={shape}, T={self.t[-1] if self.t.size else 0:g} s, diverged={np.any(self.diverged)})"
+        )
+
+
