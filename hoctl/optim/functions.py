@@ -11,6 +11,7 @@ and values close to the minimum keep their relative precision (important when a 
 * Ackley: ``20 (1 - exp(-0.2 sqrt(mean x^2))) + (e - exp(mean cos 2 pi x))`` evaluated as
   ``-20 expm1(-0.2 sqrt(mean x^2)) - e expm1(-2 mean sin^2(pi x))`` (``cos 2t = 1 - 2 sin^2 t``).
 * Rastrigin: ``x^2 - 10 cos(2 pi x) + 10 = x^2 + 20 sin^2(pi x)``.
+* ``sin^2(pi x)`` is evaluated on ``x - rint(x)`` (period 1, exact reduction).
 
 Sums over the coordinates add the columns one by one: twice as fast as ``sum(axis=-1)`` over a
 short last axis, and, unlike a BLAS matrix-vector product, the value of a row never depends on how
@@ -60,6 +61,17 @@ def _rowsum(a: np.ndarray) -> np.ndarray:
     return s
 
 
+def _sin2_pi(a: np.ndarray) -> np.ndarray:
+    """``sin(pi a)^2``, using its period 1: ``a - rint(a)`` is exact and lies in [-1/2, 1/2],
+    where ``sin`` is faster and more accurate than for large arguments (and 0 at integers)."""
+    s = np.rint(a)
+    np.subtract(a, s, out=s)
+    s *= np.pi
+    np.sin(s, out=s)
+    s *= s
+    return s
+
+
 def sphere(x) -> np.ndarray:
     """Sphere ``f1(x) = sum x_i^2``; minimum 0 at the origin.
 
@@ -101,8 +113,7 @@ def ackley(x) -> np.ndarray:
     a = _as_points(x)
     d = a.shape[-1]
     mean_sq = _rowsum(a * a) / d
-    s = np.sin(np.pi * a)
-    mean_sin_sq = _rowsum(s * s) / d
+    mean_sin_sq = _rowsum(_sin2_pi(a)) / d
     return -20.0 * np.expm1(-0.2 * np.sqrt(mean_sq)) - math.e * np.expm1(-2.0 * mean_sin_sq)
 
 
@@ -116,8 +127,10 @@ def rastrigin(x) -> np.ndarray:
         Values, shape ``(...)``.
     """
     a = _as_points(x)
-    s = np.sin(np.pi * a)
-    return _rowsum(a * a + 20.0 * (s * s))
+    s = _sin2_pi(a)
+    s *= 20.0
+    s += a * a
+    return _rowsum(s)
 
 
 def noncontinuous_rastrigin(x) -> np.ndarray:
@@ -133,8 +146,14 @@ def noncontinuous_rastrigin(x) -> np.ndarray:
         Values, shape ``(...)``.
     """
     a = _as_points(x)
-    rounded = np.copysign(np.floor(np.abs(2.0 * a) + 0.5), a) / 2.0
-    return rastrigin(np.where(np.abs(a) < 0.5, a, rounded))
+    y = np.multiply(a, 2.0)
+    np.abs(y, out=y)
+    y += 0.5
+    np.floor(y, out=y)
+    y *= 0.5
+    np.copysign(y, a, out=y)
+    np.copyto(y, a, where=np.abs(a) < 0.5)
+    return rastrigin(y)
 
 
 def _zeros(d: int) -> np.ndarray:

@@ -198,13 +198,17 @@ class Swarm:
         self._s = state
         self._gens = gens
         self._pending: _Pending | None = None
+        self._stats = None
         o = state.options
         self._ipso = isinstance(o, IPSOOptions)
         lo, hi = state.bounds[:, 0], state.bounds[:, 1]
-        self._lo, self._hi = lo, hi
-        self._width = hi - lo
-        self._inv_width = 1.0 / self._width
-        self._vmax = None if o.velocity_clamp is None else o.velocity_clamp * self._width
+        width = hi - lo
+        # Per-dimension constants collapse to scalars when every dimension has the same box
+        # (3-4 times faster element-wise operations than broadcasting a (dim,) array).
+        self._lo, self._hi = _compact(lo), _compact(hi)
+        self._width = _compact(width)
+        self._inv_width = _compact(1.0 / width)
+        self._vmax = None if o.velocity_clamp is None else _compact(o.velocity_clamp * width)
         self._inertia = o.inertia if self._ipso else "linear"
         self._draw_w = self._inertia in ("adaptive", "literal")
         R, n, d = state.x.shape
@@ -428,9 +432,16 @@ class Swarm:
             mean = np.where(cnt > 0, fbar, np.nan)
         return mean, fin, delta2
 
+    def _current_stats(self):
+        """:meth:`_fitness_stats` of the current fitness, computed once per iteration."""
+        key = (self._s.nit, self._s.started)
+        if self._stats is None or self._stats[0] != key:
+            self._stats = (key, self._fitness_stats(self._s.f))
+        return self._stats[1]
+
     def _record(self, t: int, gate: np.ndarray) -> None:
         s = self._s
-        mean, _, delta2 = self._fitness_stats(s.f)
+        mean, _, delta2 = self._current_stats()
         R, n, d = s.x.shape
         z = self._tmp
         centre = np.einsum("rnd->rd", s.x) / n  # faster than mean(axis=1) for short rows
@@ -449,7 +460,7 @@ class Swarm:
         if self._inertia == "linear":
             return o.linear_inertia(self._s.nit, self._s.max_iter)
         f = self._s.f
-        fbar, fin, _ = self._fitness_stats(f)
+        fbar, fin, _ = self._current_stats()
         fbar = np.where(np.isfinite(fbar), fbar, 0.0)[:, None]
         span = o.w_max - o.w_min
         xi = (self._s.max_iter - self._s.nit) / self._s.max_iter  # (T - t) / T
@@ -509,7 +520,9 @@ class Swarm:
         self._apply_boundary(xn, vn)
         if self._ipso and o.mutation and gate.any():
             mutant_runs = np.flatnonzero(gate)
-            eta = np.stack([self._gens[r].standard_normal(d) for r in mutant_runs])
+            eta = np.empty((mutant_runs.size, d))
+            for j, r in enumerate(mutant_runs):
+                self._gens[r].standard_normal(out=eta[j])
             mutants = np.clip(
                 gbest[mutant_runs] * (1.0 + o.mutation_scale * eta), self._lo, self._hi
             )
@@ -525,13 +538,18 @@ class Swarm:
             out |= xn > hi
             np.maximum(xn, lo, out=xn)
             np.minimum(xn, hi, out=xn)
-            np.putmask(vn, out, 0.0)
+            np.copyto(vn, 0.0, where=out)
         else:  # "reflect"
             over, under = xn > hi, xn < lo
             np.copyto(xn, 2.0 * hi - xn, where=over)
             np.copyto(xn, 2.0 * lo - xn, where=under)
             np.negative(vn, out=vn, where=over | under)
             np.clip(xn, lo, hi, out=xn)
+
+
+def _compact(a: np.ndarray) -> np.ndarray | float:
+    """``a`` itself, or its single value when all entries are equal."""
+    return float(a[0]) if np.all(a == a[0]) else a
 
 
 def _logistic_sequence(g: np.random.Generator, n: int, d: int) -> np.ndarray:
