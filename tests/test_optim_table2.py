@@ -93,6 +93,7 @@ def test_bad_protocol(kw):
 
 
 def test_plot_is_written_atomically(tmp_path):
+    pytest.importorskip("matplotlib")
     fig = plot_convergence(run_table2(TINY))
     path = save_figure(fig, tmp_path / "c.png")
     assert open(path, "rb").read(8) == b"\x89PNG\r\n\x1a\n"
@@ -118,6 +119,7 @@ ARGS = [
 
 
 def test_cli_json(tmp_path, capsys):
+    pytest.importorskip("matplotlib")  # the PNG needs the viz extra
     assert main([*ARGS, "--json", "--out", str(tmp_path / "out")]) == 0
     obj = json.loads(capsys.readouterr().out)
     assert {"protocol", "results", "paper", "wall_s"} <= set(obj)
@@ -147,6 +149,8 @@ def test_cli_table_and_ablation(tmp_path, capsys):
 def test_cli_ablation_json(tmp_path, capsys):
     assert main([*ARGS, "--functions", "f1", "--ablation", "--json", "--no-plot"]) == 0
     obj = json.loads(capsys.readouterr().out)
+    assert {"protocol", "results", "paper", "wall_s"} <= set(obj) and obj["png"] is None
+    assert {"best", "mean", "std"} <= set(obj["results"]["f1"]["ipso"])
     assert set(obj["ablation"]) == {"ipso", "ipso_amended"}
     assert "f1" in obj["ablation"]["ipso"]["full"]["mean"]
 

@@ -74,6 +74,17 @@ def _prepare_out(folder: str) -> str:
     return folder
 
 
+def _require_matplotlib() -> None:
+    from hoctl.errors import HoctlError
+
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError as exc:
+        raise HoctlError(
+            "the convergence plot needs matplotlib: pip install 'hoctl[viz]', or pass --no-plot"
+        ) from exc
+
+
 def _sci(x: float) -> str:
     if not math.isfinite(x):
         return str(x)
@@ -136,7 +147,10 @@ def run(args: argparse.Namespace) -> int:
         functions=tuple(args.functions),
         seed=args.seed,
     )
-    out = None if args.no_plot else _prepare_out(args.out)
+    out = None
+    if not args.no_plot:
+        out = _prepare_out(args.out)
+        _require_matplotlib()  # fail before the runs, not after
     result = run_table2(protocol)
     methods = list(result.methods)
     ablations = {}
