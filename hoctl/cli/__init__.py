@@ -18,6 +18,7 @@ __all__ = ["COMMANDS", "build_parser", "main"]
 #: Subcommand modules, in the order ``hoctl --help`` lists them.
 COMMANDS: tuple[str, ...] = (
     "hoctl.cli.robots",
+    "hoctl.cli.simulate",
     "hoctl.cli.bench_pso",
 )
 

@@ -78,7 +78,8 @@ class HOSMC(Controller):
         beta0: Initial β̂ (default ``1.1 L``).
         alpha_bounds: ``(α_min, α_max)`` projection bounds.
         beta_bounds: ``(β_min, β_max)`` projection bounds.
-        gamma_alpha: Adaptation rate γα ("moreno") or ω ("shtessel"), ≥ 0.
+        gamma_alpha: Adaptation rate ω ("shtessel", default 10: the gains can grow by
+            ≈ 7 per second off the sliding set) or γα ("moreno"), ≥ 0.
         gamma_beta: Adaptation rate γβ ("moreno"), ≥ 0.
         lyapunov_q: Scale of Q = q I in the adaptation's Lyapunov equation, > 0.
         dead_zone: μ: adaptation frozen while ``|σ| < μ`` [σ's unit], ≥ 0.
@@ -105,7 +106,7 @@ class HOSMC(Controller):
         beta0=None,
         alpha_bounds=(0.1, 10.0),
         beta_bounds=(0.1, 20.0),
-        gamma_alpha=1.0,
+        gamma_alpha=10.0,
         gamma_beta=1.0,
         lyapunov_q=1.0,
         dead_zone=1e-5,

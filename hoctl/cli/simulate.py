@@ -1,0 +1,165 @@
+"""``hoctl simulate``: one controller on one scenario, metrics as a table or JSON."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from hoctl.cli._common import add_command, format_table, print_json
+from hoctl.errors import HoctlError, InvalidParameterError
+
+__all__ = ["register"]
+
+#: Metrics printed by ``hoctl simulate`` (and its JSON), per joint.
+CLI_METRICS = ("rmse", "iae", "itae", "max_error_late", "settling_time", "tv_rate_late", "effort")
+
+
+def register(sub) -> None:
+    p = add_command(
+        sub,
+        "simulate",
+        "Simulate one controller in closed loop (default: the paper's scenario on the paper's arm) "
+        "and print tracking and chattering metrics.",
+        "hoctl simulate --controller hosmc-nna --T 10 --dt 0.001 --json\n"
+        "  hoctl simulate --robot panda --joints panda_joint1 panda_joint2 panda_joint3 "
+        "panda_joint4 panda_joint5 panda_joint6 panda_joint7 --uncertainty exact "
+        "--disturbance none --controller hosmc",
+    )
+    p.add_argument("--robot", default="three_joint_arm", help="robot name or URDF path (default: three_joint_arm)")
+    p.add_argument("--joints", nargs="+", metavar="JOINT", help="joints to control (others locked)")
+    p.add_argument("--controller", default="hosmc-nna", help="controller name (default: hosmc-nna); see --list")
+    p.add_argument("--list", action="store_true", help="list the controller names and exit")
+    p.add_argument("--T", type=float, default=10.0, help="duration [s] (default 10)")
+    p.add_argument("--dt", type=float, default=1e-3, help="plant step [s] (default 0.001)")
+    p.add_argument("--control-dt", type=float, default=None, help="controller period [s] (default: dt)")
+    p.add_argument("--integrator", default="rk4", help="rk4 (default) or euler")
+    p.add_argument(
+        "--uncertainty",
+        default="paper",
+        help="what the controller knows: paper (M known, f unknown; default), exact, nominal",
+    )
+    p.add_argument("--disturbance", default="paper", help="paper (0.5 sin t, default) or none")
+    p.add_argument("--initial-error", type=float, default=0.09, help="q(0) - q_d(0) [rad] (default 0.09)")
+    p.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="controller parameter (JSON value), e.g. --param epsilon=5 --param variant='\"sigma\"'",
+    )
+    p.add_argument("--params", metavar="FILE", help="JSON file of controller parameters")
+    p.add_argument("--no-saturation", action="store_true", help="do not clip torques at the effort limits")
+    p.add_argument("--late-start", type=float, default=2.0, help="start of the late window [s] (default 2)")
+    p.add_argument("--out", metavar="DIR", help="write RESULT.npz and metrics JSON into DIR")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(run=run)
+
+
+def parse_params(pairs: list[str], file: str | None) -> dict:
+    """Controller parameters from ``--params FILE`` then ``--param KEY=VALUE`` (JSON values)."""
+    params: dict = {}
+    if file:
+        path = Path(file)
+        if not path.is_file():
+            raise HoctlError(f"parameter file '{path}' does not exist.")
+        try:
+            data = json.loads(path.read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            raise HoctlError(f"parameter file '{path}' is not valid JSON: {exc}.") from exc
+        if isinstance(data, dict) and isinstance(data.get("params"), dict):
+            data = data["params"]
+        if not isinstance(data, dict):
+            raise HoctlError(f"parameter file '{path}' must hold a JSON object of parameters.")
+        params.update(data)
+    for pair in pairs:
+        key, sep, text = pair.partition("=")
+        if not sep or not key:
+            raise InvalidParameterError(f"--param needs KEY=VALUE, got {pair!r}.")
+        try:
+            params[key] = json.loads(text)
+        except json.JSONDecodeError:
+            params[key] = text
+    return params
+
+
+def run(args: argparse.Namespace) -> int:
+    from hoctl import metrics
+    from hoctl.controllers import available_controllers
+    from hoctl.scenario import paper_scenario
+
+    if args.list:
+        print("\n".join(available_controllers()))
+        return 0
+    if args.disturbance not in ("paper", "none"):
+        raise InvalidParameterError(f"--disturbance must be 'paper' or 'none', got {args.disturbance!r}.")
+    out_dir = Path(args.out) if args.out else None
+    if out_dir is not None:
+        _check_writable(out_dir)
+    scenario = paper_scenario(
+        robot=args.robot,
+        joints=tuple(args.joints) if args.joints else None,
+        T=args.T,
+        dt=args.dt,
+        control_dt=args.control_dt,
+        integrator=args.integrator,
+        uncertainty=args.uncertainty,
+        disturbance=args.disturbance,
+        initial_error=args.initial_error,
+    )
+    if args.robot != "three_joint_arm" or args.uncertainty != "paper":
+        scenario = scenario.replace(controller_params={})  # the ε = 5 sizing is the paper arm's
+    robot = scenario.load_robot()
+    controller = scenario.controller(args.controller, robot, **parse_params(args.param, args.params))
+    result = scenario.run(controller, robot=robot, saturate=not args.no_saturation)
+    late = min(args.late_start, float(result.t[-1]) * 0.5)
+    summary = metrics.summary(result, late_start=late)
+    files = {}
+    if out_dir is not None:
+        files["result"] = str(result.save(out_dir / f"{args.controller}.npz"))
+    payload = {
+        "robot": robot.name,
+        "controller": args.controller,
+        "T": result.meta["T"],
+        "dt": result.meta["dt"],
+        "late_start": late,
+        "uncertainty": result.meta["uncertainty"],
+        "diverged": bool(result.diverged),
+        "saturated": result.saturated,
+        "message": result.message,
+        "metrics": {k: summary[k] for k in CLI_METRICS},
+        "files": files,
+    }
+    if out_dir is not None:
+        from hoctl.cli._common import jsonable
+        from hoctl.sim.result import atomic_write
+
+        path = out_dir / f"{args.controller}_metrics.json"
+        text = json.dumps(jsonable(payload), indent=2, allow_nan=False)
+        atomic_write(path, lambda tmp: Path(tmp).write_text(text))
+        files["metrics"] = str(path)
+    if args.json:
+        print_json(payload)
+    else:
+        print(
+            f"{args.controller} on {robot.name}: T = {payload['T']:g} s, dt = {payload['dt']:g} s, "
+            f"uncertainty = {payload['uncertainty']}, late window t >= {late:g} s"
+        )
+        rows = [(k, *[float(x) for x in summary[k]]) for k in CLI_METRICS]
+        print(format_table(("metric", *robot.joint_names), rows))
+        if result.message:
+            print(f"note: {result.message}")
+        for kind, f in files.items():
+            print(f"wrote {kind}: {f}")
+    return 1 if result.diverged else 0
+
+
+def _check_writable(folder: Path) -> None:
+    import os
+
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise HoctlError(f"cannot create output folder '{folder}': {exc.strerror}.") from exc
+    if not os.access(folder, os.W_OK):
+        raise HoctlError(f"output folder '{folder}' is not writable; choose another --out.")

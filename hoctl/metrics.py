@@ -1,0 +1,176 @@
+"""Tracking and chattering metrics: pure functions of a :class:`~hoctl.sim.SimResult` (spec §6).
+
+Every function returns one value per joint: ``(n,)`` for a single run, ``(B, n)`` for a batch.
+Integrals use the trapezoidal rule on the control instants. ``start`` restricts a metric to the
+window ``t >= start`` [s]; the chattering metrics default to the late window ``t >= 2 s`` (the
+paper's "smooth after 2 s" claim). The total variation of a discontinuous control law scales with
+``1/dt``: always compare chattering at equal ``dt`` (:func:`summary` reports it).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from hoctl.errors import InvalidParameterError
+
+__all__ = [
+    "LATE_START",
+    "control_effort",
+    "hf_energy_ratio",
+    "iae",
+    "ise",
+    "itae",
+    "max_abs_error",
+    "mean_squared_derivative",
+    "overshoot",
+    "rmse",
+    "settling_time",
+    "sign_change_rate",
+    "summary",
+    "tv_rate",
+]
+
+#: Start of the late window [s].
+LATE_START = 2.0
+
+
+def _window(result, start: float | None, end: float | None = None) -> np.ndarray:
+    t = result.t
+    mask = np.ones(t.shape, dtype=bool)
+    if start is not None:
+        mask &= t >= start - 1e-12
+    if end is not None:
+        mask &= t <= end + 1e-12
+    if mask.sum() < 2:
+        raise InvalidParameterError(
+            f"the window t in [{start}, {end}] holds fewer than 2 samples of the run "
+            f"(t from {t[0]:g} to {t[-1]:g} s); choose another start."
+        )
+    return mask
+
+
+def _trapz(y: np.ndarray, t: np.ndarray) -> np.ndarray:
+    return np.trapezoid(y, t, axis=0) if hasattr(np, "trapezoid") else np.trapz(y, t, axis=0)
+
+
+def rmse(result, start: float | None = None) -> np.ndarray:
+    """Root-mean-square tracking error [rad] (mean over samples)."""
+    m = _window(result, start)
+    return np.sqrt(np.mean(result.e[m] ** 2, axis=0))
+
+
+def iae(result, start: float | None = None) -> np.ndarray:
+    """Integral of the absolute error ∫|e| dt [rad·s]."""
+    m = _window(result, start)
+    return _trapz(np.abs(result.e[m]), result.t[m])
+
+
+def ise(result, start: float | None = None) -> np.ndarray:
+    """Integral of the squared error ∫e² dt [rad²·s]."""
+    m = _window(result, start)
+    return _trapz(result.e[m] ** 2, result.t[m])
+
+
+def itae(result, start: float | None = None) -> np.ndarray:
+    """Integral of the time-weighted absolute error ∫t|e| dt [rad·s²]."""
+    m = _window(result, start)
+    t = result.t[m]
+    tt = t.reshape((-1,) + (1,) * (result.e.ndim - 1))
+    return _trapz(tt * np.abs(result.e[m]), t)
+
+
+def max_abs_error(result, start: float | None = LATE_START) -> np.ndarray:
+    """``max |e|`` for ``t >= start`` [rad] (default: the late window)."""
+    m = _window(result, start)
+    return np.max(np.abs(result.e[m]), axis=0)
+
+
+def settling_time(result, tol: float = 1e-3) -> np.ndarray:
+    """First time after which ``|e| <= tol`` for the rest of the run [s] (``inf`` if never)."""
+    if not tol > 0:
+        raise InvalidParameterError(f"tol must be > 0, got {tol}.")
+    outside = np.abs(result.e) > tol  # (K, ...)
+    K = outside.shape[0]
+    # index of the last sample outside the band, per joint
+    rev = outside[::-1]
+    any_out = rev.any(axis=0)
+    last_out = K - 1 - np.argmax(rev, axis=0)
+    idx = np.where(any_out, last_out + 1, 0)
+    t_ext = np.append(result.t, np.inf)
+    return t_ext[idx]
+
+
+def overshoot(result) -> np.ndarray:
+    """Largest error of the opposite sign to the initial error [rad] (0 if none)."""
+    e = result.e
+    s0 = np.sign(e[0])
+    s0 = np.where(s0 == 0, 1.0, s0)
+    return np.maximum(0.0, np.max(-s0 * e, axis=0))
+
+
+def control_effort(result, start: float | None = None) -> np.ndarray:
+    """∫τ² dt [N²·m²·s] of the applied torque."""
+    m = _window(result, start)
+    return _trapz(result.tau[m] ** 2, result.t[m])
+
+
+def tv_rate(result, start: float | None = LATE_START) -> np.ndarray:
+    """Total-variation rate ``Σ|τ_{k+1} − τ_k| / T_w`` [N·m/s] on ``t >= start`` (primary
+    chattering measure)."""
+    m = _window(result, start)
+    tau, t = result.tau[m], result.t[m]
+    return np.sum(np.abs(np.diff(tau, axis=0)), axis=0) / (t[-1] - t[0])
+
+
+def mean_squared_derivative(result, start: float | None = LATE_START) -> np.ndarray:
+    """Mean of ``(Δτ/Δt)²`` on ``t >= start`` [N²·m²/s²]."""
+    m = _window(result, start)
+    tau, t = result.tau[m], result.t[m]
+    d = np.diff(tau, axis=0) / np.diff(t).reshape((-1,) + (1,) * (tau.ndim - 1))
+    return np.mean(d**2, axis=0)
+
+
+def hf_energy_ratio(result, start: float | None = LATE_START, cutoff: float = 5.0) -> np.ndarray:
+    """Fraction of the (linearly detrended) torque's energy above ``cutoff`` [Hz] on
+    ``t >= start`` (0: smooth, → 1: dominated by chattering)."""
+    from scipy.signal import detrend
+
+    m = _window(result, start)
+    tau, t = result.tau[m], result.t[m]
+    x = detrend(tau, axis=0, type="linear")
+    spec = np.abs(np.fft.rfft(x, axis=0)) ** 2
+    freqs = np.fft.rfftfreq(x.shape[0], d=float(np.mean(np.diff(t))))
+    total = spec[1:].sum(axis=0)
+    high = spec[freqs > cutoff].sum(axis=0)
+    return np.where(total > 0, high / np.where(total > 0, total, 1.0), 0.0)
+
+
+def sign_change_rate(result, start: float | None = LATE_START) -> np.ndarray:
+    """Sign changes of the torque's increments per second on ``t >= start`` [1/s]."""
+    m = _window(result, start)
+    tau, t = result.tau[m], result.t[m]
+    d = np.sign(np.diff(tau, axis=0))
+    changes = np.sum((d[1:] * d[:-1]) < 0, axis=0)
+    return changes / (t[-1] - t[0])
+
+
+def summary(result, late_start: float = LATE_START) -> dict[str, Any]:
+    """The standard metrics of one result, per joint, with the window and ``dt`` they refer to."""
+    return {
+        "late_start": late_start,
+        "dt": result.dt,
+        "rmse": rmse(result),
+        "iae": iae(result),
+        "ise": ise(result),
+        "itae": itae(result),
+        "max_error_late": max_abs_error(result, late_start),
+        "settling_time": settling_time(result),
+        "overshoot": overshoot(result),
+        "effort": control_effort(result),
+        "tv_rate_late": tv_rate(result, late_start),
+        "msd_late": mean_squared_derivative(result, late_start),
+        "hf_ratio_late": hf_energy_ratio(result, late_start),
+        "sign_changes_late": sign_change_rate(result, late_start),
+    }

@@ -1,0 +1,111 @@
+"""One contract over every registered controller."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+import hoctl
+from hoctl.controllers import REGISTRY, RefSample, available_controllers, make_controller
+from hoctl.scenario import paper_scenario
+from hoctl.sim import simulate
+from hoctl.trajectories import paper_reference
+
+NAMES = sorted(REGISTRY)
+
+
+@pytest.fixture(params=NAMES)
+def name(request):
+    return request.param
+
+
+def ref_at(t, n=3):
+    q, dq, ddq = paper_reference(n)(t)
+    return RefSample(q, dq, ddq)
+
+
+def test_registry_lists_the_paper_controllers():
+    assert {"pd", "computed-torque", "smc", "hosmc", "hosmc-nna"} <= set(available_controllers())
+
+
+def test_unknown_name_lists_the_names(arm):
+    with pytest.raises(hoctl.InvalidParameterError, match="available: .*hosmc-nna"):
+        make_controller("hosmc-nn", arm)
+
+
+@pytest.mark.parametrize("batch", [None, 4])
+def test_compute_shapes_and_finite(arm, name, batch):
+    c = make_controller(name, arm)
+    shape = (3,) if batch is None else (batch, 3)
+    q = np.full(shape, 0.09)
+    dq = np.zeros(shape)
+    c.reset(t=0.0, q=q, dq=dq, ref=ref_at(0.0), dt=1e-3)
+    for k in range(5):
+        tau = c.compute(k * 1e-3, q, dq, ref_at(k * 1e-3))
+        assert tau.shape == shape
+        assert np.all(np.isfinite(tau))
+    for key, value in c.signals().items():
+        assert np.all(np.isfinite(value)), key
+        assert np.shape(value)[: len(shape)] == shape, key
+    assert isinstance(c.params(), dict)
+
+
+def test_batch_rows_equal_single_runs(arm, name):
+    """A batch of B identical controllers reproduces B single runs (different initial states)."""
+    ref = paper_reference()
+    q0 = np.array([[0.09, 0.05, -0.02], [0.0, 0.1, 0.03], [-0.05, 0.0, 0.08]])
+    batched = simulate(arm, make_controller(name, arm), ref, T=0.3, q0=q0, dq0=np.zeros(3), batch=3,
+                       disturbance="paper")
+    for b in range(3):
+        single = simulate(arm, make_controller(name, arm), ref, T=0.3, q0=q0[b], dq0=np.zeros(3),
+                          disturbance="paper")
+        assert_allclose(batched.q[:, b], single.q, atol=1e-10, rtol=0)
+        assert_allclose(batched.tau[:, b], single.tau, atol=1e-8, rtol=0)
+
+
+def test_same_knowledge_for_every_controller(arm, name):
+    c = make_controller(name, arm, uncertainty="nominal")
+    assert c.knowledge.mode == "nominal"
+    assert c.knowledge.model is not arm and c.knowledge.model.nv == arm.nv
+
+
+def test_reset_rejects_bad_period(arm, name):
+    c = make_controller(name, arm)
+    with pytest.raises(hoctl.InvalidParameterError, match="dt must be > 0"):
+        c.reset(t=0.0, q=np.zeros(3), dq=np.zeros(3), ref=ref_at(0.0), dt=0.0)
+    with pytest.raises(hoctl.ShapeError):
+        c.reset(t=0.0, q=np.zeros(4), dq=np.zeros(4), ref=ref_at(0.0), dt=1e-3)
+
+
+def test_tracks_the_paper_reference_in_exact_mode(name):
+    """Every controller stabilises the paper's arm when it knows the model."""
+    result = paper_scenario(T=4.0, uncertainty="exact", controller_params={}).run(name)
+    assert not result.diverged
+    assert np.abs(result.e[result.t >= 3.0]).max() < 0.02
+
+
+@pytest.mark.parametrize(
+    ("name_", "params", "match"),
+    [
+        ("smc", {"c": 0.0}, "c must be in"),
+        ("smc", {"epsilon": -1.0}, "epsilon must be in"),
+        ("hosmc", {"k1": 1.0}, "k1 must be in"),
+        ("hosmc", {"k1": 0.0}, "k1 must be in"),
+        ("hosmc", {"a1": -2.0}, "a1 must be in"),
+        ("hosmc", {"variant": "magic"}, "unknown variant"),
+        ("hosmc", {"adapt": "fast"}, "unknown adaptation law"),
+        ("hosmc", {"alpha_bounds": (2.0, 1.0)}, "alpha_bounds"),
+        ("hosmc-nna", {"gamma": 0.0}, "gamma must be in"),
+        ("hosmc-nna", {"width": -0.2}, "width must be > 0"),
+        ("hosmc-nna", {"centers": "nowhere"}, "unknown centres preset"),
+        ("hosmc-nna", {"W0": np.zeros((3, 5))}, "W0 must have shape"),
+        ("hosmc-nna", {"nn_signal": "x"}, "unknown nn_signal"),
+        ("pd", {"kp": [1.0, 2.0]}, "kp must be"),
+        ("computed-torque", {"kd": np.nan}, "kd must be in"),
+        ("smc", {"uncertainty": "psychic"}, "unknown uncertainty mode"),
+    ],
+)
+def test_bad_gains(arm, name_, params, match):
+    with pytest.raises(hoctl.HoctlError, match=match):
+        make_controller(name_, arm, **params)

@@ -1,0 +1,75 @@
+"""The paper scenario's claims (T = 10 s, dt = 1 ms, the same uncertainty for every controller),
+and the same controllers on UR5 and Panda."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hoctl import metrics
+from hoctl.scenario import paper_scenario
+
+PANDA_ARM = tuple(f"panda_joint{i}" for i in range(1, 8))
+
+
+@pytest.fixture(scope="module")
+def paper_runs():
+    scenario = paper_scenario()
+    robot = scenario.load_robot()
+    return {name: scenario.run(name, robot=robot) for name in ("smc", "hosmc", "hosmc-nna")}
+
+
+def test_same_scenario_for_all(paper_runs):
+    metas = [r.meta for r in paper_runs.values()]
+    for key in ("T", "dt", "control_dt", "uncertainty", "disturbance", "robot"):
+        assert len({str(m[key]) for m in metas}) == 1, key
+    assert metas[0]["T"] == 10.0 and metas[0]["dt"] == 1e-3 and metas[0]["uncertainty"] == "paper"
+
+
+def test_hosmc_nna_late_error_below_1e_3(paper_runs):
+    late = metrics.max_abs_error(paper_runs["hosmc-nna"], 2.0)
+    assert np.all(late <= 1e-3), late
+
+
+def test_hosmc_nna_rmse_no_worse_than_smc(paper_runs):
+    nna, smc = metrics.rmse(paper_runs["hosmc-nna"]), metrics.rmse(paper_runs["smc"])
+    assert np.all(nna <= smc), (nna, smc)
+
+
+def test_hosmc_nna_chatters_100x_less_than_smc(paper_runs):
+    nna = metrics.tv_rate(paper_runs["hosmc-nna"], 2.0)
+    smc = metrics.tv_rate(paper_runs["smc"], 2.0)
+    assert np.all(smc >= 100 * nna), (smc, nna)
+    assert paper_runs["smc"].dt == paper_runs["hosmc-nna"].dt
+
+
+def test_no_divergence(paper_runs):
+    assert not any(r.diverged for r in paper_runs.values())
+
+
+CASES = {
+    "ur5": {"robot": "ur5", "joints": None},
+    "panda": {"robot": "panda", "joints": PANDA_ARM},
+}
+
+
+@pytest.mark.parametrize("robot_case", CASES)
+@pytest.mark.parametrize(
+    ("controller", "uncertainty"),
+    [
+        ("hosmc", "exact"),
+        ("hosmc", "nominal"),
+        ("hosmc-nna", "exact"),
+        ("hosmc-nna", "nominal"),
+        ("smc", "exact"),
+    ],
+)
+def test_other_arms_track_with_default_gains(robot_case, controller, uncertainty):
+    """0.1 rad sinusoid on every joint around the robot's home posture, x(0) = q_d(0) + 0.09."""
+    scenario = paper_scenario(
+        **CASES[robot_case], uncertainty=uncertainty, disturbance="none", controller_params={}
+    )
+    result = scenario.run(controller)
+    assert not result.diverged, result.message
+    late = metrics.max_abs_error(result, 2.0)
+    assert np.all(late <= 1e-2), late
