@@ -416,21 +416,21 @@ class Swarm:
     def _fitness_stats(self, f: np.ndarray):
         """Mean of the finite values ``(R,)``, their mask, and ``delta2`` ``(R,)``."""
         fin = np.isfinite(f)
-        if fin.all():
-            fbar = f.mean(axis=1)
+        n = f.shape[1]
+        if fin.all():  # the usual case, without masks
+            fbar = f.sum(axis=1) / n
             dev = f - fbar[:, None]
-            cnt = np.full(f.shape[0], f.shape[1])
-        else:
-            cnt = fin.sum(axis=1)
-            fz = np.where(fin, f, 0.0)
-            fbar = fz.sum(axis=1) / np.maximum(cnt, 1)
-            dev = np.where(fin, f - fbar[:, None], 0.0)
-        scale = np.maximum(1.0, np.abs(dev).max(axis=1))
-        z = dev / scale[:, None]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            delta2 = np.where(cnt > 0, (z * z).sum(axis=1) / cnt, np.nan)
-            mean = np.where(cnt > 0, fbar, np.nan)
-        return mean, fin, delta2
+            z = dev / np.maximum(1.0, np.abs(dev).max(axis=1))[:, None]
+            return fbar, fin, (z * z).sum(axis=1) / n
+        cnt = fin.sum(axis=1)
+        fbar = np.where(fin, f, 0.0).sum(axis=1) / np.maximum(cnt, 1)
+        dev = np.where(fin, f - fbar[:, None], 0.0)
+        z = dev / np.maximum(1.0, np.abs(dev).max(axis=1))[:, None]
+        delta2 = (z * z).sum(axis=1) / np.maximum(cnt, 1)
+        none = cnt == 0
+        fbar[none] = np.nan
+        delta2[none] = np.nan
+        return fbar, fin, delta2
 
     def _current_stats(self):
         """:meth:`_fitness_stats` of the current fitness, computed once per iteration."""
