@@ -290,6 +290,12 @@ def test_rng_and_rngs_are_exclusive_and_distinct():
         Swarm(BOX, rngs=[g, g])
     with pytest.raises(InvalidParameterError):
         Swarm(BOX, rngs=[])
+    with pytest.raises(InvalidParameterError):
+        Swarm(BOX, rngs=5)
+    # Any iterable of seeds works, e.g. a NumPy array.
+    a = Swarm(BOX, n_particles=4, max_iter=3, rngs=np.array([7, 8])).run(sphere).results()
+    b = Swarm(BOX, n_particles=4, max_iter=3, rngs=[7, 8]).run(sphere).results()
+    assert [r.fun for r in a] == [r.fun for r in b]
 
 
 def test_scipy_bounds_object():

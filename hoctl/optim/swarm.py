@@ -20,7 +20,7 @@ iteration, followed (IPSO, gate open, mutation on) by one mutated global best pe
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -130,7 +130,7 @@ class Swarm:
         max_iter: int = 200,
         options: PSOOptions | None = None,
         rng=None,
-        rngs: Sequence | None = None,
+        rngs: Iterable | None = None,
     ) -> None:
         options = PSOOptions() if options is None else options
         if not isinstance(options, PSOOptions):
@@ -143,11 +143,15 @@ class Swarm:
         if rngs is not None:
             if rng is not None:
                 raise InvalidParameterError("pass either `rng` (one swarm) or `rngs` (a batch)")
-            if isinstance(rngs, (str, bytes)) or not isinstance(rngs, Sequence) or not rngs:
+            try:
+                items = [] if isinstance(rngs, (str, bytes)) else list(rngs)
+            except TypeError:
+                items = []
+            if not items:
                 raise InvalidParameterError(
                     "`rngs` must be a non-empty sequence with one seed or Generator per run"
                 )
-            gens = [np.random.default_rng(r) for r in rngs]
+            gens = [np.random.default_rng(r) for r in items]
             if len({id(g) for g in gens}) != len(gens):
                 raise InvalidParameterError(
                     "`rngs` contains the same Generator twice; give every run its own"
