@@ -6,6 +6,8 @@ import functools
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from numpy.testing import assert_array_equal
 
 from hoctl.errors import HoctlError, InvalidParameterError, ShapeError
@@ -304,3 +306,22 @@ def test_solves_a_smooth_problem(name):
     # Not a benchmark: a sanity check that each optimiser actually optimises.
     res = run(name, fun=sphere, bounds=[(-5.0, 5.0)] * 3, n_particles=20, max_iter=80, rng=11)
     assert res.fun < 1e-3
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    data=st.data(),
+    dim=st.integers(1, 4),
+    name=st.sampled_from(NAMES),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_bounds_are_never_left_for_any_box(data, dim, name, seed):
+    lo = np.array(data.draw(st.lists(st.floats(-1e3, 1e3), min_size=dim, max_size=dim)))
+    width = np.array(data.draw(st.lists(st.floats(1e-3, 1e3), min_size=dim, max_size=dim)))
+    box = np.stack([lo, lo + width], axis=1)
+    target = lo + 3.0 * width  # outside the box: particles press against the upper bounds
+    rec = Recorder(lambda x: np.sum((x - target) ** 2, axis=1))
+    res = run(name, fun=rec, bounds=box, n_particles=5, max_iter=8, rng=seed)
+    rows = rec.all_rows
+    assert np.all(rows >= box[:, 0]) and np.all(rows <= box[:, 1])
+    assert np.all(res.x >= box[:, 0]) and np.all(res.x <= box[:, 1])
