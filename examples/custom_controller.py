@@ -1,8 +1,8 @@
 """Write your own controller in a few lines and compare it with the paper's on the paper scenario.
 
 A controller subclasses ``hoctl.controllers.Controller`` and implements ``compute(t, q, dq, ref)``;
-internal states go in ``_reset`` and are advanced by ``self.dt`` inside ``compute``. Arrays may carry
-a leading batch axis, so write element-wise NumPy.
+internal states go in ``_reset`` and are advanced by ``self.dt`` inside ``compute``. Arrays may
+carry a leading batch axis, so write element-wise NumPy.
 
 Run: ``python examples/custom_controller.py [--T 10]``
 """
@@ -26,7 +26,9 @@ class PIDGravity(Controller):
 
     def __init__(self, model, *, kp=400.0, ki=800.0, kd=60.0, uncertainty=None):
         super().__init__(model, uncertainty=uncertainty)
-        self.kp, self.ki, self.kd = (gain(g, k, self.n) for g, k in ((kp, "kp"), (ki, "ki"), (kd, "kd")))
+        self.kp, self.ki, self.kd = (
+            gain(g, k, self.n) for g, k in ((kp, "kp"), (ki, "ki"), (kd, "kd"))
+        )
 
     def _reset(self, t, q, dq, ref):
         self.integral = np.zeros(self._state_shape())  # (n,) or (B, n)
@@ -53,7 +55,10 @@ def main(argv=None) -> int:
         result = scenario.run(name, robot=robot)
         rows.append((name, metrics.rmse(result), metrics.max_abs_error(result, 0.5 * args.T)))
     for name, rmse, late in rows:
-        print(f"{name:12s} RMSE {np.array2string(rmse, precision=5)}  max|e| late {np.array2string(late, precision=3)}")
+        print(
+            f"{name:12s} RMSE {np.array2string(rmse, precision=5)}  "
+            f"max|e| late {np.array2string(late, precision=3)}"
+        )
     return 0
 
 

@@ -52,7 +52,8 @@ def _window(result, start: float | None, end: float | None = None) -> np.ndarray
 
 
 def _trapz(y: np.ndarray, t: np.ndarray) -> np.ndarray:
-    return np.trapezoid(y, t, axis=0) if hasattr(np, "trapezoid") else np.trapz(y, t, axis=0)
+    trapezoid = getattr(np, "trapezoid", None) or np.trapz  # noqa: NPY201 (NumPy < 2)
+    return trapezoid(y, t, axis=0)
 
 
 def rmse(result, start: float | None = None) -> np.ndarray:

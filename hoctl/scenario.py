@@ -71,7 +71,9 @@ class Scenario:
                 return np.zeros(robot.nv)
             if self.offset == "home":
                 return _home_posture(robot)
-            raise InvalidParameterError(f"offset must be 'home', 'zero' or n positions, got {self.offset!r}.")
+            raise InvalidParameterError(
+                f"offset must be 'home', 'zero' or n positions, got {self.offset!r}."
+            )
         off = np.asarray(self.offset, dtype=float)
         if off.shape != (robot.nv,):
             raise InvalidParameterError(f"offset must have {robot.nv} values, got {off.shape}.")

@@ -30,7 +30,7 @@ def test_registry_lists_the_paper_controllers():
 
 
 def test_unknown_name_lists_the_names(arm):
-    with pytest.raises(hoctl.InvalidParameterError, match="available: .*hosmc-nna"):
+    with pytest.raises(hoctl.InvalidParameterError, match=r"available: .*hosmc-nna"):
         make_controller("hosmc-nn", arm)
 
 
@@ -55,11 +55,26 @@ def test_batch_rows_equal_single_runs(arm, name):
     """A batch of B identical controllers reproduces B single runs (different initial states)."""
     ref = paper_reference()
     q0 = np.array([[0.09, 0.05, -0.02], [0.0, 0.1, 0.03], [-0.05, 0.0, 0.08]])
-    batched = simulate(arm, make_controller(name, arm), ref, T=0.3, q0=q0, dq0=np.zeros(3), batch=3,
-                       disturbance="paper")
+    batched = simulate(
+        arm,
+        make_controller(name, arm),
+        ref,
+        T=0.3,
+        q0=q0,
+        dq0=np.zeros(3),
+        batch=3,
+        disturbance="paper",
+    )
     for b in range(3):
-        single = simulate(arm, make_controller(name, arm), ref, T=0.3, q0=q0[b], dq0=np.zeros(3),
-                          disturbance="paper")
+        single = simulate(
+            arm,
+            make_controller(name, arm),
+            ref,
+            T=0.3,
+            q0=q0[b],
+            dq0=np.zeros(3),
+            disturbance="paper",
+        )
         assert_allclose(batched.q[:, b], single.q, atol=1e-10, rtol=0)
         assert_allclose(batched.tau[:, b], single.tau, atol=1e-8, rtol=0)
 

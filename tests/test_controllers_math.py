@@ -6,7 +6,15 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from hoctl.controllers import HOSMC, HOSMCNNA, SMC, RBFNetwork, RefSample, sig, super_twisting_lyapunov
+from hoctl.controllers import (
+    HOSMC,
+    HOSMCNNA,
+    SMC,
+    RBFNetwork,
+    RefSample,
+    sig,
+    super_twisting_lyapunov,
+)
 from hoctl.trajectories import paper_reference
 
 
@@ -91,10 +99,12 @@ def test_weight_law_moves_fhat_toward_f(arm):
     result = scenario.run("hosmc-nna")
     fhat = result.signals["fhat"]
     # true f = −M⁻¹(C q̇ + G) and d = −M⁻¹ τ_d along the run
-    f = np.array([
-        -np.linalg.solve(arm.mass_matrix(q), arm.nonlinear_effects(q, v) + td)
-        for q, v, td in zip(result.q, result.dq, result.tau_d, strict=True)
-    ])
+    f = np.array(
+        [
+            -np.linalg.solve(arm.mass_matrix(q), arm.nonlinear_effects(q, v) + td)
+            for q, v, td in zip(result.q, result.dq, result.tau_d, strict=True)
+        ]
+    )
     late = result.t >= 4.0
     # joint 2 carries the gravity: f ≈ −3.8 rad/s²; starting from Ŵ(0) = 0 the estimate gets there
     err_start = np.abs(f[0, 1] - fhat[0, 1])

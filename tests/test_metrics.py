@@ -16,8 +16,18 @@ def make(t, e, tau=None):
     n = e.shape[1]
     z = np.zeros_like(e)
     tau = z if tau is None else np.asarray(tau, dtype=float).reshape(len(t), n)
-    return SimResult(t=t, q=e, dq=z, q_ref=z, dq_ref=z, ddq_ref=z, tau=tau, tau_cmd=tau, tau_d=z,
-                     meta={"control_dt": float(t[1] - t[0])})
+    return SimResult(
+        t=t,
+        q=e,
+        dq=z,
+        q_ref=z,
+        dq_ref=z,
+        ddq_ref=z,
+        tau=tau,
+        tau_cmd=tau,
+        tau_d=z,
+        meta={"control_dt": float(t[1] - t[0])},
+    )
 
 
 T = np.linspace(0.0, 4.0, 4001)
@@ -85,5 +95,14 @@ def test_batched_results_give_per_run_values():
 
 def test_summary_has_every_metric():
     s = metrics.summary(make(T, 0.01 * np.exp(-T)))
-    for key in ("rmse", "iae", "itae", "max_error_late", "settling_time", "tv_rate_late", "effort", "dt"):
+    for key in (
+        "rmse",
+        "iae",
+        "itae",
+        "max_error_late",
+        "settling_time",
+        "tv_rate_late",
+        "effort",
+        "dt",
+    ):
         assert key in s

@@ -39,8 +39,17 @@ def energy(robot, q, dq):
 @pytest.mark.parametrize(("integrator", "tol"), [("rk4", 1e-8), ("euler", 5e-2)])
 def test_free_motion_conserves_energy(arm, integrator, tol):
     q0, dq0 = np.array([0.0, 0.3, -0.5]), np.array([1.0, 0.0, 0.5])
-    r = simulate(arm, Torque(arm), Constant(np.zeros(3)), T=2.0, dt=1e-3, q0=q0, dq0=dq0,
-                 integrator=integrator, max_error=100.0)
+    r = simulate(
+        arm,
+        Torque(arm),
+        Constant(np.zeros(3)),
+        T=2.0,
+        dt=1e-3,
+        q0=q0,
+        dq0=dq0,
+        integrator=integrator,
+        max_error=100.0,
+    )
     E = np.array([energy(arm, q, v) for q, v in zip(r.q, r.dq, strict=True)])
     assert np.abs(E - E[0]).max() <= tol * max(1.0, abs(E[0]))
 
@@ -75,21 +84,35 @@ def test_disturbance_enters_the_plant(arm):
     assert_allclose(r.tau_d, 0.5 * np.sin(r.t)[:, None] * np.ones(3), atol=1e-12)
     # τ_d = +0.5 sin t opposes the torque: the arm accelerates along −τ_d
     assert np.all(r.q[-1] < -1e-4)
-    const = simulate(arm, Torque(arm, gravity=True), Constant(q0), T=0.5, q0=q0, dq0=np.zeros(3),
-                     disturbance=np.array([0.0, 0.0, 0.1]))
+    const = simulate(
+        arm,
+        Torque(arm, gravity=True),
+        Constant(q0),
+        T=0.5,
+        q0=q0,
+        dq0=np.zeros(3),
+        disturbance=np.array([0.0, 0.0, 0.1]),
+    )
     assert const.q[-1][2] < 0 and abs(const.q[-1][0]) < 1e-12
 
 
 def test_saturation_is_applied_and_reported(arm):
-    r = simulate(arm, Torque(arm, tau=[500.0, 0.0, -900.0]), Constant(np.zeros(3)), T=0.05,
-                 max_error=100.0)
+    r = simulate(
+        arm, Torque(arm, tau=[500.0, 0.0, -900.0]), Constant(np.zeros(3)), T=0.05, max_error=100.0
+    )
     assert np.all(np.abs(r.tau) <= arm.effort_limits + 1e-12)
     assert_allclose(r.tau[0], [150.0, 0.0, -150.0])
     assert_allclose(r.tau_cmd[0], [500.0, 0.0, -900.0])
     assert r.saturated and r.saturated_fraction[0] == 1.0 and r.saturated_fraction[1] == 0.0
     assert "saturated" in r.message and "joint1" in r.message
-    free = simulate(arm, Torque(arm, tau=[500.0, 0.0, 0.0]), Constant(np.zeros(3)), T=0.05,
-                    max_error=100.0, saturate=False)
+    free = simulate(
+        arm,
+        Torque(arm, tau=[500.0, 0.0, 0.0]),
+        Constant(np.zeros(3)),
+        T=0.05,
+        max_error=100.0,
+        saturate=False,
+    )
     assert free.tau[0][0] == 500.0 and not free.saturated
 
 
@@ -114,8 +137,13 @@ def test_divergence_is_flagged_not_nan(arm):
     for arr in (r.q, r.dq, r.tau, r.tau_cmd):
         assert np.all(np.isfinite(arr))
     with pytest.raises(DivergenceError, match="diverged") as info:
-        simulate(arm, make_controller("smc", arm, epsilon=0.05), paper_reference(), T=10.0,
-                 on_divergence="raise")
+        simulate(
+            arm,
+            make_controller("smc", arm, epsilon=0.05),
+            paper_reference(),
+            T=10.0,
+            on_divergence="raise",
+        )
     assert info.value.result is not None and info.value.result.diverged
 
 
@@ -130,8 +158,9 @@ def test_numerical_blow_up_is_flagged(arm):
 def test_batch_freezes_only_the_diverged_runs(arm):
     eps = np.array([[0.05, 0.05, 0.05], [5.0, 5.0, 5.0]])  # (B, n): run 0 diverges
     smc = make_controller("smc", arm, epsilon=eps)
-    r = simulate(arm, smc, paper_reference(), T=5.0, batch=2, q0=np.full(3, 0.09),
-                 disturbance="paper")
+    r = simulate(
+        arm, smc, paper_reference(), T=5.0, batch=2, q0=np.full(3, 0.09), disturbance="paper"
+    )
     assert r.diverged.tolist() == [True, False]
     assert np.isfinite(r.diverged_at[0]) and np.isnan(r.diverged_at[1])
     assert np.all(np.isfinite(r.q))
@@ -142,14 +171,21 @@ def test_plant_model_mismatch(arm):
     heavy_plant = arm.perturbed(mass_scale=1.3, payload=1.0)
     ct = make_controller("computed-torque", arm, uncertainty="exact")  # believes the nominal arm
     r_mismatch = simulate(heavy_plant, ct, paper_reference(), T=3.0)
-    r_match = simulate(arm, make_controller("computed-torque", arm, uncertainty="exact"),
-                       paper_reference(), T=3.0)
+    r_match = simulate(
+        arm, make_controller("computed-torque", arm, uncertainty="exact"), paper_reference(), T=3.0
+    )
     assert np.abs(r_mismatch.e[-1000:]).max() > 10 * np.abs(r_match.e[-1000:]).max()
 
 
 def test_save_load_roundtrip(arm, tmp_path):
-    r = simulate(arm, make_controller("hosmc-nna", arm), paper_reference(), T=0.2,
-                 disturbance="paper", q0=np.full(3, 0.09))
+    r = simulate(
+        arm,
+        make_controller("hosmc-nna", arm),
+        paper_reference(),
+        T=0.2,
+        disturbance="paper",
+        q0=np.full(3, 0.09),
+    )
     path = r.save(tmp_path / "run.npz")
     assert path.is_file() and not list(tmp_path.glob(".*tmp"))
     back = SimResult.load(path)

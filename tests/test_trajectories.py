@@ -7,7 +7,14 @@ import pytest
 from numpy.testing import assert_allclose
 
 import hoctl
-from hoctl.trajectories import Constant, FunctionReference, Quintic, Sinusoid, ViaPoints, paper_reference
+from hoctl.trajectories import (
+    Constant,
+    FunctionReference,
+    Quintic,
+    Sinusoid,
+    ViaPoints,
+    paper_reference,
+)
 
 REFS = {
     "paper": paper_reference(3),

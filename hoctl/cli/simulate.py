@@ -26,13 +26,21 @@ def register(sub) -> None:
         "panda_joint4 panda_joint5 panda_joint6 panda_joint7 --uncertainty exact "
         "--disturbance none --controller hosmc",
     )
-    p.add_argument("--robot", default="three_joint_arm", help="robot name or URDF path (default: three_joint_arm)")
+    p.add_argument(
+        "--robot",
+        default="three_joint_arm",
+        help="robot name or URDF path (default: three_joint_arm)",
+    )
     p.add_argument("--joints", nargs="+", metavar="JOINT", help="joints to control (others locked)")
-    p.add_argument("--controller", default="hosmc-nna", help="controller name (default: hosmc-nna); see --list")
+    p.add_argument(
+        "--controller", default="hosmc-nna", help="controller name (default: hosmc-nna); see --list"
+    )
     p.add_argument("--list", action="store_true", help="list the controller names and exit")
     p.add_argument("--T", type=float, default=10.0, help="duration [s] (default 10)")
     p.add_argument("--dt", type=float, default=1e-3, help="plant step [s] (default 0.001)")
-    p.add_argument("--control-dt", type=float, default=None, help="controller period [s] (default: dt)")
+    p.add_argument(
+        "--control-dt", type=float, default=None, help="controller period [s] (default: dt)"
+    )
     p.add_argument("--integrator", default="rk4", help="rk4 (default) or euler")
     p.add_argument(
         "--uncertainty",
@@ -40,17 +48,24 @@ def register(sub) -> None:
         help="what the controller knows: paper (M known, f unknown; default), exact, nominal",
     )
     p.add_argument("--disturbance", default="paper", help="paper (0.5 sin t, default) or none")
-    p.add_argument("--initial-error", type=float, default=0.09, help="q(0) - q_d(0) [rad] (default 0.09)")
+    p.add_argument(
+        "--initial-error", type=float, default=0.09, help="q(0) - q_d(0) [rad] (default 0.09)"
+    )
     p.add_argument(
         "--param",
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="controller parameter (JSON value), e.g. --param epsilon=5 --param variant='\"sigma\"'",
+        help="controller parameter (JSON value), e.g. --param epsilon=5 "
+        "--param variant='\"sigma\"'",
     )
     p.add_argument("--params", metavar="FILE", help="JSON file of controller parameters")
-    p.add_argument("--no-saturation", action="store_true", help="do not clip torques at the effort limits")
-    p.add_argument("--late-start", type=float, default=2.0, help="start of the late window [s] (default 2)")
+    p.add_argument(
+        "--no-saturation", action="store_true", help="do not clip torques at the effort limits"
+    )
+    p.add_argument(
+        "--late-start", type=float, default=2.0, help="start of the late window [s] (default 2)"
+    )
     p.add_argument("--out", metavar="DIR", help="write RESULT.npz and metrics JSON into DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=run)
@@ -92,7 +107,9 @@ def run(args: argparse.Namespace) -> int:
         print("\n".join(available_controllers()))
         return 0
     if args.disturbance not in ("paper", "none"):
-        raise InvalidParameterError(f"--disturbance must be 'paper' or 'none', got {args.disturbance!r}.")
+        raise InvalidParameterError(
+            f"--disturbance must be 'paper' or 'none', got {args.disturbance!r}."
+        )
     out_dir = Path(args.out) if args.out else None
     if out_dir is not None:
         _check_writable(out_dir)
@@ -110,7 +127,9 @@ def run(args: argparse.Namespace) -> int:
     if args.robot != "three_joint_arm" or args.uncertainty != "paper":
         scenario = scenario.replace(controller_params={})  # the ε = 5 sizing is the paper arm's
     robot = scenario.load_robot()
-    controller = scenario.controller(args.controller, robot, **parse_params(args.param, args.params))
+    controller = scenario.controller(
+        args.controller, robot, **parse_params(args.param, args.params)
+    )
     result = scenario.run(controller, robot=robot, saturate=not args.no_saturation)
     late = min(args.late_start, float(result.t[-1]) * 0.5)
     summary = metrics.summary(result, late_start=late)

@@ -49,7 +49,9 @@ def gain(
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise InvalidParameterError(f"{name} must be a number or an array, got {value!r}.") from None
+        raise InvalidParameterError(
+            f"{name} must be a number or an array, got {value!r}."
+        ) from None
     if arr.ndim > 0 and arr.shape[-1] != n and not (arr.ndim == 1 and arr.size == 1):
         raise ShapeError(
             f"{name} must be a number, ({n},) per joint or (B, {n}) per batch element; "
@@ -127,7 +129,7 @@ class Controller(ABC):
         self.batch = q.shape[0] if q.ndim == 2 else None
         self._reset(t, q, np.asarray(dq, dtype=float), ref)
 
-    def _reset(self, t: float, q: np.ndarray, dq: np.ndarray, ref: RefSample) -> None:
+    def _reset(self, t: float, q: np.ndarray, dq: np.ndarray, ref: RefSample) -> None:  # noqa: B027
         """Subclass hook: initialise internal states (default: none)."""
 
     @abstractmethod

@@ -8,7 +8,7 @@ import numpy as np
 from hoctl.controllers.base import Controller, gain, sig
 from hoctl.errors import InvalidParameterError
 
-__all__ = ["HOSMC", "VARIANTS", "ADAPTATION_LAWS", "super_twisting_lyapunov"]
+__all__ = ["ADAPTATION_LAWS", "HOSMC", "VARIANTS", "super_twisting_lyapunov"]
 
 #: Sliding-variable constructions (spec §2).
 VARIANTS = ("ism", "sigma", "literal")
@@ -59,7 +59,8 @@ class HOSMC(Controller):
     typo fixed): ``α̂' = γα (a|σ|^½ + c sign(σ) u_ast)``, ``β̂' = 2 γβ (c|σ|^½ + b sign(σ) u_ast)``
     with ``[[a, c], [c, b]]`` solving the super-twisting Lyapunov equation at the gain upper bounds
     (in practice it drives β̂ to its lower bound and α̂ to its upper bound, see
-    docs/paper-mapping.md); ``"none"`` (fixed gains). Both adaptive laws are frozen inside the dead zone ``|σ| < μ`` and
+    docs/paper-mapping.md); ``"none"`` (fixed gains). Both adaptive laws are frozen inside the
+    dead zone ``|σ| < μ`` and
     projected onto ``[α_min, α_max] × [β_min, β_max]``.
 
     Args:
@@ -117,7 +118,9 @@ class HOSMC(Controller):
         super().__init__(model, uncertainty=uncertainty)
         n = self.n
         if variant not in VARIANTS:
-            raise InvalidParameterError(f"unknown variant {variant!r}; choose one of {list(VARIANTS)}.")
+            raise InvalidParameterError(
+                f"unknown variant {variant!r}; choose one of {list(VARIANTS)}."
+            )
         if adapt not in ADAPTATION_LAWS:
             raise InvalidParameterError(
                 f"unknown adaptation law {adapt!r}; choose one of {list(ADAPTATION_LAWS)}."
@@ -134,7 +137,9 @@ class HOSMC(Controller):
         (amin, amax), (bmin, bmax) = alpha_bounds, beta_bounds
         for lo, hi, what in ((amin, amax, "alpha_bounds"), (bmin, bmax, "beta_bounds")):
             if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
-                raise InvalidParameterError(f"{what} must be (low, high) with 0 < low < high, got {(lo, hi)}.")
+                raise InvalidParameterError(
+                    f"{what} must be (low, high) with 0 < low < high, got {(lo, hi)}."
+                )
         self.alpha_bounds = (float(amin), float(amax))
         self.beta_bounds = (float(bmin), float(bmax))
         self.gamma_alpha = gain(gamma_alpha, "gamma_alpha", n, low_inclusive=True)
@@ -142,7 +147,9 @@ class HOSMC(Controller):
         self.dead_zone = gain(dead_zone, "dead_zone", n, low_inclusive=True)
         self.shtessel_gamma = gain(shtessel_gamma, "shtessel_gamma", n)
         self.shtessel_eps = gain(shtessel_eps, "shtessel_eps", n)
-        self.lyapunov_P = super_twisting_lyapunov(amax, bmax, float(gain(lyapunov_q, "lyapunov_q", 1)))
+        self.lyapunov_P = super_twisting_lyapunov(
+            amax, bmax, float(gain(lyapunov_q, "lyapunov_q", 1))
+        )
         self._signals: dict[str, np.ndarray] = {}
 
     # -------------------------------------------------------------- states

@@ -80,7 +80,9 @@ class HOSMCNNA(HOSMC):
         W = np.asarray(W0, dtype=float)
         m = self.network.m
         if W.shape[-2:] != (self.n, m) or W.ndim > 3:
-            raise ShapeError(f"W0 must have shape ({self.n}, {m}) or (B, {self.n}, {m}), got {W.shape}.")
+            raise ShapeError(
+                f"W0 must have shape ({self.n}, {m}) or (B, {self.n}, {m}), got {W.shape}."
+            )
         if not np.all(np.isfinite(W)):
             raise ShapeError("W0 must be finite.")
         return W

@@ -1,8 +1,8 @@
 """What a controller knows of the plant (the spec's uncertainty modes).
 
-Every model-based controller in hoctl computes a desired joint acceleration ``a`` and turns it into a
-torque through the same :class:`Knowledge`, so that controllers compared on one scenario use exactly
-the same model information:
+Every model-based controller in hoctl computes a desired joint acceleration ``a`` and turns it
+into a torque through the same :class:`Knowledge`, so that controllers compared on one scenario
+use exactly the same model information:
 
 - ``"exact"``: the controller's model is the plant; ``τ = M(q) a + C(q, q̇) q̇ + G(q)``;
 - ``"paper"``: the paper's reading — M(q) is known, ``f = −M⁻¹(C q̇ + G)`` is not: ``τ = M(q) a``

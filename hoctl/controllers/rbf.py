@@ -6,10 +6,12 @@ import numpy as np
 
 from hoctl.errors import InvalidParameterError, ShapeError
 
-__all__ = ["RBFNetwork", "DEFAULT_CENTERS", "LIU_CENTERS"]
+__all__ = ["DEFAULT_CENTERS", "LIU_CENTERS", "RBFNetwork"]
 
 #: Default centres (7, 2): ``0.1·[−1.5, −1, −0.5, 0, 0.5, 1, 1.5]`` on both inputs (e, ė).
-DEFAULT_CENTERS = np.repeat(0.1 * np.array([-1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5])[:, None], 2, axis=1)
+DEFAULT_CENTERS = np.repeat(
+    0.1 * np.array([-1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5])[:, None], 2, axis=1
+)
 #: The "liu" preset (centres ±1.5, width 10): h ≈ 1, the network acts as an adaptive bias.
 LIU_CENTERS = DEFAULT_CENTERS * 10.0
 
@@ -63,7 +65,9 @@ class RBFNetwork:
                 centers = LIU_CENTERS
                 width = 10.0 if width == 0.2 else width
             else:
-                raise InvalidParameterError(f"unknown centres preset {centers!r}; use 'default' or 'liu'.")
+                raise InvalidParameterError(
+                    f"unknown centres preset {centers!r}; use 'default' or 'liu'."
+                )
         c = np.asarray(centers, dtype=float)
         if c.ndim != 2 or c.shape[1] != 2 or c.shape[0] < 1 or not np.all(np.isfinite(c)):
             raise ShapeError(f"centers must be a finite (m, 2) array, got shape {c.shape}.")
@@ -73,7 +77,9 @@ class RBFNetwork:
         if not np.all(np.isfinite(b) & (b > 0)):
             raise InvalidParameterError(f"width must be > 0, got {np.asarray(width).tolist()}.")
         if width_factor not in ("b2", "2b2"):
-            raise InvalidParameterError(f"width_factor must be 'b2' or '2b2', got {width_factor!r}.")
+            raise InvalidParameterError(
+                f"width_factor must be 'b2' or '2b2', got {width_factor!r}."
+            )
         self.width, self.width_factor = b, width_factor
         self._inv_denom = 1.0 / (b**2 * (2.0 if width_factor == "2b2" else 1.0))
         self.gamma = gain(gamma, "gamma", self.n)

@@ -47,10 +47,16 @@ class Sinusoidal(Disturbance):
         self.amplitude = np.asarray(amplitude, dtype=float)
         self.omega = np.asarray(omega, dtype=float)
         self.phase = np.asarray(phase, dtype=float)
-        for name, v in (("amplitude", self.amplitude), ("omega", self.omega), ("phase", self.phase)):
+        for name, v in (
+            ("amplitude", self.amplitude),
+            ("omega", self.omega),
+            ("phase", self.phase),
+        ):
             if not np.all(np.isfinite(v)):
                 raise InvalidParameterError(f"disturbance {name} must be finite.")
-        self.description = f"{np.round(self.amplitude, 6).tolist()} sin({np.round(self.omega, 6).tolist()} t)"
+        self.description = (
+            f"{np.round(self.amplitude, 6).tolist()} sin({np.round(self.omega, 6).tolist()} t)"
+        )
 
     def evaluate(self, t, n):
         out = self.amplitude * np.sin(np.outer(t, np.broadcast_to(self.omega, (n,))) + self.phase)
@@ -64,7 +70,9 @@ class _Constant(Disturbance):
 
     def evaluate(self, t, n):
         if self.value.shape != (n,):
-            raise ShapeError(f"a constant disturbance must have shape ({n},), got {self.value.shape}.")
+            raise ShapeError(
+                f"a constant disturbance must have shape ({n},), got {self.value.shape}."
+            )
         return np.broadcast_to(self.value, (t.shape[0], n)).copy()
 
 
@@ -78,7 +86,9 @@ class _Function(Disturbance):
         for k, tk in enumerate(t):
             v = np.asarray(self.fun(float(tk)), dtype=float)
             if v.shape not in ((n,), ()):
-                raise ShapeError(f"the disturbance function must return ({n},) torques, got {v.shape}.")
+                raise ShapeError(
+                    f"the disturbance function must return ({n},) torques, got {v.shape}."
+                )
             out[k] = v
         if not np.all(np.isfinite(out)):
             raise InvalidParameterError("the disturbance function returned NaN or inf.")
@@ -102,7 +112,9 @@ def as_disturbance(value) -> Disturbance:
             return paper_disturbance()
         if value == "none":
             return _Zero()
-        raise InvalidParameterError(f"unknown disturbance {value!r}; use 'paper', 'none' or a function.")
+        raise InvalidParameterError(
+            f"unknown disturbance {value!r}; use 'paper', 'none' or a function."
+        )
     if callable(value):
         return _Function(value)
     arr = np.asarray(value, dtype=float)

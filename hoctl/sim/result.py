@@ -28,7 +28,9 @@ def atomic_write(path: str | os.PathLike, write) -> Path:
         folder.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
     except OSError as exc:
-        raise HoctlError(f"cannot write '{path}': {exc.strerror}; choose a writable folder.") from exc
+        raise HoctlError(
+            f"cannot write '{path}': {exc.strerror}; choose a writable folder."
+        ) from exc
     os.close(fd)
     try:
         write(tmp)
@@ -134,7 +136,10 @@ class SimResult:
         sel = {k: getattr(self, k) for k in _ARRAYS}
         for k in ("q", "dq", "tau", "tau_cmd"):
             sel[k] = sel[k][:, b]
-        signals = {k: (v[:, b] if v.ndim >= 2 and v.shape[1] == self.batch else v) for k, v in self.signals.items()}
+        signals = {
+            k: (v[:, b] if v.ndim >= 2 and v.shape[1] == self.batch else v)
+            for k, v in self.signals.items()
+        }
         div = np.asarray(self.diverged)
         at = np.asarray(self.diverged_at)
         sat = None if self.saturated_fraction is None else self.saturated_fraction[b]
@@ -153,7 +158,9 @@ class SimResult:
         """Save as ``.npz`` (atomically: temporary file, then rename)."""
         path = Path(path)
         if path.suffix != ".npz":
-            path = path.with_suffix(path.suffix + ".npz") if path.suffix else path.with_suffix(".npz")
+            path = (
+                path.with_suffix(path.suffix + ".npz") if path.suffix else path.with_suffix(".npz")
+            )
         payload = {k: getattr(self, k) for k in _ARRAYS}
         payload.update({f"signal:{k}": v for k, v in self.signals.items()})
         payload["diverged"] = np.asarray(self.diverged)
@@ -178,17 +185,27 @@ class SimResult:
         """
         path = Path(path)
         if not path.is_file():
-            raise HoctlError(f"result file '{path}' does not exist; run `hoctl simulate --out DIR` first.")
+            raise HoctlError(
+                f"result file '{path}' does not exist; run `hoctl simulate --out DIR` first."
+            )
         try:
             with np.load(path, allow_pickle=False) as data:
                 header = json.loads(str(data["header"]))
                 if header.get("format") != _FORMAT:
                     raise KeyError("format")
                 arrays = {k: np.array(data[k]) for k in _ARRAYS}
-                signals = {k.split(":", 1)[1]: np.array(data[k]) for k in data.files if k.startswith("signal:")}
+                signals = {
+                    k.split(":", 1)[1]: np.array(data[k])
+                    for k in data.files
+                    if k.startswith("signal:")
+                }
                 div = np.array(data["diverged"])
                 at = np.array(data["diverged_at"])
-                sat = np.array(data["saturated_fraction"]) if "saturated_fraction" in data.files else None
+                sat = (
+                    np.array(data["saturated_fraction"])
+                    if "saturated_fraction" in data.files
+                    else None
+                )
         except (OSError, ValueError, KeyError, json.JSONDecodeError) as exc:
             raise HoctlError(f"'{path}' is not a hoctl simulation result ({exc}).") from exc
         return cls(
@@ -204,8 +221,7 @@ class SimResult:
     def __repr__(self) -> str:
         shape = "x".join(str(s) for s in self.q.shape)
         return (
-            f"SimResult(controller={self.meta.get('controller')!r}, robot={self.meta.get('robot')!r}, "
-            f"q={shape}, T={self.t[-1] if self.t.size else 0:g} s, diverged={np.any(self.diverged)})"
+            f"SimResult(controller={self.meta.get('controller')!r}, "
+            f"robot={self.meta.get('robot')!r}, q={shape}, "
+            f"T={self.t[-1] if self.t.size else 0:g} s, diverged={np.any(self.diverged)})"
         )
-
-

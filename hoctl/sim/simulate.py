@@ -14,7 +14,7 @@ from hoctl.sim.disturbance import as_disturbance
 from hoctl.sim.result import SimResult
 from hoctl.trajectories.base import Reference
 
-__all__ = ["DivergenceError", "INTEGRATORS", "simulate"]
+__all__ = ["INTEGRATORS", "DivergenceError", "simulate"]
 
 #: Plant integrators.
 INTEGRATORS = ("rk4", "euler")
@@ -138,7 +138,9 @@ def simulate(
             f"control_dt = {control_dt} s must be a multiple of dt = {dt} s."
         )
     if integrator not in INTEGRATORS:
-        raise InvalidParameterError(f"unknown integrator {integrator!r}; choose one of {list(INTEGRATORS)}.")
+        raise InvalidParameterError(
+            f"unknown integrator {integrator!r}; choose one of {list(INTEGRATORS)}."
+        )
     if on_divergence not in ("flag", "raise"):
         raise InvalidParameterError("on_divergence must be 'flag' or 'raise'.")
     if batch is not None and (int(batch) != batch or batch < 1):
@@ -152,7 +154,9 @@ def simulate(
         if q_std < 0 or dq_std < 0 or not (math.isfinite(q_std) and math.isfinite(dq_std)):
             raise InvalidParameterError(f"noise standard deviations must be >= 0, got {noise}.")
         if rng is None:
-            raise InvalidParameterError("measurement noise needs an explicit rng (seed or Generator).")
+            raise InvalidParameterError(
+                "measurement noise needs an explicit rng (seed or Generator)."
+            )
         gen = np.random.default_rng(rng)
     dist = as_disturbance(disturbance)
 
@@ -211,13 +215,20 @@ def simulate(
         if batch is None:
             bad = not (np.isfinite(tau).all() and err.max() <= bound)
             if bad:
-                what = "non-finite torque" if not np.isfinite(tau).all() else (
-                    f"|e| = {err.max():.3g} rad > {bound:.3g} rad on joint "
-                    f"{robot.joint_names[int(np.argmax(err))]}"
+                what = (
+                    "non-finite torque"
+                    if not np.isfinite(tau).all()
+                    else (
+                        f"|e| = {err.max():.3g} rad > {bound:.3g} rad on joint "
+                        f"{robot.joint_names[int(np.argmax(err))]}"
+                    )
                 )
                 reasons.append(f"diverged at t = {t:.4g} s: {what}")
                 died_at = float(t)
-                TAU[k], TAU_CMD[k] = np.where(np.isfinite(tau), tau, 0.0), np.where(np.isfinite(tau_cmd), tau_cmd, 0.0)
+                TAU[k], TAU_CMD[k] = (
+                    np.where(np.isfinite(tau), tau, 0.0),
+                    np.where(np.isfinite(tau_cmd), tau_cmd, 0.0),
+                )
                 last = k + 1
                 break
         else:
@@ -318,5 +329,7 @@ def simulate(
         meta=info,
     )
     if on_divergence == "raise" and np.any(diverged):
-        raise DivergenceError(f"simulation of {controller.name} on {robot.name}: {result.message}", result)
+        raise DivergenceError(
+            f"simulation of {controller.name} on {robot.name}: {result.message}", result
+        )
     return result

@@ -42,7 +42,8 @@ class Reference(ABC):
         """Reference at times ``t`` ``(K,)`` [s] → ``(q_d, dq_d, ddq_d)``, each ``(K, n)``."""
 
     def __call__(self, t: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(q_d, dq_d, ddq_d)`` [rad, rad/s, rad/s²]: ``(n,)`` each for a scalar ``t``, else ``(K, n)``."""
+        """``(q_d, dq_d, ddq_d)`` [rad, rad/s, rad/s²]: ``(n,)`` each for a scalar ``t``, else
+        ``(K, n)``."""
         ts = np.asarray(t, dtype=float)
         q, dq, ddq = self.evaluate(np.atleast_1d(ts))
         if ts.ndim == 0:

@@ -39,4 +39,8 @@ class Quintic(Reference):
         dp = (30 * s**2 - 60 * s**3 + 30 * s**4) / d
         ddp = (60 * s - 180 * s**2 + 120 * s**3) / d**2
         delta = self.q1 - self.q0
-        return self.q0 + p * delta, np.where(inside, dp * delta, 0.0), np.where(inside, ddp * delta, 0.0)
+        return (
+            self.q0 + p * delta,
+            np.where(inside, dp * delta, 0.0),
+            np.where(inside, ddp * delta, 0.0),
+        )

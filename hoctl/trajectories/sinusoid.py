@@ -31,7 +31,9 @@ class Sinusoid(Reference):
             if len(sizes) > 1:
                 raise InvalidParameterError(f"Sinusoid arguments have different lengths {sizes}.")
             if not sizes:
-                raise InvalidParameterError("give n= (number of joints) when all arguments are numbers.")
+                raise InvalidParameterError(
+                    "give n= (number of joints) when all arguments are numbers."
+                )
             n = sizes.pop()
         self.n = int(n)
         self.amplitude = as_joint_array(amplitude, self.n, "amplitude")

@@ -28,7 +28,9 @@ class ViaPoints(Reference):
         if pts.ndim == 1:
             pts = pts[:, None]
         if self.times.ndim != 1 or self.times.size < 2:
-            raise ShapeError(f"times must be a 1-D array of at least 2 times, got {self.times.shape}.")
+            raise ShapeError(
+                f"times must be a 1-D array of at least 2 times, got {self.times.shape}."
+            )
         if pts.shape[0] != self.times.size:
             raise ShapeError(
                 f"points must have one row per time: {self.times.size} times, {pts.shape[0]} rows."
