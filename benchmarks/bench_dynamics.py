@@ -100,7 +100,9 @@ def main(argv=None) -> int:
                 f"{rname:16s} {call:18s} {mode:7s} {t_ours * 1e6:11.3f} {t_bare * 1e6:10.3f} "
                 f"{t_ours / t_bare:6.2f}"
             )
-    print("\nbare: pin.crba / pin.nonLinearEffects / pin.aba for single states; for batches a Python")
+    print(
+        "\nbare: pin.crba / pin.nonLinearEffects / pin.aba for single states; for batches a Python"
+    )
     print("loop of pin.crba (Pinocchio has no parallel CRBA), rneaInParallel and abaInParallel.")
     return 0
 

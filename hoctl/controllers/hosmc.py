@@ -187,34 +187,35 @@ class HOSMC(Controller):
         abs_sigma = np.abs(sigma)
         sign_sigma = np.sign(sigma)
         root = np.sqrt(abs_sigma)
-        u_vst = -self._alpha * sign_sigma * root + self._u_ast
+        alpha, beta, u_ast = self._alpha, self._beta, self._u_ast
+        u_vst = u_ast - alpha * sign_sigma * root
         if self.variant == "sigma":
-            u = -self.lam * de + u_vst + (u_nom if self.sigma_nominal else 0.0)
+            u = u_vst - self.lam * de + (u_nom if self.sigma_nominal else 0.0)
         else:
             u = u_nom + u_vst
         self._sigma = sigma
         fhat = self._compensation(e, de)
         tau = self.knowledge.torque(q, dq, ref.ddq + u - fhat)
-
+        # the states are replaced, not updated in place: the signals below stay valid
         self._signals = {
             "sigma": sigma,
-            "alpha": self._alpha.copy(),
-            "beta": self._beta.copy(),
-            "u_ast": self._u_ast.copy(),
+            "alpha": alpha,
+            "beta": beta,
+            "u_ast": u_ast,
             "u_nom": u_nom,
         }
-        if not np.isscalar(fhat):
+        if type(fhat) is np.ndarray:
             self._signals["fhat"] = fhat
 
         dt = self.dt
         if self.variant == "ism":
-            self._z += dt * u_nom
-        self._u_ast -= dt * self._beta * sign_sigma
-        self._adapt(abs_sigma, sign_sigma, root, dt)
+            self._z = self._z + dt * u_nom
+        self._u_ast = u_ast - (dt * beta) * sign_sigma
+        self._adapt(abs_sigma, sign_sigma, root, u_ast, dt)
         self._update_compensation(e, de, dt)
         return tau
 
-    def _adapt(self, abs_sigma, sign_sigma, root, dt) -> None:
+    def _adapt(self, abs_sigma, sign_sigma, root, u_ast, dt) -> None:
         if self.adapt == "none":
             return
         active = abs_sigma >= self.dead_zone
@@ -222,17 +223,17 @@ class HOSMC(Controller):
         bmin, bmax = self.beta_bounds
         if self.adapt == "moreno":
             (pa, pc), (_, pb) = self.lyapunov_P
-            s_u = sign_sigma * self._u_ast
+            s_u = sign_sigma * u_ast
             dalpha = self.gamma_alpha * (pa * root + pc * s_u)
             dbeta = 2.0 * self.gamma_beta * (pc * root + pb * s_u)
-            self._alpha += dt * np.where(active, dalpha, 0.0)
-            self._beta += dt * np.where(active, dbeta, 0.0)
-        else:  # shtessel
-            rate = self.gamma_alpha * np.sqrt(self.shtessel_gamma / 2.0)
-            self._alpha += dt * rate * np.where(active, 1.0, -1.0)
-            self._beta = 2.0 * self.shtessel_eps * self._alpha
-        np.clip(self._alpha, amin, amax, out=self._alpha)
-        np.clip(self._beta, bmin, bmax, out=self._beta)
+            alpha = self._alpha + dt * (dalpha * active)
+            beta = self._beta + dt * (dbeta * active)
+        else:  # shtessel: sign(|σ| − μ) = 2·active − 1
+            rate = dt * self.gamma_alpha * np.sqrt(self.shtessel_gamma / 2.0)
+            alpha = self._alpha + rate * (2.0 * active - 1.0)
+            beta = (2.0 * self.shtessel_eps) * np.minimum(np.maximum(alpha, amin), amax)
+        self._alpha = np.minimum(np.maximum(alpha, amin), amax)
+        self._beta = np.minimum(np.maximum(beta, bmin), bmax)
 
     def signals(self):
         return self._signals

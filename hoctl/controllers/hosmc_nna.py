@@ -116,14 +116,15 @@ class HOSMCNNA(HOSMC):
         else:
             signal = self._sigma
             magnitude = np.abs(self._sigma)
-        self.W += dt * self.network.weight_rate(self.W, self._h, signal, magnitude)
-        self.network.project(self.W)
+        W = self.W + dt * self.network.weight_rate(self.W, self._h, signal, magnitude)
+        self.W = self.network.project(W)  # a new array: logged weights stay valid
 
     def signals(self):
         sig = dict(super().signals())
-        sig["W_norm"] = np.linalg.norm(self.W, axis=-1)
+        W = self.W
+        sig["W_norm"] = np.sqrt(np.einsum("...j,...j->...", W, W))
         if self.batch is None:
-            sig["W"] = self.W.copy()
+            sig["W"] = W
         return sig
 
     def params(self):

@@ -84,6 +84,7 @@ class RBFNetwork:
         self._inv_denom = 1.0 / (b**2 * (2.0 if width_factor == "2b2" else 1.0))
         self.gamma = gain(gamma, "gamma", self.n)
         self.leakage = gain(leakage, "leakage", self.n, low_inclusive=True)
+        self._leaky = bool(np.any(self.leakage > 0))
         if weight_bound is not None:
             weight_bound = float(gain(weight_bound, "weight_bound", 1))
         self.weight_bound = weight_bound
@@ -119,11 +120,10 @@ class RBFNetwork:
             signal: Learning signal ``(..., n)`` (``Eᵀ P B``, or a sliding variable).
             magnitude: Size of the tracking error ``(..., n)`` scaling the leakage (``‖E‖``).
         """
-        g = self.gamma[..., None] if np.ndim(self.gamma) else self.gamma
-        rate = g * signal[..., None] * h
-        if np.any(self.leakage > 0):
-            k = self.leakage[..., None] if np.ndim(self.leakage) else self.leakage
-            rate -= g * k * magnitude[..., None] * W
+        g = self.gamma
+        rate = (g * signal)[..., None] * h
+        if self._leaky:
+            rate -= (g * self.leakage * magnitude)[..., None] * W
         return rate
 
     def project(self, W: np.ndarray) -> np.ndarray:

@@ -56,6 +56,20 @@ def _initial_state(value, default: np.ndarray, batch: int | None, n: int, what: 
     return np.array(arr, dtype=float)
 
 
+def _aba_kernel(robot: Robot, batched: bool):
+    """ABA on validated arrays with the least call overhead (a closure over model and data)."""
+    if batched:
+        return robot.aba_unchecked
+    import pinocchio as pin
+
+    aba, model, data = pin.aba, robot.model, robot.data
+
+    def kernel(q, v, tau):
+        return aba(model, data, q, v, tau)
+
+    return kernel
+
+
 def simulate(
     robot: Robot,
     controller: Controller,
@@ -141,6 +155,7 @@ def simulate(
         raise InvalidParameterError(
             f"unknown integrator {integrator!r}; choose one of {list(INTEGRATORS)}."
         )
+    rk4 = integrator == "rk4"
     if on_divergence not in ("flag", "raise"):
         raise InvalidParameterError("on_divergence must be 'flag' or 'raise'.")
     if batch is not None and (int(batch) != batch or batch < 1):
@@ -187,12 +202,18 @@ def simulate(
     alive = np.ones(shape[:-1], dtype=bool) if batch is not None else None
     died_at = np.full(shape[:-1], np.nan) if batch is not None else float("nan")
     reasons: list[str] = []
-    aba = robot.aba_unchecked
+    aba = _aba_kernel(robot, batch is not None)
+    neg_limits = -limits
+    zeros_n = np.zeros(n)
     last = K
+    hh, h6 = 0.5 * h, h / 6.0
+    # τ − τ_d at the RK4 stages is formed per step; the disturbance is precomputed
+    td = tau_d_half
 
     for k in range(K):
         t = t_ctrl[k]
-        Q[k], DQ[k] = q, dq
+        Q[k] = q
+        DQ[k] = dq
         if gen is not None:
             qm = q + gen.normal(0.0, q_std, shape)
             dqm = dq + gen.normal(0.0, dq_std, shape)
@@ -200,7 +221,7 @@ def simulate(
             qm, dqm = q, dq
         tau_cmd = controller.compute(t, qm, dqm, RefSample(qr[k], dqr[k], ddqr[k]))
         if saturate:
-            tau = np.clip(tau_cmd, -limits, limits)
+            tau = np.minimum(np.maximum(tau_cmd, neg_limits), limits)
             sat_count += tau != tau_cmd
         else:
             tau = tau_cmd
@@ -213,11 +234,11 @@ def simulate(
         # divergence checks
         err = np.abs(q - qr[k])
         if batch is None:
-            bad = not (np.isfinite(tau).all() and err.max() <= bound)
-            if bad:
+            if not (tau.dot(zeros_n) == 0.0 and err.max() <= bound):
+                finite = bool(np.isfinite(tau).all())
                 what = (
                     "non-finite torque"
-                    if not np.isfinite(tau).all()
+                    if not finite
                     else (
                         f"|e| = {err.max():.3g} rad > {bound:.3g} rad on joint "
                         f"{robot.joint_names[int(np.argmax(err))]}"
@@ -225,10 +246,8 @@ def simulate(
                 )
                 reasons.append(f"diverged at t = {t:.4g} s: {what}")
                 died_at = float(t)
-                TAU[k], TAU_CMD[k] = (
-                    np.where(np.isfinite(tau), tau, 0.0),
-                    np.where(np.isfinite(tau_cmd), tau_cmd, 0.0),
-                )
+                TAU[k] = np.where(np.isfinite(tau), tau, 0.0)
+                TAU_CMD[k] = np.where(np.isfinite(tau_cmd), tau_cmd, 0.0)
                 last = k + 1
                 break
         else:
@@ -240,7 +259,8 @@ def simulate(
             if not alive.all():
                 tau = np.where(alive[..., None], tau, 0.0)
                 tau_cmd = np.where(alive[..., None], tau_cmd, 0.0)
-        TAU[k], TAU_CMD[k] = tau, tau_cmd
+        TAU[k] = tau
+        TAU_CMD[k] = tau_cmd
         if k == K - 1:
             break
         # integrate the plant over one control period with tau held
@@ -248,26 +268,22 @@ def simulate(
         base = 2 * k * sub
         for j in range(sub):
             i0 = base + 2 * j
-            if integrator == "rk4":
-                a1 = aba(q, dq, tau - tau_d_half[i0])
-                q2 = q + 0.5 * h * dq
-                v2 = dq + 0.5 * h * a1
-                tm = tau - tau_d_half[i0 + 1]
-                a2 = aba(q2, v2, tm)
-                q3 = q + 0.5 * h * v2
-                v3 = dq + 0.5 * h * a2
-                a3 = aba(q3, v3, tm)
-                q4 = q + h * v3
+            if rk4:
+                a1 = aba(q, dq, tau - td[i0])
+                v2 = dq + hh * a1
+                tm = tau - td[i0 + 1]
+                a2 = aba(q + hh * dq, v2, tm)
+                v3 = dq + hh * a2
+                a3 = aba(q + hh * v2, v3, tm)
                 v4 = dq + h * a3
-                a4 = aba(q4, v4, tau - tau_d_half[i0 + 2])
-                q = q + (h / 6.0) * (dq + 2.0 * (v2 + v3) + v4)
-                dq = dq + (h / 6.0) * (a1 + 2.0 * (a2 + a3) + a4)
+                a4 = aba(q + h * v3, v4, tau - td[i0 + 2])
+                q = q + h6 * (dq + 2.0 * (v2 + v3) + v4)
+                dq = dq + h6 * (a1 + 2.0 * (a2 + a3) + a4)
             else:
-                a1 = aba(q, dq, tau - tau_d_half[i0])
-                dq = dq + h * a1
+                dq = dq + h * aba(q, dq, tau - td[i0])
                 q = q + h * dq
         if batch is None:
-            if not (np.isfinite(q).all() and np.isfinite(dq).all()):
+            if not (q.dot(zeros_n) == 0.0 and dq.dot(zeros_n) == 0.0):
                 reasons.append(f"diverged at t = {t_ctrl[k + 1]:.4g} s: non-finite state")
                 died_at = float(t_ctrl[k + 1])
                 last = k + 1
