@@ -89,7 +89,10 @@ def main(argv=None) -> int:
     rng = np.random.default_rng(0)
     robots = [hoctl.load_robot("three_joint_arm"), hoctl.load_robot("panda", joints=PANDA_ARM)]
     print(f"threads for batches: {robots[0].n_threads}")
-    header = f"{'robot':16s} {'call':18s} {'mode':7s} {'hoctl [µs]':>11s} {'bare [µs]':>10s} {'ratio':>6s}"
+    header = (
+        f"{'robot':16s} {'call':18s} {'mode':7s} {'hoctl [µs]':>11s} {'bare [µs]':>10s} "
+        f"{'ratio':>6s}"
+    )
     print(header)
     print("-" * len(header))
     for robot in robots:

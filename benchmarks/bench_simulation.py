@@ -131,7 +131,8 @@ def main(argv=None) -> int:
         print(f"{label:34s} {w:9.3f} {T / w:17.1f} {w / round(T / dt) * 1e6:8.1f}")
     ours = dict(rows)["hoctl.simulate hosmc-nna"]
     print(
-        f"\nhosmc-nna: {dict(rows)['hand-written hosmc-nna loop'] / ours:.2f}× the hand-written loop's speed, "
+        f"\nhosmc-nna: {dict(rows)['hand-written hosmc-nna loop'] / ours:.2f}× "
+        "the hand-written loop's speed, "
         f"{dict(rows)['floor (4 aba + 1 rnea per step)'] / ours:.3f}× the floor's"
     )
 
@@ -145,7 +146,8 @@ def main(argv=None) -> int:
     print(f"\nbatch of {B} closed loops, T = {short.T:g} s, hosmc-nna:")
     print(f"  one batched simulation : {w_batch:7.3f} s  {B * steps / w_batch:12.0f} robot-steps/s")
     print(
-        f"  {B} sequential runs    : {seq:7.3f} s  {B * steps / seq:12.0f} robot-steps/s (1 run × {B})"
+        f"  {B} sequential runs    : {seq:7.3f} s  {B * steps / seq:12.0f} robot-steps/s "
+        f"(1 run × {B})"
     )
     print(f"  ratio                  : {seq / w_batch:.1f}×  (goal ≥ 10×)")
     return 0
