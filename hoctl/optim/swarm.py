@@ -98,6 +98,7 @@ class _Pending:
     gate: np.ndarray | None = None  # (R,) bool
     mutant_runs: np.ndarray | None = None  # indices of runs with a mutated global best row
     mutants: np.ndarray | None = None  # (k, d)
+    diversity: np.ndarray | None = None  # (R,) of the proposed swarm
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -215,12 +216,32 @@ class Swarm:
         self._vmax = None if o.velocity_clamp is None else _compact(o.velocity_clamp * width)
         self._inertia = o.inertia if self._ipso else "linear"
         self._draw_w = self._inertia in ("adaptive", "literal")
+        self._neg_vmax = None if self._vmax is None else -self._vmax
         R, n, d = state.x.shape
         self._ar = np.arange(R)
-        self._xbuf = np.empty((R, n, d))
+        # Positions live in (R n + R, d) row buffers: the first R n rows are the swarm, the last
+        # R rows hold the mutated global bests, so the objective's rows need no concatenation.
+        # The current positions and the proposal swap buffers on every commit.
+        self._rows_cur = np.empty((R * n + R, d))
+        self._rows_new = np.empty((R * n + R, d))
+        self._rows_cur[: R * n] = state.x.reshape(R * n, d)
+        state.x = self._rows_cur[: R * n].reshape(R, n, d)
+        self._xbuf = self._rows_new[: R * n].reshape(R, n, d)
+        state.pbest_x = np.ascontiguousarray(state.pbest_x)
+        # A particle's d coordinates as one opaque element: copying whole rows under an (R, n)
+        # mask is then a contiguous masked copy instead of a broadcast (R, n, 1) mask.
+        self._row_dtype = np.dtype((np.void, d * state.x.itemsize))
+        self._pbest_rows = state.pbest_x.view(self._row_dtype).reshape(R, n)
         self._vbuf = np.empty((R, n, d))
         self._tmp = np.empty((R, n, d))
+        self._mask = np.empty((R, n, d), dtype=bool)
+        self._mask2 = np.empty((R, n, d), dtype=bool)
         self._ubuf = np.empty((R, 2 * n * d + (n if self._draw_w else 0)))
+        # One bound method and one output row per run: the draws of a move, in run order.
+        self._draws = [(g.random, self._ubuf[r]) for r, g in enumerate(gens)]
+        self._escape_u = np.empty((n, d))
+        self._eta = np.empty((R, d))
+        self._normal_draws = [(g.standard_normal, self._eta[r]) for r, g in enumerate(gens)]
 
     @classmethod
     def from_state(cls, state: SwarmState) -> Swarm:
@@ -339,10 +360,11 @@ class Swarm:
         else:
             # Commit the move: the proposal buffers become the current swarm.
             self._xbuf, s.x = s.x, self._xbuf
+            self._rows_cur, self._rows_new = self._rows_new, self._rows_cur
             self._vbuf, s.v = s.v, self._vbuf
             s.f[...] = fx
             better = fx < s.pbest_f
-            np.copyto(s.pbest_x, s.x, where=better[..., None])
+            np.copyto(self._pbest_rows, s.x.view(self._row_dtype).reshape(R, n), where=better)
             np.copyto(s.pbest_f, fx, where=better)
             i = np.argmin(s.pbest_f, axis=1)
             cand = s.pbest_f[self._ar, i]
@@ -360,7 +382,7 @@ class Swarm:
                 s.gbest_x[runs] = p.mutants[keep]
             s.n_escapes += p.gate
             s.nit += 1
-            self._record(s.nit, p.gate)
+            self._record(s.nit, p.gate, p.diversity)
         self._pending = None
 
     def step(self, fun: Callable[[np.ndarray], np.ndarray]) -> None:
@@ -443,18 +465,22 @@ class Swarm:
             self._stats = (key, self._fitness_stats(self._s.f))
         return self._stats[1]
 
-    def _record(self, t: int, gate: np.ndarray) -> None:
-        s = self._s
-        mean, _, delta2 = self._current_stats()
-        R, n, d = s.x.shape
+    def _diversity(self, x: np.ndarray) -> np.ndarray:
+        """RMS distance of the particles from their centre, in box widths, ``(R,)``."""
+        R, n, d = x.shape
         z = self._tmp
-        centre = np.einsum("rnd->rd", s.x) / n  # faster than mean(axis=1) for short rows
-        np.subtract(s.x, centre[:, None, :], out=z)
+        centre = np.einsum("rnd->rd", x) / n  # faster than mean(axis=1) for short rows
+        np.subtract(x, centre[:, None, :], out=z)
         z *= self._inv_width
         z2 = z.reshape(R, n * d)
+        return np.sqrt(np.einsum("ij,ij->i", z2, z2) / (n * d))
+
+    def _record(self, t: int, gate: np.ndarray, diversity: np.ndarray | None = None) -> None:
+        s = self._s
+        mean, _, delta2 = self._current_stats()
         s.hist_best[:, t] = s.gbest_f
         s.hist_mean[:, t] = mean
-        s.hist_diversity[:, t] = np.sqrt(np.einsum("ij,ij->i", z2, z2) / (n * d))
+        s.hist_diversity[:, t] = self._diversity(s.x) if diversity is None else diversity
         s.hist_delta2[:, t] = delta2
         s.hist_escaped[:, t] = gate
 
@@ -488,9 +514,9 @@ class Swarm:
         R, n, d = s.x.shape
         nd = n * d
         c1, c2 = o.accelerations(s.nit, s.max_iter)
+        for draw, row in self._draws:
+            draw(out=row)
         u = self._ubuf
-        for r, g in enumerate(self._gens):
-            g.random(out=u[r])
         r1 = u[:, :nd].reshape(R, n, d)
         r2 = u[:, nd : 2 * nd].reshape(R, n, d)
         w = self._inertia_weights(u[:, 2 * nd :] if self._draw_w else None)
@@ -507,8 +533,7 @@ class Swarm:
         tmp *= c2
         vn += tmp
         if self._vmax is not None:
-            np.maximum(vn, -self._vmax, out=vn)
-            np.minimum(vn, self._vmax, out=vn)
+            np.clip(vn, self._neg_vmax, self._vmax, out=vn)
         np.add(x, vn, out=xn)
 
         gate = np.zeros(R, dtype=bool)
@@ -516,39 +541,72 @@ class Swarm:
         if self._ipso:
             gate = s.hist_delta2[:, s.nit] < o.epsilon
             if o.escape:
+                re = self._escape_u
                 for r in np.flatnonzero(gate):
                     # Escape: x <- x + r (g - x) replaces this iteration's velocity move.
-                    re = self._gens[r].random((n, d))
-                    xn[r] = x[r] + re * (gbest[r] - x[r])
+                    self._gens[r].random(out=re)
+                    np.subtract(gbest[r], x[r], out=xn[r])
+                    xn[r] *= re
+                    xn[r] += x[r]
                     vn[r] = v[r]
         self._apply_boundary(xn, vn)
+        diversity = self._diversity(xn)  # recorded at tell(); computed while xn is in cache
+        m = R * n
         if self._ipso and o.mutation and gate.any():
             mutant_runs = np.flatnonzero(gate)
-            eta = np.empty((mutant_runs.size, d))
-            for j, r in enumerate(mutant_runs):
-                self._gens[r].standard_normal(out=eta[j])
-            mutants = np.clip(
-                gbest[mutant_runs] * (1.0 + o.mutation_scale * eta), self._lo, self._hi
-            )
-            rows = np.concatenate([xn.reshape(R * n, d), mutants])
-        else:
-            rows = xn.reshape(R * n, d)
-        return _Pending("move", rows, gate=gate, mutant_runs=mutant_runs, mutants=mutants)
+            k = mutant_runs.size
+            mutants = self._rows_new[m : m + k]
+            if k == R:
+                for draw, row in self._normal_draws:
+                    draw(out=row)
+                np.multiply(self._eta, o.mutation_scale, out=mutants)
+                mutants += 1.0
+                mutants *= gbest
+            else:
+                eta = self._eta[:k]
+                for j, r in enumerate(mutant_runs):
+                    self._gens[r].standard_normal(out=eta[j])
+                np.multiply(eta, o.mutation_scale, out=mutants)
+                mutants += 1.0
+                mutants *= gbest[mutant_runs]
+            # g' = clip(g (1 + scale eta)), written after the swarm's rows
+            np.clip(mutants, self._lo, self._hi, out=mutants)
+            m += k
+        return _Pending(
+            "move",
+            self._rows_new[:m],
+            gate=gate,
+            mutant_runs=mutant_runs,
+            mutants=mutants,
+            diversity=diversity,
+        )
 
     def _apply_boundary(self, xn: np.ndarray, vn: np.ndarray) -> None:
+        # Few components are outside after a move (typically < 0.1 %): find them, then fix only
+        # those (the same values as clipping or reflecting the whole array).
         lo, hi = self._lo, self._hi
+        under, over = self._mask, self._mask2
+        np.less(xn, lo, out=under)
+        np.greater(xn, hi, out=over)
+        under |= over
+        if not under.any():
+            return
+        idx = np.flatnonzero(under)
+        xf, vf = xn.reshape(-1), vn.reshape(-1)
+        xi = xf[idx]
+        if isinstance(lo, float) and isinstance(hi, float):
+            lo_i, hi_i = lo, hi
+        else:
+            dim = idx % xn.shape[-1]
+            lo_i = lo if isinstance(lo, float) else lo[dim]
+            hi_i = hi if isinstance(hi, float) else hi[dim]
         if self._s.options.boundary == "clip":
-            out = xn < lo
-            out |= xn > hi
-            np.maximum(xn, lo, out=xn)
-            np.minimum(xn, hi, out=xn)
-            np.copyto(vn, 0.0, where=out)
-        else:  # "reflect"
-            over, under = xn > hi, xn < lo
-            np.copyto(xn, 2.0 * hi - xn, where=over)
-            np.copyto(xn, 2.0 * lo - xn, where=under)
-            np.negative(vn, out=vn, where=over | under)
-            np.clip(xn, lo, hi, out=xn)
+            xf[idx] = np.minimum(np.maximum(xi, lo_i), hi_i)
+            vf[idx] = 0.0
+        else:  # "reflect": mirror back inside, reverse the velocity, then clip
+            xi = np.where(xi > hi_i, 2.0 * hi_i - xi, 2.0 * lo_i - xi)
+            xf[idx] = np.minimum(np.maximum(xi, lo_i), hi_i)
+            vf[idx] = -vf[idx]
 
 
 def _compact(a: np.ndarray) -> np.ndarray | float:
