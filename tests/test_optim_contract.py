@@ -1,4 +1,5 @@
-"""Contract every optimiser satisfies (standard PSO, IPSO with spec defaults, amended IPSO)."""
+"""Contract every optimiser satisfies: standard PSO, hoctl's default IPSO, the spec's IPSO
+(``IPSOOptions.spec()``) and the default IPSO with each component switched in turn."""
 
 from __future__ import annotations
 
@@ -24,20 +25,38 @@ from hoctl.optim import (
     sphere,
 )
 
+
+def _config(single, batch, options):
+    return (
+        functools.partial(single, options=options),
+        functools.partial(batch, options=options),
+        options,
+    )
+
+
+CONFIGS = {
+    "pso": PSOOptions(),
+    "pso/reflect": PSOOptions(boundary="reflect"),
+    "ipso": IPSOOptions(),
+    "ipso-spec": IPSOOptions.spec(),
+    # The default IPSO with one component switched (each field away from its default once).
+    "ipso/no-chaotic-init": IPSOOptions(chaotic_init=False),
+    "ipso/linear-inertia": IPSOOptions(inertia="linear"),
+    "ipso/aiwf-inertia": IPSOOptions(inertia="aiwf"),
+    "ipso/literal-inertia": IPSOOptions(inertia="literal"),
+    "ipso/tvac": IPSOOptions(acceleration="tvac"),
+    "ipso/literal-tvac": IPSOOptions(acceleration="literal"),
+    "ipso/gate-never-opens": IPSOOptions(epsilon=0.0),
+    "ipso/spec-gate": IPSOOptions(epsilon=1e-2),
+    "ipso/escape": IPSOOptions(escape=True),
+    "ipso/no-mutation": IPSOOptions(mutation=False),
+    "ipso/reflect": IPSOOptions(boundary="reflect"),
+    # The spec's escape move at every iteration, with reflecting bounds.
+    "ipso-spec/escape-always-reflect": IPSOOptions.spec(epsilon=np.inf, boundary="reflect"),
+}
 OPTIMISERS = {
-    "pso": (pso, pso_batch, PSOOptions()),
-    "ipso": (ipso, ipso_batch, IPSOOptions()),
-    "ipso_amended": (
-        functools.partial(ipso, options=IPSOOptions.amended()),
-        functools.partial(ipso_batch, options=IPSOOptions.amended()),
-        IPSOOptions.amended(),
-    ),
-    # The escape move and reflecting bounds exercised with the gate always open.
-    "ipso_escape_reflect": (
-        functools.partial(ipso, epsilon=np.inf, boundary="reflect"),
-        functools.partial(ipso_batch, epsilon=np.inf, boundary="reflect"),
-        IPSOOptions(epsilon=np.inf, boundary="reflect"),
-    ),
+    name: _config(ipso, ipso_batch, o) if isinstance(o, IPSOOptions) else _config(pso, pso_batch, o)
+    for name, o in CONFIGS.items()
 }
 NAMES = list(OPTIMISERS)
 

@@ -79,15 +79,20 @@ def test_gate_threshold(epsilon, expected):
     assert int(res.history.escaped.sum()) == expected
 
 
-def test_gate_opens_when_the_fitness_spread_is_small():
+def test_spec_gate_opens_only_when_the_fitness_spread_is_small():
     # A nearly flat objective: spread << 1, so delta2 << 1e-2 and every iteration escapes.
-    res = ipso(lambda x: 1e-3 * sphere(x), BOX, n_particles=8, max_iter=10, rng=7)
+    spec = IPSOOptions.spec()
+    res = ipso(lambda x: 1e-3 * sphere(x), BOX, n_particles=8, max_iter=10, rng=7, options=spec)
     assert res.n_escapes == 10
     assert np.all(res.history.delta2 < 1e-2)
+    # A spread > 1 gives delta2 >= 1/n = 1/8 > 1e-2 at every iteration: the gate stays shut.
+    res = ipso(lambda x: 1e3 * sphere(x), BOX, n_particles=8, max_iter=10, rng=7, options=spec)
+    assert res.n_escapes == 0
+    assert np.all(res.history.delta2 >= 1 / 8)
 
 
 def test_escape_move_lands_between_the_particle_and_the_global_best():
-    options = IPSOOptions(epsilon=math.inf, mutation=False)
+    options = IPSOOptions(epsilon=math.inf, escape=True, mutation=False)
     swarm = Swarm(BOX, n_particles=10, max_iter=8, options=options, rng=8)
     swarm.step(sphere)
     while not swarm.done:
@@ -101,7 +106,7 @@ def test_escape_move_lands_between_the_particle_and_the_global_best():
 
 
 def test_mutation_row_is_evaluated_and_kept_only_if_better():
-    options = IPSOOptions.amended()
+    options = IPSOOptions()  # the gate is open at every iteration by default
     swarm = Swarm(BOX, n_particles=6, max_iter=20, options=options, rng=9)
     swarm.step(sphere)
     while not swarm.done:
@@ -207,7 +212,9 @@ def test_reflect_boundary_mirrors_and_reverses():
         {"epsilon": float("nan")},
         {"mutation_scale": 0.0},
         {"escape": "yes"},
-        {"c1_start": 1.0, "c1_change": -1.4},
+        # c1 would run from 1.0 to -0.4 (checked when a time-varying form uses it)
+        {"acceleration": "tvac", "c1_start": 1.0, "c1_change": -1.4},
+        {"acceleration": "literal", "c2_start": 0.5, "c2_change": -1.0},
     ],
 )
 def test_invalid_options(kw):
@@ -224,18 +231,59 @@ def test_options_type_must_match_the_function():
         pso(sphere, BOX, chaotic_init=False)
 
 
-def test_amended_preset():
-    o = IPSOOptions.amended()
-    assert (o.acceleration, o.epsilon, o.escape) == ("constant", math.inf, False)
-    assert o.chaotic_init and o.mutation and o.inertia == "adaptive"
-    assert IPSOOptions.amended(chaotic_init=False).chaotic_init is False
+def test_defaults_are_the_amended_variant():
+    o = IPSOOptions()
+    assert (o.acceleration, o.c1, o.c2) == ("constant", 2.0, 2.0)
+    assert (o.epsilon, o.escape, o.mutation, o.mutation_scale) == (math.inf, False, True, 0.5)
+    assert o.chaotic_init and o.inertia == "adaptive" and (o.w_max, o.w_min) == (0.9, 0.4)
+    assert (o.velocity_clamp, o.init_velocity, o.boundary) == (0.2, 0.2, "clip")
+    for t in (0, 57, 200):
+        assert o.accelerations(t, 200) == (2.0, 2.0)
+    # The gate opens at every iteration (delta2 <= 1 < inf), so the mutation runs every time.
+    res = ipso(sphere, BOX, n_particles=8, max_iter=12, rng=1)
+    assert res.n_escapes == 12 and res.nfev == 8 * 13 + 12
+    # amended() is an alias of the defaults.
+    assert IPSOOptions.amended() == o
+    assert IPSOOptions.amended(chaotic_init=False) == IPSOOptions(chaotic_init=False)
     assert dataclasses.replace(o, epsilon=0.01).epsilon == 0.01
     with pytest.raises(dataclasses.FrozenInstanceError):
         o.c1 = 3.0  # type: ignore[misc]
 
 
+def test_spec_preset_follows_the_spec_formulas():
+    """spec/algorithms.md 4: c1 = 3 - 1.4 t/T (3 -> 1.6), c2 = 1.5 + 1.6 t/T (1.5 -> 3.1),
+    epsilon = 1e-2, escape followed by the gbest mutation (scale 0.5)."""
+    o = IPSOOptions.spec()
+    T = 200
+    assert_allclose(o.accelerations(0, T), (3.0, 1.5), rtol=0, atol=1e-15)
+    assert_allclose(o.accelerations(T, T), (1.6, 3.1), rtol=0, atol=1e-15)
+    for t in (1, 50, 123, 199):
+        assert_allclose(o.accelerations(t, T), (3.0 - 1.4 * t / T, 1.5 + 1.6 * t / T), rtol=1e-15)
+    assert o.acceleration == "tvac" and o.epsilon == 1e-2 and o.escape is True
+    assert o.mutation is True and o.mutation_scale == 0.5
+    assert o.chaotic_init is True and o.inertia == "adaptive" and (o.w_max, o.w_min) == (0.9, 0.4)
+    # It differs from the defaults in exactly the three amended fields.
+    diff = {
+        f.name
+        for f in dataclasses.fields(o)
+        if getattr(o, f.name) != getattr(IPSOOptions(), f.name)
+    }
+    assert diff == {"acceleration", "epsilon", "escape"}
+    # Overrides, validated like any option.
+    assert IPSOOptions.spec(escape=False).escape is False
+    assert IPSOOptions.spec(escape=False).acceleration == "tvac"
+    with pytest.raises(InvalidParameterError, match="unknown option"):
+        IPSOOptions.spec(not_a_field=1)
+    with pytest.raises(InvalidParameterError):
+        IPSOOptions.spec(epsilon=-1.0)
+    # The preset runs and is repeatable.
+    a = ipso(rastrigin, BOX, n_particles=10, max_iter=15, rng=2, options=o)
+    b = ipso(rastrigin, BOX, n_particles=10, max_iter=15, rng=2, options=IPSOOptions.spec())
+    assert_array_equal(a.history.best, b.history.best)
+
+
 def test_state_round_trip_and_errors(tmp_path):
-    swarm = Swarm(BOX, n_particles=6, max_iter=10, options=IPSOOptions.amended(), rng=14)
+    swarm = Swarm(BOX, n_particles=6, max_iter=10, options=IPSOOptions(), rng=14)
     for _ in range(4):
         swarm.step(sphere)
     state = swarm.state

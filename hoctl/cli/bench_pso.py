@@ -1,4 +1,8 @@
-"""``hoctl bench-pso``: the paper's Table 2 protocol (PSO vs IPSO) with convergence curves."""
+"""``hoctl bench-pso``: the paper's Table 2 protocol with convergence curves.
+
+Compares standard PSO (``pso``), hoctl's default IPSO (``ipso``) and the spec's reconstruction
+(``ipso-spec``, ``IPSOOptions.spec()``) beside the paper's values.
+"""
 
 from __future__ import annotations
 
@@ -18,9 +22,9 @@ def register(sub) -> None:
     p = add_command(
         sub,
         "bench-pso",
-        "Reproduce the paper's Table 2: best/mean/std of PSO and IPSO over independent seeded "
-        "runs on the benchmark functions, beside the paper's values, plus convergence curves "
-        "(PNG).",
+        "Reproduce the paper's Table 2: best/mean/std of standard PSO, hoctl's default IPSO and "
+        "the spec's IPSO (IPSOOptions.spec()) over independent seeded runs on the benchmark "
+        "functions, beside the paper's values, plus convergence curves (PNG).",
         "hoctl bench-pso --runs 50 --iters 200 --pop 50 --dim 10 --out results/",
     )
     p.add_argument("--runs", type=int, default=50, help="independent runs (default: 50)")
@@ -42,10 +46,24 @@ def register(sub) -> None:
         help="root seed; run r uses SeedSequence(seed).spawn(runs)[r] (default: 0)",
     )
     p.add_argument(
+        "--optimizers",
+        nargs="+",
+        default=["pso", "ipso", "ipso-spec"],
+        metavar="OPT",
+        help="optimisers to compare: pso (standard), ipso (hoctl's default IPSO), ipso-spec "
+        "(the spec's reconstruction, IPSOOptions.spec()) (default: all three)",
+    )
+    p.add_argument(
         "--ablation",
         action="store_true",
-        help="also run IPSO (spec defaults and amended) with each component "
-        "turned off or changed in turn",
+        help="also run IPSO with each component turned off or changed in turn, plus the spec "
+        "preset as one row",
+    )
+    p.add_argument(
+        "--ablation-base",
+        choices=["ipso", "ipso-spec"],
+        default="ipso",
+        help="the IPSO the ablation changes one component of (default: ipso, hoctl's default)",
     )
     p.add_argument(
         "--out",
@@ -92,13 +110,13 @@ def _sci(x: float) -> str:
 
 
 def _table(result, methods: list[str]) -> str:
-    from hoctl.optim.table2 import PAPER_RELIABLE, PAPER_TABLE2
+    from hoctl.optim.table2 import PAPER_COUNTERPART, PAPER_RELIABLE, PAPER_TABLE2
 
     rows = []
     for key in result.curves:
         for label in methods:
             st = result.stats(key, label)
-            paper = PAPER_TABLE2.get(key, {}).get(label)
+            paper = PAPER_TABLE2.get(key, {}).get(PAPER_COUNTERPART.get(label, label))
             note = ""
             if paper is not None and not PAPER_RELIABLE.get(key, True):
                 note = "paper row unreliable"
@@ -128,12 +146,15 @@ def _ablation_table(result) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from hoctl.optim.options import IPSOOptions, options_to_dict
+    from hoctl.optim.options import options_to_dict
     from hoctl.optim.table2 import (
+        OPTIMIZERS,
+        PAPER_COUNTERPART,
         PAPER_RELIABLE,
         PAPER_TABLE2,
         Table2Protocol,
         ablation_variants,
+        default_methods,
         plot_convergence,
         run_table2,
         save_figure,
@@ -147,16 +168,17 @@ def run(args: argparse.Namespace) -> int:
         functions=tuple(args.functions),
         seed=args.seed,
     )
+    chosen = default_methods(args.optimizers)
     out = None
     if not args.no_plot:
         out = _prepare_out(args.out)
         _require_matplotlib()  # fail before the runs, not after
-    result = run_table2(protocol)
+    result = run_table2(protocol, chosen)
     methods = list(result.methods)
     ablations = {}
     if args.ablation:
-        for base_name, base in (("ipso", IPSOOptions()), ("ipso_amended", IPSOOptions.amended())):
-            ablations[base_name] = run_table2(protocol, ablation_variants(base))
+        base = OPTIMIZERS[args.ablation_base]()
+        ablations[args.ablation_base] = run_table2(protocol, ablation_variants(base))
     png = None
     if out is not None:
         png = save_figure(plot_convergence(result), os.path.join(out, PNG_NAME))
@@ -184,6 +206,7 @@ def run(args: argparse.Namespace) -> int:
                 for key in result.curves
                 if key in PAPER_TABLE2
             },
+            "paper_counterpart": {label: PAPER_COUNTERPART.get(label) for label in methods},
             "seconds_per_method": {label: result.method_seconds(label) for label in methods},
             "png": png,
             "wall_s": wall,
@@ -209,8 +232,9 @@ def run(args: argparse.Namespace) -> int:
         f"D = {p.dim}, seed {p.seed} (final best value of each run)"
     )
     print(
-        "pso = standard PSO; ipso = IPSO with the spec's defaults; "
-        "ipso_amended = IPSOOptions.amended() (see docs/optim.md)"
+        "pso = standard PSO; ipso = hoctl's default IPSO (constant c1 = c2 = 2, gbest mutation\n"
+        "every iteration, no escape move); ipso-spec = the spec's IPSO, IPSOOptions.spec();\n"
+        "both IPSO rows are shown beside the paper's IPSO (see docs/optim.md)"
     )
     print()
     print(_table(result, methods))
@@ -224,7 +248,7 @@ def run(args: argparse.Namespace) -> int:
         )
     for name, abl in ablations.items():
         print()
-        print(f"ablation around {name}:")
+        print(f"ablation around {name} (mean of the final best value):")
         print(_ablation_table(abl))
     print()
     secs = ", ".join(f"{label} {result.method_seconds(label):.2f} s" for label in methods)

@@ -7,10 +7,12 @@ The core is a scipy.optimize-like function over a vectorised objective::
     res.x, res.fun, res.nit, res.nfev, res.history.best
 
 ``fun`` receives all particles at once, shape ``(m, dim)``, and returns ``(m,)``. Randomness comes
-only from ``rng``. :class:`Swarm` is the engine behind both functions (ask/tell stepping,
-checkpoint/resume through :class:`SwarmState`, and R independent swarms batched into one array
-computation for :func:`pso_batch`/:func:`ipso_batch`). :mod:`hoctl.optim.table2` reproduces the
-paper's Table 2 protocol. See ``docs/optim.md``.
+only from ``rng``. ``ipso`` defaults to the variant that beats standard PSO on the paper's Table 2
+(constant accelerations, global-best mutation at every iteration, no escape move);
+``options=IPSOOptions.spec()`` is the spec's reconstruction. :class:`Swarm` is the engine behind
+both functions (ask/tell stepping, checkpoint/resume through :class:`SwarmState`, and R
+independent swarms batched into one array computation for :func:`pso_batch`/:func:`ipso_batch`).
+:mod:`hoctl.optim.table2` reproduces the paper's Table 2 protocol. See ``docs/optim.md``.
 """
 
 from __future__ import annotations

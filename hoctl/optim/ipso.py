@@ -1,4 +1,9 @@
-"""The paper's improved particle swarm optimisation (IPSO), spec section 4."""
+"""The paper's improved particle swarm optimisation (IPSO).
+
+The defaults (:class:`~hoctl.optim.IPSOOptions`) are the variant that beats standard PSO on the
+paper's Table 2 functions; ``options=IPSOOptions.spec()`` runs the spec's reconstruction
+(``spec/algorithms.md`` section 4).
+"""
 
 from __future__ import annotations
 
@@ -26,11 +31,18 @@ def ipso(
 ) -> OptimizeResult:
     """Minimise ``fun`` over a box with the improved PSO of Zhang et al. (2022).
 
-    Components (all on by default, each switchable through :class:`IPSOOptions` or a keyword):
-    chaotic logistic initialisation (``chaotic_init``), adaptive inertia weight (``inertia``),
-    time-varying accelerations (``acceleration``), and, while the group fitness variance
+    Components, each switchable through :class:`IPSOOptions` or a keyword: chaotic logistic
+    initialisation (``chaotic_init``), adaptive inertia weight (``inertia``), the accelerations
+    (``acceleration``: constant or time-varying), and, while the group fitness variance
     ``delta2`` is below ``epsilon``, the escape move (``escape``) and the global-best mutation
     (``mutation``). Velocity clamping and boundary handling as in :func:`~hoctl.optim.pso`.
+
+    Defaults: chaotic initialisation, bounded adaptive inertia, constant ``c1 = c2 = 2``, the gate
+    always open (``epsilon = inf``) with the global-best mutation at every iteration, no escape
+    move. This departs from the spec, whose time-varying accelerations keep the swarm from
+    contracting and whose gate never opens on the Table 2 functions (``docs/optim.md``);
+    ``options=IPSOOptions.spec()`` is the spec's reconstruction (time-varying accelerations,
+    ``epsilon = 1e-2``, escape move).
 
     Args:
         fun: Vectorised objective ``(m, dim) -> (m,)`` (read-only input). ``m`` is
@@ -42,8 +54,8 @@ def ipso(
         rng: Seed or ``numpy.random.Generator``; the same seed gives the same result.
         callback: ``callback(intermediate_result)`` after every iteration; return ``True`` to
             stop.
-        options: :class:`IPSOOptions` (e.g. ``IPSOOptions.amended()``); keyword arguments
-            override its fields (``ipso(f, b, escape=False)``).
+        options: :class:`IPSOOptions` (default ``IPSOOptions()``; e.g. ``IPSOOptions.spec()``);
+            keyword arguments override its fields (``ipso(f, b, epsilon=0.0)``).
 
     Returns:
         :class:`OptimizeResult` (``n_escapes`` counts the iterations with the gate open).
@@ -54,9 +66,10 @@ def ipso(
 
     Example:
         >>> from hoctl.optim import IPSOOptions, ipso, sphere
-        >>> res = ipso(sphere, [(-5, 5)] * 3, rng=0, options=IPSOOptions.amended())
+        >>> res = ipso(sphere, [(-5, 5)] * 3, rng=0)
         >>> bool(res.fun < 1e-6)
         True
+        >>> spec = ipso(sphere, [(-5, 5)] * 3, rng=0, options=IPSOOptions.spec())
     """
     swarm = Swarm(
         bounds,
@@ -82,7 +95,8 @@ def ipso_batch(
 
     Run ``r`` gives exactly ``ipso(fun, bounds, rng=rngs[r], ...)`` (for an objective that treats
     rows independently). ``fun`` is called once per iteration with the swarms' rows stacked
-    run-major, followed by one mutated global best per run whose gate is open.
+    run-major, followed by one mutated global best per run whose gate is open (with the defaults:
+    every run, every iteration).
     """
     return run_batch(
         fun,

@@ -2,7 +2,9 @@
 
 :class:`PSOOptions` configures the standard global-best PSO; :class:`IPSOOptions` adds the
 paper's improvements, each of which can be switched off on its own (see ``docs/optim.md`` for the
-ablation). The defaults follow ``spec/algorithms.md`` section 4.
+ablation). ``PSOOptions()`` follows ``spec/algorithms.md`` section 4; ``IPSOOptions()`` departs
+from it in three fields (constant accelerations, an always-open gate, no escape move), and
+``IPSOOptions.spec()`` is the spec's reconstruction.
 """
 
 from __future__ import annotations
@@ -10,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Literal, TypeVar
 
 from hoctl.errors import InvalidParameterError
 
@@ -19,6 +21,8 @@ __all__ = ["IPSOOptions", "PSOOptions", "options_from_dict", "options_to_dict", 
 Boundary = Literal["clip", "reflect"]
 Inertia = Literal["linear", "adaptive", "aiwf", "literal"]
 Acceleration = Literal["constant", "tvac", "literal"]
+
+_O = TypeVar("_O", bound="PSOOptions")
 
 _BOUNDARIES = ("clip", "reflect")
 _INERTIAS = ("linear", "adaptive", "aiwf", "literal")
@@ -108,7 +112,23 @@ class PSOOptions:
 
 @dataclass(frozen=True)
 class IPSOOptions(PSOOptions):
-    """The paper's improved PSO (spec section 4); every component can be switched off.
+    """The paper's improved PSO; every component can be switched on or off on its own.
+
+    **Defaults.** ``IPSOOptions()`` is chaotic initialisation, the bounded adaptive inertia
+    (``w`` in [0.4, 0.9]), *constant* ``c1 = c2 = 2`` (``acceleration="constant"``), the variance
+    gate *always open* (``epsilon = inf``), *no* escape move (``escape=False``) and the global-best
+    mutation (scale 0.5) at every iteration; velocity clamp and bounds as in :class:`PSOOptions`.
+    These three values deviate from the spec, because with the spec's values the swarm never
+    contracts (time-varying ``c1 + c2 ~ 4.5`` lies outside PSO's stability region for
+    ``w >= 0.4``), the gate never opens on the Table 2 functions (``delta2 >= 1/n`` whenever the
+    fitness spread exceeds 1, and ``epsilon = 1e-2 < 1/n``) and the escape move, when it runs,
+    collapses the swarm. Measured on the Table 2 protocol, the spec's reconstruction loses to
+    standard PSO's mean on all five functions and these defaults beat it on all five;
+    ``c1 = c2 = 2`` are the values the paper itself lists in its simulation settings
+    (``docs/optim.md`` has the numbers and the ablation, ``docs/paper-mapping.md`` the deviation).
+
+    :meth:`spec` returns the spec's reconstruction (time-varying accelerations 3 -> 1.6 and
+    1.5 -> 3.1, ``epsilon = 1e-2``, escape move on); :meth:`amended` is an alias of the defaults.
 
     Components (each independent):
 
@@ -116,10 +136,10 @@ class IPSOOptions(PSOOptions):
        sequence per dimension, ``l0 ~ U(0, 1)`` kept away from the map's fixed and pre-fixed
        points), ``x = lo + l (hi - lo)``. Off: uniform random positions.
     2. Group fitness variance ``delta2 = mean(((f_i - mean f) / F)^2)``,
-       ``F = max(1, max_i |f_i - mean f|)``; the escape step runs when ``delta2 < epsilon``.
-       ``epsilon = 0`` never opens the gate, ``epsilon = inf`` opens it at every iteration.
-       Because the mean form gives ``delta2 >= 1/n`` whenever ``F > 1``, a finite ``epsilon``
-       only matters below ``1/n``.
+       ``F = max(1, max_i |f_i - mean f|)``; the gated steps (escape, mutation) run when
+       ``delta2 < epsilon``. ``epsilon = 0`` never opens the gate, ``epsilon = inf`` opens it at
+       every iteration. Because the mean form gives ``delta2 >= 1/n`` whenever ``F > 1``, a
+       finite ``epsilon`` only matters below ``1/n``.
     3. ``inertia``: ``"adaptive"`` (spec's bounded reconstruction) gives particle ``i``
        ``w_i = clip(w_min + (w_max - w_min)/2 phi_i + xi r_i (w_max - w_min), w_min, w_max)`` with
        ``phi_i = clip((f_i - mean f) / max(|mean f|, 1e-12), -1, 1)``, ``xi = (T - t) / T``,
@@ -127,42 +147,40 @@ class IPSOOptions(PSOOptions):
        (``w_min + (w_max - w_min)(f_i - f_min)/(mean f - f_min)`` for particles better than the
        mean, ``w_max`` otherwise); ``"literal"`` is the paper's printed form without the clips
        (unbounded, for the ablation only); ``"linear"`` is the standard schedule.
-    4. ``acceleration``: ``"tvac"`` is ``c1 = c1_start + c1_change t/T``,
-       ``c2 = c2_start + c2_change t/T`` (3 -> 1.6 and 1.5 -> 3.1, Ratnaweera's direction);
-       ``"literal"`` uses ``(T - t)/T`` instead of ``t/T`` as printed in the paper (runs the other
-       way); ``"constant"`` uses ``c1``, ``c2``.
+    4. ``acceleration``: ``"constant"`` uses ``c1``, ``c2``; ``"tvac"`` is
+       ``c1 = c1_start + c1_change t/T``, ``c2 = c2_start + c2_change t/T`` (3 -> 1.6 and
+       1.5 -> 3.1, Ratnaweera's direction, the spec's choice); ``"literal"`` uses ``(T - t)/T``
+       instead of ``t/T`` as printed in the paper (runs the other way).
     5. ``escape``: when the gate is open, the position update of that iteration is the paper's
        ``x <- x + r (g - x)`` (``r`` per particle and dimension) instead of the velocity move;
        velocities are kept for the next iteration. ``mutation``: when the gate is open, the global
        best is mutated ``g' = clip(g (1 + mutation_scale eta))``, ``eta ~ N(0, I)`` (Lü & Hou),
        evaluated together with the swarm, and kept only if strictly better.
 
-    The defaults follow the spec. :meth:`amended` returns the variant that the ablation in
-    ``docs/optim.md`` motivates.
-
     Attributes:
-        chaotic_init: Logistic-map initialisation.
-        inertia: ``"adaptive"``, ``"aiwf"``, ``"literal"`` or ``"linear"``.
-        acceleration: ``"tvac"``, ``"literal"`` or ``"constant"``.
+        chaotic_init: Logistic-map initialisation (default on).
+        inertia: ``"adaptive"`` (default), ``"aiwf"``, ``"literal"`` or ``"linear"``.
+        acceleration: ``"constant"`` (default), ``"tvac"`` (spec) or ``"literal"``.
         c1_start: ``c1`` at ``t = 0`` for ``"tvac"`` (``"literal"``: at ``t = T``).
         c2_start: ``c2`` at ``t = 0`` for ``"tvac"``.
         c1_change: Total change of ``c1`` over the run.
         c2_change: Total change of ``c2`` over the run.
-        epsilon: Gate threshold on ``delta2`` (``>= 0``, may be ``inf``).
-        escape: Escape position update while the gate is open.
-        mutation: Global-best mutation while the gate is open.
+        epsilon: Gate threshold on ``delta2`` (``>= 0``, may be ``inf``; default ``inf``, spec
+            ``1e-2``).
+        escape: Escape position update while the gate is open (default off, spec on).
+        mutation: Global-best mutation while the gate is open (default on).
         mutation_scale: Relative standard deviation of the mutation.
     """
 
     chaotic_init: bool = True
     inertia: Inertia = "adaptive"
-    acceleration: Acceleration = "tvac"
+    acceleration: Acceleration = "constant"
     c1_start: float = 3.0
     c2_start: float = 1.5
     c1_change: float = -1.4
     c2_change: float = 1.6
-    epsilon: float = 1e-2
-    escape: bool = True
+    epsilon: float = math.inf
+    escape: bool = False
     mutation: bool = True
     mutation_scale: float = 0.5
 
@@ -201,22 +219,27 @@ class IPSOOptions(PSOOptions):
         return self.c1_start + self.c1_change * k, self.c2_start + self.c2_change * k
 
     @classmethod
-    def amended(cls, **overrides: Any) -> IPSOOptions:
-        """The IPSO variant motivated by the ablation (``docs/optim.md``), not the spec default.
+    def spec(cls, **overrides: Any) -> IPSOOptions:
+        """The spec's reconstruction of the paper's IPSO (``spec/algorithms.md`` section 4).
 
-        Constant ``c1 = c2 = 2`` (the values the paper lists among its IPSO parameters) instead of
-        TVAC, whose ``c1 + c2 ~ 4.5`` lies outside PSO's second-order stability region for
-        ``w >= 0.4``; the variance gate always open (``epsilon = inf``), because the spec's gate
-        never opens on the Table 2 functions; and no escape move, which collapses the swarm on the
-        multimodal functions when it runs. Chaotic initialisation, adaptive inertia and the
-        global-best mutation stay.
+        Time-varying accelerations ``c1 = 3 - 1.4 t/T`` (3 -> 1.6) and ``c2 = 1.5 + 1.6 t/T``
+        (1.5 -> 3.1), the variance gate at ``epsilon = 1e-2`` and the escape move on; chaotic
+        initialisation, adaptive inertia and the global-best mutation as in the defaults.
+        Keyword arguments override fields (``IPSOOptions.spec(escape=False)``). Measured on the
+        Table 2 protocol, this variant loses to standard PSO on all five functions (see
+        ``docs/optim.md``); it is kept for comparison and for the ablation.
         """
-        base = {"acceleration": "constant", "epsilon": math.inf, "escape": False}
-        base.update(overrides)
-        return cls(**base)
+        spec = cls(acceleration="tvac", epsilon=1e-2, escape=True)
+        return with_overrides(spec, overrides)
+
+    @classmethod
+    def amended(cls, **overrides: Any) -> IPSOOptions:
+        """Alias of ``IPSOOptions(**overrides)``: the defaults are the amended variant (constant
+        ``c1 = c2 = 2``, gate always open, no escape move)."""
+        return with_overrides(cls(), overrides)
 
 
-def with_overrides(options: PSOOptions, overrides: dict[str, Any]) -> PSOOptions:
+def with_overrides(options: _O, overrides: dict[str, Any]) -> _O:
     """``dataclasses.replace`` that names the valid fields when a keyword is unknown."""
     if not overrides:
         return options

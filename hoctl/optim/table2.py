@@ -2,8 +2,10 @@
 
 For every benchmark function and optimiser, ``runs`` independent swarms (seeded from
 ``SeedSequence(seed).spawn(runs)``, the same seeds for every optimiser and function) are run
-together as one batched array computation (see :class:`~hoctl.optim.Swarm`). Also here: the
-paper's Table 2 values and the ablation variants.
+together as one batched array computation (see :class:`~hoctl.optim.Swarm`). The optimisers
+compared are standard PSO (``pso``), hoctl's default IPSO (``ipso``) and the spec's
+reconstruction (``ipso-spec``, ``IPSOOptions.spec()``). Also here: the paper's Table 2 values and
+the ablation variants.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ import dataclasses
 import os
 import tempfile
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,8 +25,11 @@ from hoctl.optim.options import IPSOOptions, PSOOptions
 from hoctl.optim.pso import run_batch
 
 __all__ = [
+    "OPTIMIZERS",
+    "PAPER_COUNTERPART",
     "PAPER_RELIABLE",
     "PAPER_TABLE2",
+    "PRESET_VARIANTS",
     "RunStats",
     "Table2Protocol",
     "Table2Result",
@@ -164,13 +169,45 @@ class Table2Result:
         return float(sum(self.seconds[f][method] for f in self.seconds))
 
 
-def default_methods() -> dict[str, PSOOptions]:
-    """``pso`` (standard), ``ipso`` (spec defaults) and ``ipso_amended``."""
-    return {"pso": PSOOptions(), "ipso": IPSOOptions(), "ipso_amended": IPSOOptions.amended()}
+#: The optimisers of the Table 2 comparison, by label.
+OPTIMIZERS: dict[str, Callable[[], PSOOptions]] = {
+    "pso": PSOOptions,
+    "ipso": IPSOOptions,
+    "ipso-spec": IPSOOptions.spec,
+}
+
+#: The row of the paper's Table 2 that each optimiser is compared with (both IPSO variants are
+#: attempts at the paper's IPSO).
+PAPER_COUNTERPART: dict[str, str] = {"pso": "pso", "ipso": "ipso", "ipso-spec": "ipso"}
+
+#: Ablation rows that change several fields at once (every other row changes exactly one).
+PRESET_VARIANTS = ("spec preset", "default preset")
+
+
+def default_methods(labels: Sequence[str] | None = None) -> dict[str, PSOOptions]:
+    """``pso`` (standard), ``ipso`` (hoctl's default IPSO) and ``ipso-spec``
+    (``IPSOOptions.spec()``), or the subset named by ``labels``.
+
+    Raises:
+        InvalidParameterError: an unknown label.
+    """
+    labels = list(OPTIMIZERS) if labels is None else list(dict.fromkeys(labels))
+    unknown = [label for label in labels if label not in OPTIMIZERS]
+    if unknown or not labels:
+        raise InvalidParameterError(
+            f"unknown optimiser(s) {', '.join(map(repr, unknown)) or '(none given)'}; "
+            f"choose from {', '.join(OPTIMIZERS)}"
+        )
+    return {label: OPTIMIZERS[label]() for label in labels}
 
 
 def ablation_variants(base: IPSOOptions | None = None) -> dict[str, IPSOOptions]:
-    """``base`` and ``base`` with each IPSO component turned off (or changed) in turn."""
+    """``base`` (default ``IPSOOptions()``) and ``base`` with each IPSO component turned off
+    (or changed) in turn, plus the spec preset and the default preset as whole rows.
+
+    Every row except ``"full"`` and :data:`PRESET_VARIANTS` differs from ``base`` in exactly one
+    field; rows equal to ``base`` are left out.
+    """
     base = IPSOOptions() if base is None else base
     rep = dataclasses.replace
     variants = {
@@ -182,10 +219,13 @@ def ablation_variants(base: IPSOOptions | None = None) -> dict[str, IPSOOptions]
         "TVAC (spec)": rep(base, acceleration="tvac"),
         "TVAC as printed": rep(base, acceleration="literal"),
         "gate never opens": rep(base, epsilon=0.0),
+        "spec gate (eps=1e-2)": rep(base, epsilon=1e-2),
         "gate always open": rep(base, epsilon=np.inf),
         "no escape move": rep(base, escape=False),
         "with escape move": rep(base, escape=True),
         "no gbest mutation": rep(base, mutation=False),
+        "spec preset": IPSOOptions.spec(),
+        "default preset": IPSOOptions(),
     }
     # Drop the variants that equal the base (e.g. "TVAC (spec)" when the base already uses it).
     return {k: v for k, v in variants.items() if k == "full" or v != base}
@@ -200,7 +240,7 @@ def run_table2(
     Args:
         protocol: Runs, iterations, population, dimension, functions, seed.
         methods: Label -> :class:`PSOOptions`/:class:`IPSOOptions`; default
-            :func:`default_methods`.
+            :func:`default_methods` (``pso``, ``ipso``, ``ipso-spec``).
     """
     protocol = Table2Protocol() if protocol is None else protocol
     methods = default_methods() if methods is None else dict(methods)
@@ -235,7 +275,7 @@ def run_table2(
     )
 
 
-_STYLES = {"pso": ("tab:blue", "-"), "ipso": ("tab:red", "-"), "ipso_amended": ("tab:green", "--")}
+_STYLES = {"pso": ("tab:blue", "-"), "ipso": ("tab:red", "-"), "ipso-spec": ("tab:orange", "--")}
 
 
 def plot_convergence(result: Table2Result, methods: Sequence[str] | None = None):
