@@ -58,11 +58,13 @@ class Scenario:
         """A copy with some fields changed."""
         return replace(self, **changes)
 
-    def load_robot(self):
-        """The plant of the scenario."""
+    def load_robot(self, n_threads: int | None = None):
+        """The plant of the scenario (``n_threads``: threads of its batched dynamics)."""
         from hoctl.robot import load_robot
 
-        return load_robot(self.robot, joints=list(self.joints) if self.joints else None)
+        return load_robot(
+            self.robot, joints=list(self.joints) if self.joints else None, n_threads=n_threads
+        )
 
     def home(self, robot) -> np.ndarray:
         """The reference offset ``(n,)`` [rad] for ``robot``."""

@@ -14,12 +14,15 @@ from hoctl.controllers.knowledge import UNCERTAINTY_MODES, Knowledge, as_knowled
 from hoctl.controllers.pd import PD
 from hoctl.controllers.rbf import RBFNetwork
 from hoctl.controllers.smc import SMC
+from hoctl.controllers.tuned import HOSMCNNIPSO, HOSMCNNPSO, TunedHOSMCNNA, shipped_params_file
 from hoctl.errors import InvalidParameterError
 
 __all__ = [
     "ADAPTATION_LAWS",
     "HOSMC",
     "HOSMCNNA",
+    "HOSMCNNIPSO",
+    "HOSMCNNPSO",
     "PD",
     "REGISTRY",
     "SMC",
@@ -30,11 +33,13 @@ __all__ = [
     "Knowledge",
     "RBFNetwork",
     "RefSample",
+    "TunedHOSMCNNA",
     "as_knowledge",
     "available_controllers",
     "gain",
     "make_controller",
     "register",
+    "shipped_params_file",
     "sig",
     "super_twisting_lyapunov",
 ]
@@ -51,7 +56,7 @@ def register(cls: type[Controller]) -> type[Controller]:
     return cls
 
 
-for _cls in (PD, ComputedTorque, SMC, HOSMC, HOSMCNNA):
+for _cls in (PD, ComputedTorque, SMC, HOSMC, HOSMCNNA, HOSMCNNPSO, HOSMCNNIPSO):
     register(_cls)
 
 

@@ -94,6 +94,14 @@ class RBFNetwork:
         self.P = 0.5 * (P + P.T)
         self._pb = self.P[:, 1]  # P B
 
+    def set_batch_width(self, width: np.ndarray) -> None:
+        """One base width per batch element (``(B,)``, > 0), e.g. one per tuning particle."""
+        w = np.asarray(width, dtype=float)
+        if w.ndim != 1 or not np.all(np.isfinite(w) & (w > 0)):
+            raise InvalidParameterError(f"batch widths must be a (B,) array of values > 0, got {w}")
+        factor = 2.0 if self.width_factor == "2b2" else 1.0
+        self._inv_denom = (1.0 / (factor * w**2))[:, None, None]
+
     def features(self, e: np.ndarray, de: np.ndarray) -> np.ndarray:
         """Gaussian features ``(..., n, m)`` of the inputs ``e``, ``ė`` ``(..., n)``."""
         c0, c1 = self.centers[:, 0], self.centers[:, 1]

@@ -210,94 +210,98 @@ def simulate(
     # τ − τ_d at the RK4 stages is formed per step; the disturbance is precomputed
     td = tau_d_half
 
-    for k in range(K):
-        t = t_ctrl[k]
-        Q[k] = q
-        DQ[k] = dq
-        if gen is not None:
-            qm = q + gen.normal(0.0, q_std, shape)
-            dqm = dq + gen.normal(0.0, dq_std, shape)
-        else:
-            qm, dqm = q, dq
-        tau_cmd = controller.compute(t, qm, dqm, RefSample(qr[k], dqr[k], ddqr[k]))
-        if saturate:
-            tau = np.minimum(np.maximum(tau_cmd, neg_limits), limits)
-            sat_count += tau != tau_cmd
-        else:
-            tau = tau_cmd
-        if record_signals:
-            for name, value in controller.signals().items():
-                buf = signals.get(name)
-                if buf is None:
-                    buf = signals[name] = np.zeros((K, *np.shape(value)))
-                buf[k] = value
-        # divergence checks
-        err = np.abs(q - qr[k])
-        if batch is None:
-            if not (tau.dot(zeros_n) == 0.0 and err.max() <= bound):
-                finite = bool(np.isfinite(tau).all())
-                what = (
-                    "non-finite torque"
-                    if not finite
-                    else (
-                        f"|e| = {err.max():.3g} rad > {bound:.3g} rad on joint "
-                        f"{robot.joint_names[int(np.argmax(err))]}"
-                    )
-                )
-                reasons.append(f"diverged at t = {t:.4g} s: {what}")
-                died_at = float(t)
-                TAU[k] = np.where(np.isfinite(tau), tau, 0.0)
-                TAU_CMD[k] = np.where(np.isfinite(tau_cmd), tau_cmd, 0.0)
-                last = k + 1
-                break
-        else:
-            newly = alive & ~(np.isfinite(tau).all(axis=-1) & (err.max(axis=-1) <= bound))
-            if newly.any():
-                died_at[newly] = t
-                alive &= ~newly
-                reasons.append(f"{int(newly.sum())} run(s) diverged at t = {t:.4g} s")
-            if not alive.all():
-                tau = np.where(alive[..., None], tau, 0.0)
-                tau_cmd = np.where(alive[..., None], tau_cmd, 0.0)
-        TAU[k] = tau
-        TAU_CMD[k] = tau_cmd
-        if k == K - 1:
-            break
-        # integrate the plant over one control period with tau held
-        q_prev = q
-        base = 2 * k * sub
-        for j in range(sub):
-            i0 = base + 2 * j
-            if rk4:
-                a1 = aba(q, dq, tau - td[i0])
-                v2 = dq + hh * a1
-                tm = tau - td[i0 + 1]
-                a2 = aba(q + hh * dq, v2, tm)
-                v3 = dq + hh * a2
-                a3 = aba(q + hh * v2, v3, tm)
-                v4 = dq + h * a3
-                a4 = aba(q + h * v3, v4, tau - td[i0 + 2])
-                q = q + h6 * (dq + 2.0 * (v2 + v3) + v4)
-                dq = dq + h6 * (a1 + 2.0 * (a2 + a3) + a4)
+    # a diverging run may overflow before it is detected and stopped: no floating-point warnings
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        for k in range(K):
+            t = t_ctrl[k]
+            Q[k] = q
+            DQ[k] = dq
+            if gen is not None:
+                qm = q + gen.normal(0.0, q_std, shape)
+                dqm = dq + gen.normal(0.0, dq_std, shape)
             else:
-                dq = dq + h * aba(q, dq, tau - td[i0])
-                q = q + h * dq
-        if batch is None:
-            if not (q.dot(zeros_n) == 0.0 and dq.dot(zeros_n) == 0.0):
-                reasons.append(f"diverged at t = {t_ctrl[k + 1]:.4g} s: non-finite state")
-                died_at = float(t_ctrl[k + 1])
-                last = k + 1
+                qm, dqm = q, dq
+            tau_cmd = controller.compute(t, qm, dqm, RefSample(qr[k], dqr[k], ddqr[k]))
+            if saturate:
+                tau = np.minimum(np.maximum(tau_cmd, neg_limits), limits)
+                sat_count += tau != tau_cmd
+            else:
+                tau = tau_cmd
+            if record_signals:
+                for name, value in controller.signals().items():
+                    buf = signals.get(name)
+                    if buf is None:
+                        buf = signals[name] = np.zeros((K, *np.shape(value)))
+                    buf[k] = value
+            # divergence checks
+            err = np.abs(q - qr[k])
+            if batch is None:
+                if not (tau.dot(zeros_n) == 0.0 and err.max() <= bound):
+                    finite = bool(np.isfinite(tau).all())
+                    what = (
+                        "non-finite torque"
+                        if not finite
+                        else (
+                            f"|e| = {err.max():.3g} rad > {bound:.3g} rad on joint "
+                            f"{robot.joint_names[int(np.argmax(err))]}"
+                        )
+                    )
+                    reasons.append(f"diverged at t = {t:.4g} s: {what}")
+                    died_at = float(t)
+                    TAU[k] = np.where(np.isfinite(tau), tau, 0.0)
+                    TAU_CMD[k] = np.where(np.isfinite(tau_cmd), tau_cmd, 0.0)
+                    last = k + 1
+                    break
+            else:
+                newly = alive & ~(np.isfinite(tau).all(axis=-1) & (err.max(axis=-1) <= bound))
+                if newly.any():
+                    died_at[newly] = t
+                    alive &= ~newly
+                    reasons.append(f"{int(newly.sum())} run(s) diverged at t = {t:.4g} s")
+                if not alive.all():
+                    tau = np.where(alive[..., None], tau, 0.0)
+                    tau_cmd = np.where(alive[..., None], tau_cmd, 0.0)
+            TAU[k] = tau
+            TAU_CMD[k] = tau_cmd
+            if k == K - 1:
                 break
-        else:
-            finite = np.isfinite(q).all(axis=-1) & np.isfinite(dq).all(axis=-1)
-            newly = alive & ~finite
-            if newly.any():
-                died_at[newly] = t_ctrl[k + 1]
-                alive &= ~newly
-                reasons.append(f"{int(newly.sum())} run(s) diverged at t = {t_ctrl[k + 1]:.4g} s")
-            if not alive.all():  # frozen runs keep their last finite state
-                q = np.where(alive[..., None], q, q_prev)
-                dq = np.where(alive[..., None], dq, 0.0)
+            # integrate the plant over one control period with tau held
+            q_prev = q
+            base = 2 * k * sub
+            for j in range(sub):
+                i0 = base + 2 * j
+                if rk4:
+                    a1 = aba(q, dq, tau - td[i0])
+                    v2 = dq + hh * a1
+                    tm = tau - td[i0 + 1]
+                    a2 = aba(q + hh * dq, v2, tm)
+                    v3 = dq + hh * a2
+                    a3 = aba(q + hh * v2, v3, tm)
+                    v4 = dq + h * a3
+                    a4 = aba(q + h * v3, v4, tau - td[i0 + 2])
+                    q = q + h6 * (dq + 2.0 * (v2 + v3) + v4)
+                    dq = dq + h6 * (a1 + 2.0 * (a2 + a3) + a4)
+                else:
+                    dq = dq + h * aba(q, dq, tau - td[i0])
+                    q = q + h * dq
+            if batch is None:
+                if not (q.dot(zeros_n) == 0.0 and dq.dot(zeros_n) == 0.0):
+                    reasons.append(f"diverged at t = {t_ctrl[k + 1]:.4g} s: non-finite state")
+                    died_at = float(t_ctrl[k + 1])
+                    last = k + 1
+                    break
+            else:
+                finite = np.isfinite(q).all(axis=-1) & np.isfinite(dq).all(axis=-1)
+                newly = alive & ~finite
+                if newly.any():
+                    died_at[newly] = t_ctrl[k + 1]
+                    alive &= ~newly
+                    reasons.append(
+                        f"{int(newly.sum())} run(s) diverged at t = {t_ctrl[k + 1]:.4g} s"
+                    )
+                if not alive.all():  # frozen runs keep their last finite state
+                    q = np.where(alive[..., None], q, q_prev)
+                    dq = np.where(alive[..., None], dq, 0.0)
 
     diverged = (~alive) if batch is not None else bool(np.isfinite(died_at))
     sat_fraction = sat_count / max(1, last)

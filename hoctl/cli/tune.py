@@ -1,0 +1,137 @@
+"""``hoctl tune``: tune HOSMC-NNA's initial weights with IPSO or PSO."""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from pathlib import Path
+
+from hoctl.cli._common import add_command, print_json
+from hoctl.errors import HoctlError, InvalidParameterError
+
+__all__ = ["register"]
+
+
+def register(sub) -> None:
+    p = add_command(
+        sub,
+        "tune",
+        "Tune HOSMC-NNA's initial RBF weights with IPSO or PSO on batched closed-loop simulations "
+        "(default: the paper scenario, 5 s horizon); checkpoints, resumes, writes a params file.",
+        "hoctl tune --optimizer ipso --particles 20 --iters 20 --out tune-quick\n"
+        "  hoctl simulate --controller hosmc-nn-ipso --params tune-quick/hosmc-nn-ipso.json",
+    )
+    p.add_argument("--optimizer", default="ipso", help="ipso (default) or pso")
+    p.add_argument("--particles", type=int, default=50, help="swarm size (default 50)")
+    p.add_argument("--iters", type=int, default=200, help="iterations (default 200)")
+    p.add_argument(
+        "--horizon", type=float, default=5.0, help="simulated time per evaluation [s] (default 5)"
+    )
+    p.add_argument(
+        "--dt", type=float, default=1e-3, help="plant and control step [s] (default 0.001)"
+    )
+    p.add_argument("--backend", default="batched", help="serial, batched (default), process or ray")
+    p.add_argument("--workers", type=int, default=None, help="processes for --backend process")
+    p.add_argument(
+        "--ray-address",
+        default=None,
+        help="Ray cluster to join (default: RAY_ADDRESS or a local one)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="optimiser seed (default 0)")
+    p.add_argument("--robot", default="three_joint_arm", help="robot (default: three_joint_arm)")
+    p.add_argument("--joints", nargs="+", metavar="JOINT", help="joints to control")
+    p.add_argument("--uncertainty", default="paper", help="paper (default), exact or nominal")
+    p.add_argument("--disturbance", default="paper", help="paper (default) or none")
+    p.add_argument(
+        "--extras", default="", help="also tune: comma-separated log10_gamma,width,a1,a2"
+    )
+    p.add_argument(
+        "--out", default="tune-out", metavar="DIR", help="output folder (default tune-out)"
+    )
+    p.add_argument("--resume", action="store_true", help="continue the checkpoint in --out")
+    p.add_argument("--checkpoint-every", type=int, default=5, help="iterations between checkpoints")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from hoctl.scenario import paper_scenario
+    from hoctl.tuning import BACKENDS, OPTIMIZERS, TuningProblem, tune
+
+    if args.optimizer not in OPTIMIZERS:
+        raise InvalidParameterError(
+            f"unknown optimizer {args.optimizer!r}; choose one of {list(OPTIMIZERS)}."
+        )
+    if args.backend not in BACKENDS:
+        raise InvalidParameterError(
+            f"unknown backend {args.backend!r}; choose one of {', '.join(BACKENDS)}."
+        )
+    if args.disturbance not in ("paper", "none"):
+        raise InvalidParameterError(
+            f"--disturbance must be 'paper' or 'none', got {args.disturbance!r}."
+        )
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise HoctlError(f"cannot create output folder '{out}': {exc.strerror}.") from exc
+    ckpt = out / "checkpoint.npz"
+    if ckpt.exists() and not args.resume:
+        raise HoctlError(
+            f"'{out}' already holds a tuning checkpoint; pass --resume to continue it, or choose "
+            "another --out (it is never overwritten by a new run)."
+        )
+    scenario = paper_scenario(
+        robot=args.robot,
+        joints=tuple(args.joints) if args.joints else None,
+        T=args.horizon,
+        dt=args.dt,
+        uncertainty=args.uncertainty,
+        disturbance=args.disturbance,
+    )
+    problem = TuningProblem(scenario=scenario, extras=args.extras)
+    backend_options = {}
+    if args.backend == "process" and args.workers:
+        backend_options["workers"] = args.workers
+    if args.backend == "ray" and args.ray_address:
+        backend_options["address"] = args.ray_address
+    try:
+        result = tune(
+            problem,
+            optimizer=args.optimizer,
+            n_particles=args.particles,
+            max_iter=args.iters,
+            seed=args.seed,
+            backend=args.backend,
+            backend_options=backend_options,
+            checkpoint=ckpt,
+            checkpoint_every=args.checkpoint_every,
+            resume=args.resume,
+            progress=not args.no_progress,
+        )
+    except KeyboardInterrupt:
+        print(
+            f"\nhoctl tune: interrupted; the last complete iteration is saved in {ckpt}. "
+            f"Continue with: hoctl tune --resume --out {shlex.quote(str(out))} (same options).",
+            file=sys.stderr,
+        )
+        return 130
+    command = "hoctl " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv else None
+    result.save_params(out / f"hosmc-nn-{args.optimizer}.json", command=command)
+    if args.json:
+        print_json(result.summary())
+    else:
+        print(
+            f"{args.optimizer}: best fitness {result.best_fitness:.6g} "
+            f"(untuned {result.baseline_fitness:.6g}) after {result.nit} iterations, "
+            f"{result.evaluations} closed-loop runs ({result.diverged} diverged), "
+            f"{result.wall_s:.1f} s"
+        )
+        print(f"wrote {result.params_file}")
+        print(
+            f"use it: hoctl simulate --controller hosmc-nn-{args.optimizer} "
+            f"--params {shlex.quote(result.params_file)}"
+        )
+    return 0

@@ -1,0 +1,32 @@
+"""Tuning HOSMC-NNA with PSO/IPSO over batched closed-loop simulation (paper §6, spec §5)."""
+
+from hoctl.tuning.backends import (
+    BACKENDS,
+    Backend,
+    BatchedBackend,
+    ProcessBackend,
+    RayBackend,
+    SerialBackend,
+    make_backend,
+)
+from hoctl.tuning.problem import DIVERGENCE_PENALTY, EXTRAS, Evaluation, TuningProblem
+from hoctl.tuning.tune import OPTIMIZERS, TuningResult, load_checkpoint, load_params, tune
+
+__all__ = [
+    "BACKENDS",
+    "DIVERGENCE_PENALTY",
+    "EXTRAS",
+    "OPTIMIZERS",
+    "Backend",
+    "BatchedBackend",
+    "Evaluation",
+    "ProcessBackend",
+    "RayBackend",
+    "SerialBackend",
+    "TuningProblem",
+    "TuningResult",
+    "load_checkpoint",
+    "load_params",
+    "make_backend",
+    "tune",
+]

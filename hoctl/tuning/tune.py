@@ -1,0 +1,375 @@
+"""Tune a controller with PSO/IPSO: one batched closed-loop evaluation per iteration, checkpoints,
+resume, and the params files ``hoctl simulate --params`` reads."""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hoctl.errors import HoctlError, InvalidParameterError
+from hoctl.tuning.backends import Backend, make_backend
+from hoctl.tuning.problem import TuningProblem
+
+__all__ = ["OPTIMIZERS", "TuningResult", "load_checkpoint", "load_params", "tune"]
+
+#: Optimisers usable for tuning.
+OPTIMIZERS = ("ipso", "pso")
+_CKPT_FORMAT = "hoctl.tuning.checkpoint/1"
+_PARAMS_FORMAT = "hoctl.tuned-params/1"
+
+
+@dataclass
+class TuningResult:
+    """Outcome of :func:`tune`.
+
+    Attributes:
+        optimizer: ``"ipso"`` or ``"pso"``.
+        best_x: ``(dim,)`` best particle.
+        best_params: Controller keyword arguments of the best particle (``W0`` as lists).
+        best_fitness: Its fitness.
+        baseline_fitness: Fitness of the untuned controller (``n (1 + λ)``).
+        history: Best fitness so far, per iteration (entry 0: the initial swarm).
+        mean_history: Mean fitness of the swarm per iteration.
+        evaluations: Closed-loop simulations run (particles scored; the baseline not included).
+        diverged: Of those, how many diverged.
+        wall_s: Wall time [s] (summed over resumed sessions).
+        nit: Iterations done.
+        n_particles: Swarm size.
+        max_iter: Planned iterations.
+        seed: Seed of the optimiser.
+        backend: Backend name.
+        problem: The problem's description.
+        options: The optimiser's options.
+        params_file: Where :meth:`save_params` wrote the parameters, if it did.
+    """
+
+    optimizer: str
+    best_x: np.ndarray
+    best_params: dict[str, Any]
+    best_fitness: float
+    baseline_fitness: float
+    history: list[float]
+    mean_history: list[float]
+    evaluations: int
+    diverged: int
+    wall_s: float
+    nit: int
+    n_particles: int
+    max_iter: int
+    seed: int | None
+    backend: str
+    problem: dict[str, Any] = field(default_factory=dict)
+    options: dict[str, Any] = field(default_factory=dict)
+    params_file: str | None = None
+
+    def save_params(self, path: str | os.PathLike, *, command: str | None = None) -> Path:
+        """Write the best parameters as a JSON params file (atomically)."""
+        from hoctl.sim.result import atomic_write
+
+        payload = {
+            "format": _PARAMS_FORMAT,
+            "controller": self.problem.get("controller", "hosmc-nna"),
+            "optimizer": self.optimizer,
+            "params": self.best_params,
+            "best_fitness": self.best_fitness,
+            "baseline_fitness": self.baseline_fitness,
+            "evaluations": self.evaluations,
+            "nit": self.nit,
+            "n_particles": self.n_particles,
+            "seed": self.seed,
+            "options": self.options,
+            "problem": self.problem,
+            "command": command,
+        }
+        text = json.dumps(payload, indent=1, allow_nan=False)
+        path = atomic_write(path, lambda tmp: Path(tmp).write_text(text))
+        self.params_file = str(path)
+        return path
+
+    def summary(self) -> dict[str, Any]:
+        """The fields ``hoctl tune --json`` prints."""
+        return {
+            "optimizer": self.optimizer,
+            "best_fitness": self.best_fitness,
+            "baseline_fitness": self.baseline_fitness,
+            "history": self.history,
+            "evaluations": self.evaluations,
+            "diverged": self.diverged,
+            "wall_s": self.wall_s,
+            "params_file": self.params_file,
+            "nit": self.nit,
+            "n_particles": self.n_particles,
+            "seed": self.seed,
+            "backend": self.backend,
+        }
+
+
+def load_params(path: str | os.PathLike) -> dict[str, Any]:
+    """The controller parameters of a params file written by :meth:`TuningResult.save_params`.
+
+    Raises:
+        HoctlError: Missing or malformed file.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise HoctlError(f"params file '{path}' does not exist.")
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise HoctlError(f"params file '{path}' is not valid JSON: {exc}") from exc
+    if (
+        not isinstance(data, dict)
+        or data.get("format") != _PARAMS_FORMAT
+        or not isinstance(data.get("params"), dict)
+    ):
+        raise HoctlError(f"'{path}' is not a hoctl tuned-parameters file.")
+    return data
+
+
+# ---------------------------------------------------------------- checkpoints
+def _save_checkpoint(path: Path, state, meta: dict) -> None:
+    from hoctl.sim.result import atomic_write
+
+    with tempfile.TemporaryDirectory() as tmp:
+        swarm_file = Path(tmp) / "swarm.npz"
+        state.save(swarm_file)
+        blob = np.frombuffer(swarm_file.read_bytes(), dtype=np.uint8)
+
+    def write(tmp_path):
+        with open(tmp_path, "wb") as fh:
+            np.savez(fh, swarm=blob, meta=np.array(json.dumps({"format": _CKPT_FORMAT, **meta})))
+
+    atomic_write(path, write)
+
+
+def load_checkpoint(path: str | os.PathLike):
+    """``(SwarmState, meta)`` of a tuning checkpoint.
+
+    Raises:
+        HoctlError: The file is missing, truncated or not a hoctl tuning checkpoint (it is never
+            modified).
+    """
+    from hoctl.optim import SwarmState
+
+    path = Path(path)
+    if not path.is_file():
+        raise HoctlError(f"no tuning checkpoint at '{path}'; run without --resume to start one.")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            meta = json.loads(str(data["meta"]))
+            blob = np.array(data["swarm"], dtype=np.uint8).tobytes()
+        if meta.get("format") != _CKPT_FORMAT:
+            raise ValueError(f"format {meta.get('format')!r}")
+        with tempfile.TemporaryDirectory() as tmp:
+            swarm_file = Path(tmp) / "swarm.npz"
+            swarm_file.write_bytes(blob)
+            state = SwarmState.load(swarm_file)
+    except Exception as exc:  # zip, JSON, key and state errors alike
+        raise HoctlError(
+            f"the tuning checkpoint '{path}' is corrupted or not a hoctl checkpoint ({exc}); "
+            "it was left untouched: delete it or choose another output folder."
+        ) from exc
+    return state, meta
+
+
+# ---------------------------------------------------------------- progress
+class _Progress:
+    def __init__(self, total: int, initial: int, enabled: bool) -> None:
+        self.bar = None
+        self.enabled = enabled
+        if not enabled:
+            return
+        try:
+            from tqdm import tqdm
+        except ImportError:  # pragma: no cover - tqdm is a dependency
+            tqdm = None
+        if tqdm is not None:
+            self.bar = tqdm(total=total, initial=initial, desc="tune", unit="it", file=sys.stderr)
+        self.t0, self.start, self.total = time.perf_counter(), initial, total
+
+    def update(self, nit: int, best: float) -> None:
+        if not self.enabled:
+            return
+        if self.bar is not None:
+            self.bar.set_postfix(best=f"{best:.5g}")
+            self.bar.update(nit - self.bar.n)
+        else:  # pragma: no cover
+            done = nit - self.start
+            eta = (time.perf_counter() - self.t0) / max(done, 1) * (self.total - nit)
+            print(
+                f"\rtune {nit}/{self.total} best {best:.5g} ETA {eta:.0f} s",
+                end="",
+                file=sys.stderr,
+            )
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+# ---------------------------------------------------------------- tune
+def tune(
+    problem: TuningProblem | None = None,
+    *,
+    optimizer: str = "ipso",
+    n_particles: int = 50,
+    max_iter: int = 200,
+    seed: int = 0,
+    backend: str | Backend = "batched",
+    backend_options: dict[str, Any] | None = None,
+    options=None,
+    checkpoint: str | os.PathLike | None = None,
+    checkpoint_every: int = 5,
+    resume: bool = False,
+    progress: bool = False,
+    callback: Callable[[int, float], Any] | None = None,
+) -> TuningResult:
+    """Tune ``problem`` (default: HOSMC-NNA's Ŵ(0) on the paper scenario, 5 s horizon).
+
+    Each iteration scores every particle with one call of the backend (one batched closed-loop
+    simulation by default). With ``checkpoint``, the swarm (and the run's counters) is written
+    every ``checkpoint_every`` iterations and when interrupted (``KeyboardInterrupt``); with
+    ``resume=True`` the run continues from that file and reaches the same result as an
+    uninterrupted run with the same seed.
+
+    Args:
+        problem: The :class:`~hoctl.tuning.TuningProblem`.
+        optimizer: ``"ipso"`` (default) or ``"pso"``.
+        n_particles: Swarm size (≥ 2).
+        max_iter: Iterations (≥ 1).
+        seed: Seed of the optimiser (the only randomness).
+        backend: ``"serial"``, ``"batched"``, ``"process"``, ``"ray"`` or a :class:`Backend`.
+        backend_options: Keyword arguments of the backend (``workers=``, ``address=``, ``tasks=``).
+        options: :class:`~hoctl.optim.PSOOptions` / :class:`~hoctl.optim.IPSOOptions`.
+        checkpoint: Checkpoint file (``.npz``).
+        checkpoint_every: Iterations between checkpoints (≥ 1).
+        resume: Continue from ``checkpoint``.
+        progress: Show a progress bar on stderr.
+        callback: ``callback(nit, best_fitness)`` after every iteration; return True to stop.
+
+    Returns:
+        The :class:`TuningResult`.
+
+    Raises:
+        InvalidParameterError: Unknown optimiser or backend, bad counts, a checkpoint that
+            belongs to another problem, ``resume`` without a checkpoint file name.
+        HoctlError: A corrupted checkpoint (left untouched), Ray missing for ``backend="ray"``.
+    """
+    from hoctl.optim import IPSOOptions, PSOOptions, Swarm
+
+    problem = TuningProblem() if problem is None else problem
+    if optimizer not in OPTIMIZERS:
+        raise InvalidParameterError(
+            f"unknown optimizer {optimizer!r}; choose one of {list(OPTIMIZERS)}."
+        )
+    if int(checkpoint_every) < 1:
+        raise InvalidParameterError(f"checkpoint_every must be >= 1, got {checkpoint_every}.")
+    if options is None:
+        options = IPSOOptions() if optimizer == "ipso" else PSOOptions()
+    engine = (
+        make_backend(backend, **(backend_options or {})) if isinstance(backend, str) else backend
+    )
+    backend_name = engine.name
+    fingerprint = {
+        "problem": problem.fingerprint(),
+        "optimizer": optimizer,
+        "n_particles": int(n_particles),
+        "max_iter": int(max_iter),
+        "seed": int(seed),
+    }
+    ckpt = Path(checkpoint) if checkpoint is not None else None
+    counters = {"evaluations": 0, "diverged": 0, "wall_s": 0.0}
+    if resume:
+        if ckpt is None:
+            raise InvalidParameterError("resume=True needs the checkpoint file name.")
+        state, meta = load_checkpoint(ckpt)
+        if meta.get("fingerprint") != fingerprint:
+            raise InvalidParameterError(
+                f"the checkpoint '{ckpt}' belongs to another tuning run "
+                f"({meta.get('fingerprint')}); "
+                f"this run is {fingerprint}. Use the same settings, or another output folder."
+            )
+        swarm = Swarm.from_state(state)
+        counters.update({k: meta[k] for k in counters})
+    else:
+        swarm = Swarm(
+            problem.bounds, n_particles=n_particles, max_iter=max_iter, options=options, rng=seed
+        )
+    t0 = time.perf_counter()
+    bar = _Progress(int(max_iter), swarm.nit, progress)
+    last_state = swarm.state if swarm.nit > 0 or resume else None
+
+    def save(state) -> None:
+        if ckpt is not None and state is not None:
+            meta = {
+                "fingerprint": fingerprint,
+                "evaluations": counters["evaluations"],
+                "diverged": counters["diverged"],
+                "wall_s": counters["wall_s"] + time.perf_counter() - t0,
+                "nit": state.nit,
+            }
+            _save_checkpoint(ckpt, state, meta)
+
+    try:
+        problem.baseline  # noqa: B018 - fail early if the untuned controller diverges
+        while not swarm.done:
+            rows = swarm.ask()
+            ev = engine.evaluate(problem, rows)
+            counters["evaluations"] += rows.shape[0]
+            counters["diverged"] += int(np.sum(ev.diverged))
+            swarm.tell(ev.fitness)
+            last_state = swarm.state
+            best = float(swarm.result(with_state=False).fun)
+            bar.update(swarm.nit, best)
+            if swarm.nit % int(checkpoint_every) == 0 or swarm.done:
+                save(last_state)
+            if callback is not None and callback(swarm.nit, best):
+                swarm.stop()
+    except KeyboardInterrupt:
+        save(last_state)
+        raise
+    finally:
+        bar.close()
+        if isinstance(backend, str):
+            engine.close()
+    res = swarm.result(with_state=False)
+    hist = res.history
+    return TuningResult(
+        optimizer=optimizer,
+        best_x=np.array(res.x),
+        best_params=problem.params_for(res.x),
+        best_fitness=float(res.fun),
+        baseline_fitness=float(problem.baseline.fitness[0]),
+        history=[float(v) for v in hist.best],
+        mean_history=[float(v) for v in hist.mean],
+        evaluations=int(counters["evaluations"]),
+        diverged=int(counters["diverged"]),
+        wall_s=float(counters["wall_s"] + time.perf_counter() - t0),
+        nit=int(res.nit),
+        n_particles=int(n_particles),
+        max_iter=int(max_iter),
+        seed=int(seed),
+        backend=backend_name,
+        problem=problem.describe(),
+        options=_options_dict(swarm.options),
+    )
+
+
+def _options_dict(options) -> dict[str, Any]:
+    import math
+
+    from hoctl.optim.options import options_to_dict
+
+    return {
+        k: (str(v) if isinstance(v, float) and not math.isfinite(v) else v)
+        for k, v in options_to_dict(options).items()
+    }

@@ -1,0 +1,276 @@
+"""Tuning: problem encoding, fitness, identical backends, checkpoints and resume, shipped
+controllers, ``hoctl tune``."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+import pytest
+from numpy.testing import assert_array_equal
+
+import hoctl
+from hoctl.cli import main
+from hoctl.controllers import make_controller
+from hoctl.scenario import paper_scenario
+from hoctl.tuning import (
+    BACKENDS,
+    DIVERGENCE_PENALTY,
+    TuningProblem,
+    load_checkpoint,
+    make_backend,
+    tune,
+)
+
+
+@pytest.fixture(scope="module")
+def short_problem():
+    """A cheap problem: 1.5 s horizon, chattering window from 0.5 s."""
+    return TuningProblem(scenario=paper_scenario(T=1.5), late_start=0.5)
+
+
+def particles(problem, k, seed=0):
+    rng = np.random.default_rng(seed)
+    lo, hi = problem.bounds.T
+    return np.vstack([problem.default_vector(), lo + (hi - lo) * rng.random((k - 1, problem.dim))])
+
+
+def test_encoding(short_problem):
+    p = short_problem
+    assert p.dim == 21 and p.bounds.shape == (21, 2)
+    assert np.all(p.bounds == [-5.0, 5.0])
+    assert_array_equal(p.default_vector(), np.zeros(21))
+    x = np.arange(21, dtype=float) / 10
+    dec = p.decode(x)
+    assert dec["W0"].shape == (3, 7) and dec["W0"][1, 0] == pytest.approx(0.7)
+    params = p.params_for(x)
+    assert np.asarray(params["W0"]).shape == (3, 7)
+    with pytest.raises(hoctl.ShapeError):
+        p.decode(np.zeros(5))
+
+
+def test_extras_encoding():
+    p = TuningProblem(scenario=paper_scenario(T=1.0), late_start=0.5, extras="log10_gamma,a1")
+    assert p.dim == 23 and p.names[-2:] == ["log10_gamma", "a1"]
+    d = p.default_vector()
+    assert d[-2] == pytest.approx(np.log10(50.0)) and d[-1] == pytest.approx(40.0)
+    x = d.copy()
+    x[-2] = 2.0
+    assert p.params_for(x)["gamma"] == pytest.approx(100.0)
+    fit = p.evaluate(np.vstack([d, x])).fitness
+    assert fit[0] == pytest.approx(3 * 1.2) and fit[1] != fit[0]
+
+
+def test_bad_problems():
+    with pytest.raises(hoctl.InvalidParameterError, match="unknown tuning extra"):
+        TuningProblem(scenario=paper_scenario(T=1.0), late_start=0.5, extras=["kp"])
+    with pytest.raises(hoctl.InvalidParameterError, match="exclude the untuned"):
+        TuningProblem(scenario=paper_scenario(T=1.0), late_start=0.5, weight_bounds=(1.0, 5.0))
+    with pytest.raises(hoctl.InvalidParameterError, match="exclude the untuned"):
+        TuningProblem(scenario=paper_scenario(T=1.0), late_start=0.5, extras={"a1": (50.0, 60.0)})
+    with pytest.raises(hoctl.InvalidParameterError, match="no RBF network"):
+        TuningProblem(scenario=paper_scenario(T=1.0), late_start=0.5, controller="smc")
+    with pytest.raises(hoctl.InvalidParameterError, match="late_start"):
+        TuningProblem(scenario=paper_scenario(T=1.0), late_start=2.0)
+
+
+def test_baseline_normalisation(short_problem):
+    p = short_problem
+    ev = p.evaluate(p.default_vector()[None, :])
+    assert ev.fitness[0] == pytest.approx(3 * (1 + p.lam), rel=1e-12)
+    assert p.baseline.itae.shape == (1, 3)
+
+
+def test_divergent_particles_get_the_finite_penalty():
+    # a learning rate of 1e9 makes the discrete weight law explode
+    p = TuningProblem(
+        scenario=paper_scenario(T=1.0), late_start=0.5, extras={"log10_gamma": (0, 9)}
+    )
+    d = p.default_vector()
+    x = d.copy()
+    x[-1] = 9.0
+    ev = p.evaluate(np.vstack([d, x]))
+    assert ev.diverged.tolist() == [False, True]
+    assert ev.fitness[1] == DIVERGENCE_PENALTY and np.isfinite(ev.fitness).all()
+
+
+@pytest.fixture(scope="module")
+def local_ray():
+    ray = pytest.importorskip("ray")
+    started = not ray.is_initialized()
+    if started:
+        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield ray
+    if started:
+        ray.shutdown()
+
+
+def test_all_backends_give_identical_fitness(short_problem, local_ray):
+    X = particles(short_problem, 5)
+    values = {}
+    for name in BACKENDS:
+        opts = {"workers": 2} if name == "process" else {}
+        with make_backend(name, **opts) as backend:
+            values[name] = backend.evaluate(short_problem, X).fitness
+    for name, v in values.items():
+        assert_array_equal(v, values["batched"], err_msg=name)
+
+
+def test_unknown_backend_lists_them():
+    with pytest.raises(hoctl.InvalidParameterError, match="serial, batched, process, ray"):
+        make_backend("gpu")
+
+
+def test_missing_ray_says_how_to_install(monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)
+    with pytest.raises(hoctl.HoctlError, match=r"pip install hoctl\[ray\]"):
+        make_backend("ray")
+
+
+def test_tune_improves_and_is_repeatable(short_problem):
+    a = tune(short_problem, n_particles=6, max_iter=4, seed=3)
+    b = tune(short_problem, n_particles=6, max_iter=4, seed=3)
+    assert_array_equal(a.best_x, b.best_x)
+    assert a.history == b.history
+    assert all(x >= y for x, y in zip(a.history, a.history[1:], strict=False))  # best-so-far
+    assert a.best_fitness == a.history[-1] and a.nit == 4
+    assert a.evaluations >= 6 * 5 and a.baseline_fitness == pytest.approx(3.6)
+    assert np.asarray(a.best_params["W0"]).shape == (3, 7)
+
+
+def test_interrupted_run_resumes_to_the_same_result(short_problem, tmp_path):
+    full = tune(short_problem, n_particles=5, max_iter=6, seed=1)
+
+    ckpt = tmp_path / "ckpt.npz"
+
+    def interrupt(nit, best):
+        if nit == 4:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        tune(
+            short_problem,
+            n_particles=5,
+            max_iter=6,
+            seed=1,
+            checkpoint=ckpt,
+            checkpoint_every=3,
+            callback=interrupt,
+        )
+    state, meta = load_checkpoint(ckpt)
+    assert state.nit == 4 and meta["evaluations"] > 0  # the last complete iteration is kept
+    resumed = tune(short_problem, n_particles=5, max_iter=6, seed=1, checkpoint=ckpt, resume=True)
+    assert_array_equal(resumed.best_x, full.best_x)
+    assert resumed.history == full.history
+    assert resumed.evaluations == full.evaluations
+
+
+def test_checkpoint_of_another_run_is_refused(short_problem, tmp_path):
+    ckpt = tmp_path / "ckpt.npz"
+    tune(short_problem, n_particles=4, max_iter=1, seed=1, checkpoint=ckpt)
+    with pytest.raises(hoctl.InvalidParameterError, match="another tuning run"):
+        tune(short_problem, n_particles=4, max_iter=1, seed=2, checkpoint=ckpt, resume=True)
+
+
+def test_corrupted_checkpoint_is_refused_and_untouched(short_problem, tmp_path):
+    ckpt = tmp_path / "ckpt.npz"
+    ckpt.write_bytes(b"PK\x03\x04 truncated")
+    before = ckpt.read_bytes()
+    with pytest.raises(hoctl.HoctlError, match="corrupted"):
+        tune(short_problem, n_particles=4, max_iter=2, checkpoint=ckpt, resume=True)
+    assert ckpt.read_bytes() == before
+
+
+def test_bad_tune_arguments(short_problem):
+    with pytest.raises(hoctl.InvalidParameterError, match="unknown optimizer"):
+        tune(short_problem, optimizer="ga")
+    with pytest.raises(hoctl.InvalidParameterError, match="checkpoint_every"):
+        tune(short_problem, checkpoint_every=0)
+    with pytest.raises(hoctl.InvalidParameterError, match="needs the checkpoint"):
+        tune(short_problem, resume=True)
+
+
+# ---------------------------------------------------------------- shipped controllers
+@pytest.mark.parametrize("name", ["hosmc-nn-pso", "hosmc-nn-ipso"])
+def test_shipped_tuned_controllers(arm, name):
+    ctrl = make_controller(name, arm)
+    assert ctrl.W0.shape == (3, 7) and np.abs(ctrl.W0).max() > 0
+    # the shipped weights improve the tuning fitness over the untuned network
+    problem = TuningProblem()
+    x = ctrl.W0.ravel()
+    assert problem.evaluate(x[None, :]).fitness[0] < problem.baseline.fitness[0]
+
+
+def test_shipped_weights_refuse_another_robot(ur5):
+    with pytest.raises(hoctl.InvalidParameterError, match="hoctl tune"):
+        make_controller("hosmc-nn-ipso", ur5)
+
+
+# ---------------------------------------------------------------- CLI
+def test_cli_tune_then_simulate(tmp_path, capsys):
+    out = tmp_path / "t"
+    argv = [
+        "tune",
+        "--particles",
+        "4",
+        "--iters",
+        "2",
+        "--horizon",
+        "1.5",
+        "--out",
+        str(out),
+        "--no-progress",
+        "--json",
+    ]
+    assert main(argv) == 0
+    data = json.loads(capsys.readouterr().out)
+    for key in (
+        "optimizer",
+        "best_fitness",
+        "baseline_fitness",
+        "history",
+        "evaluations",
+        "diverged",
+        "wall_s",
+        "params_file",
+    ):
+        assert key in data
+    params = out / "hosmc-nn-ipso.json"
+    assert data["params_file"] == str(params) and params.is_file()
+    assert (out / "checkpoint.npz").is_file()
+    # a second run into the same folder must not overwrite the checkpoint
+    assert main(argv) == 2
+    assert "--resume" in capsys.readouterr().err
+    # resuming a finished run just reports it
+    assert main([*argv, "--resume"]) == 0
+    capsys.readouterr()
+    assert (
+        main(
+            [
+                "simulate",
+                "--controller",
+                "hosmc-nn-ipso",
+                "--params",
+                str(params),
+                "--T",
+                "2",
+                "--json",
+            ]
+        )
+        == 0
+    )
+    sim = json.loads(capsys.readouterr().out)
+    assert sim["controller"] == "hosmc-nn-ipso" and not sim["diverged"]
+
+
+def test_cli_tune_bad_input(tmp_path, capsys):
+    assert main(["tune", "--backend", "gpu", "--out", str(tmp_path / "a")]) == 2
+    assert "serial, batched, process, ray" in capsys.readouterr().err
+    assert main(["tune", "--optimizer", "ga", "--out", str(tmp_path / "b")]) == 2
+    bad = tmp_path / "c"
+    bad.mkdir()
+    (bad / "checkpoint.npz").write_bytes(b"garbage")
+    assert main(["tune", "--resume", "--out", str(bad), "--no-progress"]) == 2
+    assert "corrupted" in capsys.readouterr().err
+    assert (bad / "checkpoint.npz").read_bytes() == b"garbage"
