@@ -26,30 +26,29 @@ def register(sub) -> None:
         "panda_joint4 panda_joint5 panda_joint6 panda_joint7 --uncertainty exact "
         "--disturbance none --controller hosmc",
     )
+    p.add_argument("--scenario", metavar="FILE", help="TOML scenario file (default: the paper's)")
     p.add_argument(
-        "--robot",
-        default="three_joint_arm",
-        help="robot name or URDF path (default: three_joint_arm)",
+        "--robot", default=None, help="robot name or URDF path (default: three_joint_arm)"
     )
     p.add_argument("--joints", nargs="+", metavar="JOINT", help="joints to control (others locked)")
     p.add_argument(
         "--controller", default="hosmc-nna", help="controller name (default: hosmc-nna); see --list"
     )
     p.add_argument("--list", action="store_true", help="list the controller names and exit")
-    p.add_argument("--T", type=float, default=10.0, help="duration [s] (default 10)")
-    p.add_argument("--dt", type=float, default=1e-3, help="plant step [s] (default 0.001)")
+    p.add_argument("--T", type=float, default=None, help="duration [s] (default 10)")
+    p.add_argument("--dt", type=float, default=None, help="plant step [s] (default 0.001)")
     p.add_argument(
         "--control-dt", type=float, default=None, help="controller period [s] (default: dt)"
     )
-    p.add_argument("--integrator", default="rk4", help="rk4 (default) or euler")
+    p.add_argument("--integrator", default=None, help="rk4 (default) or euler")
     p.add_argument(
         "--uncertainty",
-        default="paper",
+        default=None,
         help="what the controller knows: paper (M known, f unknown; default), exact, nominal",
     )
-    p.add_argument("--disturbance", default="paper", help="paper (0.5 sin t, default) or none")
+    p.add_argument("--disturbance", default=None, help="paper (0.5 sin t, default) or none")
     p.add_argument(
-        "--initial-error", type=float, default=0.09, help="q(0) - q_d(0) [rad] (default 0.09)"
+        "--initial-error", type=float, default=None, help="q(0) - q_d(0) [rad] (default 0.09)"
     )
     p.add_argument(
         "--param",
@@ -64,11 +63,43 @@ def register(sub) -> None:
         "--no-saturation", action="store_true", help="do not clip torques at the effort limits"
     )
     p.add_argument(
-        "--late-start", type=float, default=2.0, help="start of the late window [s] (default 2)"
+        "--late-start", type=float, default=None, help="start of the late window [s] (default 2)"
     )
     p.add_argument("--out", metavar="DIR", help="write RESULT.npz and metrics JSON into DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=run)
+
+
+def scenario_from_args(args: argparse.Namespace):
+    """The scenario of ``--scenario FILE`` (or the paper's), with the explicit flags applied."""
+    from hoctl.scenario import load_scenario, paper_scenario
+
+    base = load_scenario(args.scenario) if getattr(args, "scenario", None) else paper_scenario()
+    changes = {}
+    for name in (
+        "robot",
+        "T",
+        "dt",
+        "control_dt",
+        "integrator",
+        "uncertainty",
+        "disturbance",
+        "initial_error",
+    ):
+        value = getattr(args, name, None)
+        if value is not None:
+            changes[name] = value
+    if getattr(args, "joints", None):
+        changes["joints"] = tuple(args.joints)
+    if changes.get("disturbance") not in (None, "paper", "none"):
+        raise InvalidParameterError(
+            f"--disturbance must be 'paper' or 'none', got {changes['disturbance']!r}."
+        )
+    scenario = base.replace(**changes)
+    paper_setup = scenario.robot == "three_joint_arm" and scenario.uncertainty == "paper"
+    if not getattr(args, "scenario", None) and not paper_setup:
+        scenario = scenario.replace(controller_params={})  # the ε = 5 sizing is the paper arm's
+    return scenario
 
 
 def parse_params(pairs: list[str], file: str | None) -> dict:
@@ -101,37 +132,21 @@ def parse_params(pairs: list[str], file: str | None) -> dict:
 def run(args: argparse.Namespace) -> int:
     from hoctl import metrics
     from hoctl.controllers import available_controllers
-    from hoctl.scenario import paper_scenario
 
     if args.list:
         print("\n".join(available_controllers()))
         return 0
-    if args.disturbance not in ("paper", "none"):
-        raise InvalidParameterError(
-            f"--disturbance must be 'paper' or 'none', got {args.disturbance!r}."
-        )
+    scenario = scenario_from_args(args)
     out_dir = Path(args.out) if args.out else None
     if out_dir is not None:
         _check_writable(out_dir)
-    scenario = paper_scenario(
-        robot=args.robot,
-        joints=tuple(args.joints) if args.joints else None,
-        T=args.T,
-        dt=args.dt,
-        control_dt=args.control_dt,
-        integrator=args.integrator,
-        uncertainty=args.uncertainty,
-        disturbance=args.disturbance,
-        initial_error=args.initial_error,
-    )
-    if args.robot != "three_joint_arm" or args.uncertainty != "paper":
-        scenario = scenario.replace(controller_params={})  # the ε = 5 sizing is the paper arm's
     robot = scenario.load_robot()
     controller = scenario.controller(
         args.controller, robot, **parse_params(args.param, args.params)
     )
     result = scenario.run(controller, robot=robot, saturate=not args.no_saturation)
-    late = min(args.late_start, float(result.t[-1]) * 0.5)
+    late_start = scenario.late_start if args.late_start is None else args.late_start
+    late = min(late_start, float(result.t[-1]) * 0.5)
     summary = metrics.summary(result, late_start=late)
     files = {}
     if out_dir is not None:
