@@ -20,6 +20,8 @@ COMMANDS: tuple[str, ...] = (
     "hoctl.cli.robots",
     "hoctl.cli.simulate",
     "hoctl.cli.tune",
+    "hoctl.cli.compare",
+    "hoctl.cli.reproduce",
     "hoctl.cli.bench_pso",
 )
 

@@ -1,0 +1,66 @@
+"""``hoctl compare``: the scenario's controllers side by side (figures, metrics, playback)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from hoctl.cli._common import add_command, print_json
+
+__all__ = ["register"]
+
+
+def register(sub) -> None:
+    p = add_command(
+        sub,
+        "compare",
+        "Run a scenario's controllers (default: the paper's four on the paper scenario) and write "
+        "Figures 4-7, a metrics table (Markdown, CSV, JSON) and the Meshcat playback HTML.",
+        "hoctl compare --scenario scenarios/paper.toml --out paper-out",
+    )
+    p.add_argument("--scenario", metavar="FILE", help="TOML scenario file (default: the paper's)")
+    p.add_argument(
+        "--controllers", nargs="+", metavar="NAME", help="controllers (default: the scenario's)"
+    )
+    p.add_argument("--T", type=float, default=None, help="override the duration [s]")
+    p.add_argument(
+        "--out", default="compare-out", metavar="DIR", help="output folder (default compare-out)"
+    )
+    p.add_argument("--svg", action="store_true", help="also write the figures as SVG")
+    p.add_argument("--no-playback", action="store_true", help="skip the playback HTML")
+    p.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from hoctl.compare import compare, metrics_table
+    from hoctl.scenario import load_scenario, paper_scenario
+
+    scenario = load_scenario(args.scenario) if args.scenario else paper_scenario()
+    if args.T is not None:
+        scenario = scenario.replace(T=args.T)
+
+    def progress(msg: str) -> None:
+        if not args.json:
+            print(f"hoctl compare: {msg}", file=sys.stderr)
+
+    comp = compare(
+        scenario,
+        controllers=args.controllers,
+        out=args.out,
+        formats=("png", "svg") if args.svg else ("png",),
+        playback=not args.no_playback,
+        progress=progress,
+    )
+    if args.json:
+        print_json({"scenario": comp.scenario, "metrics": comp.metrics, "files": comp.files})
+    else:
+        print(metrics_table(comp, "md"))
+        for kind, path in comp.files.items():
+            if not kind.startswith("result:"):
+                print(f"wrote {path}")
+    diverged = [k for k, r in comp.results.items() if r.diverged]
+    if diverged:
+        print(f"hoctl compare: diverged: {', '.join(diverged)}", file=sys.stderr)
+        return 1
+    return 0

@@ -1,0 +1,176 @@
+"""Compare controllers on one scenario: results, the paper's figures, a metrics table, playback."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hoctl.errors import HoctlError
+
+__all__ = ["Comparison", "compare", "metrics_table"]
+
+#: Metrics of the comparison table (per joint).
+TABLE_METRICS = (
+    "rmse",
+    "max_error_late",
+    "itae",
+    "settling_time",
+    "tv_rate_late",
+    "hf_ratio_late",
+    "effort",
+)
+
+
+@dataclass
+class Comparison:
+    """Results of several controllers on one scenario.
+
+    Attributes:
+        scenario: The scenario's description.
+        results: Controller name → :class:`~hoctl.sim.SimResult`.
+        metrics: Controller name → :func:`hoctl.metrics.summary`.
+        files: What was written (kind → path).
+    """
+
+    scenario: dict[str, Any]
+    results: dict[str, Any]
+    metrics: dict[str, dict[str, Any]]
+    files: dict[str, str] = field(default_factory=dict)
+
+
+def metrics_table(comparison: Comparison, fmt: str = "md") -> str:
+    """The metrics as Markdown (``fmt="md"``) or CSV, one row per controller and metric."""
+    names = list(comparison.results)
+    n = next(iter(comparison.results.values())).n
+    joints = next(iter(comparison.results.values())).meta.get("joint_names") or [
+        f"joint{j + 1}" for j in range(n)
+    ]
+    rows = []
+    for name in names:
+        m = comparison.metrics[name]
+        for key in TABLE_METRICS:
+            rows.append([name, key, *[float(v) for v in np.asarray(m[key]).ravel()]])
+    if fmt == "csv":
+        buf = io.StringIO()
+        w = csv.writer(buf)
+        w.writerow(["controller", "metric", *joints])
+        w.writerows(rows)
+        return buf.getvalue()
+    head = "| controller | metric | " + " | ".join(joints) + " |\n"
+    head += "|---|---|" + "---|" * len(joints) + "\n"
+    return head + "".join(
+        f"| {r[0]} | {r[1]} | " + " | ".join(f"{v:.4g}" for v in r[2:]) + " |\n" for r in rows
+    )
+
+
+def compare(
+    scenario,
+    *,
+    controllers=None,
+    out: str | os.PathLike | None = None,
+    formats=("png",),
+    playback: bool = True,
+    robot=None,
+    progress=None,
+) -> Comparison:
+    """Run ``controllers`` (default: the scenario's) on ``scenario``; with ``out``, write the
+    results (``results/NAME.npz``), Figures 4–7, ``metrics.md``/``.csv``/``.json`` and
+    ``playback.html``.
+
+    Everything is computed first and written last, each file atomically: a failure leaves no
+    partial output files.
+
+    Raises:
+        HoctlError: An unwritable output folder, a controller that cannot be built.
+    """
+    from hoctl import metrics
+    from hoctl.cli._common import jsonable
+    from hoctl.sim.result import atomic_write
+
+    names = list(controllers or scenario.controllers)
+    if not names:
+        raise HoctlError("no controllers to compare.")
+    out_dir = Path(out) if out is not None else None
+    if out_dir is not None:
+        try:
+            out_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise HoctlError(f"cannot create output folder '{out_dir}': {exc.strerror}.") from exc
+        if not os.access(out_dir, os.W_OK):
+            raise HoctlError(f"output folder '{out_dir}' is not writable.")
+    robot = scenario.load_robot() if robot is None else robot
+    results, summaries = {}, {}
+    for name in names:
+        if progress is not None:
+            progress(f"simulating {name}")
+        r = scenario.run(name, robot=robot)
+        results[name] = r
+        late = min(scenario.late_start, 0.5 * float(r.t[-1]))
+        summaries[name] = metrics.summary(r, late_start=late)
+    comp = Comparison(scenario=scenario.describe(), results=results, metrics=summaries)
+    if out_dir is None:
+        return comp
+
+    # build every artefact in memory (or in temporary files) before writing any
+    if progress is not None:
+        progress("plotting Figures 4-7")
+    from hoctl.viz import plots
+
+    plt = plots._pyplot()
+    figures = []
+    labels = list(results)
+    runs = [results[k] for k in labels]
+    for number in sorted(plots.FIGURES):
+        fig, _ = plots.plot_paper_figure(
+            runs, number, labels=labels, late_start=scenario.late_start
+        )
+        figures.append((number, fig))
+    html_bytes = None
+    if playback:
+        if progress is not None:
+            progress("exporting the Meshcat playback")
+        html_bytes = _playback_bytes(runs, labels)
+    md = metrics_table(comp, "md")
+    csv_text = metrics_table(comp, "csv")
+    js = json.dumps(
+        jsonable({"scenario": comp.scenario, "metrics": summaries}), indent=2, allow_nan=False
+    )
+    files = comp.files
+    for name, r in results.items():
+        files[f"result:{name}"] = str(r.save(out_dir / "results" / f"{name}.npz"))
+    for number, fig in figures:
+        for fmt in formats:
+            files[f"figure{number}.{fmt}"] = str(
+                plots.save_figure(fig, out_dir / f"figure{number}.{fmt}")
+            )
+        plt.close(fig)
+    for fname, text in (("metrics.md", md), ("metrics.csv", csv_text), ("metrics.json", js)):
+        files[fname] = str(
+            atomic_write(out_dir / fname, lambda tmp, t=text: Path(tmp).write_text(t))
+        )
+    if html_bytes is not None:
+        files["playback.html"] = str(
+            atomic_write(out_dir / "playback.html", lambda tmp: Path(tmp).write_bytes(html_bytes))
+        )
+    return comp
+
+
+def _playback_bytes(runs, labels) -> bytes | None:
+    """The playback HTML of ``runs`` (``None`` when the Meshcat export is unavailable)."""
+    import tempfile
+
+    try:
+        from hoctl.viz import playback
+    except ImportError:  # pragma: no cover - meshcat missing
+        return None
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "playback.html"
+        playback.export_html(runs, path, labels=labels)
+        return path.read_bytes()

@@ -1,0 +1,93 @@
+"""``hoctl compare``, ``hoctl reproduce`` and the figures."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hoctl.cli import main
+from hoctl.compare import compare
+from hoctl.scenario import paper_scenario
+from hoctl.viz import plots
+
+
+@pytest.fixture(scope="module")
+def runs():
+    s = paper_scenario(T=3.0)
+    robot = s.load_robot()
+    return [s.run(n, robot=robot) for n in ("smc", "hosmc-nna")]
+
+
+@pytest.mark.parametrize("number", [4, 5, 6, 7])
+def test_paper_figures(runs, number):
+    fig, axes = plots.plot_paper_figure(runs, number)
+    assert len(axes) == 3
+    lines = axes[0].get_lines()
+    assert len(lines) >= 2  # one per controller (+ reference)
+    assert np.allclose(lines[0].get_xdata(), runs[0].t)
+    assert len(axes[0].child_axes) == 1  # the late-window inset
+
+
+def test_save_paper_figures_png_svg(runs, tmp_path):
+    paths = plots.save_paper_figures(runs, tmp_path, formats=("png", "svg"))
+    assert sorted(p.name for p in paths) == sorted(
+        f"figure{n}.{f}" for n in (4, 5, 6, 7) for f in ("png", "svg")
+    )
+    png = (tmp_path / "figure5.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20_000
+    assert b"<svg" in (tmp_path / "figure7.svg").read_bytes()[:1000]
+
+
+def test_convergence_plot():
+    fig, ax = plots.plot_convergence({"pso": [[1, 0.5, 0.1], [1, 0.4, 0.2]], "ipso": [1, 0.1, 0.01]})
+    assert ax.get_yscale() == "log" and len(ax.get_lines()) == 2
+
+
+def test_compare_writes_every_artefact(tmp_path):
+    comp = compare(paper_scenario(T=2.0), controllers=["smc", "hosmc-nna"], out=tmp_path,
+                   playback=False)
+    for name in ("figure4.png", "figure5.png", "figure6.png", "figure7.png", "metrics.md",
+                 "metrics.csv", "metrics.json", "results/smc.npz", "results/hosmc-nna.npz"):
+        assert (tmp_path / name).is_file(), name
+    table = (tmp_path / "metrics.md").read_text()
+    assert "| smc | rmse |" in table and "| hosmc-nna | tv_rate_late |" in table
+    data = json.loads((tmp_path / "metrics.json").read_text())
+    assert set(data["metrics"]) == {"smc", "hosmc-nna"}
+    assert comp.metrics["smc"]["tv_rate_late"].shape == (3,)
+    assert not [p for p in tmp_path.rglob(".*")]
+
+
+def test_compare_cli_bad_input_leaves_nothing(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[robot]\nname = 3\n")
+    out = tmp_path / "out"
+    assert main(["compare", "--scenario", str(bad), "--out", str(out)]) == 2
+    assert "robot.name" in capsys.readouterr().err
+    assert not out.exists()
+    assert main(["compare", "--scenario", str(tmp_path / "none.toml"), "--out", str(out)]) == 2
+    assert not out.exists()
+    assert main(["compare", "--out", "/proc/hoctl-compare"]) == 2
+
+
+@pytest.mark.slow
+def test_reproduce_quick(tmp_path, capsys):
+    out = tmp_path / "paper"
+    assert main(["reproduce", "--quick", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "claims reproduced" in text
+    for name in ("report.md", "report.html", "report.json", "table2_convergence.png",
+                 "comparison/figure4.png", "comparison/figure7.png", "comparison/metrics.md"):
+        assert (out / name).is_file(), name
+    report = json.loads((out / "report.json").read_text())
+    claims = {c["text"]: c for c in report["claims"]}
+    assert any("closed-form" in t for t in claims)
+    assert all(isinstance(c["reproduced"], bool) for c in claims.values())
+    dyn = next(c for t, c in claims.items() if "closed-form" in t)
+    assert dyn["reproduced"]
+    html = (out / "report.html").read_text()
+    assert html.count("data:image/png;base64,") >= 5
+    assert "reproduced" in (out / "report.md").read_text()
+    assert not [p for p in Path(out).rglob(".*tmp")]
