@@ -39,7 +39,8 @@ _COLORS = ("#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#1
 def _pyplot():
     import matplotlib
 
-    if not os.environ.get("DISPLAY") and matplotlib.get_backend().lower() not in ("agg", "pdf", "svg"):
+    headless = not os.environ.get("DISPLAY")
+    if headless and matplotlib.get_backend().lower() not in ("agg", "pdf", "svg"):
         matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -170,7 +171,9 @@ def plot_paper_figure(
         raise InvalidParameterError(f"need {n} axes, got {len(axes)}.")
     joint_names = results[0].meta.get("joint_names") or [f"joint {j + 1}" for j in range(n)]
     for j, ax in enumerate(axes):
-        plot_joint_signal(results, signal, j, labels=labels, ax=ax, inset=inset, late_start=late_start)
+        plot_joint_signal(
+            results, signal, j, labels=labels, ax=ax, inset=inset, late_start=late_start
+        )
         ax.set_ylabel(ylabel, fontsize=8)
         ax.set_title(f"({chr(97 + j)}) {joint_names[j]}", fontsize=9, loc="left")
     axes[-1].set_xlabel("t [s]")
