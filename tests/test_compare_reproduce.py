@@ -23,7 +23,7 @@ def runs():
 
 @pytest.mark.parametrize("number", [4, 5, 6, 7])
 def test_paper_figures(runs, number):
-    fig, axes = plots.plot_paper_figure(runs, number)
+    _, axes = plots.plot_paper_figure(runs, number)
     assert len(axes) == 3
     lines = axes[0].get_lines()
     assert len(lines) >= 2  # one per controller (+ reference)
@@ -42,15 +42,27 @@ def test_save_paper_figures_png_svg(runs, tmp_path):
 
 
 def test_convergence_plot():
-    fig, ax = plots.plot_convergence({"pso": [[1, 0.5, 0.1], [1, 0.4, 0.2]], "ipso": [1, 0.1, 0.01]})
+    _, ax = plots.plot_convergence(
+        {"pso": [[1, 0.5, 0.1], [1, 0.4, 0.2]], "ipso": [1, 0.1, 0.01]}
+    )
     assert ax.get_yscale() == "log" and len(ax.get_lines()) == 2
 
 
 def test_compare_writes_every_artefact(tmp_path):
-    comp = compare(paper_scenario(T=2.0), controllers=["smc", "hosmc-nna"], out=tmp_path,
-                   playback=False)
-    for name in ("figure4.png", "figure5.png", "figure6.png", "figure7.png", "metrics.md",
-                 "metrics.csv", "metrics.json", "results/smc.npz", "results/hosmc-nna.npz"):
+    comp = compare(
+        paper_scenario(T=2.0), controllers=["smc", "hosmc-nna"], out=tmp_path, playback=False
+    )
+    for name in (
+        "figure4.png",
+        "figure5.png",
+        "figure6.png",
+        "figure7.png",
+        "metrics.md",
+        "metrics.csv",
+        "metrics.json",
+        "results/smc.npz",
+        "results/hosmc-nna.npz",
+    ):
         assert (tmp_path / name).is_file(), name
     table = (tmp_path / "metrics.md").read_text()
     assert "| smc | rmse |" in table and "| hosmc-nna | tv_rate_late |" in table
@@ -78,8 +90,15 @@ def test_reproduce_quick(tmp_path, capsys):
     assert main(["reproduce", "--quick", "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "claims reproduced" in text
-    for name in ("report.md", "report.html", "report.json", "table2_convergence.png",
-                 "comparison/figure4.png", "comparison/figure7.png", "comparison/metrics.md"):
+    for name in (
+        "report.md",
+        "report.html",
+        "report.json",
+        "table2_convergence.png",
+        "comparison/figure4.png",
+        "comparison/figure7.png",
+        "comparison/metrics.md",
+    ):
         assert (out / name).is_file(), name
     report = json.loads((out / "report.json").read_text())
     claims = {c["text"]: c for c in report["claims"]}

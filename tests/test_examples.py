@@ -1,0 +1,45 @@
+"""Every example runs (in a fast mode)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = sorted(p.name for p in (ROOT / "examples").glob("*.py"))
+FAST = {
+    "custom_controller.py": ["--T", "3"],
+    "paper_reproduction.py": ["--quick"],
+    "ur5_panda_tracking.py": ["--T", "3"],
+    "tuning_on_ray.py": ["--particles", "4", "--iters", "2", "--horizon", "1.5"],
+}
+
+
+def test_every_example_has_a_fast_mode():
+    assert set(EXAMPLES) == set(FAST)
+
+
+@pytest.mark.parametrize("name", EXAMPLES)
+def test_example_runs(name, tmp_path):
+    if name == "tuning_on_ray.py":
+        pytest.importorskip("ray")
+    args = list(FAST[name])
+    if name == "paper_reproduction.py":
+        args += ["--out", str(tmp_path / "paper")]
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "examples" / name), *args],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip()
+    if name == "ur5_panda_tracking.py":
+        errors = [float(line.split(":")[1].split()[0]) for line in out.stdout.strip().splitlines()]
+        assert len(errors) == 4 and max(errors) <= 1e-2
+    if name == "paper_reproduction.py":
+        assert (tmp_path / "paper" / "report.html").is_file()
