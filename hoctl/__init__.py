@@ -46,7 +46,27 @@ __all__ = [
 ]
 
 
+#: Subpackages reachable as attributes (``hoctl.metrics.rmse``), imported on first access.
+_SUBMODULES = (
+    "compare",
+    "controllers",
+    "metrics",
+    "optim",
+    "reproduce",
+    "robot",
+    "scenario",
+    "sim",
+    "trajectories",
+    "tuning",
+    "viz",
+)
+
+
 def __getattr__(name: str) -> Any:
+    if name in _SUBMODULES:
+        module = importlib.import_module(f"hoctl.{name}")
+        globals()[name] = module
+        return module
     module = _LAZY.get(name)
     if module is None:
         raise AttributeError(f"module 'hoctl' has no attribute {name!r}")
