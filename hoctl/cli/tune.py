@@ -47,6 +47,12 @@ def register(sub) -> None:
         "--extras", default="", help="also tune: comma-separated log10_gamma,width,a1,a2"
     )
     p.add_argument(
+        "--late-start",
+        type=float,
+        default=None,
+        help="start of the chattering window [s] (default: 2, or half a shorter horizon)",
+    )
+    p.add_argument(
         "--out", default="tune-out", metavar="DIR", help="output folder (default tune-out)"
     )
     p.add_argument("--resume", action="store_true", help="continue the checkpoint in --out")
@@ -91,7 +97,8 @@ def run(args: argparse.Namespace) -> int:
         uncertainty=args.uncertainty,
         disturbance=args.disturbance,
     )
-    problem = TuningProblem(scenario=scenario, extras=args.extras)
+    late = min(2.0, 0.5 * args.horizon) if args.late_start is None else args.late_start
+    problem = TuningProblem(scenario=scenario, extras=args.extras, late_start=late)
     backend_options = {}
     if args.backend == "process" and args.workers:
         backend_options["workers"] = args.workers
