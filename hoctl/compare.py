@@ -136,7 +136,7 @@ def compare(
     if playback:
         if progress is not None:
             progress("exporting the Meshcat playback")
-        html_bytes = _playback_bytes(runs, labels)
+        html_bytes = _playback_bytes(runs, labels, robot)
     md = metrics_table(comp, "md")
     csv_text = metrics_table(comp, "csv")
     js = json.dumps(
@@ -162,7 +162,7 @@ def compare(
     return comp
 
 
-def _playback_bytes(runs, labels) -> bytes | None:
+def _playback_bytes(runs, labels, robot=None) -> bytes | None:
     """The playback HTML of ``runs`` (``None`` when the Meshcat export is unavailable)."""
     import tempfile
 
@@ -172,5 +172,5 @@ def _playback_bytes(runs, labels) -> bytes | None:
         return None
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "playback.html"
-        playback.export_html(runs, path, labels=labels)
+        playback.export_html(runs, path, labels=labels, robot=robot)
         return path.read_bytes()
