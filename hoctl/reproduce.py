@@ -253,6 +253,15 @@ def _comparison(report: Report, out: Path, params_files: dict, progress) -> None
             bool(mx[0] <= mx[1] <= mx[2] <= mx[3]),
         )
     )
+    itae = {k: metrics.itae(v) for k, v in r.items()}
+    report.claims.append(
+        Claim(
+            "§7, Fig. 5",
+            "Whole-run tracking (ITAE, every joint): HOSMC-NN-IPSO ≤ HOSMC-NN-PSO ≤ HOSMC-NNA ≤ SMC",
+            "ITAE [rad·s²]: " + ", ".join(f"{k} {_fmt(itae[k])}" for k in order),
+            all(bool(np.all(itae[a] <= itae[b])) for a, b in zip(order, order[1:], strict=False)),
+        )
+    )
     smooth = {k: float(np.max(tv["smc"] / np.maximum(tv[k], 1e-300))) for k in order[:3]}
     worst = min(float(np.min(tv["smc"] / np.maximum(tv[k], 1e-300))) for k in order[:3])
     report.claims.append(

@@ -9,7 +9,6 @@ and returns the matching shape; batches use Pinocchio's ``ModelPool`` with
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -64,7 +63,10 @@ _PIN_ERRORS = (ValueError, RuntimeError, TypeError, ArithmeticError)
 
 
 def _default_threads() -> int:
-    return max(1, min(os.cpu_count() or 1, 8))
+    # One thread: OpenMP's fork-join per call (≈ 20 µs of work for a 50-robot batch) stalls when
+    # another process holds a core — measured 5× slower with 2 threads on a 2-core machine running
+    # one other job. More threads pay only on an otherwise idle machine: pass n_threads=.
+    return 1
 
 
 class Robot:
@@ -81,7 +83,8 @@ class Robot:
         velocity_limits: ``(n,)`` velocity limits [rad/s or m/s]; default from the model.
         effort_limits: ``(n,)`` effort limits [N·m or N]; default from the model (0 → ``inf``).
         description: Provenance (URDF text, locked joints) for visualisation.
-        n_threads: Threads used for batched dynamics (default: the machine's cores, at most 8).
+        n_threads: OpenMP threads of the batched calls (default 1; more help only on an idle
+            machine, see docs/performance.md).
 
     Raises:
         InvalidParameterError: The model has a joint hoctl cannot control as a plain coordinate

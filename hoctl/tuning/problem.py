@@ -71,7 +71,7 @@ class TuningProblem:
             (``{"log10_gamma": (0, 3)}``).
         lam: Weight λ of the chattering term.
         late_start: Start of the chattering window [s].
-        n_threads: OpenMP threads of the batched dynamics (default: the machine's cores; the
+        n_threads: OpenMP threads of the batched dynamics (default 1, as :class:`hoctl.Robot`; the
             process and Ray backends use one per worker).
     """
 
