@@ -23,6 +23,7 @@ COMMANDS: tuple[str, ...] = (
     "hoctl.cli.compare",
     "hoctl.cli.reproduce",
     "hoctl.cli.bench_pso",
+    "hoctl.cli.play",
 )
 
 EXIT_OK, EXIT_ERROR, EXIT_USAGE = 0, 1, 2

@@ -1,0 +1,126 @@
+"""``hoctl play``: replay results in the MeshCat viewer (a self-contained HTML file, or live)."""
+
+from __future__ import annotations
+
+import argparse
+
+from hoctl.cli._common import add_command
+from hoctl.errors import HoctlError
+
+__all__ = ["register"]
+
+
+def register(sub) -> None:
+    p = add_command(
+        sub,
+        "play",
+        "Replay simulation results in 3-D: write a self-contained HTML file (MeshCat viewer, "
+        "opens offline) with --html, or stream to the live MeshCat viewer with --live. Several "
+        "results are shown as arms of distinct colours, the reference as a ghost arm.",
+        "hoctl play out/hosmc-nna.npz out/hosmc.npz out/smc.npz out/pd.npz --html play.html\n"
+        "  hoctl play out/hosmc.npz --live --port 7000",
+    )
+    p.add_argument("results", nargs="+", metavar="RESULT.npz", help="results of hoctl simulate")
+    p.add_argument("--html", metavar="FILE", help="write the playback as one HTML file")
+    p.add_argument(
+        "--live",
+        action="store_true",
+        help="stream to the live MeshCat viewer (server on 127.0.0.1, waits for a browser)",
+    )
+    p.add_argument("--labels", nargs="+", metavar="LABEL", help="one legend label per result")
+    p.add_argument(
+        "--layout",
+        choices=("side", "overlay"),
+        default="side",
+        help="side: arms next to each other (default); overlay: all at one place",
+    )
+    p.add_argument(
+        "--fps", type=float, default=30.0, help="playback frames per second (default 30)"
+    )
+    p.add_argument("--no-ghost", action="store_true", help="do not show the reference ghost arm")
+    p.add_argument(
+        "--colors",
+        nargs="+",
+        metavar="COLOR",
+        help="arm colours, one per result: #rrggbb, a name (orange, blue, ...) or 'own' "
+        "(URDF colours); default: own colours for one result, a palette for several",
+    )
+    p.add_argument(
+        "--opacity", type=float, default=1.0, help="opacity of the result arms (default 1)"
+    )
+    p.add_argument("--title", help="page title (HTML)")
+    p.add_argument(
+        "--robot",
+        metavar="NAME_OR_URDF",
+        help="robot of the results (default: the one each result names)",
+    )
+    p.add_argument("--spacing", type=float, help="distance between arms side by side [m]")
+    p.add_argument("--speed", type=float, default=1.0, help="playback speed factor (default 1)")
+    p.add_argument("--loop", action="store_true", help="repeat the motion")
+    p.add_argument(
+        "--paused", action="store_true", help="HTML: open paused at t = 0 instead of playing"
+    )
+    p.add_argument(
+        "--no-compress",
+        action="store_true",
+        help="HTML: do not gzip the scene (larger file, for browsers without DecompressionStream)",
+    )
+    p.add_argument("--port", type=int, default=7000, help="live: port on 127.0.0.1 (default 7000)")
+    p.add_argument(
+        "--timeout",
+        type=float,
+        default=60.0,
+        help="live: seconds to wait for a browser to connect (default 60)",
+    )
+    p.add_argument("--open", action="store_true", help="live: open the viewer in a web browser")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if not args.html and not args.live:
+        raise HoctlError("say where to play: --html FILE (a self-contained page) or --live.")
+    from pathlib import Path
+
+    from hoctl.viz import playback
+
+    common = {
+        "labels": args.labels,
+        "layout": args.layout,
+        "fps": args.fps,
+        "ghost_reference": not args.no_ghost,
+        "colors": args.colors,
+        "robot": args.robot,
+        "spacing": args.spacing,
+        "opacity": args.opacity,
+    }
+    if args.html:
+        path = playback.export_html(
+            args.results,
+            Path(args.html),
+            title=args.title,
+            compress=not args.no_compress,
+            loop=args.loop,
+            autoplay=not args.paused,
+            speed=args.speed,
+            **common,
+        )
+        info, _ = playback.read_scene(path, commands=False)
+        size = path.stat().st_size
+        print(
+            f"wrote {path} ({size / 1e6:.2f} MB): {len(args.results)} result(s), "
+            f"{info['duration']:g} s at {info['fps']:g} fps ({info['frames']} frames)"
+        )
+    if args.live:
+        try:
+            playback.play_live(
+                args.results,
+                port=args.port,
+                timeout=args.timeout,
+                speed=args.speed,
+                loop=args.loop,
+                open_browser=args.open,
+                **common,
+            )
+        except KeyboardInterrupt:
+            print("stopped")
+    return 0

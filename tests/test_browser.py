@@ -1,0 +1,292 @@
+"""A real browser: headless Chromium opens exported playback files from disk and the live viewer.
+
+Checks that the WebGL canvas shows the arm (pixel statistics of screenshots), that the animation
+advances (screenshots at two animation times differ; the clock runs while playing), and that the
+page makes no network request (Chromium's network log, with every host name unresolvable).
+Skipped when /usr/bin/chromium is absent (.ci/run installs it with chromium-driver).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import socket
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+CHROMIUM = Path("/usr/bin/chromium")
+CHROMEDRIVER = Path("/usr/bin/chromedriver")
+PANDA_ARM = tuple(f"panda_joint{i}" for i in range(1, 8))
+
+pytestmark = pytest.mark.skipif(
+    not CHROMIUM.exists(),
+    reason="needs Chromium at /usr/bin/chromium (apt-get install chromium chromium-driver)",
+)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from selenium import webdriver
+    from selenium.webdriver.chrome.options import Options
+    from selenium.webdriver.chrome.service import Service
+
+    assert CHROMEDRIVER.exists(), (
+        "Chromium is installed but not chromedriver: apt-get install chromium-driver"
+    )
+    profile = tempfile.TemporaryDirectory(prefix="hoctl-chromium-")
+    opts = Options()
+    opts.binary_location = str(CHROMIUM)
+    for flag in (
+        "--headless=new",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--enable-unsafe-swiftshader",  # WebGL on the CPU
+        "--disable-background-networking",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-component-update",
+        "--disable-sync",
+        "--disable-extensions",
+        "--window-size=1000,700",
+        # any host name is unresolvable (the live viewer's 127.0.0.1 stays reachable)
+        "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1",
+        f"--user-data-dir={profile.name}",
+    ):
+        opts.add_argument(flag)
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL", "performance": "ALL"})
+    driver = webdriver.Chrome(service=Service(str(CHROMEDRIVER)), options=opts)
+    driver.set_script_timeout(30)
+    try:
+        yield driver
+    finally:
+        driver.quit()
+        profile.cleanup()
+
+
+def _open(driver, url: str, timeout: float = 90.0) -> list[str]:
+    """Load ``url``, wait for the player; return the URLs the page requested."""
+    driver.get("about:blank")
+    driver.get_log("performance")  # drop what came before
+    driver.get_log("browser")
+    driver.get(url)
+    deadline = time.monotonic() + timeout
+    state = None
+    while time.monotonic() < deadline:
+        state = driver.execute_script("return window.hoctlPlayer || null")
+        if state and (state.get("ready") or state.get("error")):
+            break
+        time.sleep(0.2)
+    assert state and state.get("ready"), f"the player did not start: {state}"
+    requests = []
+    for entry in driver.get_log("performance"):
+        msg = json.loads(entry["message"])["message"]
+        if msg["method"] == "Network.requestWillBeSent":
+            requests.append(msg["params"]["request"]["url"])
+        elif msg["method"] == "Network.webSocketCreated":
+            requests.append(msg["params"]["url"])
+    return requests
+
+
+def _frame(driver) -> np.ndarray:
+    """A screenshot ``(H, W, 3)`` uint8 after the viewer has drawn the current state."""
+    from PIL import Image
+
+    driver.execute_async_script(
+        "const done = arguments[arguments.length - 1];"
+        "requestAnimationFrame(() => requestAnimationFrame(() => done(true)));"
+    )
+    png = driver.get_screenshot_as_png()
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
+
+
+def _at(driver, t: float) -> np.ndarray:
+    driver.execute_script(f"hoctlPlayer.pause(); hoctlPlayer.seek({t});")
+    assert driver.execute_script("return hoctlPlayer.time()") == pytest.approx(t, abs=1e-6)
+    return _frame(driver)
+
+
+def _scene(img: np.ndarray) -> np.ndarray:
+    """The 3-D view without the page's legend (top left) and control bar (bottom)."""
+    view = img[: img.shape[0] - 50].copy()
+    view[:170, :300] = 128  # the legend's area, in a grey that no arm check counts
+    return view
+
+
+def _not_blank(img: np.ndarray) -> None:
+    """A drawn 3-D view: contrast, and more colours than the empty scene (gradient background
+    and grid: about 600 distinct colours; with an arm 1100-1400)."""
+    view = _scene(img).reshape(-1, 3)
+    colours = len(np.unique(view, axis=0))
+    assert view.std() > 12, f"flat screenshot (std {view.std():.1f})"
+    assert colours > 800, f"only {colours} distinct colours"
+
+
+def _orange_and_blue(img: np.ndarray) -> tuple[int, int]:
+    """Pixels of the paper arm's orange and blue links (URDF colours, Phong-shaded)."""
+    v = _scene(img).astype(int)
+    r, g, b = v[..., 0], v[..., 1], v[..., 2]
+    orange = (r > 140) & (r - b > 90) & (g > 50) & (g < r - 30)
+    blue = (b > 100) & (b - r > 60) & (b > g)
+    return int(orange.sum()), int(blue.sum())
+
+
+def _hidden_arms_change(driver, min_pixels: int) -> int:
+    """Pixels that change when every arm is hidden with the legend's check boxes."""
+    shown = _scene(_frame(driver))
+    driver.execute_script(
+        "for (const b of document.querySelectorAll('#hoctl-items input')) b.click();"
+    )
+    hidden = _scene(_frame(driver))
+    driver.execute_script(
+        "for (const b of document.querySelectorAll('#hoctl-items input')) b.click();"
+    )
+    changed = int((np.abs(shown.astype(int) - hidden.astype(int)).sum(axis=2) > 30).sum())
+    assert changed > min_pixels, f"hiding the arms changed only {changed} pixels"
+    return changed
+
+
+def _only_local(requests: list[str]) -> None:
+    """Only the file itself and in-page data (dat.gui's data: images) were requested; Chromium
+    logs an attempt even when the page's Content-Security-Policy blocks it."""
+    remote = [u for u in requests if not u.startswith(("file://", "data:", "blob:"))]
+    assert requests and not remote, f"network requests: {remote}"
+
+
+def _no_errors(driver) -> None:
+    """No error in the console (a blocked request or a script failure would show here)."""
+    errors = [e["message"] for e in driver.get_log("browser") if e["level"] == "SEVERE"]
+    assert not errors, errors
+
+
+@pytest.fixture(scope="module")
+def paper_result():
+    from hoctl.scenario import paper_scenario
+
+    return paper_scenario(T=2.0).run("hosmc-nna")
+
+
+def test_paper_arm_renders_animates_and_stays_offline(browser, paper_result, tmp_path):
+    from hoctl.viz.playback import export_html
+
+    page = export_html(paper_result, tmp_path / "paper arm.html")
+    requests = _open(browser, page.as_uri() + "#paused=1")
+    _only_local(requests)
+    assert browser.execute_script("return hoctlPlayer.duration") == pytest.approx(2.0)
+
+    start = _at(browser, 0.0)
+    _not_blank(start)
+    orange, blue = _orange_and_blue(start)
+    assert orange > 800 and blue > 150, (orange, blue)  # the orange and blue links are drawn
+    _hidden_arms_change(browser, 3000)
+
+    # the pose at t = 1.6 s differs from t = 0 (the reference moves 0.1 sin t, plus q(0) error)
+    later = _at(browser, 1.6)
+    _not_blank(later)
+    diff = np.abs(_scene(start).astype(int) - _scene(later).astype(int)).sum(axis=2)
+    assert (diff > 40).sum() > 300, f"only {(diff > 40).sum()} pixels differ"
+    again = _at(browser, 0.0)
+    assert (
+        np.abs(_scene(again).astype(int) - _scene(start).astype(int)).sum(axis=2) > 40
+    ).sum() < 50
+
+    # playing advances the animation clock, the play button stops it (at a tenth of real time
+    # the 2 s last 20 s: the click comes well before the end even on a loaded machine)
+    browser.execute_script("hoctlPlayer.setSpeed(0.1); hoctlPlayer.seek(0); hoctlPlayer.play();")
+    time.sleep(1.5)
+    t1 = browser.execute_script("return hoctlPlayer.playing() && hoctlPlayer.time()")
+    assert 0.05 < t1 < 2.0, t1
+    browser.execute_script("document.getElementById('hoctl-play').click();")
+    t2 = browser.execute_script("return !hoctlPlayer.playing() && hoctlPlayer.time()")
+    assert t1 <= t2 < 2.0, (t1, t2)
+    assert browser.find_element("id", "hoctl-play").text == "Play"
+    time.sleep(0.3)
+    assert browser.execute_script("return hoctlPlayer.time()") == pytest.approx(t2)
+    _no_errors(browser)
+
+
+def test_several_arms_side_by_side(browser, paper_result, tmp_path):
+    from hoctl.viz.playback import PALETTE, export_html
+
+    page = export_html(  # uncompressed: the page's other decoding path
+        [paper_result] * 3, tmp_path / "three.html", labels=list("abc"), compress=False
+    )
+    _only_local(_open(browser, page.as_uri() + "#t=0.5"))
+    img = _scene(_frame(browser)).astype(int)
+    for colour in PALETTE[:3]:
+        rgb = np.array([int(colour[i : i + 2], 16) for i in (1, 3, 5)])
+        near = (np.abs(img - rgb).max(axis=2) < 40).sum()
+        assert near > 300, f"arm colour {colour}: {near} pixels"
+    _no_errors(browser)
+
+
+def test_panda_renders(browser, tmp_path):
+    from hoctl.scenario import paper_scenario
+    from hoctl.viz.playback import export_html
+
+    scenario = paper_scenario(
+        robot="panda",
+        joints=PANDA_ARM,
+        T=1.0,
+        uncertainty="exact",
+        disturbance="none",
+        controller_params={},
+    )
+    page = export_html(scenario.run("hosmc"), tmp_path / "panda.html")
+    _only_local(_open(browser, page.as_uri() + "#t=0.5", timeout=120))
+    img = _frame(browser)
+    _not_blank(img)
+    _hidden_arms_change(browser, 5000)
+    # the Collada materials: white shells and dark joint rings
+    view = _scene(img).astype(int)
+    dark = (view.max(axis=2) < 60).sum()
+    assert dark > 300, f"{dark} dark pixels"
+    _no_errors(browser)
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_live_viewer_streams_to_a_connected_browser(browser, paper_result):
+    from hoctl.viz.playback import play_live
+
+    port = _free_port()
+    out: dict = {}
+
+    def run():
+        try:
+            out["stats"] = play_live(paper_result, port=port, fps=20, timeout=30, log=None)
+        except BaseException as exc:
+            out["error"] = exc
+
+    thread = threading.Thread(target=run)
+    thread.start()
+    try:
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            with socket.socket() as s:
+                if s.connect_ex(("127.0.0.1", port)) == 0:
+                    break
+            time.sleep(0.1)
+        browser.get(f"http://127.0.0.1:{port}/static/")
+        thread.join(90)
+        assert not thread.is_alive(), "the live session did not end"
+    finally:
+        thread.join(90)
+    assert "error" not in out, out.get("error")
+    stats = out["stats"]
+    assert stats["frames"] == 41 and stats["frames_sent"] >= 30  # 2 s at 20 fps, few dropped
+    received = browser.execute_script("return viewer.num_messages_received")
+    # scene, then 5 moving geometries of the arm and of its ghost per frame
+    assert received > 10 * stats["frames_sent"]
+    orange, blue = _orange_and_blue(_frame(browser))
+    assert orange > 800 and blue > 150, (orange, blue)
+    with socket.socket() as s:  # the server is gone
+        assert s.connect_ex(("127.0.0.1", port)) != 0
