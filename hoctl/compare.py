@@ -99,12 +99,9 @@ def compare(
         raise HoctlError("no controllers to compare.")
     out_dir = Path(out) if out is not None else None
     if out_dir is not None:
-        try:
-            out_dir.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise HoctlError(f"cannot create output folder '{out_dir}': {exc.strerror}.") from exc
-        if not os.access(out_dir, os.W_OK):
-            raise HoctlError(f"output folder '{out_dir}' is not writable.")
+        from hoctl.sim.result import output_folder
+
+        output_folder(out_dir)
     robot = scenario.load_robot() if robot is None else robot
     results, summaries = {}, {}
     for name in names:

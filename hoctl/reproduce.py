@@ -9,13 +9,12 @@ import json
 import os
 import time
 from collections.abc import Callable
+from itertools import pairwise
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from hoctl.errors import HoctlError
 
 __all__ = ["Claim", "Report", "reproduce"]
 
@@ -260,7 +259,7 @@ def _comparison(report: Report, out: Path, params_files: dict, progress) -> None
             "§7, Fig. 5",
             "Whole-run tracking (ITAE, every joint): HOSMC-NN-IPSO ≤ HOSMC-NN-PSO ≤ HOSMC-NNA ≤ SMC",
             "ITAE [rad·s²]: " + ", ".join(f"{k} {_fmt(itae[k])}" for k in order),
-            all(bool(np.all(itae[a] <= itae[b])) for a, b in zip(order, order[1:], strict=False)),
+            all(bool(np.all(itae[a] <= itae[b])) for a, b in pairwise(order)),
         )
     )
     smooth = {k: float(np.max(tv["smc"] / np.maximum(tv[k], 1e-300))) for k in order[:3]}
@@ -394,13 +393,9 @@ def reproduce(
         HoctlError: An unwritable output folder.
     """
     progress = progress or (lambda msg: None)
-    out = Path(out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise HoctlError(f"cannot create output folder '{out}': {exc.strerror}.") from exc
-    if not os.access(out, os.W_OK):
-        raise HoctlError(f"output folder '{out}' is not writable.")
+    from hoctl.sim.result import output_folder
+
+    out = output_folder(out)
     report = Report()
     steps = [
         ("dynamics check", lambda: _dynamics_check(report, 50 if quick else 500)),

@@ -139,7 +139,9 @@ def run(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
     out_dir = Path(args.out) if args.out else None
     if out_dir is not None:
-        _check_writable(out_dir)
+        from hoctl.sim.result import output_folder
+
+        output_folder(out_dir)
     robot = scenario.load_robot()
     controller = scenario.controller(
         args.controller, robot, **parse_params(args.param, args.params)
@@ -186,14 +188,3 @@ def run(args: argparse.Namespace) -> int:
         for kind, f in files.items():
             print(f"wrote {kind}: {f}")
     return 1 if result.diverged else 0
-
-
-def _check_writable(folder: Path) -> None:
-    import os
-
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise HoctlError(f"cannot create output folder '{folder}': {exc.strerror}.") from exc
-    if not os.access(folder, os.W_OK):
-        raise HoctlError(f"output folder '{folder}' is not writable; choose another --out.")

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import shlex
 import sys
-from pathlib import Path
 
 from hoctl.cli._common import add_command, print_json
 from hoctl.errors import HoctlError, InvalidParameterError
@@ -78,11 +77,9 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidParameterError(
             f"--disturbance must be 'paper' or 'none', got {args.disturbance!r}."
         )
-    out = Path(args.out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise HoctlError(f"cannot create output folder '{out}': {exc.strerror}.") from exc
+    from hoctl.sim.result import output_folder
+
+    out = output_folder(args.out)
     ckpt = out / "checkpoint.npz"
     if ckpt.exists() and not args.resume:
         raise HoctlError(

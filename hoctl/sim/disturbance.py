@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Callable
 
 import numpy as np
@@ -11,7 +12,7 @@ from hoctl.errors import InvalidParameterError, ShapeError
 __all__ = ["Disturbance", "Sinusoidal", "as_disturbance", "paper_disturbance"]
 
 
-class Disturbance:
+class Disturbance(ABC):
     """A disturbance torque ``τ_d(t)`` [N·m] entering ``M q̈ + C q̇ + G + τ_d = τ``.
 
     Subclasses implement :meth:`evaluate` for an array of times.
@@ -19,9 +20,9 @@ class Disturbance:
 
     description = "disturbance"
 
-    def evaluate(self, t: np.ndarray, n: int) -> np.ndarray:  # pragma: no cover - interface
+    @abstractmethod
+    def evaluate(self, t: np.ndarray, n: int) -> np.ndarray:
         """``(K, n)`` torques at times ``t`` ``(K,)`` [s]."""
-        raise NotImplementedError
 
     def __call__(self, t: float, n: int) -> np.ndarray:
         return self.evaluate(np.atleast_1d(float(t)), n)[0]

@@ -13,10 +13,26 @@ import numpy as np
 
 from hoctl.errors import HoctlError
 
-__all__ = ["SimResult", "atomic_write"]
+__all__ = ["SimResult", "atomic_write", "output_folder"]
 
 _ARRAYS = ("t", "q", "dq", "q_ref", "dq_ref", "ddq_ref", "tau", "tau_cmd", "tau_d")
 _FORMAT = "hoctl.SimResult/1"
+
+
+def output_folder(path: str | os.PathLike) -> Path:
+    """Create ``path`` (and parents) if needed and check it is writable.
+
+    Raises:
+        HoctlError: It cannot be created (a file in the way, no permission) or written.
+    """
+    folder = Path(path)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise HoctlError(f"cannot create output folder '{folder}': {exc.strerror}.") from exc
+    if not os.access(folder, os.W_OK):
+        raise HoctlError(f"output folder '{folder}' is not writable; choose another one.")
+    return folder
 
 
 def atomic_write(path: str | os.PathLike, write) -> Path:
