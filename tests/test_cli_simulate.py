@@ -158,12 +158,25 @@ def test_examples_custom_controller_runs():
 
 def test_simulate_scenario_file(tmp_path, capsys):
     root = Path(__file__).resolve().parents[1]
-    assert main(["simulate", "--scenario", str(root / "scenarios" / "paper.toml"),
-                 "--controller", "smc", "--T", "2", "--json"]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--scenario",
+                str(root / "scenarios" / "paper.toml"),
+                "--controller",
+                "smc",
+                "--T",
+                "2",
+                "--json",
+            ]
+        )
+        == 0
+    )
     data = json.loads(capsys.readouterr().out)
     assert data["T"] == 2.0 and not data["diverged"]  # the file's ε = 5 keeps SMC on track
     bad = tmp_path / "bad.toml"
-    bad.write_text('T = 1.0\n[reference]\namplitud = 0.1\n')
+    bad.write_text("T = 1.0\n[reference]\namplitud = 0.1\n")
     assert main(["simulate", "--scenario", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "reference.amplitud" in err and len(err.strip().splitlines()) == 1

@@ -42,9 +42,7 @@ def test_save_paper_figures_png_svg(runs, tmp_path):
 
 
 def test_convergence_plot():
-    _, ax = plots.plot_convergence(
-        {"pso": [[1, 0.5, 0.1], [1, 0.4, 0.2]], "ipso": [1, 0.1, 0.01]}
-    )
+    _, ax = plots.plot_convergence({"pso": [[1, 0.5, 0.1], [1, 0.4, 0.2]], "ipso": [1, 0.1, 0.01]})
     assert ax.get_yscale() == "log" and len(ax.get_lines()) == 2
 
 

@@ -19,7 +19,7 @@ def test_readme_has_exactly_two_setup_commands():
     assert len(cmds) == 2
     main_job, tests = cmds
     assert "pip install -e " in main_job and "hoctl reproduce" in main_job
-    assert '.[test]' in tests and "pytest" in tests
+    assert ".[test]" in tests and "pytest" in tests
 
 
 def test_ci_runs_the_readme_test_command():

@@ -22,12 +22,23 @@ def test_shipped_paper_scenario_equals_the_builtin():
 
 
 def test_reference_kinds(arm):
-    q = scenario_from_dict({"reference": {"type": "quintic", "start": 0.0, "goal": [0.2, -0.1, 0.3],
-                                          "t_end": 2.0}, "T": 3.0})
+    q = scenario_from_dict(
+        {
+            "reference": {"type": "quintic", "start": 0.0, "goal": [0.2, -0.1, 0.3], "t_end": 2.0},
+            "T": 3.0,
+        }
+    )
     ref = q.reference(arm)
     assert np.allclose(ref(3.0)[0], [0.2, -0.1, 0.3])
-    v = scenario_from_dict({"reference": {"type": "via_points", "times": [0, 1, 2],
-                                          "points": [[0, 0, 0], [0.1, 0.2, 0.0], [0, 0, 0.1]]}})
+    v = scenario_from_dict(
+        {
+            "reference": {
+                "type": "via_points",
+                "times": [0, 1, 2],
+                "points": [[0, 0, 0], [0.1, 0.2, 0.0], [0, 0, 0.1]],
+            }
+        }
+    )
     assert np.allclose(v.reference(arm)(1.0)[0], [0.1, 0.2, 0.0])
     result = q.replace(T=1.0).run("computed-torque")
     assert not result.diverged
