@@ -1197,7 +1197,7 @@ def _html_page(
         .replace("@INFO@", info_json)
         .replace("@PLAYER@", _PLAYER_JS.strip())
     )
-    # the large blocks last, so that no placeholder can be found inside them
+    # the large blocks last, so that no template marker can be found inside them
     head, rest = page.split("@SCENE@")
     rest_head, rest_tail = rest.split("@MESHCAT@")
     page = head + scene_text + rest_head + _meshcat_viewer_js() + rest_tail
