@@ -295,6 +295,38 @@ def _comparison(report: Report, out: Path, params_files: dict, progress) -> None
 
 
 # ---------------------------------------------------------------- report files
+def _markdown_html(text: str) -> str:
+    """The small Markdown subset of the report sections as HTML: pipe tables, bullets, paragraphs."""
+    out, table, items = [], [], []
+
+    def flush():
+        if table:
+            rows = [r for r in table if not set(r.replace("|", "").strip()) <= set("-: ")]
+            cells = [[c.strip() for c in r.strip().strip("|").split("|")] for r in rows]
+            head = "".join(f"<th>{html.escape(c)}</th>" for c in cells[0])
+            body = "".join(
+                "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>"
+                for r in cells[1:]
+            )
+            out.append(f"<table><tr>{head}</tr>{body}</table>")
+            table.clear()
+        if items:
+            out.append("<ul>" + "".join(f"<li>{html.escape(i)}</li>" for i in items) + "</ul>")
+            items.clear()
+
+    for line in text.splitlines():
+        if line.startswith("|"):
+            table.append(line)
+        elif line.startswith("- "):
+            items.append(line[2:].replace("**", ""))
+        else:
+            flush()
+            if line.strip():
+                out.append(f"<p>{html.escape(line)}</p>")
+    flush()
+    return "".join(out)
+
+
 def _write_report(report: Report, out: Path, quick: bool) -> None:
     from hoctl import __version__
     from hoctl.sim.result import atomic_write
@@ -339,9 +371,7 @@ def _write_report(report: Report, out: Path, quick: bool) -> None:
     for caption, path in report.figures:
         data = base64.b64encode(Path(path).read_bytes()).decode()
         figs += f"<figure><img alt='{html.escape(caption)}' src='data:image/png;base64,{data}'><figcaption>{html.escape(caption)}</figcaption></figure>"
-    sections = "".join(
-        f"<h2>{html.escape(t)}</h2><pre>{html.escape(b)}</pre>" for t, b in report.sections
-    )
+    sections = "".join(f"<h2>{html.escape(t)}</h2>{_markdown_html(b)}" for t, b in report.sections)
     play = ""
     if "playback.html" in report.files:
         rel = html.escape(os.path.relpath(report.files["playback.html"], out))
