@@ -112,8 +112,16 @@ class Scenario:
             return Sinusoid(self.amplitude, self.omega, offset=self.home(robot))
         if self.reference_kind == "quintic":
             home = self.home(robot)
-            start = home + np.asarray(p.get("start", 0.0), dtype=float)
-            goal = home + np.asarray(p.get("goal", 0.0), dtype=float)
+            ends = {}
+            for key in ("start", "goal"):
+                v = np.asarray(p.get(key, 0.0), dtype=float)
+                if v.shape not in ((), (robot.nv,)):
+                    raise InvalidParameterError(
+                        f"reference.{key} must be a number or {robot.nv} values (one per joint of "
+                        f"{robot.name}), got {v.size}."
+                    )
+                ends[key] = home + v
+            start, goal = ends["start"], ends["goal"]
             return Quintic(
                 np.broadcast_to(start, (robot.nv,)),
                 np.broadcast_to(goal, (robot.nv,)),

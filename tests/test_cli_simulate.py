@@ -43,6 +43,7 @@ def test_table_output_and_out_dir(tmp_path, capsys):
     assert result.meta["controller"] == "hosmc" and result.t[-1] == pytest.approx(2.0)
     metrics = json.loads((out / "hosmc_metrics.json").read_text())
     assert set(metrics["metrics"]) >= METRICS
+    assert metrics["files"]["metrics"] == str(out / "hosmc_metrics.json")
     assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temp files left
 
 

@@ -124,3 +124,25 @@ def test_tracks_the_paper_reference_in_exact_mode(name):
 def test_bad_gains(arm, name_, params, match):
     with pytest.raises(hoctl.HoctlError, match=match):
         make_controller(name_, arm, **params)
+
+
+def test_unknown_parameter_lists_the_accepted_ones(arm):
+    with pytest.raises(
+        hoctl.InvalidParameterError, match=r"unknown parameter\(s\) \['foo'\].*'gamma'"
+    ):
+        make_controller("hosmc-nna", arm, foo=1)
+    with pytest.raises(hoctl.InvalidParameterError, match="unknown parameter"):
+        make_controller("smc", arm, gamma=1.0)
+
+
+@pytest.mark.parametrize(
+    ("params", "match"),
+    [
+        ({"alpha_bounds": (1.0,)}, "alpha_bounds must be a pair"),
+        ({"beta_bounds": 5.0}, "beta_bounds must be a pair"),
+        ({"width": [0.1, 0.2]}, "one value per centre"),
+    ],
+)
+def test_badly_shaped_options(arm, params, match):
+    with pytest.raises(hoctl.InvalidParameterError, match=match):
+        make_controller("hosmc-nna", arm, **params)

@@ -76,3 +76,9 @@ def test_bad_files(tmp_path):
     bad.write_text("T = = 3")
     with pytest.raises(hoctl.HoctlError, match="invalid TOML"):
         load_scenario(bad)
+
+
+def test_quintic_end_points_of_the_wrong_length(arm):
+    s = scenario_from_dict({"reference": {"type": "quintic", "goal": [0.2, 0.2]}, "T": 2.0})
+    with pytest.raises(hoctl.InvalidParameterError, match=r"reference.goal must be a number or 3"):
+        s.reference(arm)

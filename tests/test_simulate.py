@@ -230,3 +230,24 @@ def test_reference_of_wrong_size(arm):
 def test_controller_for_another_robot(arm, ur5):
     with pytest.raises(hoctl.ShapeError, match="built for 6 joints"):
         simulate(arm, make_controller("pd", ur5), paper_reference(), T=1.0)
+
+
+def test_horizon_must_be_whole_control_periods(arm):
+    with pytest.raises(hoctl.InvalidParameterError, match="whole number of control periods"):
+        simulate(
+            arm, make_controller("pd", arm), paper_reference(), T=0.05, dt=0.01, control_dt=0.02
+        )
+    r = simulate(
+        arm, make_controller("pd", arm), paper_reference(), T=0.04, dt=0.01, control_dt=0.02
+    )
+    assert r.t[-1] == pytest.approx(r.meta["T"])
+
+
+def test_batched_gains_in_a_single_run_are_a_shape_error(arm):
+    c = make_controller("hosmc", arm, a1=np.full((2, 3), 40.0))
+    with pytest.raises(hoctl.ShapeError, match=r"batch=B"):
+        simulate(arm, c, paper_reference(), T=0.1)
+    with pytest.raises(hoctl.ShapeError, match=r"batch=B"):
+        simulate(arm, c, paper_reference(), T=0.1, batch=3)
+    ok = simulate(arm, c, paper_reference(), T=0.1, batch=2)
+    assert ok.q.shape == (101, 2, 3)

@@ -171,9 +171,9 @@ def run(args: argparse.Namespace) -> int:
         from hoctl.sim.result import atomic_write
 
         path = out_dir / f"{args.controller}_metrics.json"
+        files["metrics"] = str(path)
         text = json.dumps(jsonable(payload), indent=2, allow_nan=False)
         atomic_write(path, lambda tmp: Path(tmp).write_text(text))
-        files["metrics"] = str(path)
     if args.json:
         print_json(payload)
     else:

@@ -34,6 +34,7 @@ __all__ = [
     "RBFNetwork",
     "RefSample",
     "TunedHOSMCNNA",
+    "accepted_parameters",
     "as_knowledge",
     "available_controllers",
     "gain",
@@ -76,4 +77,31 @@ def make_controller(name: str, model, **params) -> Controller:
         raise InvalidParameterError(
             f"unknown controller {name!r}; available: {', '.join(available_controllers())}."
         )
+    unknown = sorted(set(params) - accepted_parameters(cls))
+    if unknown:
+        raise InvalidParameterError(
+            f"unknown parameter(s) {unknown} for controller {name!r}; its parameters are "
+            f"{sorted(accepted_parameters(cls))}."
+        )
     return cls(model, **params)
+
+
+def accepted_parameters(cls: type[Controller]) -> set[str]:
+    """Keyword parameters a controller class accepts (its own and those it passes on)."""
+    import inspect
+
+    names: set[str] = set()
+    for klass in cls.__mro__:
+        init = klass.__dict__.get("__init__")
+        if init is None or klass is object:
+            continue
+        params = inspect.signature(init).parameters.values()
+        names |= {
+            p.name
+            for p in params
+            if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)
+            and p.name not in ("self", "model")
+        }
+        if not any(p.kind is p.VAR_KEYWORD for p in params):
+            break
+    return names

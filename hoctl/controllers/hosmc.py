@@ -134,7 +134,13 @@ class HOSMC(Controller):
         L = gain(lipschitz, "lipschitz", n)
         self.alpha0 = gain(1.5 * np.sqrt(L) if alpha0 is None else alpha0, "alpha0", n)
         self.beta0 = gain(1.1 * L if beta0 is None else beta0, "beta0", n)
-        (amin, amax), (bmin, bmax) = alpha_bounds, beta_bounds
+        for what, bounds in (("alpha_bounds", alpha_bounds), ("beta_bounds", beta_bounds)):
+            if np.shape(bounds) != (2,):
+                raise InvalidParameterError(f"{what} must be a pair (low, high), got {bounds!r}.")
+        (amin, amax), (bmin, bmax) = (
+            tuple(float(v) for v in alpha_bounds),
+            tuple(float(v) for v in beta_bounds),
+        )
         for lo, hi, what in ((amin, amax, "alpha_bounds"), (bmin, bmax, "beta_bounds")):
             if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
                 raise InvalidParameterError(

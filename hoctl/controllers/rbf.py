@@ -73,7 +73,12 @@ class RBFNetwork:
             raise ShapeError(f"centers must be a finite (m, 2) array, got shape {c.shape}.")
         self.centers = c
         self.m = c.shape[0]
-        b = np.broadcast_to(np.asarray(width, dtype=float), (self.m,)).copy()
+        try:
+            b = np.broadcast_to(np.asarray(width, dtype=float), (self.m,)).copy()
+        except (ValueError, TypeError):
+            raise InvalidParameterError(
+                f"width must be a number or one value per centre ({self.m}), got {width!r}."
+            ) from None
         if not np.all(np.isfinite(b) & (b > 0)):
             raise InvalidParameterError(f"width must be > 0, got {np.asarray(width).tolist()}.")
         if width_factor not in ("b2", "2b2"):

@@ -163,6 +163,11 @@ def simulate(
     steps = round(T / control_dt)
     if steps < 1:
         raise InvalidParameterError(f"T = {T} s is shorter than one control period {control_dt} s.")
+    if abs(steps * control_dt - T) > 1e-9 * max(T, control_dt):
+        raise InvalidParameterError(
+            f"T = {T} s is not a whole number of control periods ({control_dt} s); "
+            f"use T = {steps * control_dt:g} s or another control_dt."
+        )
     gen = None
     if noise is not None:
         q_std, dq_std = (float(x) for x in noise)
@@ -221,7 +226,22 @@ def simulate(
                 dqm = dq + gen.normal(0.0, dq_std, shape)
             else:
                 qm, dqm = q, dq
-            tau_cmd = controller.compute(t, qm, dqm, RefSample(qr[k], dqr[k], ddqr[k]))
+            try:
+                tau_cmd = controller.compute(t, qm, dqm, RefSample(qr[k], dqr[k], ddqr[k]))
+            except (ValueError, TypeError) as exc:  # typically (B, n) gains, another batch size
+                detail = " ".join(str(exc).split())
+                detail = detail if len(detail) < 160 else detail[:157] + "..."
+                raise ShapeError(
+                    f"controller {controller.name!r} failed on states of shape {shape} at "
+                    f"t = {t:g} s ({type(exc).__name__}: {detail}); per-batch-element gains of "
+                    "shape (B, n) need simulate(..., batch=B)."
+                ) from exc
+            if np.shape(tau_cmd) != shape:
+                raise ShapeError(
+                    f"controller {controller.name!r} returned torques of shape "
+                    f"{np.shape(tau_cmd)} for states of shape {shape}; per-batch gains (B, n) "
+                    "need batch=B."
+                )
             if saturate:
                 tau = np.minimum(np.maximum(tau_cmd, neg_limits), limits)
                 sat_count += tau != tau_cmd
