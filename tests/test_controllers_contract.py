@@ -141,6 +141,7 @@ def test_unknown_parameter_lists_the_accepted_ones(arm):
         ({"alpha_bounds": (1.0,)}, "alpha_bounds must be a pair"),
         ({"beta_bounds": 5.0}, "beta_bounds must be a pair"),
         ({"width": [0.1, 0.2]}, "one value per centre"),
+        ({"sigma_nominal": "no"}, "sigma_nominal must be true or false"),
     ],
 )
 def test_badly_shaped_options(arm, params, match):

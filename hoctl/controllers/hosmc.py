@@ -125,6 +125,10 @@ class HOSMC(Controller):
             raise InvalidParameterError(
                 f"unknown adaptation law {adapt!r}; choose one of {list(ADAPTATION_LAWS)}."
             )
+        if not isinstance(sigma_nominal, (bool, np.bool_)):
+            raise InvalidParameterError(
+                f"sigma_nominal must be true or false, got {sigma_nominal!r}."
+            )
         self.variant, self.adapt, self.sigma_nominal = variant, adapt, bool(sigma_nominal)
         self.a1 = gain(a1, "a1", n)
         self.a2 = gain(a2, "a2", n)
