@@ -91,8 +91,7 @@ def compare(
         HoctlError: An unwritable output folder, a controller that cannot be built.
     """
     from hoctl import metrics
-    from hoctl.cli._common import jsonable
-    from hoctl.sim.result import atomic_write
+    from hoctl.sim.result import atomic_write, jsonable
 
     names = list(controllers or scenario.controllers)
     if not names:

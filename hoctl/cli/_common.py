@@ -9,7 +9,7 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-__all__ = ["add_command", "format_table", "jsonable", "print_json"]
+__all__ = ["add_command", "format_table", "print_json"]
 
 
 def add_command(sub, name: str, help: str, example: str) -> argparse.ArgumentParser:
@@ -23,26 +23,10 @@ def add_command(sub, name: str, help: str, example: str) -> argparse.ArgumentPar
     )
 
 
-def jsonable(x: Any) -> Any:
-    """Plain JSON data from numpy values (non-finite floats as "inf"/"-inf"/null)."""
-    import numpy as np
-
-    if isinstance(x, dict):
-        return {str(k): jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return jsonable(x.tolist())
-    if isinstance(x, (np.floating, float)):
-        v = float(x)
-        return v if math.isfinite(v) else (None if math.isnan(v) else ("inf" if v > 0 else "-inf"))
-    if isinstance(x, np.integer):
-        return int(x)
-    return x
-
-
 def print_json(obj: Any) -> None:
     """Print one JSON object on stdout (non-finite floats as "inf"/"-inf"/null)."""
+    from hoctl.sim.result import jsonable
+
     json.dump(jsonable(obj), sys.stdout, indent=2, allow_nan=False)
     sys.stdout.write("\n")
 

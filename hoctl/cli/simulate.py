@@ -167,8 +167,7 @@ def run(args: argparse.Namespace) -> int:
         "files": files,
     }
     if out_dir is not None:
-        from hoctl.cli._common import jsonable
-        from hoctl.sim.result import atomic_write
+        from hoctl.sim.result import atomic_write, jsonable
 
         path = out_dir / f"{args.controller}_metrics.json"
         files["metrics"] = str(path)

@@ -13,7 +13,7 @@ import numpy as np
 
 from hoctl.errors import HoctlError
 
-__all__ = ["SimResult", "atomic_write", "output_folder"]
+__all__ = ["SimResult", "atomic_write", "jsonable", "output_folder"]
 
 _ARRAYS = ("t", "q", "dq", "q_ref", "dq_ref", "ddq_ref", "tau", "tau_cmd", "tau_d")
 _FORMAT = "hoctl.SimResult/1"
@@ -61,17 +61,18 @@ def atomic_write(path: str | os.PathLike, write) -> Path:
     return path
 
 
-def _jsonable(x: Any) -> Any:
+def jsonable(x: Any) -> Any:
+    """Plain JSON data from NumPy values (non-finite floats as ``"inf"``/``"-inf"``/``None``)."""
     if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
+        return {str(k): jsonable(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
+        return [jsonable(v) for v in x]
     if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
+        return jsonable(x.tolist())
     if isinstance(x, np.generic):
-        return x.item()
+        x = x.item()
     if isinstance(x, float) and not np.isfinite(x):
-        return str(x)
+        return None if np.isnan(x) else ("inf" if x > 0 else "-inf")
     return x
 
 
@@ -186,7 +187,7 @@ class SimResult:
         payload["diverged_at"] = np.asarray(self.diverged_at, dtype=float)
         if self.saturated_fraction is not None:
             payload["saturated_fraction"] = self.saturated_fraction
-        header = {"format": _FORMAT, "message": self.message, "meta": _jsonable(self.meta)}
+        header = {"format": _FORMAT, "message": self.message, "meta": jsonable(self.meta)}
         payload["header"] = np.array(json.dumps(header))
 
         def write(tmp):

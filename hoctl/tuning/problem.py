@@ -283,10 +283,12 @@ class TuningProblem:
     # ------------------------------------------------------------------ identity
     def describe(self) -> dict[str, Any]:
         """Plain-data description (checkpoints, params files)."""
+        from hoctl.sim.result import jsonable
+
         return {
             "scenario": self.scenario.describe(),
             "controller": self.controller,
-            "controller_params": _plain(self.controller_params),
+            "controller_params": jsonable(self.controller_params),
             "weight_bounds": list(self.weight_bounds),
             "extras": {k: list(v) for k, v in self.extras.items()},
             "lam": self.lam,
@@ -298,15 +300,3 @@ class TuningProblem:
         """A short hash identifying the problem (a checkpoint is only resumed for the same one)."""
         text = json.dumps(self.describe(), sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
-
-
-def _plain(x):
-    if isinstance(x, dict):
-        return {str(k): _plain(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_plain(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, np.generic):
-        return x.item()
-    return x
