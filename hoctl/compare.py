@@ -91,14 +91,14 @@ def compare(
         HoctlError: An unwritable output folder, a controller that cannot be built.
     """
     from hoctl import metrics
-    from hoctl.sim.result import atomic_write, jsonable
+    from hoctl._io import jsonable, write_bytes, write_text
 
     names = list(controllers or scenario.controllers)
     if not names:
         raise HoctlError("no controllers to compare.")
     out_dir = Path(out) if out is not None else None
     if out_dir is not None:
-        from hoctl.sim.result import output_folder
+        from hoctl._io import output_folder
 
         output_folder(out_dir)
     robot = scenario.load_robot() if robot is None else robot
@@ -149,11 +149,11 @@ def compare(
         plt.close(fig)
     for fname, text in (("metrics.md", md), ("metrics.csv", csv_text), ("metrics.json", js)):
         files[fname] = str(
-            atomic_write(out_dir / fname, lambda tmp, t=text: Path(tmp).write_text(t))
+            write_text(out_dir / fname, text)
         )
     if html_bytes is not None:
         files["playback.html"] = str(
-            atomic_write(out_dir / "playback.html", lambda tmp: Path(tmp).write_bytes(html_bytes))
+            write_bytes(out_dir / "playback.html", html_bytes)
         )
     return comp
 

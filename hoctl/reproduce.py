@@ -329,7 +329,7 @@ def _markdown_html(text: str) -> str:
 
 def _write_report(report: Report, out: Path, quick: bool) -> None:
     from hoctl import __version__
-    from hoctl.sim.result import atomic_write
+    from hoctl._io import write_text
 
     n, k = len(report.claims), report.n_reproduced
     md = [
@@ -360,7 +360,7 @@ def _write_report(report: Report, out: Path, quick: bool) -> None:
         )
     md += ["", "## Timings", ""] + [f"- {k}: {v:.1f} s" for k, v in report.timings.items()]
     text_md = "\n".join(md) + "\n"
-    atomic_write(out / "report.md", lambda tmp: Path(tmp).write_text(text_md))
+    write_text(out / "report.md", text_md)
 
     rows = "".join(
         f"<tr class='{'ok' if c.reproduced else 'no'}'><td>{'reproduced' if c.reproduced else 'not reproduced'}</td>"
@@ -388,7 +388,7 @@ def _write_report(report: Report, out: Path, quick: bool) -> None:
         f"reproduced{' (quick mode)' if quick else ''}.</p><table><tr><th></th><th>paper</th><th>claim</th>"
         f"<th>measured</th></tr>{rows}</table>{sections}<h2>Figures</h2>{figs}{play}</body></html>"
     )
-    atomic_write(out / "report.html", lambda tmp: Path(tmp).write_text(page))
+    write_text(out / "report.html", page)
     report.files["report.md"] = str(out / "report.md")
     report.files["report.html"] = str(out / "report.html")
     summary = json.dumps(
@@ -399,7 +399,7 @@ def _write_report(report: Report, out: Path, quick: bool) -> None:
         },
         indent=2,
     )
-    atomic_write(out / "report.json", lambda tmp: Path(tmp).write_text(summary))
+    write_text(out / "report.json", summary)
     report.files["report.json"] = str(out / "report.json")
 
 
@@ -423,7 +423,7 @@ def reproduce(
         HoctlError: An unwritable output folder.
     """
     progress = progress or (lambda msg: None)
-    from hoctl.sim.result import output_folder
+    from hoctl._io import output_folder
 
     out = output_folder(out)
     report = Report()

@@ -25,7 +25,7 @@ def add_command(sub, name: str, help: str, example: str) -> argparse.ArgumentPar
 
 def print_json(obj: Any) -> None:
     """Print one JSON object on stdout (non-finite floats as "inf"/"-inf"/null)."""
-    from hoctl.sim.result import jsonable
+    from hoctl._io import jsonable
 
     json.dump(jsonable(obj), sys.stdout, indent=2, allow_nan=False)
     sys.stdout.write("\n")

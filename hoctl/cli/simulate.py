@@ -139,7 +139,7 @@ def run(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
     out_dir = Path(args.out) if args.out else None
     if out_dir is not None:
-        from hoctl.sim.result import output_folder
+        from hoctl._io import output_folder
 
         output_folder(out_dir)
     robot = scenario.load_robot()
@@ -167,12 +167,12 @@ def run(args: argparse.Namespace) -> int:
         "files": files,
     }
     if out_dir is not None:
-        from hoctl.sim.result import atomic_write, jsonable
+        from hoctl._io import jsonable, write_text
 
         path = out_dir / f"{args.controller}_metrics.json"
         files["metrics"] = str(path)
         text = json.dumps(jsonable(payload), indent=2, allow_nan=False)
-        atomic_write(path, lambda tmp: Path(tmp).write_text(text))
+        write_text(path, text)
     if args.json:
         print_json(payload)
     else:

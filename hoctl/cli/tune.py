@@ -77,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidParameterError(
             f"--disturbance must be 'paper' or 'none', got {args.disturbance!r}."
         )
-    from hoctl.sim.result import output_folder
+    from hoctl._io import output_folder
 
     out = output_folder(args.out)
     ckpt = out / "checkpoint.npz"

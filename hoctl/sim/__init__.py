@@ -1,7 +1,7 @@
 """Closed-loop simulation: :func:`simulate` → :class:`SimResult`."""
 
 from hoctl.sim.disturbance import Disturbance, Sinusoidal, as_disturbance, paper_disturbance
-from hoctl.sim.result import SimResult, atomic_write
+from hoctl.sim.result import SimResult
 from hoctl.sim.simulate import INTEGRATORS, DivergenceError, simulate
 
 __all__ = [
@@ -11,7 +11,6 @@ __all__ = [
     "SimResult",
     "Sinusoidal",
     "as_disturbance",
-    "atomic_write",
     "paper_disturbance",
     "simulate",
 ]

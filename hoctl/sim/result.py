@@ -4,76 +4,19 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from hoctl._io import atomic_write, jsonable
 from hoctl.errors import HoctlError
 
-__all__ = ["SimResult", "atomic_write", "jsonable", "output_folder"]
+__all__ = ["SimResult"]
 
 _ARRAYS = ("t", "q", "dq", "q_ref", "dq_ref", "ddq_ref", "tau", "tau_cmd", "tau_d")
 _FORMAT = "hoctl.SimResult/1"
-
-
-def output_folder(path: str | os.PathLike) -> Path:
-    """Create ``path`` (and parents) if needed and check it is writable.
-
-    Raises:
-        HoctlError: It cannot be created (a file in the way, no permission) or written.
-    """
-    folder = Path(path)
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise HoctlError(f"cannot create output folder '{folder}': {exc.strerror}.") from exc
-    if not os.access(folder, os.W_OK):
-        raise HoctlError(f"output folder '{folder}' is not writable; choose another one.")
-    return folder
-
-
-def atomic_write(path: str | os.PathLike, write) -> Path:
-    """Write a file atomically: ``write(tmp_path)`` into a temporary file beside ``path``, then
-    rename it over ``path`` (never a half-written file)."""
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    except OSError as exc:
-        raise HoctlError(
-            f"cannot write '{path}': {exc.strerror}; choose a writable folder."
-        ) from exc
-    os.close(fd)
-    try:
-        write(tmp)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 is for the temporary file only
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
-
-
-def jsonable(x: Any) -> Any:
-    """Plain JSON data from NumPy values (non-finite floats as ``"inf"``/``"-inf"``/``None``)."""
-    if isinstance(x, dict):
-        return {str(k): jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return jsonable(x.tolist())
-    if isinstance(x, np.generic):
-        x = x.item()
-    if isinstance(x, float) and not np.isfinite(x):
-        return None if np.isnan(x) else ("inf" if x > 0 else "-inf")
-    return x
 
 
 @dataclass

@@ -283,7 +283,7 @@ class TuningProblem:
     # ------------------------------------------------------------------ identity
     def describe(self) -> dict[str, Any]:
         """Plain-data description (checkpoints, params files)."""
-        from hoctl.sim.result import jsonable
+        from hoctl._io import jsonable
 
         return {
             "scenario": self.scenario.describe(),

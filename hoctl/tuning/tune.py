@@ -73,7 +73,7 @@ class TuningResult:
 
     def save_params(self, path: str | os.PathLike, *, command: str | None = None) -> Path:
         """Write the best parameters as a JSON params file (atomically)."""
-        from hoctl.sim.result import atomic_write
+        from hoctl._io import write_text
 
         payload = {
             "format": _PARAMS_FORMAT,
@@ -91,7 +91,7 @@ class TuningResult:
             "command": command,
         }
         text = json.dumps(payload, indent=1, allow_nan=False)
-        path = atomic_write(path, lambda tmp: Path(tmp).write_text(text))
+        path = write_text(path, text)
         self.params_file = str(path)
         return path
 
@@ -137,7 +137,7 @@ def load_params(path: str | os.PathLike) -> dict[str, Any]:
 
 # ---------------------------------------------------------------- checkpoints
 def _save_checkpoint(path: Path, state, meta: dict) -> None:
-    from hoctl.sim.result import atomic_write
+    from hoctl._io import atomic_write
 
     with tempfile.TemporaryDirectory() as tmp:
         swarm_file = Path(tmp) / "swarm.npz"

@@ -1285,7 +1285,7 @@ def export_html(
             be loaded or does not match the result, bad options, or an unwritable output folder.
             No output file is created or changed then.
     """
-    from hoctl.sim.result import atomic_write
+    from hoctl._io import atomic_write
 
     path = Path(path)
     if not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):

@@ -223,7 +223,7 @@ def plot_convergence(
 
 def save_figure(fig, path: str | os.PathLike, **kwargs) -> Path:
     """Save a figure atomically (format from the suffix: .png, .svg, .pdf)."""
-    from hoctl.sim.result import atomic_write
+    from hoctl._io import atomic_write
 
     path = Path(path)
     fmt = path.suffix.lstrip(".").lower() or "png"

@@ -1,0 +1,90 @@
+"""File output shared by every layer: atomic writes, output folders, JSON of NumPy values.
+
+Everything hoctl writes goes through :func:`atomic_write` (a temporary file beside the target,
+then a rename), so an interrupted or failed write never leaves a half-written file.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hoctl.errors import HoctlError
+
+__all__ = ["atomic_write", "jsonable", "output_folder", "write_bytes", "write_text"]
+
+
+def output_folder(path: str | os.PathLike) -> Path:
+    """Create ``path`` (and parents) if needed and check it is writable.
+
+    Raises:
+        HoctlError: It cannot be created (a file in the way, no permission) or written.
+    """
+    folder = Path(path)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise HoctlError(f"cannot create output folder '{folder}': {exc.strerror}.") from exc
+    if not os.access(folder, os.W_OK):
+        raise HoctlError(f"output folder '{folder}' is not writable; choose another one.")
+    return folder
+
+
+def atomic_write(path: str | os.PathLike, write: Callable[[str], Any]) -> Path:
+    """Write a file atomically: ``write(tmp_path)`` fills a temporary file beside ``path``, which
+    is then renamed over ``path`` (never a half-written file; the usual permissions).
+
+    Raises:
+        HoctlError: The folder cannot be created or written.
+    """
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    except OSError as exc:
+        raise HoctlError(
+            f"cannot write '{path}': {exc.strerror}; choose a writable folder."
+        ) from exc
+    os.close(fd)
+    try:
+        write(tmp)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 is for the temporary file only
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def write_text(path: str | os.PathLike, text: str) -> Path:
+    """:func:`atomic_write` of a text file (UTF-8)."""
+    return atomic_write(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
+
+
+def write_bytes(path: str | os.PathLike, data: bytes) -> Path:
+    """:func:`atomic_write` of a binary file."""
+    return atomic_write(path, lambda tmp: Path(tmp).write_bytes(data))
+
+
+def jsonable(x: Any) -> Any:
+    """Plain JSON data from NumPy values (non-finite floats as ``"inf"``/``"-inf"``/``None``)."""
+    if isinstance(x, dict):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return jsonable(x.tolist())
+    if isinstance(x, np.generic):
+        x = x.item()
+    if isinstance(x, float) and not np.isfinite(x):
+        return None if np.isnan(x) else ("inf" if x > 0 else "-inf")
+    return x
