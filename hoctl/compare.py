@@ -148,13 +148,9 @@ def compare(
             )
         plt.close(fig)
     for fname, text in (("metrics.md", md), ("metrics.csv", csv_text), ("metrics.json", js)):
-        files[fname] = str(
-            write_text(out_dir / fname, text)
-        )
+        files[fname] = str(write_text(out_dir / fname, text))
     if html_bytes is not None:
-        files["playback.html"] = str(
-            write_bytes(out_dir / "playback.html", html_bytes)
-        )
+        files["playback.html"] = str(write_bytes(out_dir / "playback.html", html_bytes))
     return comp
 
 

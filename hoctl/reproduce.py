@@ -165,8 +165,8 @@ def _table2(report: Report, out: Path, runs: int) -> None:
 
 # ---------------------------------------------------------------- 3. tuning
 def _tuning(report: Report, out: Path, retune: bool, budget: tuple[int, int], progress) -> dict:
-    from hoctl.controllers import shipped_params_file
-    from hoctl.tuning import TuningProblem, load_params, tune
+    from hoctl.controllers import load_params, shipped_params_file
+    from hoctl.tuning import TuningProblem, tune
 
     problem = TuningProblem()
     files = {}

@@ -7,7 +7,13 @@ import pytest
 from numpy.testing import assert_allclose
 
 import hoctl
-from hoctl.controllers import REGISTRY, RefSample, available_controllers, make_controller
+from hoctl.controllers import (
+    REGISTRY,
+    ControllerParams,
+    RefSample,
+    available_controllers,
+    make_controller,
+)
 from hoctl.scenario import paper_scenario
 from hoctl.sim import simulate
 from hoctl.trajectories import paper_reference
@@ -48,7 +54,7 @@ def test_compute_shapes_and_finite(arm, name, batch):
     for key, value in c.signals().items():
         assert np.all(np.isfinite(value)), key
         assert np.shape(value)[: len(shape)] == shape, key
-    assert isinstance(c.params(), dict)
+    assert isinstance(c.params, ControllerParams) and isinstance(c.rebuild_kwargs(), dict)
 
 
 def test_batch_rows_equal_single_runs(arm, name):
@@ -147,3 +153,52 @@ def test_unknown_parameter_lists_the_accepted_ones(arm):
 def test_badly_shaped_options(arm, params, match):
     with pytest.raises(hoctl.InvalidParameterError, match=match):
         make_controller("hosmc-nna", arm, **params)
+
+
+@pytest.mark.parametrize("from_file", [False, True])
+def test_metadata_rebuilds_the_controller(arm, name, from_file, tmp_path):
+    """make_controller(meta["controller"], robot, **meta["params"]) rebuilds the controller of
+    any result: re-simulating gives identical arrays (also after save/load through JSON)."""
+    from hoctl.sim import SimResult
+
+    scenario = paper_scenario(T=0.5)
+    params = {"pd": {"kp": [300.0, 410.0, 200.0]}, "hosmc": {"variant": "sigma", "adapt": "moreno"}}
+    first = scenario.run(scenario.controller(name, arm, **params.get(name, {})), robot=arm)
+    meta = first.meta
+    if from_file:
+        meta = SimResult.load(first.save(tmp_path / "r.npz")).meta
+    rebuilt = make_controller(meta["controller"], arm, **meta["params"])
+    assert type(rebuilt).__name__ == meta["controller_class"]
+    again = scenario.run(rebuilt, robot=arm)
+    for key in ("q", "dq", "tau", "tau_cmd"):
+        np.testing.assert_array_equal(getattr(again, key), getattr(first, key), err_msg=key)
+    for key, value in first.signals.items():
+        np.testing.assert_array_equal(again.signals[key], value, err_msg=key)
+
+
+def test_custom_knowledge_is_not_rebuilt_by_name(arm):
+    from hoctl.controllers import Knowledge
+
+    ctrl = make_controller(
+        "smc", arm, uncertainty=Knowledge(arm.perturbed(mass_scale=0.5), knows_bias=True)
+    )
+    kwargs = ctrl.rebuild_kwargs()
+    assert kwargs["uncertainty"] == "custom"
+    with pytest.raises(hoctl.InvalidParameterError, match="pass the Knowledge object"):
+        make_controller("smc", arm, **kwargs)
+
+
+def test_params_are_typed_and_frozen(arm):
+    import dataclasses
+
+    c = make_controller("hosmc", arm, a1=[30.0, 40.0, 50.0])
+    assert isinstance(c.params, c.Params) and c.params.a1.tolist() == [30.0, 40.0, 50.0]
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        c.params.a1 = 1.0
+    with pytest.raises(ValueError):
+        c.params.a1[0] = 1.0  # read-only array
+    p = c.params.replace(adapt="none")
+    assert p.adapt == "none" and c.params.adapt == "shtessel"
+    with pytest.raises(hoctl.InvalidParameterError, match="unknown parameter"):
+        c.params.replace(bogus=1)
+    assert make_controller("hosmc", arm, params=p).adaptation.name == "none"

@@ -1,4 +1,4 @@
-"""The :class:`Controller` base class and gain validation shared by every controller."""
+"""The :class:`Controller` base class shared by every controller."""
 
 from __future__ import annotations
 
@@ -8,10 +8,11 @@ from typing import Any, ClassVar, NamedTuple
 import numpy as np
 
 from hoctl.controllers.knowledge import Knowledge, as_knowledge
+from hoctl.controllers.params import ControllerParams
 from hoctl.errors import InvalidParameterError, ShapeError
 from hoctl.robot import Robot
 
-__all__ = ["Controller", "RefSample", "gain", "sig"]
+__all__ = ["Controller", "RefSample", "sig"]
 
 
 class RefSample(NamedTuple):
@@ -27,48 +28,6 @@ def sig(x: np.ndarray, p: float | np.ndarray) -> np.ndarray:
     return np.sign(x) * np.abs(x) ** p
 
 
-def gain(
-    value: Any,
-    name: str,
-    n: int,
-    *,
-    low: float = 0.0,
-    high: float = np.inf,
-    low_inclusive: bool = False,
-    high_inclusive: bool = False,
-) -> np.ndarray:
-    """Validate a gain: a number, ``(n,)`` per joint, or ``(B, n)`` per batch element.
-
-    Returns:
-        A float array broadcastable against ``(B, n)`` state arrays.
-
-    Raises:
-        InvalidParameterError: A value outside ``(low, high)`` (bounds inclusive if asked).
-        ShapeError: A shape that does not end in ``n``.
-    """
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidParameterError(
-            f"{name} must be a number or an array, got {value!r}."
-        ) from None
-    if arr.ndim > 0 and arr.shape[-1] != n and not (arr.ndim == 1 and arr.size == 1):
-        raise ShapeError(
-            f"{name} must be a number, ({n},) per joint or (B, {n}) per batch element; "
-            f"got shape {arr.shape}."
-        )
-    if arr.ndim > 2:
-        raise ShapeError(f"{name} has too many dimensions: {arr.shape}.")
-    lo_ok = arr >= low if low_inclusive else arr > low
-    hi_ok = arr <= high if high_inclusive else arr < high
-    if not np.all(np.isfinite(arr) & lo_ok & hi_ok):
-        lb, hb = "[" if low_inclusive else "(", "]" if high_inclusive else ")"
-        raise InvalidParameterError(
-            f"{name} must be in {lb}{low:g}, {high:g}{hb}, got {np.round(arr, 6).tolist()}."
-        )
-    return arr
-
-
 class Controller(ABC):
     """Base class of every controller.
 
@@ -80,23 +39,61 @@ class Controller(ABC):
     Arrays may carry a leading batch axis: ``q``, ``dq`` are ``(n,)`` or ``(B, n)`` and the torque
     has the same shape, so one controller object serves a single run or a batch of B runs.
 
-    Subclasses implement :meth:`compute` (and :meth:`_reset` for internal states; :meth:`signals`
-    to expose them to the simulator's log).
+    Parameters are one typed object, an instance of the class attribute :attr:`Params` (a
+    :class:`~hoctl.controllers.ControllerParams` dataclass), validated once at construction and
+    kept as :attr:`params`; keyword arguments override its fields. Subclasses implement
+    :meth:`compute` (and :meth:`_reset` for internal states; :meth:`signals` to expose them to the
+    simulator's log).
 
     Args:
         model: The robot model (or a :class:`Knowledge`) the controller uses.
+        params: A :attr:`Params` instance (default: ``Params()``).
         uncertainty: ``"exact"``, ``"paper"`` (default) or ``"nominal"`` — see
             :mod:`hoctl.controllers.knowledge`.
+        **overrides: Fields of :attr:`Params` to change.
+
+    Attributes:
+        params: The validated parameters.
+        knowledge: What the controller knows of the plant.
+        n: Number of joints.
     """
 
     #: Registry name.
     name: ClassVar[str] = "controller"
+    #: The parameter dataclass of this controller.
+    Params: ClassVar[type[ControllerParams]] = ControllerParams
 
-    def __init__(self, model: Robot | Knowledge, *, uncertainty: str | Knowledge | None = None):
+    def __init__(
+        self,
+        model: Robot | Knowledge,
+        params: ControllerParams | None = None,
+        *,
+        uncertainty: str | Knowledge | None = None,
+        **overrides: Any,
+    ) -> None:
         self.knowledge = as_knowledge(model, uncertainty)
         self.n = self.knowledge.n
+        self.params = self._make_params(params, overrides)
+        self.params.check(self.n)
         self.dt: float | None = None
         self.batch: int | None = None
+
+    @classmethod
+    def _make_params(cls, params: ControllerParams | None, overrides: dict) -> ControllerParams:
+        if params is None:
+            unknown = sorted(set(overrides) - set(cls.Params.names()))
+            if unknown:
+                raise InvalidParameterError(
+                    f"unknown parameter(s) {unknown} for controller {cls.name!r}; its "
+                    f"parameters are {sorted(cls.Params.names())}."
+                )
+            return cls.Params(**overrides)
+        if not isinstance(params, cls.Params):
+            raise InvalidParameterError(
+                f"params of {cls.name!r} must be a {cls.Params.__name__}, "
+                f"got {type(params).__name__}."
+            )
+        return params.replace(**overrides) if overrides else params
 
     # -------------------------------------------------------------- life cycle
     def reset(
@@ -140,9 +137,14 @@ class Controller(ABC):
         """Internal signals of the last :meth:`compute` (logged by the simulator)."""
         return {}
 
-    def params(self) -> dict[str, Any]:
-        """The controller's parameters, for the result's metadata."""
-        return {}
+    def rebuild_kwargs(self) -> dict[str, Any]:
+        """The keyword arguments of :func:`~hoctl.controllers.make_controller` that rebuild this
+        controller: every parameter and the uncertainty mode (stored in a result's metadata).
+
+        A controller built on a custom :class:`Knowledge` records the mode ``"custom"``, which
+        ``make_controller`` refuses with a message asking for the Knowledge object itself.
+        """
+        return {**self.params.as_dict(), "uncertainty": self.knowledge.mode}
 
     def _state_shape(self) -> tuple[int, ...]:
         return (self.n,) if self.batch is None else (self.batch, self.n)

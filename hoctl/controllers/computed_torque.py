@@ -2,9 +2,25 @@
 
 from __future__ import annotations
 
-from hoctl.controllers.base import Controller, gain
+from dataclasses import dataclass
 
-__all__ = ["ComputedTorque"]
+from hoctl.controllers.base import Controller
+from hoctl.controllers.params import ControllerParams, Gain, gain_field
+
+__all__ = ["ComputedTorque", "ComputedTorqueParams"]
+
+
+@dataclass(frozen=True, eq=False)
+class ComputedTorqueParams(ControllerParams):
+    """Parameters of :class:`ComputedTorque` (error dynamics ``ë + Kd ė + Kp e = 0``).
+
+    Attributes:
+        kp: Stiffness of the error dynamics [1/s²], > 0.
+        kd: Damping of the error dynamics [1/s], > 0.
+    """
+
+    kp: Gain = gain_field(100.0)
+    kd: Gain = gain_field(20.0)
 
 
 class ComputedTorque(Controller):
@@ -12,21 +28,14 @@ class ComputedTorque(Controller):
 
     Args:
         model: Robot model or :class:`~hoctl.controllers.Knowledge`.
-        kp: Stiffness of the error dynamics [1/s²] (``ë + Kd ė + Kp e = 0``).
-        kd: Damping of the error dynamics [1/s].
+        params: :class:`ComputedTorqueParams`; keyword arguments override its fields.
         uncertainty: Uncertainty mode.
     """
 
     name = "computed-torque"
-
-    def __init__(self, model, *, kp=100.0, kd=20.0, uncertainty=None) -> None:
-        super().__init__(model, uncertainty=uncertainty)
-        self.kp = gain(kp, "kp", self.n)
-        self.kd = gain(kd, "kd", self.n)
+    Params = ComputedTorqueParams
 
     def compute(self, t, q, dq, ref):
-        a = ref.ddq - self.kd * (dq - ref.dq) - self.kp * (q - ref.q)
+        p = self.params
+        a = ref.ddq - p.kd * (dq - ref.dq) - p.kp * (q - ref.q)
         return self.knowledge.torque(q, dq, a)
-
-    def params(self):
-        return {"kp": self.kp, "kd": self.kd}

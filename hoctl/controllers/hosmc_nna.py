@@ -2,17 +2,68 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Any
+
 import numpy as np
 
-from hoctl.controllers.hosmc import HOSMC
+from hoctl.controllers.hosmc import HOSMC, HOSMCParams
+from hoctl.controllers.params import Gain, check_choice, gain_field, scalar_field
 from hoctl.controllers.rbf import RBFNetwork
-from hoctl.errors import InvalidParameterError, ShapeError
+from hoctl.errors import ShapeError
 
-__all__ = ["HOSMCNNA", "NN_SIGNALS"]
+__all__ = ["HOSMCNNA", "NN_SIGNALS", "HOSMCNNAParams"]
 
 #: Learning signals of the weight law: the paper's ``Eᵀ P B`` (``"E"``), the controller's sliding
 #: variable σ (``"sigma"``), or ``"auto"``: σ for the integral-sliding variant, E otherwise.
 NN_SIGNALS = ("auto", "E", "sigma")
+
+
+@dataclass(frozen=True, eq=False)
+class HOSMCNNAParams(HOSMCParams):
+    """Parameters of :class:`HOSMCNNA`: every :class:`~hoctl.controllers.HOSMCParams` field and
+    the network's.
+
+    Attributes:
+        W0: Initial weights Ŵ(0): ``(n, m)`` or ``(B, n, m)`` per batch element; ``None``: zeros.
+            The PSO/IPSO tuning sets them.
+        centers: ``(m, 2)`` centres in the (e, ė) plane [rad, rad/s], or ``"default"``/``"liu"``.
+        width: Base width b: a number, ``(m,)`` per centre or ``(B, m)`` per batch element, > 0.
+        width_factor: ``"b2"`` (``‖x − c‖²/b²``) or ``"2b2"`` (``‖x − c‖²/(2b²)``).
+        gamma: Learning rate γ, > 0 (number, ``(n,)`` or ``(B, n)``).
+        leakage: σ-modification κ, ≥ 0.
+        nn_kp, nn_kd: The error dynamics ``Λ = [[0, 1], [−kp, −kd]]`` of the weight law's
+            Lyapunov equation, > 0.
+        nn_q: ``Q = q I`` of that equation, > 0.
+        weight_bound: Optional bound on ``‖Ŵ_i‖`` (projection), > 0.
+        nn_signal: Learning signal of the weight law: ``"E"`` (the paper's ``Eᵀ P B``),
+            ``"sigma"`` (the sliding variable σ) or ``"auto"`` (default: σ for ``variant="ism"``,
+            E otherwise). With the integral sliding variable the paper's E-driven law has a
+            continuum of equilibria where the network cancels the super-twisting term instead of
+            learning f (see docs/paper-mapping.md), hence σ there.
+    """
+
+    W0: Any = None
+    centers: Any = "default"
+    width: Any = 0.2
+    width_factor: str = "b2"
+    gamma: Gain = gain_field(50.0)
+    leakage: Gain = gain_field(1e-3, low_inclusive=True)
+    nn_kp: float = scalar_field(30.0)
+    nn_kd: float = scalar_field(50.0)
+    nn_q: float = scalar_field(500.0)
+    weight_bound: float | None = scalar_field(None, optional=True)
+    nn_signal: str = "auto"
+
+    def _validate(self) -> None:
+        super()._validate()
+        check_choice("nn_signal", self.nn_signal, NN_SIGNALS)
+        if self.W0 is not None:
+            W = np.array(self.W0, dtype=float)
+            if not np.all(np.isfinite(W)):
+                raise ShapeError("W0 must be finite.")
+            W.flags.writeable = False
+            object.__setattr__(self, "W0", W)
 
 
 class HOSMCNNA(HOSMC):
@@ -21,88 +72,64 @@ class HOSMCNNA(HOSMC):
 
     Args:
         model: Robot model or :class:`~hoctl.controllers.Knowledge`.
-        W0: Initial weights Ŵ(0): ``(n, m)`` or ``(B, n, m)`` per batch element; default zeros.
-            The PSO/IPSO tuning sets them.
-        centers, width, width_factor, gamma, leakage, nn_kp, nn_kd, nn_q, weight_bound: the
-            :class:`~hoctl.controllers.RBFNetwork` (``nn_kp``, ``nn_kd``, ``nn_q`` are its ``kp``,
-            ``kd``, ``lyapunov_q``).
-        nn_signal: Learning signal of the weight law: ``"E"`` (the paper's ``Eᵀ P B``),
-            ``"sigma"`` (the sliding variable σ) or ``"auto"`` (default: σ for ``variant="ism"``,
-            E otherwise). With the integral sliding variable the paper's E-driven law has a
-            continuum of equilibria where the network cancels the super-twisting term instead of
-            learning f (see docs/paper-mapping.md), hence σ there.
-        **hosmc: Every :class:`~hoctl.controllers.HOSMC` parameter.
+        params: :class:`HOSMCNNAParams`; keyword arguments override its fields.
+        uncertainty: Uncertainty mode.
+
+    Attributes:
+        network: The :class:`~hoctl.controllers.RBFNetwork`.
+        W: Current weights ``(n, m)`` or ``(B, n, m)`` (after :meth:`reset`).
     """
 
     name = "hosmc-nna"
+    Params = HOSMCNNAParams
 
-    def __init__(
-        self,
-        model,
-        *,
-        W0=None,
-        centers="default",
-        width=0.2,
-        width_factor="b2",
-        gamma=50.0,
-        leakage=1e-3,
-        nn_kp=30.0,
-        nn_kd=50.0,
-        nn_q=500.0,
-        weight_bound=None,
-        nn_signal: str = "auto",
-        **hosmc,
-    ) -> None:
-        super().__init__(model, **hosmc)
-        if nn_signal not in NN_SIGNALS:
-            raise InvalidParameterError(
-                f"unknown nn_signal {nn_signal!r}; choose one of {list(NN_SIGNALS)}."
-            )
-        if nn_signal == "auto":
-            nn_signal = "sigma" if self.variant == "ism" else "E"
-        self.nn_signal = nn_signal
+    def __init__(self, model, params=None, *, uncertainty=None, **overrides) -> None:
+        super().__init__(model, params, uncertainty=uncertainty, **overrides)
+        p = self.params
+        self.nn_signal = p.nn_signal
+        if self.nn_signal == "auto":
+            self.nn_signal = "sigma" if p.variant == "ism" else "E"
         self.network = RBFNetwork(
             self.n,
-            centers=centers,
-            width=width,
-            width_factor=width_factor,
-            gamma=gamma,
-            leakage=leakage,
-            kp=nn_kp,
-            kd=nn_kd,
-            lyapunov_q=nn_q,
-            weight_bound=weight_bound,
+            centers=p.centers,
+            width=p.width,
+            width_factor=p.width_factor,
+            gamma=p.gamma,
+            leakage=p.leakage,
+            kp=p.nn_kp,
+            kd=p.nn_kd,
+            lyapunov_q=p.nn_q,
+            weight_bound=p.weight_bound,
         )
-        self.W0 = None if W0 is None else self._check_weights(W0)
+        if p.W0 is not None:
+            self._check_weights(p.W0)
         self.W: np.ndarray | None = None
 
-    def _check_weights(self, W0) -> np.ndarray:
-        W = np.asarray(W0, dtype=float)
+    @property
+    def W0(self) -> np.ndarray | None:
+        """The initial weights Ŵ(0) (``None``: zeros)."""
+        return self.params.W0
+
+    def _check_weights(self, W: np.ndarray) -> None:
         m = self.network.m
         if W.shape[-2:] != (self.n, m) or W.ndim > 3:
             raise ShapeError(
                 f"W0 must have shape ({self.n}, {m}) or (B, {self.n}, {m}), got {W.shape}."
             )
-        if not np.all(np.isfinite(W)):
-            raise ShapeError("W0 must be finite.")
-        return W
-
-    def set_initial_weights(self, W0) -> None:
-        """Set Ŵ(0) (used from the next :meth:`reset`): ``(n, m)`` or ``(B, n, m)``."""
-        self.W0 = self._check_weights(W0)
 
     def _reset_compensation(self, t, q, dq, ref):
         shape = (*self._state_shape(), self.network.m)
-        if self.W0 is None:
+        W0 = self.params.W0
+        if W0 is None:
             self.W = np.zeros(shape)
         else:
-            if self.W0.ndim == 3 and self.batch is not None and self.W0.shape[0] != self.batch:
+            if W0.ndim == 3 and self.batch is not None and W0.shape[0] != self.batch:
                 raise ShapeError(
-                    f"W0 has {self.W0.shape[0]} batch rows but the run has a batch of {self.batch}."
+                    f"W0 has {W0.shape[0]} batch rows but the run has a batch of {self.batch}."
                 )
-            if self.W0.ndim == 3 and self.batch is None:
+            if W0.ndim == 3 and self.batch is None:
                 raise ShapeError("W0 has a batch axis but the run is not batched.")
-            self.W = np.broadcast_to(self.W0, shape).copy()
+            self.W = np.broadcast_to(W0, shape).copy()
         self._h = None
 
     def _compensation(self, e, de):
@@ -126,10 +153,3 @@ class HOSMCNNA(HOSMC):
         if self.batch is None:
             sig["W"] = W
         return sig
-
-    def params(self):
-        p = super().params()
-        p.update({f"nn_{k}": v for k, v in self.network.params().items()})
-        p["W0"] = self.W0
-        p["nn_signal"] = self.nn_signal
-        return p

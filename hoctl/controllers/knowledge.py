@@ -1,4 +1,4 @@
-"""What a controller knows of the plant (the spec's uncertainty modes).
+"""What a controller knows of the plant: the uncertainty modes (docs/controllers.md).
 
 Every model-based controller in hoctl computes a desired joint acceleration ``a`` and turns it
 into a torque through the same :class:`Knowledge`, so that controllers compared on one scenario
@@ -66,10 +66,12 @@ class Knowledge:
         """A nominal model: ``robot.perturbed(mass_scale=..., payload=..., ...)``.
 
         The plant is ``robot``; the controller believes in the perturbed copy. Any other
-        keyword of :meth:`hoctl.Robot.perturbed` may be given.
+        keyword of :meth:`hoctl.Robot.perturbed` may be given; a perturbation other than the
+        default is labelled ``"custom"`` (the name ``"nominal"`` rebuilds only the default).
         """
         model = robot.perturbed(mass_scale=mass_scale, payload=payload, **perturbation)
-        return cls(model, knows_bias=True, mode="nominal")
+        default = mass_scale == 0.8 and payload == 0.0 and not perturbation
+        return cls(model, knows_bias=True, mode="nominal" if default else "custom")
 
     def torque(self, q: np.ndarray, dq: np.ndarray, a: np.ndarray) -> np.ndarray:
         """``τ = M̂(q) a (+ Ĉ q̇ + Ĝ)`` [N·m] for ``(n,)`` or ``(B, n)`` arrays."""
@@ -111,6 +113,11 @@ def as_knowledge(model: Robot | Knowledge, uncertainty: str | Knowledge | None) 
         return Knowledge.paper(model)
     if mode == "nominal":
         return Knowledge.nominal(model)
+    if mode == "custom":
+        raise InvalidParameterError(
+            "uncertainty 'custom' names a hand-made Knowledge object, which a name cannot "
+            "rebuild; pass the Knowledge object itself (uncertainty=Knowledge(...))."
+        )
     raise InvalidParameterError(
         f"unknown uncertainty mode {mode!r}; choose one of {list(UNCERTAINTY_MODES)} "
         "or pass a hoctl.controllers.Knowledge."

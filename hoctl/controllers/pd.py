@@ -2,9 +2,25 @@
 
 from __future__ import annotations
 
-from hoctl.controllers.base import Controller, gain
+from dataclasses import dataclass
 
-__all__ = ["PD"]
+from hoctl.controllers.base import Controller
+from hoctl.controllers.params import ControllerParams, Gain, gain_field
+
+__all__ = ["PD", "PDParams"]
+
+
+@dataclass(frozen=True, eq=False)
+class PDParams(ControllerParams):
+    """Parameters of :class:`PD`.
+
+    Attributes:
+        kp: Position gain [N·m/rad] (number, ``(n,)`` or ``(B, n)``), > 0.
+        kd: Velocity gain [N·m·s/rad], > 0.
+    """
+
+    kp: Gain = gain_field(400.0)
+    kd: Gain = gain_field(60.0)
 
 
 class PD(Controller):
@@ -12,20 +28,13 @@ class PD(Controller):
 
     Args:
         model: Robot model or :class:`~hoctl.controllers.Knowledge`.
-        kp: Position gain [N·m/rad] (number, ``(n,)`` or ``(B, n)``).
-        kd: Velocity gain [N·m·s/rad].
+        params: :class:`PDParams`; keyword arguments (``kp=``, ``kd=``) override its fields.
         uncertainty: Uncertainty mode.
     """
 
     name = "pd"
-
-    def __init__(self, model, *, kp=400.0, kd=60.0, uncertainty=None) -> None:
-        super().__init__(model, uncertainty=uncertainty)
-        self.kp = gain(kp, "kp", self.n)
-        self.kd = gain(kd, "kd", self.n)
+    Params = PDParams
 
     def compute(self, t, q, dq, ref):
-        return -self.kp * (q - ref.q) - self.kd * (dq - ref.dq) + self.knowledge.gravity(q)
-
-    def params(self):
-        return {"kp": self.kp, "kd": self.kd}
+        p = self.params
+        return -p.kp * (q - ref.q) - p.kd * (dq - ref.dq) + self.knowledge.gravity(q)

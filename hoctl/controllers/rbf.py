@@ -1,9 +1,10 @@
-"""The RBF network that estimates the unknown acceleration f (paper §4, spec §3)."""
+"""The RBF network that estimates the unknown acceleration f (paper §4; docs/controllers.md)."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from hoctl.controllers.params import gain
 from hoctl.errors import InvalidParameterError, ShapeError
 
 __all__ = ["DEFAULT_CENTERS", "LIU_CENTERS", "RBFNetwork"]
@@ -30,7 +31,8 @@ class RBFNetwork:
     Args:
         n: Number of joints.
         centers: ``(m, 2)`` centres in the (e, ė) plane [rad, rad/s]; or ``"default"``/``"liu"``.
-        width: Base width b (number or ``(m,)``), > 0.
+        width: Base width b [same unit as the inputs]: a number, ``(m,)`` per centre or
+            ``(B, m)`` per batch element (e.g. one per tuning particle), > 0.
         width_factor: ``"b2"`` for ``‖x − c‖²/b²`` or ``"2b2"`` for ``‖x − c‖²/(2b²)``.
         gamma: Learning rate γ, > 0 (number, ``(n,)`` or ``(B, n)``).
         leakage: σ-modification κ, ≥ 0.
@@ -55,15 +57,13 @@ class RBFNetwork:
     ) -> None:
         from scipy.linalg import solve_continuous_lyapunov
 
-        from hoctl.controllers.base import gain
-
         self.n = int(n)
         if isinstance(centers, str):
             if centers == "default":
                 centers = DEFAULT_CENTERS
             elif centers == "liu":
                 centers = LIU_CENTERS
-                width = 10.0 if width == 0.2 else width
+                width = 10.0 if np.ndim(width) == 0 and width == 0.2 else width
             else:
                 raise InvalidParameterError(
                     f"unknown centres preset {centers!r}; use 'default' or 'liu'."
@@ -74,10 +74,13 @@ class RBFNetwork:
         self.centers = c
         self.m = c.shape[0]
         try:
-            b = np.broadcast_to(np.asarray(width, dtype=float), (self.m,)).copy()
-        except (ValueError, TypeError):
+            w = np.asarray(width, dtype=float)
+            shape = (w.shape[0], self.m) if w.ndim == 2 else (self.m,)
+            b = np.broadcast_to(w, shape).copy()
+        except (ValueError, TypeError, IndexError):
             raise InvalidParameterError(
-                f"width must be a number or one value per centre ({self.m}), got {width!r}."
+                f"width must be a number, one value per centre ({self.m}) or (B, {self.m}) per "
+                f"batch element, got {width!r}."
             ) from None
         if not np.all(np.isfinite(b) & (b > 0)):
             raise InvalidParameterError(f"width must be > 0, got {np.asarray(width).tolist()}.")
@@ -86,7 +89,9 @@ class RBFNetwork:
                 f"width_factor must be 'b2' or '2b2', got {width_factor!r}."
             )
         self.width, self.width_factor = b, width_factor
-        self._inv_denom = 1.0 / (b**2 * (2.0 if width_factor == "2b2" else 1.0))
+        inv_denom = 1.0 / (b**2 * (2.0 if width_factor == "2b2" else 1.0))
+        # (m,) broadcasts against (..., n, m) features; (B, m) needs the joint axis
+        self._inv_denom = inv_denom if b.ndim == 1 else inv_denom[:, None, :]
         self.gamma = gain(gamma, "gamma", self.n)
         self.leakage = gain(leakage, "leakage", self.n, low_inclusive=True)
         self._leaky = bool(np.any(self.leakage > 0))
@@ -98,14 +103,6 @@ class RBFNetwork:
         P = solve_continuous_lyapunov(lam.T, -float(gain(lyapunov_q, "lyapunov_q", 1)) * np.eye(2))
         self.P = 0.5 * (P + P.T)
         self._pb = self.P[:, 1]  # P B
-
-    def set_batch_width(self, width: np.ndarray) -> None:
-        """One base width per batch element (``(B,)``, > 0), e.g. one per tuning particle."""
-        w = np.asarray(width, dtype=float)
-        if w.ndim != 1 or not np.all(np.isfinite(w) & (w > 0)):
-            raise InvalidParameterError(f"batch widths must be a (B,) array of values > 0, got {w}")
-        factor = 2.0 if self.width_factor == "2b2" else 1.0
-        self._inv_denom = (1.0 / (factor * w**2))[:, None, None]
 
     def features(self, e: np.ndarray, de: np.ndarray) -> np.ndarray:
         """Gaussian features ``(..., n, m)`` of the inputs ``e``, ``ė`` ``(..., n)``."""
@@ -145,14 +142,3 @@ class RBFNetwork:
             norm = np.linalg.norm(W, axis=-1, keepdims=True)
             W *= np.minimum(1.0, self.weight_bound / np.maximum(norm, 1e-300))
         return W
-
-    def params(self) -> dict:
-        return {
-            "centers": self.centers,
-            "width": self.width,
-            "width_factor": self.width_factor,
-            "gamma": self.gamma,
-            "leakage": self.leakage,
-            "P": self.P,
-            "weight_bound": self.weight_bound,
-        }

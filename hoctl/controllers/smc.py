@@ -1,12 +1,31 @@
-"""Classic sliding-mode control with a constant reaching law (paper §3, spec §1)."""
+"""Classic sliding-mode control with a constant reaching law (paper §3; docs/controllers.md)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from hoctl.controllers.base import Controller, gain
+from hoctl.controllers.base import Controller
+from hoctl.controllers.params import ControllerParams, Gain, gain_field
 
-__all__ = ["SMC"]
+__all__ = ["SMC", "SMCParams"]
+
+
+@dataclass(frozen=True, eq=False)
+class SMCParams(ControllerParams):
+    """Parameters of :class:`SMC`.
+
+    Attributes:
+        c: Sliding-surface slope [1/s], > 0.
+        epsilon: Switching gain [rad/s²], > 0.
+        boundary_layer: Width φ of a boundary layer (``sat(s/φ)`` instead of ``sign(s)``)
+            [rad/s], ≥ 0; 0 (default) keeps the discontinuous law.
+    """
+
+    c: Gain = gain_field(10.0)
+    epsilon: Gain = gain_field(0.5)
+    boundary_layer: Gain = gain_field(0.0, low_inclusive=True)
 
 
 class SMC(Controller):
@@ -18,37 +37,31 @@ class SMC(Controller):
 
     Args:
         model: Robot model or :class:`~hoctl.controllers.Knowledge`.
-        c: Sliding-surface slope [1/s], > 0.
-        epsilon: Switching gain [rad/s²], > 0.
-        boundary_layer: Width φ of a boundary layer (``sat(s/φ)`` instead of ``sign(s)``) [rad/s];
-            0 (default) keeps the discontinuous law.
+        params: :class:`SMCParams`; keyword arguments (``c=``, ``epsilon=``,
+            ``boundary_layer=``) override its fields.
         uncertainty: Uncertainty mode.
     """
 
     name = "smc"
+    Params = SMCParams
 
-    def __init__(self, model, *, c=10.0, epsilon=0.5, boundary_layer=0.0, uncertainty=None):
-        super().__init__(model, uncertainty=uncertainty)
-        self.c = gain(c, "c", self.n)
-        self.epsilon = gain(epsilon, "epsilon", self.n)
-        self.boundary_layer = gain(boundary_layer, "boundary_layer", self.n, low_inclusive=True)
+    def __init__(self, model, params=None, *, uncertainty=None, **overrides):
+        super().__init__(model, params, uncertainty=uncertainty, **overrides)
         self._s = None
 
     def compute(self, t, q, dq, ref):
+        p = self.params
         e = q - ref.q
         de = dq - ref.dq
-        s = self.c * e + de
-        if np.any(self.boundary_layer > 0):
-            phi = np.where(self.boundary_layer > 0, self.boundary_layer, 1.0)
-            switch = np.where(self.boundary_layer > 0, np.clip(s / phi, -1.0, 1.0), np.sign(s))
+        s = p.c * e + de
+        if np.any(p.boundary_layer > 0):
+            phi = np.where(p.boundary_layer > 0, p.boundary_layer, 1.0)
+            switch = np.where(p.boundary_layer > 0, np.clip(s / phi, -1.0, 1.0), np.sign(s))
         else:
             switch = np.sign(s)
         self._s = s
-        a = ref.ddq - self.c * de - self.epsilon * switch
+        a = ref.ddq - p.c * de - p.epsilon * switch
         return self.knowledge.torque(q, dq, a)
 
     def signals(self):
         return {} if self._s is None else {"s": self._s}
-
-    def params(self):
-        return {"c": self.c, "epsilon": self.epsilon, "boundary_layer": self.boundary_layer}

@@ -3,61 +3,87 @@ by PSO or IPSO (paper §6), then adapted online as usual."""
 
 from __future__ import annotations
 
-from importlib import resources
+from dataclasses import dataclass
 from pathlib import Path
 
-from hoctl.controllers.hosmc_nna import HOSMCNNA
+import numpy as np
+
+from hoctl.controllers.hosmc_nna import HOSMCNNA, HOSMCNNAParams
+from hoctl.controllers.knowledge import Knowledge
+from hoctl.controllers.params_file import load_params, shipped_params_file
 from hoctl.errors import HoctlError, InvalidParameterError
 
-__all__ = ["HOSMCNNIPSO", "HOSMCNNPSO", "TunedHOSMCNNA", "shipped_params_file"]
+__all__ = ["HOSMCNNIPSO", "HOSMCNNPSO", "TunedHOSMCNNA", "TunedParams"]
 
 
-def shipped_params_file(name: str) -> Path:
-    """The params file shipped with hoctl for controller ``name`` (paper scenario, paper arm)."""
-    return Path(str(resources.files("hoctl.data").joinpath("tuned", f"{name}.json")))
+@dataclass(frozen=True, eq=False)
+class TunedParams(HOSMCNNAParams):
+    """:class:`~hoctl.controllers.HOSMCNNAParams` and the file they came from.
+
+    Attributes:
+        params_file: The tuned-parameters file read (``None``: the one shipped with hoctl).
+    """
+
+    params_file: str | None = None
 
 
 class TunedHOSMCNNA(HOSMCNNA):
     """HOSMC-NNA whose parameters come from a params file (``hoctl tune`` writes them).
 
+    The file's parameters are read first; keyword arguments (or a :class:`TunedParams`) override
+    them. The file must have been tuned for a robot with this robot's joints: its Ŵ(0) has one row
+    per joint.
+
     Args:
         model: Robot model or :class:`~hoctl.controllers.Knowledge`.
-        params_file: A file written by ``hoctl tune`` (or
-            :meth:`hoctl.tuning.TuningResult.save_params`);
-            default: the file shipped with hoctl (tuned on the paper scenario for the paper's arm;
-            ``hoctl tune --optimizer ...`` regenerates it).
-        **params: Any :class:`HOSMCNNA` parameter; overrides the file (e.g. ``W0=``).
+        params: :class:`TunedParams` (its ``params_file`` is read); default: from the keywords.
+        uncertainty: Uncertainty mode.
+        **overrides: ``params_file=`` (a file written by ``hoctl tune`` or
+            :meth:`hoctl.tuning.TuningResult.save_params`; default: the file shipped with hoctl,
+            tuned on the paper scenario for the paper's arm) and any :class:`HOSMCNNAParams`
+            field, which overrides the file (e.g. ``W0=``).
+
+    Raises:
+        InvalidParameterError: The file's Ŵ(0) does not fit this robot.
+        HoctlError: A missing or malformed params file.
     """
 
     name = "hosmc-nn-tuned"
+    Params = TunedParams
 
-    def __init__(self, model, *, params_file=None, **params) -> None:
-        from hoctl.tuning.tune import load_params
-
-        path = Path(params_file) if params_file is not None else shipped_params_file(self.name)
-        if params_file is None and not path.is_file():
+    def __init__(self, model, params=None, *, uncertainty=None, **overrides) -> None:
+        if params is not None:
+            overrides = {**params.as_dict(), **overrides}
+        given = overrides.get("params_file")
+        path = Path(given) if given is not None else shipped_params_file(self.name)
+        if given is None and not path.is_file():
             raise HoctlError(
                 f"the shipped parameters of {self.name!r} are missing ({path}); reinstall hoctl "
                 "or pass params_file=."
             )
-        data = load_params(path)
-        tuned = {k: v for k, v in data["params"].items() if k != "uncertainty"}
-        merged = {**tuned, **params}
-        self.params_file = str(path)
-        try:
-            super().__init__(model, **merged)
-        except HoctlError as exc:
-            if "W0 must have shape" in str(exc):
-                raise InvalidParameterError(
-                    f"the parameters in {path} were tuned for another robot ({exc}); tune for this "
-                    "robot with `hoctl tune --robot ...` and pass params_file= (CLI: --params)."
-                ) from exc
-            raise
+        tuned = {k: v for k, v in load_params(path)["params"].items() if k != "uncertainty"}
+        merged = {**tuned, **overrides, "params_file": str(path)}
+        self._check_rows(model, merged.get("W0"), path)
+        super().__init__(model, uncertainty=uncertainty, **merged)
 
-    def params(self):
-        p = super().params()
-        p["params_file"] = self.params_file
-        return p
+    @staticmethod
+    def _check_rows(model, W0, path: Path) -> None:
+        """Ŵ(0) has one row per joint of the robot it was tuned for."""
+        if W0 is None:
+            return
+        n = model.n if isinstance(model, Knowledge) else model.nv
+        rows = np.shape(W0)[-2] if np.ndim(W0) >= 2 else None
+        if rows != n:
+            raise InvalidParameterError(
+                f"the parameters in {path} were tuned for a robot with {rows} joints, this one "
+                f"has {n}; tune for this robot with `hoctl tune --robot ...` and pass "
+                "params_file= (CLI: --params)."
+            )
+
+    @property
+    def params_file(self) -> str:
+        """The params file read."""
+        return self.params.params_file
 
 
 class HOSMCNNPSO(TunedHOSMCNNA):

@@ -1,15 +1,30 @@
 """Closed-loop simulation: :func:`simulate` → :class:`SimResult`."""
 
-from hoctl.sim.disturbance import Disturbance, Sinusoidal, as_disturbance, paper_disturbance
+from hoctl.sim.disturbance import (
+    ConstantDisturbance,
+    Disturbance,
+    FunctionDisturbance,
+    NoDisturbance,
+    SinusoidDisturbance,
+    as_disturbance,
+    paper_disturbance,
+)
+from hoctl.sim.integrators import RK4, Integrator, SemiImplicitEuler
 from hoctl.sim.result import SimResult
 from hoctl.sim.simulate import INTEGRATORS, DivergenceError, simulate
 
 __all__ = [
     "INTEGRATORS",
+    "RK4",
+    "ConstantDisturbance",
     "Disturbance",
     "DivergenceError",
+    "FunctionDisturbance",
+    "Integrator",
+    "NoDisturbance",
+    "SemiImplicitEuler",
     "SimResult",
-    "Sinusoidal",
+    "SinusoidDisturbance",
     "as_disturbance",
     "paper_disturbance",
     "simulate",

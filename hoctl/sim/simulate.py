@@ -1,8 +1,14 @@
-"""Closed-loop simulation of a controller on a Pinocchio plant (single runs and batches)."""
+"""Closed-loop simulation of a controller on a Pinocchio plant (single runs and batches).
+
+:func:`simulate` checks its arguments into a :class:`_Setup`, runs one stepping loop
+(:func:`_run_loop`: a single run is handled as a batch of one for the divergence bookkeeping) and
+assembles the :class:`~hoctl.sim.SimResult`. The integrators are in :mod:`hoctl.sim.integrators`.
+"""
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -11,13 +17,11 @@ from hoctl.controllers.base import Controller, RefSample
 from hoctl.errors import HoctlError, InvalidParameterError, ShapeError
 from hoctl.robot import Robot
 from hoctl.sim.disturbance import as_disturbance
+from hoctl.sim.integrators import INTEGRATORS, Integrator, make_integrator
 from hoctl.sim.result import SimResult
 from hoctl.trajectories.base import Reference
 
 __all__ = ["INTEGRATORS", "DivergenceError", "simulate"]
-
-#: Plant integrators.
-INTEGRATORS = ("rk4", "euler")
 
 
 class DivergenceError(HoctlError, RuntimeError):
@@ -28,6 +32,7 @@ class DivergenceError(HoctlError, RuntimeError):
         self.result = result
 
 
+# ---------------------------------------------------------------- argument checks
 def _positive(value, name: str) -> float:
     try:
         v = float(value)
@@ -56,6 +61,184 @@ def _initial_state(value, default: np.ndarray, batch: int | None, n: int, what: 
     return np.array(arr, dtype=float)
 
 
+def _check_types(robot, controller, reference) -> None:
+    if not isinstance(robot, Robot):
+        raise InvalidParameterError(f"robot must be a hoctl.Robot, got {type(robot).__name__}.")
+    if not isinstance(controller, Controller):
+        raise InvalidParameterError(
+            f"controller must be a hoctl Controller, got {type(controller).__name__}; "
+            "build one with hoctl.make_controller(name, robot)."
+        )
+    if not isinstance(reference, Reference):
+        raise InvalidParameterError(
+            f"reference must be a hoctl Reference, got {type(reference).__name__} "
+            "(see hoctl.trajectories)."
+        )
+    reference.check_size(robot.nv)
+    if controller.n != robot.nv:
+        raise ShapeError(
+            f"the controller is built for {controller.n} joints, the plant has {robot.nv}."
+        )
+
+
+def _periods(T, dt, control_dt) -> tuple[float, float, float, int, int]:
+    """``(T, dt, control_dt, plant steps per control period, control periods)``."""
+    T = _positive(T, "T")
+    dt = _positive(dt, "dt")
+    control_dt = dt if control_dt is None else _positive(control_dt, "control_dt")
+    sub = round(control_dt / dt)
+    if sub < 1 or abs(sub * dt - control_dt) > 1e-9 * control_dt:
+        raise InvalidParameterError(
+            f"control_dt = {control_dt} s must be a multiple of dt = {dt} s."
+        )
+    steps = round(T / control_dt)
+    if steps < 1:
+        raise InvalidParameterError(f"T = {T} s is shorter than one control period {control_dt} s.")
+    if abs(steps * control_dt - T) > 1e-9 * max(T, control_dt):
+        raise InvalidParameterError(
+            f"T = {T} s is not a whole number of control periods ({control_dt} s); "
+            f"use T = {steps * control_dt:g} s or another control_dt."
+        )
+    return T, dt, control_dt, sub, steps
+
+
+def _noise_generator(noise, rng):
+    if noise is None:
+        return None, 0.0, 0.0
+    q_std, dq_std = (float(x) for x in noise)
+    if q_std < 0 or dq_std < 0 or not (math.isfinite(q_std) and math.isfinite(dq_std)):
+        raise InvalidParameterError(f"noise standard deviations must be >= 0, got {noise}.")
+    if rng is None:
+        raise InvalidParameterError("measurement noise needs an explicit rng (seed or Generator).")
+    return np.random.default_rng(rng), q_std, dq_std
+
+
+@dataclass
+class _Setup:
+    """A checked simulation: everything the stepping loop needs."""
+
+    robot: Robot
+    controller: Controller
+    integrator: Integrator
+    control_dt: float  # [s]
+    sub: int  # plant steps per control period
+    t: np.ndarray  # (K,) control instants [s]
+    qr: np.ndarray  # (K, n) reference
+    dqr: np.ndarray
+    ddqr: np.ndarray
+    tau_d_half: np.ndarray  # (2 K' + 1, n) disturbance at every half plant step
+    q0: np.ndarray  # (n,) or (B, n)
+    dq0: np.ndarray
+    bound: float  # divergence bound on |e| [rad]
+    batch: int | None
+    saturate: bool
+    record_signals: bool
+    noise: tuple[Any, float, float]  # (generator or None, q_std, dq_std)
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+def _setup(
+    robot,
+    controller,
+    reference,
+    *,
+    T,
+    dt,
+    control_dt,
+    integrator,
+    disturbance,
+    q0,
+    dq0,
+    batch,
+    saturate,
+    noise,
+    rng,
+    max_error,
+    on_divergence,
+    record_signals,
+    meta,
+) -> _Setup:
+    """Check the arguments of :func:`simulate` (same names) and precompute the reference and
+    the disturbance samples."""
+    _check_types(robot, controller, reference)
+    n = robot.nv
+    T, dt, control_dt, sub, steps = _periods(T, dt, control_dt)
+    if integrator not in INTEGRATORS:
+        raise InvalidParameterError(
+            f"unknown integrator {integrator!r}; choose one of {list(INTEGRATORS)}."
+        )
+    if on_divergence not in ("flag", "raise"):
+        raise InvalidParameterError("on_divergence must be 'flag' or 'raise'.")
+    if batch is not None and (int(batch) != batch or batch < 1):
+        raise InvalidParameterError(f"batch must be a positive integer, got {batch!r}.")
+    generator = _noise_generator(noise, rng)
+    dist = as_disturbance(disturbance, n)
+
+    t = np.arange(steps + 1) * control_dt
+    qr, dqr, ddqr = reference.evaluate(t)
+    t_half = np.arange(2 * steps * sub + 1) * (0.5 * dt)
+    q0 = _initial_state(q0, qr[0], batch, n, "q0")
+    dq0 = _initial_state(dq0, dqr[0], batch, n, "dq0")
+    bound = (
+        (1.0 + np.abs(q0 - qr[0]).max()) if max_error is None else _positive(max_error, "max_error")
+    )
+    info = {
+        "robot": robot.name,
+        "joint_names": list(robot.joint_names),
+        "controller": controller.name,
+        "controller_class": type(controller).__name__,
+        "params": controller.rebuild_kwargs(),
+        "uncertainty": controller.knowledge.mode,
+        "T": T,
+        "dt": dt,
+        "control_dt": control_dt,
+        "integrator": integrator,
+        "disturbance": dist.description,
+        "saturate": saturate,
+        "noise": list(noise) if noise is not None else None,
+        "max_error": bound,
+        "batch": batch,
+    }
+    info.update(meta or {})
+    return _Setup(
+        robot=robot,
+        controller=controller,
+        integrator=make_integrator(integrator, dt),
+        control_dt=control_dt,
+        sub=sub,
+        t=t,
+        qr=qr,
+        dqr=dqr,
+        ddqr=ddqr,
+        tau_d_half=dist.evaluate(t_half),
+        q0=q0,
+        dq0=dq0,
+        bound=bound,
+        batch=batch,
+        saturate=bool(saturate),
+        record_signals=bool(record_signals),
+        noise=generator,
+        info=info,
+    )
+
+
+# ---------------------------------------------------------------- the stepping loop
+@dataclass
+class _Log:
+    """What the loop records: ``(K, *shape)`` arrays and the per-run divergence state."""
+
+    Q: np.ndarray
+    DQ: np.ndarray
+    TAU: np.ndarray
+    TAU_CMD: np.ndarray
+    signals: dict[str, np.ndarray]
+    sat_count: np.ndarray
+    alive: np.ndarray  # (B,) with B = 1 for a single run
+    died_at: np.ndarray  # (B,) [s], NaN while alive
+    reasons: list[str]
+    last: int  # number of samples recorded
+
+
 def _aba_kernel(robot: Robot, batched: bool):
     """ABA on validated arrays with the least call overhead (a closure over model and data)."""
     if batched:
@@ -68,6 +251,186 @@ def _aba_kernel(robot: Robot, batched: bool):
         return aba(model, data, q, v, tau)
 
     return kernel
+
+
+def _command(controller: Controller, t: float, q, dq, ref: RefSample, shape) -> np.ndarray:
+    """The controller's torque, with a clear error for a shape mismatch."""
+    try:
+        tau = controller.compute(t, q, dq, ref)
+    except (ValueError, TypeError) as exc:  # typically (B, n) gains, another batch size
+        detail = " ".join(str(exc).split())
+        detail = detail if len(detail) < 160 else detail[:157] + "..."
+        raise ShapeError(
+            f"controller {controller.name!r} failed on states of shape {shape} at "
+            f"t = {t:g} s ({type(exc).__name__}: {detail}); per-batch-element gains of "
+            "shape (B, n) need simulate(..., batch=B)."
+        ) from exc
+    if np.shape(tau) != shape:
+        raise ShapeError(
+            f"controller {controller.name!r} returned torques of shape {np.shape(tau)} for "
+            f"states of shape {shape}; per-batch gains (B, n) need batch=B."
+        )
+    return tau
+
+
+def _mark(log: _Log, newly: np.ndarray, t: float, what: str | None) -> None:
+    """Record the runs ``newly`` (``(B,)`` mask) as diverged at ``t`` [s] (``what``: why, for a
+    single run; a batch counts its runs)."""
+    log.died_at[newly] = t
+    log.alive &= ~newly
+    if what is None:
+        log.reasons.append(f"{int(newly.sum())} run(s) diverged at t = {t:.4g} s")
+    else:
+        log.reasons.append(f"diverged at t = {t:.4g} s: {what}")
+
+
+def _run_loop(s: _Setup) -> _Log:
+    """Step the closed loop; a single run stops at its divergence, a batch freezes its diverged
+    runs (last finite state, zero torque) and goes on."""
+    robot, controller, bound, integrate = s.robot, s.controller, s.bound, s.integrator
+    qr, dqr, ddqr, td, sub = s.qr, s.dqr, s.ddqr, s.tau_d_half, s.sub
+    q, dq = s.q0, s.dq0
+    shape = q.shape
+    n = shape[-1]
+    B = 1 if s.batch is None else s.batch
+    batched = s.batch is not None
+    K = s.t.size
+    controller.reset(t=0.0, q=q, dq=dq, ref=RefSample(qr[0], dqr[0], ddqr[0]), dt=s.control_dt)
+    log = _Log(
+        Q=np.empty((K, *shape)),
+        DQ=np.empty((K, *shape)),
+        TAU=np.zeros((K, *shape)),
+        TAU_CMD=np.zeros((K, *shape)),
+        signals={},
+        sat_count=np.zeros(shape),
+        alive=np.ones(B, dtype=bool),
+        died_at=np.full(B, np.nan),
+        reasons=[],
+        last=K,
+    )
+    aba = _aba_kernel(robot, batched)
+    limits = robot.effort_limits
+    neg_limits = -limits
+    zeros = np.zeros(B * n)  # x.dot(zeros) == 0 is the fastest all-finite test
+    gen, q_std, dq_std = s.noise
+    alive = log.alive
+
+    # a diverging run may overflow before it is detected and stopped: no floating-point warnings
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        for k in range(K):
+            t = s.t[k]
+            log.Q[k] = q
+            log.DQ[k] = dq
+            if gen is not None:
+                qm = q + gen.normal(0.0, q_std, shape)
+                dqm = dq + gen.normal(0.0, dq_std, shape)
+            else:
+                qm, dqm = q, dq
+            tau_cmd = _command(controller, t, qm, dqm, RefSample(qr[k], dqr[k], ddqr[k]), shape)
+            if s.saturate:
+                tau = np.minimum(np.maximum(tau_cmd, neg_limits), limits)
+                log.sat_count += tau != tau_cmd
+            else:
+                tau = tau_cmd
+            if s.record_signals:
+                for name, value in controller.signals().items():
+                    buf = log.signals.get(name)
+                    if buf is None:
+                        buf = log.signals[name] = np.zeros((K, *np.shape(value)))
+                    buf[k] = value
+            # divergence: non-finite torque or |e| over the bound
+            err = np.abs(q - qr[k])
+            newly = None
+            if not (tau.reshape(-1).dot(zeros) == 0.0 and err.max() <= bound):
+                rows_ok = np.isfinite(tau.reshape(B, n)).all(axis=1) & (
+                    err.reshape(B, n).max(axis=1) <= bound
+                )
+                newly = alive & ~rows_ok
+                if newly.any():
+                    what = None if batched else _what(robot, tau, err, bound)
+                    _mark(log, newly, float(t), what)
+                else:
+                    newly = None
+            if not alive.all():
+                tau = _zero_dead(tau, alive, newly)
+                tau_cmd = _zero_dead(tau_cmd, alive, newly)
+            log.TAU[k] = tau
+            log.TAU_CMD[k] = tau_cmd
+            if not alive.any() and not batched:
+                log.last = k + 1
+                break
+            if k == K - 1:
+                break
+            # integrate the plant over one control period with tau held
+            q_prev = q
+            base = 2 * k * sub
+            for j in range(sub):
+                i0 = base + 2 * j
+                q, dq = integrate(aba, q, dq, tau, td[i0], td[i0 + 1], td[i0 + 2])
+            if not (q.reshape(-1).dot(zeros) == 0.0 and dq.reshape(-1).dot(zeros) == 0.0):
+                finite = np.isfinite(q.reshape(B, n)).all(axis=1) & np.isfinite(
+                    dq.reshape(B, n)
+                ).all(axis=1)
+                newly = alive & ~finite
+                if newly.any():
+                    _mark(log, newly, float(s.t[k + 1]), None if batched else "non-finite state")
+                if not alive.any() and not batched:
+                    log.last = k + 1
+                    break
+            if not alive.all():  # frozen runs keep their last finite state
+                keep = alive[:, None]
+                q = np.where(keep, q.reshape(B, n), q_prev.reshape(B, n)).reshape(shape)
+                dq = np.where(keep, dq.reshape(B, n), 0.0).reshape(shape)
+    return log
+
+
+def _what(robot: Robot, tau: np.ndarray, err: np.ndarray, bound: float) -> str:
+    """Why a single run diverged."""
+    if not np.isfinite(tau).all():
+        return "non-finite torque"
+    j = int(np.argmax(err))
+    return f"|e| = {err.max():.3g} rad > {bound:.3g} rad on joint {robot.joint_names[j]}"
+
+
+def _zero_dead(x: np.ndarray, alive: np.ndarray, newly: np.ndarray | None) -> np.ndarray:
+    """``x`` ``(n,)`` or ``(B, n)`` with the rows of runs dead before this step zeroed; the rows
+    that die now (``newly``) keep what they commanded, non-finite entries zeroed."""
+    x2 = x.reshape(alive.size, -1)
+    out = np.where(alive[:, None], x2, 0.0)
+    if newly is not None:
+        out = np.where(newly[:, None], np.where(np.isfinite(x2), x2, 0.0), out)
+    return out.reshape(x.shape)
+
+
+# ---------------------------------------------------------------- the result
+def _result(s: _Setup, log: _Log) -> SimResult:
+    robot, last, batched = s.robot, log.last, s.batch is not None
+    sat_fraction = log.sat_count / max(1, last)
+    messages = list(log.reasons)
+    if s.saturate and np.any(sat_fraction > 0):
+        joints = [
+            f"{robot.joint_names[j]} {100 * float(np.max(sat_fraction[..., j])):.1f}%"
+            for j in range(robot.nv)
+            if np.any(sat_fraction[..., j] > 0)
+        ]
+        messages.append("torque saturated at the effort limits: " + ", ".join(joints))
+    return SimResult(
+        t=s.t[:last],
+        q=log.Q[:last],
+        dq=log.DQ[:last],
+        q_ref=s.qr[:last],
+        dq_ref=s.dqr[:last],
+        ddq_ref=s.ddqr[:last],
+        tau=log.TAU[:last],
+        tau_cmd=log.TAU_CMD[:last],
+        tau_d=s.tau_d_half[: 2 * s.sub * (last - 1) + 1 : 2 * s.sub],
+        signals={k: v[:last] for k, v in log.signals.items()},
+        diverged=~log.alive if batched else not bool(log.alive[0]),
+        diverged_at=log.died_at if batched else float(log.died_at[0]),
+        saturated_fraction=sat_fraction,
+        message="; ".join(messages),
+        meta=s.info,
+    )
 
 
 def simulate(
@@ -101,10 +464,11 @@ def simulate(
         robot: The plant.
         controller: The controller (its own model may be a perturbed copy of the plant).
         reference: The reference trajectory (``reference.n == robot.nv``).
-        T: Duration [s], > 0.
+        T: Duration [s], > 0, a whole number of control periods.
         dt: Plant integration step [s], > 0.
         control_dt: Controller period [s]; default ``dt``. Must be a multiple of ``dt``.
-        integrator: ``"rk4"`` (default) or ``"euler"`` (semi-implicit Euler).
+        integrator: ``"rk4"`` (default) or ``"euler"`` (semi-implicit Euler), see
+            :mod:`hoctl.sim.integrators`.
         disturbance: External torque τ_d: ``None``, ``"paper"`` (0.5 sin t), a callable
             ``f(t) -> (n,)``, a constant ``(n,)`` or a :class:`~hoctl.sim.Disturbance`.
         q0: Initial positions ``(n,)`` or ``(B, n)`` [rad]; default ``q_d(0)``.
@@ -120,255 +484,36 @@ def simulate(
         meta: Extra metadata stored in the result.
 
     Returns:
-        The :class:`~hoctl.sim.SimResult`.
+        The :class:`~hoctl.sim.SimResult`. Its ``meta["controller"]`` and ``meta["params"]``
+        rebuild the controller: ``make_controller(meta["controller"], robot, **meta["params"])``.
 
     Raises:
         InvalidParameterError: Bad T, dt, control_dt, integrator, noise without rng, ...
         ShapeError: Reference or initial state of the wrong size.
         DivergenceError: With ``on_divergence="raise"``.
     """
-    if not isinstance(robot, Robot):
-        raise InvalidParameterError(f"robot must be a hoctl.Robot, got {type(robot).__name__}.")
-    if not isinstance(controller, Controller):
-        raise InvalidParameterError(
-            f"controller must be a hoctl Controller, got {type(controller).__name__}; "
-            "build one with hoctl.controllers.make_controller(name, robot)."
-        )
-    if not isinstance(reference, Reference):
-        raise InvalidParameterError(
-            f"reference must be a hoctl Reference, got {type(reference).__name__} "
-            "(see hoctl.trajectories)."
-        )
-    n = robot.nv
-    reference.check_size(n)
-    if controller.n != n:
-        raise ShapeError(f"the controller is built for {controller.n} joints, the plant has {n}.")
-    T = _positive(T, "T")
-    dt = _positive(dt, "dt")
-    control_dt = dt if control_dt is None else _positive(control_dt, "control_dt")
-    sub = round(control_dt / dt)
-    if sub < 1 or abs(sub * dt - control_dt) > 1e-9 * control_dt:
-        raise InvalidParameterError(
-            f"control_dt = {control_dt} s must be a multiple of dt = {dt} s."
-        )
-    if integrator not in INTEGRATORS:
-        raise InvalidParameterError(
-            f"unknown integrator {integrator!r}; choose one of {list(INTEGRATORS)}."
-        )
-    rk4 = integrator == "rk4"
-    if on_divergence not in ("flag", "raise"):
-        raise InvalidParameterError("on_divergence must be 'flag' or 'raise'.")
-    if batch is not None and (int(batch) != batch or batch < 1):
-        raise InvalidParameterError(f"batch must be a positive integer, got {batch!r}.")
-    steps = round(T / control_dt)
-    if steps < 1:
-        raise InvalidParameterError(f"T = {T} s is shorter than one control period {control_dt} s.")
-    if abs(steps * control_dt - T) > 1e-9 * max(T, control_dt):
-        raise InvalidParameterError(
-            f"T = {T} s is not a whole number of control periods ({control_dt} s); "
-            f"use T = {steps * control_dt:g} s or another control_dt."
-        )
-    gen = None
-    if noise is not None:
-        q_std, dq_std = (float(x) for x in noise)
-        if q_std < 0 or dq_std < 0 or not (math.isfinite(q_std) and math.isfinite(dq_std)):
-            raise InvalidParameterError(f"noise standard deviations must be >= 0, got {noise}.")
-        if rng is None:
-            raise InvalidParameterError(
-                "measurement noise needs an explicit rng (seed or Generator)."
-            )
-        gen = np.random.default_rng(rng)
-    dist = as_disturbance(disturbance)
-
-    K = steps + 1
-    t_ctrl = np.arange(K) * control_dt
-    qr, dqr, ddqr = reference.evaluate(t_ctrl)
-    h = dt
-    # disturbance at every half plant step
-    t_half = np.arange(2 * steps * sub + 1) * (0.5 * h)
-    tau_d_half = dist.evaluate(t_half, n)
-
-    q = _initial_state(q0, qr[0], batch, n, "q0")
-    dq = _initial_state(dq0, dqr[0], batch, n, "dq0")
-    shape = q.shape
-    e0 = np.abs(q - qr[0]).max()
-    bound = (1.0 + e0) if max_error is None else _positive(max_error, "max_error")
-    limits = robot.effort_limits
-    ref0 = RefSample(qr[0], dqr[0], ddqr[0])
-    controller.reset(t=0.0, q=q, dq=dq, ref=ref0, dt=control_dt)
-
-    # logs
-    Q = np.empty((K, *shape))
-    DQ = np.empty((K, *shape))
-    TAU = np.zeros((K, *shape))
-    TAU_CMD = np.zeros((K, *shape))
-    signals: dict[str, np.ndarray] = {}
-    sat_count = np.zeros(shape)
-    alive = np.ones(shape[:-1], dtype=bool) if batch is not None else None
-    died_at = np.full(shape[:-1], np.nan) if batch is not None else float("nan")
-    reasons: list[str] = []
-    aba = _aba_kernel(robot, batch is not None)
-    neg_limits = -limits
-    zeros_n = np.zeros(n)
-    last = K
-    hh, h6 = 0.5 * h, h / 6.0
-    # τ − τ_d at the RK4 stages is formed per step; the disturbance is precomputed
-    td = tau_d_half
-
-    # a diverging run may overflow before it is detected and stopped: no floating-point warnings
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        for k in range(K):
-            t = t_ctrl[k]
-            Q[k] = q
-            DQ[k] = dq
-            if gen is not None:
-                qm = q + gen.normal(0.0, q_std, shape)
-                dqm = dq + gen.normal(0.0, dq_std, shape)
-            else:
-                qm, dqm = q, dq
-            try:
-                tau_cmd = controller.compute(t, qm, dqm, RefSample(qr[k], dqr[k], ddqr[k]))
-            except (ValueError, TypeError) as exc:  # typically (B, n) gains, another batch size
-                detail = " ".join(str(exc).split())
-                detail = detail if len(detail) < 160 else detail[:157] + "..."
-                raise ShapeError(
-                    f"controller {controller.name!r} failed on states of shape {shape} at "
-                    f"t = {t:g} s ({type(exc).__name__}: {detail}); per-batch-element gains of "
-                    "shape (B, n) need simulate(..., batch=B)."
-                ) from exc
-            if np.shape(tau_cmd) != shape:
-                raise ShapeError(
-                    f"controller {controller.name!r} returned torques of shape "
-                    f"{np.shape(tau_cmd)} for states of shape {shape}; per-batch gains (B, n) "
-                    "need batch=B."
-                )
-            if saturate:
-                tau = np.minimum(np.maximum(tau_cmd, neg_limits), limits)
-                sat_count += tau != tau_cmd
-            else:
-                tau = tau_cmd
-            if record_signals:
-                for name, value in controller.signals().items():
-                    buf = signals.get(name)
-                    if buf is None:
-                        buf = signals[name] = np.zeros((K, *np.shape(value)))
-                    buf[k] = value
-            # divergence checks
-            err = np.abs(q - qr[k])
-            if batch is None:
-                if not (tau.dot(zeros_n) == 0.0 and err.max() <= bound):
-                    finite = bool(np.isfinite(tau).all())
-                    what = (
-                        "non-finite torque"
-                        if not finite
-                        else (
-                            f"|e| = {err.max():.3g} rad > {bound:.3g} rad on joint "
-                            f"{robot.joint_names[int(np.argmax(err))]}"
-                        )
-                    )
-                    reasons.append(f"diverged at t = {t:.4g} s: {what}")
-                    died_at = float(t)
-                    TAU[k] = np.where(np.isfinite(tau), tau, 0.0)
-                    TAU_CMD[k] = np.where(np.isfinite(tau_cmd), tau_cmd, 0.0)
-                    last = k + 1
-                    break
-            else:
-                newly = alive & ~(np.isfinite(tau).all(axis=-1) & (err.max(axis=-1) <= bound))
-                if newly.any():
-                    died_at[newly] = t
-                    alive &= ~newly
-                    reasons.append(f"{int(newly.sum())} run(s) diverged at t = {t:.4g} s")
-                if not alive.all():
-                    tau = np.where(alive[..., None], tau, 0.0)
-                    tau_cmd = np.where(alive[..., None], tau_cmd, 0.0)
-            TAU[k] = tau
-            TAU_CMD[k] = tau_cmd
-            if k == K - 1:
-                break
-            # integrate the plant over one control period with tau held
-            q_prev = q
-            base = 2 * k * sub
-            for j in range(sub):
-                i0 = base + 2 * j
-                if rk4:
-                    a1 = aba(q, dq, tau - td[i0])
-                    v2 = dq + hh * a1
-                    tm = tau - td[i0 + 1]
-                    a2 = aba(q + hh * dq, v2, tm)
-                    v3 = dq + hh * a2
-                    a3 = aba(q + hh * v2, v3, tm)
-                    v4 = dq + h * a3
-                    a4 = aba(q + h * v3, v4, tau - td[i0 + 2])
-                    q = q + h6 * (dq + 2.0 * (v2 + v3) + v4)
-                    dq = dq + h6 * (a1 + 2.0 * (a2 + a3) + a4)
-                else:
-                    dq = dq + h * aba(q, dq, tau - td[i0])
-                    q = q + h * dq
-            if batch is None:
-                if not (q.dot(zeros_n) == 0.0 and dq.dot(zeros_n) == 0.0):
-                    reasons.append(f"diverged at t = {t_ctrl[k + 1]:.4g} s: non-finite state")
-                    died_at = float(t_ctrl[k + 1])
-                    last = k + 1
-                    break
-            else:
-                finite = np.isfinite(q).all(axis=-1) & np.isfinite(dq).all(axis=-1)
-                newly = alive & ~finite
-                if newly.any():
-                    died_at[newly] = t_ctrl[k + 1]
-                    alive &= ~newly
-                    reasons.append(
-                        f"{int(newly.sum())} run(s) diverged at t = {t_ctrl[k + 1]:.4g} s"
-                    )
-                if not alive.all():  # frozen runs keep their last finite state
-                    q = np.where(alive[..., None], q, q_prev)
-                    dq = np.where(alive[..., None], dq, 0.0)
-
-    diverged = (~alive) if batch is not None else bool(np.isfinite(died_at))
-    sat_fraction = sat_count / max(1, last)
-    messages = list(reasons)
-    if saturate and np.any(sat_fraction > 0):
-        joints = [
-            f"{robot.joint_names[j]} {100 * float(np.max(sat_fraction[..., j])):.1f}%"
-            for j in range(n)
-            if np.any(sat_fraction[..., j] > 0)
-        ]
-        messages.append("torque saturated at the effort limits: " + ", ".join(joints))
-    info = {
-        "robot": robot.name,
-        "joint_names": list(robot.joint_names),
-        "controller": controller.name,
-        "controller_class": type(controller).__name__,
-        "params": controller.params(),
-        "uncertainty": controller.knowledge.mode,
-        "T": T,
-        "dt": dt,
-        "control_dt": control_dt,
-        "integrator": integrator,
-        "disturbance": dist.description,
-        "saturate": saturate,
-        "noise": list(noise) if noise is not None else None,
-        "max_error": bound,
-        "batch": batch,
-    }
-    info.update(meta or {})
-    result = SimResult(
-        t=t_ctrl[:last],
-        q=Q[:last],
-        dq=DQ[:last],
-        q_ref=qr[:last],
-        dq_ref=dqr[:last],
-        ddq_ref=ddqr[:last],
-        tau=TAU[:last],
-        tau_cmd=TAU_CMD[:last],
-        tau_d=tau_d_half[: 2 * sub * (last - 1) + 1 : 2 * sub],
-        signals={k: v[:last] for k, v in signals.items()},
-        diverged=diverged,
-        diverged_at=died_at,
-        saturated_fraction=sat_fraction,
-        message="; ".join(messages),
-        meta=info,
+    setup = _setup(
+        robot,
+        controller,
+        reference,
+        T=T,
+        dt=dt,
+        control_dt=control_dt,
+        integrator=integrator,
+        disturbance=disturbance,
+        q0=q0,
+        dq0=dq0,
+        batch=batch,
+        saturate=saturate,
+        noise=noise,
+        rng=rng,
+        max_error=max_error,
+        on_divergence=on_divergence,
+        record_signals=record_signals,
+        meta=meta,
     )
-    if on_divergence == "raise" and np.any(diverged):
+    result = _result(setup, _run_loop(setup))
+    if on_divergence == "raise" and np.any(result.diverged):
         raise DivergenceError(
             f"simulation of {controller.name} on {robot.name}: {result.message}", result
         )

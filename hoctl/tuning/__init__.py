@@ -1,4 +1,4 @@
-"""Tuning HOSMC-NNA with PSO/IPSO over batched closed-loop simulation (paper §6, spec §5)."""
+"""Tuning HOSMC-NNA with PSO/IPSO over batched closed-loop simulation (paper §6; docs/tuning.md)."""
 
 from hoctl.tuning.backends import (
     BACKENDS,
@@ -10,7 +10,7 @@ from hoctl.tuning.backends import (
     make_backend,
 )
 from hoctl.tuning.problem import DIVERGENCE_PENALTY, EXTRAS, Evaluation, TuningProblem
-from hoctl.tuning.tune import OPTIMIZERS, TuningResult, load_checkpoint, load_params, tune
+from hoctl.tuning.tune import OPTIMIZERS, TuningResult, load_checkpoint, tune
 
 __all__ = [
     "BACKENDS",
@@ -26,7 +26,6 @@ __all__ = [
     "TuningProblem",
     "TuningResult",
     "load_checkpoint",
-    "load_params",
     "make_backend",
     "tune",
 ]

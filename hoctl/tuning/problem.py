@@ -1,5 +1,5 @@
 """The tuning problem: which controller parameters a particle encodes, the scenario it is scored
-on, and the fitness (spec §5)."""
+on, and the fitness (docs/tuning.md)."""
 
 from __future__ import annotations
 
@@ -54,7 +54,7 @@ class TuningProblem:
     A particle is ``x = [vec(Ŵ(0)), extras...]``: the ``n × m`` initial weights of every joint
     (bounds ``weight_bounds``), then the chosen :data:`EXTRAS`. Scoring a set of particles is one
     batched closed-loop simulation over the scenario's horizon with the online adaptive law active.
-    The fitness (spec §5) is
+    The fitness is
 
         ``J = Σ_i ITAE_i / ITAE_i⁰ + λ Σ_i TV_i / TV_i⁰``
 
@@ -116,8 +116,10 @@ class TuningProblem:
             )
         self._robot = None
         self._baseline: Evaluation | None = None
+        from hoctl.controllers import HOSMCNNA
+
         probe = self._make_controller(self.robot)
-        if not hasattr(probe, "network"):
+        if not isinstance(probe, HOSMCNNA):
             raise InvalidParameterError(
                 f"controller {self.controller!r} has no RBF network to tune; use 'hosmc-nna'."
             )
@@ -171,14 +173,12 @@ class TuningProblem:
         return np.array(rows, dtype=float)
 
     def _extra_defaults(self) -> dict[str, float]:
-        from hoctl.controllers import HOSMCNNA
-
-        probe = HOSMCNNA(self.robot, **self.controller_params)
+        probe = self._make_controller(self.robot)
         return {
             "log10_gamma": float(np.log10(np.mean(probe.network.gamma))),
             "width": float(np.mean(probe.network.width)),
-            "a1": float(np.mean(probe.a1)),
-            "a2": float(np.mean(probe.a2)),
+            "a1": float(np.mean(probe.params.a1)),
+            "a2": float(np.mean(probe.params.a2)),
         }
 
     def default_vector(self) -> np.ndarray:
@@ -225,17 +225,16 @@ class TuningProblem:
         X = np.atleast_2d(np.asarray(X, dtype=float))
         P = X.shape[0]
         dec = self.decode(X)
-        kw: dict[str, Any] = {}
+        kw: dict[str, Any] = {"W0": dec["W0"]}
         for name in ("a1", "a2"):
             if name in dec:
                 kw[name] = np.repeat(dec[name][:, None], self.n_joints, axis=1)
         if "log10_gamma" in dec:
             kw["gamma"] = np.repeat(10.0 ** dec["log10_gamma"][:, None], self.n_joints, axis=1)
+        if "width" in dec:
+            kw["width"] = np.repeat(dec["width"][:, None], self.n_centers, axis=1)
         robot = self.robot
         ctrl = self._make_controller(robot, kw)
-        ctrl.set_initial_weights(dec["W0"])
-        if "width" in dec:
-            ctrl.network.set_batch_width(dec["width"])
         ref = self.scenario.reference(robot)
         q0, dq0 = self.scenario.initial_state(robot, ref)
         return self.scenario.run(ctrl, robot=robot, batch=P, q0=q0, dq0=dq0, record_signals=False)

@@ -19,12 +19,11 @@ from hoctl.errors import HoctlError, InvalidParameterError
 from hoctl.tuning.backends import Backend, make_backend
 from hoctl.tuning.problem import TuningProblem
 
-__all__ = ["OPTIMIZERS", "TuningResult", "load_checkpoint", "load_params", "tune"]
+__all__ = ["OPTIMIZERS", "TuningResult", "load_checkpoint", "tune"]
 
 #: Optimisers usable for tuning.
 OPTIMIZERS = ("ipso", "pso")
 _CKPT_FORMAT = "hoctl.tuning.checkpoint/1"
-_PARAMS_FORMAT = "hoctl.tuned-params/1"
 
 
 @dataclass
@@ -72,26 +71,25 @@ class TuningResult:
     params_file: str | None = None
 
     def save_params(self, path: str | os.PathLike, *, command: str | None = None) -> Path:
-        """Write the best parameters as a JSON params file (atomically)."""
-        from hoctl._io import write_text
+        """Write the best parameters as a tuned-parameters file (atomically; the format of
+        :mod:`hoctl.controllers.params_file`)."""
+        from hoctl.controllers.params_file import save_params
 
-        payload = {
-            "format": _PARAMS_FORMAT,
-            "controller": self.problem.get("controller", "hosmc-nna"),
-            "optimizer": self.optimizer,
-            "params": self.best_params,
-            "best_fitness": self.best_fitness,
-            "baseline_fitness": self.baseline_fitness,
-            "evaluations": self.evaluations,
-            "nit": self.nit,
-            "n_particles": self.n_particles,
-            "seed": self.seed,
-            "options": self.options,
-            "problem": self.problem,
-            "command": command,
-        }
-        text = json.dumps(payload, indent=1, allow_nan=False)
-        path = write_text(path, text)
+        path = save_params(
+            path,
+            self.problem.get("controller", "hosmc-nna"),
+            self.best_params,
+            optimizer=self.optimizer,
+            best_fitness=self.best_fitness,
+            baseline_fitness=self.baseline_fitness,
+            evaluations=self.evaluations,
+            nit=self.nit,
+            n_particles=self.n_particles,
+            seed=self.seed,
+            options=self.options,
+            problem=self.problem,
+            command=command,
+        )
         self.params_file = str(path)
         return path
 
@@ -111,28 +109,6 @@ class TuningResult:
             "seed": self.seed,
             "backend": self.backend,
         }
-
-
-def load_params(path: str | os.PathLike) -> dict[str, Any]:
-    """The controller parameters of a params file written by :meth:`TuningResult.save_params`.
-
-    Raises:
-        HoctlError: Missing or malformed file.
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise HoctlError(f"params file '{path}' does not exist.")
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, ValueError) as exc:
-        raise HoctlError(f"params file '{path}' is not valid JSON: {exc}") from exc
-    if (
-        not isinstance(data, dict)
-        or data.get("format") != _PARAMS_FORMAT
-        or not isinstance(data.get("params"), dict)
-    ):
-        raise HoctlError(f"'{path}' is not a hoctl tuned-parameters file.")
-    return data
 
 
 # ---------------------------------------------------------------- checkpoints

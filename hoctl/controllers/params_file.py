@@ -1,0 +1,73 @@
+"""The tuned-parameters file: a JSON file of controller parameters and how they were found.
+
+``hoctl tune`` (:meth:`hoctl.tuning.TuningResult.save_params`) writes it; the tuned controllers
+(``hosmc-nn-pso``, ``hosmc-nn-ipso``) and ``hoctl simulate --params`` read it. Format
+``hoctl.tuned-params/1``::
+
+    {"format": "hoctl.tuned-params/1", "controller": "hosmc-nna", "optimizer": "ipso",
+     "params": {"W0": [[...], ...], ...}, "best_fitness": ..., "baseline_fitness": ..., ...}
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from hoctl.errors import HoctlError
+
+__all__ = ["PARAMS_FORMAT", "load_params", "save_params", "shipped_params_file"]
+
+#: The format tag of a tuned-parameters file.
+PARAMS_FORMAT = "hoctl.tuned-params/1"
+
+
+def shipped_params_file(name: str) -> Path:
+    """The params file shipped with hoctl for controller ``name`` (paper scenario, paper arm)."""
+    return Path(str(resources.files("hoctl.data").joinpath("tuned", f"{name}.json")))
+
+
+def load_params(path: str | os.PathLike) -> dict[str, Any]:
+    """The content of a tuned-parameters file (``data["params"]`` are the controller's).
+
+    Raises:
+        HoctlError: Missing or malformed file.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise HoctlError(f"params file '{path}' does not exist.")
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise HoctlError(f"params file '{path}' is not valid JSON: {exc}") from exc
+    if (
+        not isinstance(data, dict)
+        or data.get("format") != PARAMS_FORMAT
+        or not isinstance(data.get("params"), dict)
+    ):
+        raise HoctlError(f"'{path}' is not a hoctl tuned-parameters file.")
+    return data
+
+
+def save_params(
+    path: str | os.PathLike, controller: str, params: dict[str, Any], **info: Any
+) -> Path:
+    """Write a tuned-parameters file atomically.
+
+    Args:
+        path: The file.
+        controller: The registered name of the controller the parameters are for.
+        params: Its keyword parameters (plain JSON data).
+        **info: How they were found (optimiser, fitness, budget, problem, command ...).
+
+    Raises:
+        HoctlError: An unwritable folder.
+        ValueError: Non-finite numbers in the parameters.
+    """
+    from hoctl._io import jsonable, write_text
+
+    payload = {"format": PARAMS_FORMAT, "controller": controller, "params": params, **info}
+    text = json.dumps(jsonable(payload), indent=1, allow_nan=False)
+    return write_text(path, text)
