@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from hoctl.controllers import HOSMCNNA
-from hoctl.scenario import paper_scenario
+from hoctl.paper import paper_scenario
 
 
 def wall(fn, repeat: int = 3) -> float:
@@ -139,7 +139,7 @@ def main(argv=None) -> int:
     B = args.batch
     short = scenario.replace(T=min(T, 2.0))
     steps = round(short.T / dt)
-    q0 = short.initial_state(robot, short.reference(robot))[0]
+    q0 = short.initial_state(robot, short.build_reference(robot))[0]
     w_batch = wall(lambda: short.run("hosmc-nna", robot=robot, batch=B, q0=q0), 2)
     w_one = wall(lambda: short.run("hosmc-nna", robot=robot), 2)
     seq = w_one * B

@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 from hoctl import metrics
-from hoctl.scenario import paper_scenario
+from hoctl.paper import paper_scenario
 from hoctl.tuning import TuningProblem, tune
 
 

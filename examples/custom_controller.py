@@ -15,7 +15,7 @@ import numpy as np
 
 from hoctl import metrics
 from hoctl.controllers import Controller, gain, register
-from hoctl.scenario import paper_scenario
+from hoctl.paper import paper_scenario
 
 
 @register

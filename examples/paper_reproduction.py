@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-from hoctl.reproduce import reproduce
+from hoctl.paper import reproduce
 
 
 def main(argv=None) -> int:

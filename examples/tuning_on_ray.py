@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 
-from hoctl.scenario import paper_scenario
+from hoctl.paper import paper_scenario
 from hoctl.tuning import TuningProblem, tune
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 
 from hoctl import metrics
-from hoctl.scenario import paper_scenario
+from hoctl.paper import paper_scenario
 
 ARMS = {
     "ur5": {"robot": "ur5"},

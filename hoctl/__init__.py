@@ -52,7 +52,7 @@ _SUBMODULES = (
     "controllers",
     "metrics",
     "optim",
-    "reproduce",
+    "paper",
     "robot",
     "scenario",
     "sim",

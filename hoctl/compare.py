@@ -108,7 +108,7 @@ def compare(
             progress(f"simulating {name}")
         r = scenario.run(name, robot=robot)
         results[name] = r
-        late = min(scenario.late_start, 0.5 * float(r.t[-1]))
+        late = scenario.late_window(float(r.t[-1]))
         summaries[name] = metrics.summary(r, late_start=late)
     comp = Comparison(scenario=scenario.describe(), results=results, metrics=summaries)
     if out_dir is None:

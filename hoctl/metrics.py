@@ -1,4 +1,5 @@
-"""Tracking and chattering metrics: pure functions of a :class:`~hoctl.sim.SimResult` (spec §6).
+"""Tracking and chattering metrics: pure functions of a :class:`~hoctl.sim.SimResult`
+(definitions in docs/controllers.md).
 
 Every function returns one value per joint: ``(n,)`` for a single run, ``(B, n)`` for a batch.
 Integrals use the trapezoidal rule on the control instants. ``start`` restricts a metric to the
@@ -22,6 +23,7 @@ __all__ = [
     "iae",
     "ise",
     "itae",
+    "late_start_for",
     "max_abs_error",
     "mean_squared_derivative",
     "overshoot",
@@ -34,6 +36,12 @@ __all__ = [
 
 #: Start of the late window [s].
 LATE_START = 2.0
+
+
+def late_start_for(T: float, late_start: float = LATE_START) -> float:
+    """Start of the late window for a run of duration ``T`` [s]: ``late_start``, at most half the
+    run (so that a short run still has a late window)."""
+    return min(float(late_start), 0.5 * float(T))
 
 
 def _window(result, start: float | None, end: float | None = None) -> np.ndarray:

@@ -165,7 +165,7 @@ def _no_errors(driver) -> None:
 
 @pytest.fixture(scope="module")
 def paper_result():
-    from hoctl.scenario import paper_scenario
+    from hoctl.paper import paper_scenario
 
     return paper_scenario(T=2.0).run("hosmc-nna")
 
@@ -225,7 +225,7 @@ def test_several_arms_side_by_side(browser, paper_result, tmp_path):
 
 
 def test_panda_renders(browser, tmp_path):
-    from hoctl.scenario import paper_scenario
+    from hoctl.paper import paper_scenario
     from hoctl.viz.playback import export_html
 
     scenario = paper_scenario(

@@ -10,7 +10,7 @@ import pytest
 
 from hoctl.cli import main
 from hoctl.compare import compare
-from hoctl.scenario import paper_scenario
+from hoctl.paper import paper_scenario
 from hoctl.viz import plots
 
 

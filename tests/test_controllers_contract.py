@@ -14,7 +14,7 @@ from hoctl.controllers import (
     available_controllers,
     make_controller,
 )
-from hoctl.scenario import paper_scenario
+from hoctl.paper import paper_scenario
 from hoctl.sim import simulate
 from hoctl.trajectories import paper_reference
 

@@ -81,7 +81,7 @@ def test_hosmc_first_step_law(arm):
 
 @pytest.mark.parametrize("adapt", ["shtessel", "moreno", "none"])
 def test_adaptive_gains_stay_within_projection(arm, adapt):
-    from hoctl.scenario import paper_scenario
+    from hoctl.paper import paper_scenario
 
     c = HOSMC(arm, adapt=adapt, alpha_bounds=(0.2, 4.0), beta_bounds=(0.2, 6.0))
     r = paper_scenario(T=3.0).run(c)
@@ -93,7 +93,7 @@ def test_adaptive_gains_stay_within_projection(arm, adapt):
 
 def test_weight_law_moves_fhat_toward_f(arm):
     """Sign of the adaptive law: with the true f unknown (paper mode), f̂ approaches f."""
-    from hoctl.scenario import paper_scenario
+    from hoctl.paper import paper_scenario
 
     scenario = paper_scenario(T=6.0)
     result = scenario.run("hosmc-nna")
@@ -122,7 +122,7 @@ def test_weight_law_moves_fhat_toward_f(arm):
 
 
 def test_weights_stay_bounded(arm):
-    from hoctl.scenario import paper_scenario
+    from hoctl.paper import paper_scenario
 
     r = paper_scenario(T=10.0).run("hosmc-nna")
     norms = r.signals["W_norm"]
@@ -134,7 +134,7 @@ def test_weights_stay_bounded(arm):
 
 
 def test_weight_bound_projects(arm):
-    from hoctl.scenario import paper_scenario
+    from hoctl.paper import paper_scenario
 
     r = paper_scenario(T=2.0).run(HOSMCNNA(arm, weight_bound=1.0))
     assert r.signals["W_norm"].max() <= 1.0 + 1e-9

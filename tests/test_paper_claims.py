@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from hoctl import metrics
-from hoctl.scenario import paper_scenario
+from hoctl.paper import paper_scenario
 
 PANDA_ARM = tuple(f"panda_joint{i}" for i in range(1, 8))
 

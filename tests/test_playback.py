@@ -32,7 +32,7 @@ CONTROLLERS = ("hosmc-nna", "hosmc", "smc", "pd")
 @pytest.fixture(scope="module")
 def paper_runs(tmp_path_factory):
     """The paper's scenario, 1.5 s, for the four controllers: {name: .npz path}."""
-    from hoctl.scenario import paper_scenario
+    from hoctl.paper import paper_scenario
 
     folder = tmp_path_factory.mktemp("paper")
     scenario = paper_scenario(T=1.5)
@@ -42,13 +42,13 @@ def paper_runs(tmp_path_factory):
 @pytest.fixture(scope="module")
 def paper_10s(tmp_path_factory):
     """The paper's 10 s run of HOSMC-NNA (the size budget's case)."""
-    from hoctl.scenario import paper_scenario
+    from hoctl.paper import paper_scenario
 
     return paper_scenario(T=10).run("hosmc-nna").save(tmp_path_factory.mktemp("p10") / "r.npz")
 
 
 def _mesh_run(robot, joints=None, T=1.0):
-    from hoctl.scenario import paper_scenario
+    from hoctl.paper import paper_scenario
 
     scenario = paper_scenario(
         robot=robot,

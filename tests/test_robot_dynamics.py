@@ -9,6 +9,12 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from numpy.testing import assert_allclose
 
+from hoctl.paper.arm import A1, A2, A3, B1, B2, I1, I2, I3, L2, M1, M2, M3
+from hoctl.paper.arm import coriolis_times_velocity as paper_Cdq
+from hoctl.paper.arm import gravity as paper_G
+from hoctl.paper.arm import mass_matrix as paper_M
+from hoctl.paper.arm import mass_matrix_derivative as paper_dM
+
 ROBOTS = ("three_joint_arm", "ur5", "panda7", "continuous")
 
 
@@ -21,53 +27,7 @@ def random_state(robot, rng, batch=None):
     return q, rng.uniform(-2, 2, shape), rng.uniform(-3, 3, shape)
 
 
-# ---------------------------------------------------------------- paper closed form (spec §0)
-M1, M2, M3 = 5.022, 10.764, 10.386
-L2, R2, R3 = 0.29, 0.145, 0.0605
-G0 = 9.8
-I1, I2, I3 = 5.04, 10.99, 10.54
-A1, A2, A3 = M2 * R2**2 + M3 * L2**2, M3 * R3**2, M3 * R3 * L2
-B1, B2 = (M2 * R2 + M3 * L2) * G0, M3 * R3 * G0
-
-
-def paper_M(q):
-    _, q2, q3 = q
-    c2, c23, c3 = np.cos(q2), np.cos(q2 + q3), np.cos(q3)
-    m11 = I1 + A1 * c2**2 + A2 * c23**2 + 2 * A3 * c2 * c23
-    m22 = I2 + A1 + A2 + 2 * A3 * c3
-    m23 = A2 + A3 * c3
-    m33 = I3 + A2
-    return np.array([[m11, 0, 0], [0, m22, m23], [0, m23, m33]])
-
-
-def paper_dM(q):
-    """dM/dq_k, k = 0..2, derived by hand from paper_M."""
-    _, q2, q3 = q
-    s2, c2 = np.sin(q2), np.cos(q2)
-    s23, c23 = np.sin(q2 + q3), np.cos(q2 + q3)
-    s3 = np.sin(q3)
-    d = np.zeros((3, 3, 3))
-    d[1, 0, 0] = -2 * A1 * c2 * s2 - 2 * A2 * c23 * s23 - 2 * A3 * (s2 * c23 + c2 * s23)
-    d[2, 0, 0] = -2 * A2 * c23 * s23 - 2 * A3 * c2 * s23
-    d[2, 1, 1] = -2 * A3 * s3
-    d[2, 1, 2] = d[2, 2, 1] = -A3 * s3
-    return d
-
-
-def paper_Cdq(q, dq):
-    """C(q, q̇) q̇ from the Christoffel symbols of paper_M."""
-    dM = paper_dM(q)  # dM[k, i, j] = ∂M_ij/∂q_k
-    # c_i = Σ_jk (∂M_ij/∂q_k − ½ ∂M_jk/∂q_i) q̇_j q̇_k
-    term1 = np.einsum("kij,j,k->i", dM, dq, dq)
-    term2 = 0.5 * np.einsum("ijk,j,k->i", dM, dq, dq)
-    return term1 - term2
-
-
-def paper_G(q):
-    _, q2, q3 = q
-    return np.array([0.0, B1 * np.cos(q2) + B2 * np.cos(q2 + q3), B2 * np.cos(q2 + q3)])
-
-
+# ---------------------------------------------------------------- the paper's closed form
 def test_paper_christoffel_helper_matches_finite_difference():
     """The hand-derived ∂M/∂q used by the closed form is itself checked."""
     q = np.array([0.2, -0.4, 0.9])

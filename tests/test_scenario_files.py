@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import hoctl
-from hoctl.scenario import load_scenario, paper_scenario, scenario_from_dict
+from hoctl.paper import paper_scenario
+from hoctl.scenario import load_scenario, scenario_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -28,7 +29,7 @@ def test_reference_kinds(arm):
             "T": 3.0,
         }
     )
-    ref = q.reference(arm)
+    ref = q.build_reference(arm)
     assert np.allclose(ref(3.0)[0], [0.2, -0.1, 0.3])
     v = scenario_from_dict(
         {
@@ -39,7 +40,7 @@ def test_reference_kinds(arm):
             }
         }
     )
-    assert np.allclose(v.reference(arm)(1.0)[0], [0.1, 0.2, 0.0])
+    assert np.allclose(v.build_reference(arm)(1.0)[0], [0.1, 0.2, 0.0])
     result = q.replace(T=1.0).run("computed-torque")
     assert not result.diverged
 
@@ -81,4 +82,4 @@ def test_bad_files(tmp_path):
 def test_quintic_end_points_of_the_wrong_length(arm):
     s = scenario_from_dict({"reference": {"type": "quintic", "goal": [0.2, 0.2]}, "T": 2.0})
     with pytest.raises(hoctl.InvalidParameterError, match=r"reference.goal must be a number or 3"):
-        s.reference(arm)
+        s.build_reference(arm)

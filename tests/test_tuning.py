@@ -13,7 +13,7 @@ from numpy.testing import assert_array_equal
 import hoctl
 from hoctl.cli import main
 from hoctl.controllers import make_controller
-from hoctl.scenario import paper_scenario
+from hoctl.paper import paper_scenario
 from hoctl.tuning import (
     BACKENDS,
     DIVERGENCE_PENALTY,

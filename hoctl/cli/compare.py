@@ -34,7 +34,8 @@ def register(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from hoctl.compare import compare, metrics_table
-    from hoctl.scenario import load_scenario, paper_scenario
+    from hoctl.paper import paper_scenario
+    from hoctl.scenario import load_scenario
 
     scenario = load_scenario(args.scenario) if args.scenario else paper_scenario()
     if args.T is not None:

@@ -29,7 +29,7 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from hoctl.reproduce import reproduce
+    from hoctl.paper import reproduce
 
     t0 = time.perf_counter()
 

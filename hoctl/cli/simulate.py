@@ -72,9 +72,9 @@ def register(sub) -> None:
 
 def scenario_from_args(args: argparse.Namespace):
     """The scenario of ``--scenario FILE`` (or the paper's), with the explicit flags applied."""
-    from hoctl.scenario import load_scenario, paper_scenario
+    from hoctl.paper import paper_scenario
+    from hoctl.scenario import load_scenario
 
-    base = load_scenario(args.scenario) if getattr(args, "scenario", None) else paper_scenario()
     changes = {}
     for name in (
         "robot",
@@ -95,11 +95,9 @@ def scenario_from_args(args: argparse.Namespace):
         raise InvalidParameterError(
             f"--disturbance must be 'paper' or 'none', got {changes['disturbance']!r}."
         )
-    scenario = base.replace(**changes)
-    paper_setup = scenario.robot == "three_joint_arm" and scenario.uncertainty == "paper"
-    if not getattr(args, "scenario", None) and not paper_setup:
-        scenario = scenario.replace(controller_params={})  # the ε = 5 sizing is the paper arm's
-    return scenario
+    if getattr(args, "scenario", None):
+        return load_scenario(args.scenario).replace(**changes)
+    return paper_scenario(**changes)
 
 
 def parse_params(pairs: list[str], file: str | None) -> dict:
@@ -132,6 +130,7 @@ def parse_params(pairs: list[str], file: str | None) -> dict:
 def run(args: argparse.Namespace) -> int:
     from hoctl import metrics
     from hoctl.controllers import available_controllers
+    from hoctl.metrics import late_start_for
 
     if args.list:
         print("\n".join(available_controllers()))
@@ -148,7 +147,7 @@ def run(args: argparse.Namespace) -> int:
     )
     result = scenario.run(controller, robot=robot, saturate=not args.no_saturation)
     late_start = scenario.late_start if args.late_start is None else args.late_start
-    late = min(late_start, float(result.t[-1]) * 0.5)
+    late = late_start_for(float(result.t[-1]), late_start)
     summary = metrics.summary(result, late_start=late)
     files = {}
     if out_dir is not None:

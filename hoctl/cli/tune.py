@@ -62,7 +62,7 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from hoctl.scenario import paper_scenario
+    from hoctl.paper import paper_scenario
     from hoctl.tuning import BACKENDS, OPTIMIZERS, TuningProblem, tune
 
     if args.optimizer not in OPTIMIZERS:
@@ -94,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
         uncertainty=args.uncertainty,
         disturbance=args.disturbance,
     )
-    late = min(2.0, 0.5 * args.horizon) if args.late_start is None else args.late_start
+    late = scenario.late_window() if args.late_start is None else args.late_start
     problem = TuningProblem(scenario=scenario, extras=args.extras, late_start=late)
     backend_options = {}
     if args.backend == "process" and args.workers:

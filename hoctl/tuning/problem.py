@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from hoctl.errors import InvalidParameterError, ShapeError
-from hoctl.scenario import Scenario, paper_scenario
+from hoctl.scenario import Scenario
 
 __all__ = ["DIVERGENCE_PENALTY", "EXTRAS", "Evaluation", "TuningProblem"]
 
@@ -63,7 +63,8 @@ class TuningProblem:
     ``n (1 + λ)``. A diverged run scores :data:`DIVERGENCE_PENALTY`.
 
     Args:
-        scenario: The scenario (default: the paper's with a 5 s horizon).
+        scenario: The scenario (default: hoctl's reference scenario, the paper's setting on its
+            arm, with a 5 s horizon).
         controller: Registered controller name (a :class:`~hoctl.controllers.HOSMCNNA`).
         controller_params: Fixed parameters of the controller.
         weight_bounds: ``(lo, hi)`` of every initial weight.
@@ -75,7 +76,7 @@ class TuningProblem:
             process and Ray backends use one per worker).
     """
 
-    scenario: Scenario = field(default_factory=lambda: paper_scenario(T=5.0))
+    scenario: Scenario = field(default_factory=lambda: Scenario(T=5.0))
     controller: str = "hosmc-nna"
     controller_params: dict[str, Any] = field(default_factory=dict)
     weight_bounds: tuple[float, float] = (-5.0, 5.0)
@@ -235,7 +236,7 @@ class TuningProblem:
             kw["width"] = np.repeat(dec["width"][:, None], self.n_centers, axis=1)
         robot = self.robot
         ctrl = self._make_controller(robot, kw)
-        ref = self.scenario.reference(robot)
+        ref = self.scenario.build_reference(robot)
         q0, dq0 = self.scenario.initial_state(robot, ref)
         return self.scenario.run(ctrl, robot=robot, batch=P, q0=q0, dq0=dq0, record_signals=False)
 

@@ -1,0 +1,184 @@
+"""The paper's claims and how hoctl measures each one.
+
+Every function takes what a step of :func:`hoctl.paper.reproduce` computed and returns the
+:class:`~hoctl.paper.report.Claim` rows (and, where the report shows a table, its Markdown). The
+readings of vague claims are stated in docs/paper-mapping.md.
+"""
+
+from __future__ import annotations
+
+from itertools import pairwise
+from typing import Any
+
+import numpy as np
+
+from hoctl.paper.report import Claim
+
+__all__ = [
+    "TUNED_ORDER",
+    "comparison_claims",
+    "dynamics_claim",
+    "dynamics_errors",
+    "table2_claims",
+    "table2_markdown",
+    "tuning_claim",
+]
+
+#: The paper's ranking, best first.
+TUNED_ORDER = ("hosmc-nn-ipso", "hosmc-nn-pso", "hosmc-nna", "smc")
+
+
+def _fmt(a) -> str:
+    return "/".join(f"{float(x):.3g}" for x in np.atleast_1d(a))
+
+
+# ---------------------------------------------------------------- §2 dynamics
+def dynamics_errors(robot, samples: int, seed: int = 0) -> np.ndarray:
+    """``(3,)`` largest ``|hoctl − closed form|`` of M, C q̇ and G over random states.
+
+    Args:
+        robot: The loaded paper arm.
+        samples: Number of random states ``q ∈ [−π, π]³``, ``q̇ ∈ [−3, 3]³``.
+        seed: Seed of the states.
+    """
+    from hoctl.paper.arm import closed_form
+
+    rng = np.random.default_rng(seed)
+    err = np.zeros(3)
+    for _ in range(samples):
+        q, dq = rng.uniform(-np.pi, np.pi, 3), rng.uniform(-3, 3, 3)
+        M, cdq, G = closed_form(q, dq)
+        err = np.maximum(
+            err,
+            [
+                np.abs(robot.mass_matrix(q) - M).max(),
+                np.abs(robot.nonlinear_effects(q, dq) - robot.gravity(q) - cdq).max(),
+                np.abs(robot.gravity(q) - G).max(),
+            ],
+        )
+    return err
+
+
+def dynamics_claim(err: np.ndarray, samples: int) -> Claim:
+    """The arm's dynamics equal the closed form to 1e-9."""
+    return Claim(
+        "§2",
+        "The arm's dynamics are the closed-form model M(q), C(q, q̇)q̇, G(q) (typos fixed)",
+        f"max |hoctl − closed form| over {samples} random states: M {err[0]:.1e}, "
+        f"Cq̇ {err[1]:.1e}, G {err[2]:.1e} (Pinocchio CRBA/RNEA on urdf/three_joint_arm.urdf)",
+        bool(err.max() <= 1e-9),
+    )
+
+
+# ---------------------------------------------------------------- §6 Table 2
+def table2_markdown(res, paper_values, reliable) -> str:
+    """The Table 2 section: hoctl's best/mean/std beside the paper's means."""
+    lines = [
+        f"{res.protocol.runs} runs × {res.protocol.iters} iterations × {res.protocol.pop} "
+        f"particles, D = {res.protocol.dim}, seed {res.protocol.seed} ({res.wall_s:.1f} s). "
+        "The paper's f4/f5 rows are internally inconsistent (not reliable).\n",
+        "| f | PSO best / mean / std | IPSO best / mean / std | IPSO (spec) mean "
+        "| paper PSO mean | paper IPSO mean |",
+        "|---|---|---|---|---|---|",
+    ]
+    for f in res.protocol.functions:
+        p, i, s = res.stats(f, "pso"), res.stats(f, "ipso"), res.stats(f, "ipso-spec")
+        tag = "" if reliable[f] else " (unreliable)"
+        lines.append(
+            f"| {f} | {p.best:.3g} / {p.mean:.3g} / {p.std:.3g} | {i.best:.3g} / {i.mean:.3g} / "
+            f"{i.std:.3g} | {s.mean:.3g} | {paper_values[f]['pso']['mean']:.4g} | "
+            f"{paper_values[f]['ipso']['mean']:.4g}{tag} |"
+        )
+    return "\n".join(lines)
+
+
+def table2_claims(res) -> list[Claim]:
+    """IPSO beats PSO on every function's mean; it reaches the paper's order on f1 and f3."""
+    funcs = res.protocol.functions
+    beats = [res.stats(f, "ipso").mean < res.stats(f, "pso").mean for f in funcs]
+    spec_beats = [res.stats(f, "ipso-spec").mean < res.stats(f, "pso").mean for f in funcs]
+    f1, f3 = res.stats("f1", "ipso").mean, res.stats("f3", "ipso").mean
+    return [
+        Claim(
+            "§6, Table 2",
+            "IPSO's mean is better than standard PSO's on all five benchmark functions",
+            "IPSO better on "
+            + ", ".join(f for f, b in zip(funcs, beats, strict=True) if b)
+            + f" ({sum(beats)}/{len(funcs)}) with hoctl's default IPSO; the spec's literal "
+            f"reconstruction (IPSOOptions.spec()) is better on {sum(spec_beats)}/{len(funcs)} "
+            "(see docs/optim.md)",
+            all(beats),
+        ),
+        Claim(
+            "§6, Table 2",
+            "IPSO reaches the paper's order of magnitude on f1 (mean 1.1e-17) and f3 (1.5e-9)",
+            f"f1 mean {f1:.2g} (target ≤ 1e-12), f3 mean {f3:.2g} (target ≤ 1e-6)",
+            bool(f1 <= 1e-12 and f3 <= 1e-6),
+        ),
+    ]
+
+
+# ---------------------------------------------------------------- §6 tuning
+def tuning_claim(optimizer: str, name: str, best: float, base: float) -> Claim:
+    """The tuned initial weights score better than the untuned network."""
+    rel = "<" if best < base else "≥"
+    return Claim(
+        "§6",
+        f"{optimizer.upper()}-tuned initial weights improve on the untuned network (fitness)",
+        f"{name}: J = {best:.4f} {rel} J⁰ = {base:.4f}",
+        bool(best < base),
+    )
+
+
+# ---------------------------------------------------------------- §7 comparison
+def comparison_claims(results: dict[str, Any], late_start: float = 2.0) -> list[Claim]:
+    """The claims of §7 on the four controllers' results (keys: :data:`TUNED_ORDER`)."""
+    from hoctl import metrics
+
+    order = list(TUNED_ORDER)
+    late = {k: metrics.max_abs_error(v, late_start) for k, v in results.items()}
+    rmse = {k: metrics.rmse(v) for k, v in results.items()}
+    tv = {k: metrics.tv_rate(v, late_start) for k, v in results.items()}
+    settle = {k: metrics.settling_time(v, 1e-3) for k, v in results.items()}
+    itae = {k: metrics.itae(v) for k, v in results.items()}
+    mx = [float(np.max(late[k])) for k in order]
+    worst = min(float(np.min(tv["smc"] / np.maximum(tv[k], 1e-300))) for k in order[:3])
+    st = {k: float(np.max(settle[k])) for k in order}
+    return [
+        Claim(
+            "§7, Fig. 5",
+            "Late-stage tracking error: HOSMC-NN-IPSO ≤ HOSMC-NN-PSO ≤ HOSMC-NNA ≤ SMC",
+            f"max |e| for t ≥ {late_start:g} s (max over joints): "
+            + ", ".join(f"{k} {v:.2g}" for k, v in zip(order, mx, strict=True)),
+            bool(mx[0] <= mx[1] <= mx[2] <= mx[3]),
+        ),
+        Claim(
+            "§7, Fig. 5",
+            "Whole-run tracking (ITAE, every joint): "
+            "HOSMC-NN-IPSO ≤ HOSMC-NN-PSO ≤ HOSMC-NNA ≤ SMC",
+            "ITAE [rad·s²]: " + ", ".join(f"{k} {_fmt(itae[k])}" for k in order),
+            all(bool(np.all(itae[a] <= itae[b])) for a, b in pairwise(order)),
+        ),
+        Claim(
+            "§7, Fig. 7",
+            "The HOSMC controllers' control input is smooth after 2 s, unlike SMC's",
+            f"TV rate of τ for t ≥ {late_start:g} s: SMC {_fmt(tv['smc'])} N·m/s; "
+            f"HOSMC-NNA {_fmt(tv['hosmc-nna'])}, HOSMC-NN-PSO {_fmt(tv['hosmc-nn-pso'])}, "
+            f"HOSMC-NN-IPSO {_fmt(tv['hosmc-nn-ipso'])}: at least {worst:.0f}× smoother "
+            "(criterion ≥ 100×)",
+            bool(worst >= 100),
+        ),
+        Claim(
+            "§7, Fig. 5",
+            "HOSMC-NNA and the tuned variants track better than SMC (smaller error)",
+            "RMSE: " + ", ".join(f"{k} {_fmt(rmse[k])}" for k in order),
+            all(bool(np.all(rmse[k] <= rmse["smc"])) for k in order[:3]),
+        ),
+        Claim(
+            "§7, Fig. 4",
+            "The HOSMC controllers complete tracking within 2 s",
+            "settling time (|e| ≤ 1e-3 rad for good, max over joints): "
+            + ", ".join(f"{k} {v:.2f} s" for k, v in st.items()),
+            all(st[k] <= 2.0 for k in order[:3]),
+        ),
+    ]

@@ -1,0 +1,190 @@
+"""The reproduction report: the claims with their verdicts, the sections, the figures, written as
+``report.md``, ``report.html`` (self-contained: figures inlined) and ``report.json``."""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import os
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from hoctl._io import write_text
+
+__all__ = ["Claim", "Report", "write_report"]
+
+
+@dataclass
+class Claim:
+    """One claim of the paper and what hoctl measured.
+
+    Attributes:
+        section: Where the paper makes it (``"§7, Fig. 5"``).
+        text: The claim, in a sentence.
+        measured: What hoctl measured, with the numbers.
+        reproduced: The verdict.
+    """
+
+    section: str
+    text: str
+    measured: str
+    reproduced: bool
+
+
+@dataclass
+class Report:
+    """Outcome of :func:`hoctl.paper.reproduce`.
+
+    Attributes:
+        claims: The claims in the paper's order.
+        sections: ``(title, markdown)`` of the report's sections.
+        figures: ``(caption, path)`` of the figures.
+        files: What was written (kind → path).
+        timings: Wall time of every step [s].
+    """
+
+    claims: list[Claim] = field(default_factory=list)
+    sections: list[tuple[str, str]] = field(default_factory=list)
+    figures: list[tuple[str, str]] = field(default_factory=list)
+    files: dict[str, str] = field(default_factory=dict)
+    timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def n_reproduced(self) -> int:
+        """Number of claims reproduced."""
+        return sum(c.reproduced for c in self.claims)
+
+
+_TITLE = "hoctl reproduction of Zhang et al. 2022"
+_PAPER = (
+    "*High-Order Sliding Mode Control for Three-Joint Rigid Manipulators Based on an Improved "
+    "Particle Swarm Optimization Neural Network*, Mathematics 10(19) 3418"
+)
+_STYLE = (
+    "body{font-family:sans-serif;max-width:1100px;margin:2em auto}td,th{border:1px solid #ccc;"
+    "padding:4px;vertical-align:top}table{border-collapse:collapse}"
+    "tr.ok td:first-child{color:#080}tr.no td:first-child{color:#b00;font-weight:bold}"
+    "img{max-width:100%}pre{white-space:pre-wrap}"
+)
+
+
+def _verdict(c: Claim) -> str:
+    return "reproduced" if c.reproduced else "not reproduced"
+
+
+def markdown_html(text: str) -> str:
+    """The small Markdown subset of the report sections as HTML: pipe tables, bullets,
+    paragraphs (every text escaped)."""
+    out: list[str] = []
+    table: list[str] = []
+    items: list[str] = []
+
+    def flush():
+        if table:
+            rows = [r for r in table if not set(r.replace("|", "").strip()) <= set("-: ")]
+            cells = [[c.strip() for c in r.strip().strip("|").split("|")] for r in rows]
+            head = "".join(f"<th>{html.escape(c)}</th>" for c in cells[0])
+            body = "".join(
+                "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>"
+                for r in cells[1:]
+            )
+            out.append(f"<table><tr>{head}</tr>{body}</table>")
+            table.clear()
+        if items:
+            out.append("<ul>" + "".join(f"<li>{html.escape(i)}</li>" for i in items) + "</ul>")
+            items.clear()
+
+    for line in text.splitlines():
+        if line.startswith("|"):
+            table.append(line)
+        elif line.startswith("- "):
+            items.append(line[2:].replace("**", ""))
+        else:
+            flush()
+            if line.strip():
+                out.append(f"<p>{html.escape(line)}</p>")
+    flush()
+    return "".join(out)
+
+
+def _markdown(report: Report, out: Path, quick: bool) -> str:
+    from hoctl import __version__
+
+    n, k = len(report.claims), report.n_reproduced
+    md = [
+        f"# {_TITLE}",
+        "",
+        f"{_PAPER}. hoctl {__version__}{', quick mode' if quick else ''}. "
+        f"**{k} of {n} claims reproduced.**",
+        "",
+        "## Claims",
+        "",
+        "| | paper | claim | measured by hoctl |",
+        "|---|---|---|---|",
+    ]
+    for c in report.claims:
+        mark = "reproduced" if c.reproduced else "**not reproduced**"
+        md.append(f"| {mark} | {c.section} | {c.text} | {c.measured} |")
+    for title, body in report.sections:
+        md += ["", f"## {title}", "", body]
+    md += ["", "## Figures", ""]
+    for caption, path in report.figures:
+        md += [f"![{caption}]({os.path.relpath(path, out)})", ""]
+    if "playback.html" in report.files:
+        rel = os.path.relpath(report.files["playback.html"], out)
+        md.append(f"Meshcat playback of the four controllers: [{rel}]({rel})")
+    md += ["", "## Timings", ""] + [f"- {k}: {v:.1f} s" for k, v in report.timings.items()]
+    return "\n".join(md) + "\n"
+
+
+def _html(report: Report, out: Path, quick: bool) -> str:
+    n, k = len(report.claims), report.n_reproduced
+    rows = "".join(
+        f"<tr class='{'ok' if c.reproduced else 'no'}'><td>{_verdict(c)}</td>"
+        f"<td>{html.escape(c.section)}</td><td>{html.escape(c.text)}</td>"
+        f"<td>{html.escape(c.measured)}</td></tr>"
+        for c in report.claims
+    )
+    figs = ""
+    for caption, path in report.figures:
+        data = base64.b64encode(Path(path).read_bytes()).decode()
+        cap = html.escape(caption)
+        figs += (
+            f"<figure><img alt='{cap}' src='data:image/png;base64,{data}'>"
+            f"<figcaption>{cap}</figcaption></figure>"
+        )
+    sections = "".join(f"<h2>{html.escape(t)}</h2>{markdown_html(b)}" for t, b in report.sections)
+    play = ""
+    if "playback.html" in report.files:
+        rel = html.escape(os.path.relpath(report.files["playback.html"], out))
+        play = (
+            f"<h2>Playback</h2><p><a href='{rel}'>open the playback</a></p>"
+            f"<iframe src='{rel}' width='100%' height='600' title='Meshcat playback'></iframe>"
+        )
+    return (
+        f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>hoctl reproduction</title>"
+        f"<style>{_STYLE}</style></head><body><h1>{_TITLE}</h1><p>{k} of {n} claims "
+        f"reproduced{' (quick mode)' if quick else ''}.</p><table><tr><th></th><th>paper</th>"
+        f"<th>claim</th><th>measured</th></tr>{rows}</table>{sections}<h2>Figures</h2>{figs}"
+        f"{play}</body></html>"
+    )
+
+
+def write_report(report: Report, out: Path, *, quick: bool = False) -> None:
+    """Write ``report.md``, ``report.html`` and ``report.json`` into ``out`` (each atomically)
+    and list them in ``report.files``."""
+    out = Path(out)
+    files = {
+        "report.md": _markdown(report, out, quick),
+        "report.html": _html(report, out, quick),
+    }
+    for name, text in files.items():
+        report.files[name] = str(write_text(out / name, text))
+    report.files["report.json"] = str(out / "report.json")
+    summary = {
+        "claims": [asdict(c) for c in report.claims],
+        "files": report.files,
+        "timings": report.timings,
+    }
+    write_text(out / "report.json", json.dumps(summary, indent=2))

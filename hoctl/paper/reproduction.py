@@ -1,0 +1,167 @@
+"""``hoctl reproduce``: the whole paper in one command, with a report that puts hoctl's measured
+values beside the paper's claims."""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hoctl.paper import claims
+from hoctl.paper.report import Report, write_report
+from hoctl.paper.scenario import paper_scenario
+
+__all__ = ["reproduce"]
+
+_FIGURES = (
+    (4, "position tracking"),
+    (5, "tracking error"),
+    (6, "velocity tracking"),
+    (7, "control input"),
+)
+
+
+def _dynamics(report: Report, samples: int) -> None:
+    from hoctl.robot import load_robot
+
+    err = claims.dynamics_errors(load_robot("three_joint_arm"), samples)
+    report.claims.append(claims.dynamics_claim(err, samples))
+
+
+def _table2(report: Report, out: Path, runs: int) -> None:
+    from hoctl.optim.table2 import (
+        PAPER_RELIABLE,
+        PAPER_TABLE2,
+        Table2Protocol,
+        plot_convergence,
+        run_table2,
+    )
+    from hoctl.viz.plots import save_figure
+
+    res = run_table2(Table2Protocol(runs=runs))
+    report.sections.append(
+        ("Table 2: PSO vs IPSO", claims.table2_markdown(res, PAPER_TABLE2, PAPER_RELIABLE))
+    )
+    report.claims.extend(claims.table2_claims(res))
+    path = save_figure(plot_convergence(res), out / "table2_convergence.png")
+    report.figures.append(
+        ("PSO vs IPSO convergence (mean best-so-far, Table 2 protocol)", str(path))
+    )
+    report.files["table2_convergence.png"] = str(path)
+
+
+def _tuning(report: Report, out: Path, retune: bool, budget: tuple[int, int], progress) -> dict:
+    from hoctl.controllers import load_params, shipped_params_file
+    from hoctl.tuning import TuningProblem, tune
+
+    problem = TuningProblem(scenario=paper_scenario(T=5.0))
+    files, lines = {}, []
+    for opt in ("pso", "ipso"):
+        name = f"hosmc-nn-{opt}"
+        if retune:
+            progress(
+                f"tuning {name} with {opt.upper()} ({budget[0]} particles × {budget[1]} iterations)"
+            )
+            res = tune(problem, optimizer=opt, n_particles=budget[0], max_iter=budget[1], seed=0)
+            path = res.save_params(
+                out / f"{name}.json", command=f"hoctl reproduce --retune ({opt})"
+            )
+            best, base = res.best_fitness, res.baseline_fitness
+            how = (
+                f"tuned now: {budget[0]} particles × {budget[1]} iterations, seed 0, "
+                f"{res.wall_s:.0f} s"
+            )
+        else:
+            path = shipped_params_file(name)
+            data = load_params(path)
+            x = np.asarray(data["params"]["W0"], dtype=float).ravel()
+            best = float(problem.evaluate(x[None, :]).fitness[0])
+            base = float(problem.baseline.fitness[0])
+            how = (
+                f"shipped parameters ({data.get('n_particles')} particles × {data.get('nit')} "
+                "iterations)"
+            )
+        files[name] = str(path)
+        lines.append(f"- **{name}**: fitness {best:.4f} vs untuned {base:.4f} — {how}")
+        report.claims.append(claims.tuning_claim(opt, name, best, base))
+    report.sections.append(
+        (
+            "Tuning the network's initial weights",
+            "Fitness J = Σ ITAE_i/ITAE_i⁰ + 0.2 Σ TV_i/TV_i⁰ on the paper scenario (5 s horizon); "
+            "the untuned network scores 3.6.\n\n" + "\n".join(lines),
+        )
+    )
+    return files
+
+
+def _comparison(report: Report, out: Path, params_files: dict, progress) -> None:
+    from hoctl.compare import compare, metrics_table
+
+    scenario = paper_scenario()
+    params = {name: {"params_file": path} for name, path in params_files.items()}
+    scenario = scenario.replace(controller_params={**scenario.controller_params, **params})
+    comp = compare(scenario, out=out / "comparison", progress=progress)
+    report.files.update({k: v for k, v in comp.files.items() if not k.startswith("result:")})
+    for number, caption in _FIGURES:
+        p = comp.files.get(f"figure{number}.png")
+        if p:
+            report.figures.append(
+                (f"Figure {number}: {caption} (SMC, HOSMC-NNA, HOSMC-NN-PSO, HOSMC-NN-IPSO)", p)
+            )
+    report.sections.append(
+        ("Four controllers on the paper scenario (T = 10 s, dt = 1 ms)", metrics_table(comp, "md"))
+    )
+    report.claims.extend(claims.comparison_claims(comp.results, scenario.late_start))
+
+
+def reproduce(
+    out: str | os.PathLike = "hoctl-paper",
+    *,
+    quick: bool = False,
+    retune: bool = False,
+    progress: Callable[[str], Any] | None = None,
+) -> Report:
+    """Reproduce the paper: dynamics check, Table 2, the IPSO tuning (shipped parameters unless
+    ``retune``), the four-controller comparison, figures, playback, and ``report.md``/``.html``.
+
+    Args:
+        out: Output folder.
+        quick: Smaller protocols (Table 2 with 10 runs; a 20 × 20 retune) — a few minutes at most.
+        retune: Re-run the PSO and IPSO tuning instead of using the shipped parameters.
+        progress: Called with a message before each long step.
+
+    Returns:
+        The :class:`~hoctl.paper.Report` (claims, sections, figures, files, timings).
+
+    Raises:
+        HoctlError: An unwritable output folder.
+    """
+    from hoctl._io import output_folder
+
+    progress = progress or (lambda msg: None)
+    out = output_folder(out)
+    report = Report()
+    tuned: dict = {}
+    steps = [
+        ("dynamics check", lambda: _dynamics(report, 50 if quick else 500)),
+        ("Table 2 (PSO vs IPSO)", lambda: _table2(report, out, 10 if quick else 50)),
+        (
+            "IPSO/PSO tuning",
+            lambda: tuned.update(
+                _tuning(report, out, retune, (20, 20) if quick else (50, 200), progress)
+            ),
+        ),
+        ("four-controller comparison", lambda: _comparison(report, out, tuned, progress)),
+        ("report", lambda: write_report(report, out, quick=quick)),
+    ]
+    for i, (name, fn) in enumerate(steps, 1):
+        progress(f"[{i}/{len(steps)}] {name}")
+        t0 = time.perf_counter()
+        fn()
+        if name != "report":
+            report.timings[name] = time.perf_counter() - t0
+    return report

@@ -1,0 +1,25 @@
+"""Scenarios: what a closed-loop run is (robot, reference, disturbance, uncertainty, horizon) and
+the TOML files that describe them."""
+
+from hoctl.scenario.scenario import (
+    DEFAULT_CONTROLLERS,
+    REFERENCE_SECTIONS,
+    QuinticSection,
+    ReferenceSection,
+    Scenario,
+    SinusoidSection,
+    ViaPointsSection,
+)
+from hoctl.scenario.toml import load_scenario, scenario_from_dict
+
+__all__ = [
+    "DEFAULT_CONTROLLERS",
+    "REFERENCE_SECTIONS",
+    "QuinticSection",
+    "ReferenceSection",
+    "Scenario",
+    "SinusoidSection",
+    "ViaPointsSection",
+    "load_scenario",
+    "scenario_from_dict",
+]

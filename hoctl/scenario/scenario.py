@@ -1,0 +1,305 @@
+"""Scenarios: a robot, a reference, a disturbance, an uncertainty mode and a horizon, run for any
+controller.
+
+The reference of a scenario is one typed section (:class:`SinusoidSection`,
+:class:`QuinticSection`, :class:`ViaPointsSection`), given relative to an offset posture
+(``"home"``: the robot's SRDF reference posture if it has one, else zero). The defaults are hoctl's
+reference configuration, the paper's setting on its arm; :func:`hoctl.paper.paper_scenario` adds
+what is specific to the paper (its controllers and the SMC gain sized for its arm).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field, replace
+from typing import Any, ClassVar
+
+import numpy as np
+
+from hoctl.errors import InvalidParameterError
+
+__all__ = [
+    "DEFAULT_CONTROLLERS",
+    "REFERENCE_SECTIONS",
+    "QuinticSection",
+    "ReferenceSection",
+    "Scenario",
+    "SinusoidSection",
+    "ViaPointsSection",
+]
+
+#: Controllers a scenario compares unless it names its own.
+DEFAULT_CONTROLLERS = ("smc", "hosmc-nna", "hosmc-nn-pso", "hosmc-nn-ipso")
+
+
+# ---------------------------------------------------------------- reference sections
+@dataclass(frozen=True, eq=False)
+class ReferenceSection(ABC):
+    """The reference of a scenario, relative to an offset posture.
+
+    Attributes:
+        offset: ``"home"`` (the robot's SRDF reference posture if it has one, else zero),
+            ``"zero"``, or ``(n,)`` positions [rad or m].
+    """
+
+    #: The ``type`` of the ``[reference]`` table of a scenario file.
+    kind: ClassVar[str]
+
+    offset: Any = "home"
+
+    def home(self, robot) -> np.ndarray:
+        """The offset posture ``(n,)`` [rad or m] for ``robot``."""
+        if isinstance(self.offset, str):
+            if self.offset == "zero":
+                return np.zeros(robot.nv)
+            if self.offset == "home":
+                return _home_posture(robot)
+            raise InvalidParameterError(
+                f"offset must be 'home', 'zero' or n positions, got {self.offset!r}."
+            )
+        off = np.asarray(self.offset, dtype=float)
+        if off.shape != (robot.nv,):
+            raise InvalidParameterError(f"offset must have {robot.nv} values, got {off.shape}.")
+        return off
+
+    @abstractmethod
+    def build(self, robot, T: float):
+        """The :class:`~hoctl.trajectories.Reference` for ``robot`` and horizon ``T`` [s]."""
+
+    @abstractmethod
+    def describe(self) -> str:
+        """A one-line description."""
+
+
+@dataclass(frozen=True, eq=False)
+class SinusoidSection(ReferenceSection):
+    """``q_d = offset + amplitude · sin(omega t)`` on every joint.
+
+    Attributes:
+        amplitude: [rad or m].
+        omega: [rad/s].
+    """
+
+    kind = "sinusoid"
+
+    amplitude: float = 0.1
+    omega: float = 1.0
+
+    def build(self, robot, T):
+        from hoctl.trajectories import Sinusoid
+
+        return Sinusoid(self.amplitude, self.omega, offset=self.home(robot))
+
+    def describe(self):
+        text = f"{self.amplitude:g} sin({self.omega:g} t) + offset"
+        return f"{text} ({self.offset})" if isinstance(self.offset, str) else text
+
+
+@dataclass(frozen=True, eq=False)
+class QuinticSection(ReferenceSection):
+    """A rest-to-rest quintic from ``offset + start`` to ``offset + goal``.
+
+    Attributes:
+        start: A number or ``(n,)`` [rad or m], relative to the offset.
+        goal: A number or ``(n,)``, relative to the offset.
+        t_start: Start of the motion [s].
+        t_end: End of the motion [s] (``None``: half the horizon).
+    """
+
+    kind = "quintic"
+
+    start: Any = 0.0
+    goal: Any = 0.5
+    t_start: float = 0.0
+    t_end: float | None = None
+
+    def build(self, robot, T):
+        from hoctl.trajectories import Quintic
+
+        home = self.home(robot)
+        ends = {}
+        for key in ("start", "goal"):
+            v = np.asarray(getattr(self, key), dtype=float)
+            if v.shape not in ((), (robot.nv,)):
+                raise InvalidParameterError(
+                    f"reference.{key} must be a number or {robot.nv} values (one per joint of "
+                    f"{robot.name}), got {v.size}."
+                )
+            ends[key] = np.broadcast_to(home + v, (robot.nv,))
+        t_end = 0.5 * T if self.t_end is None else float(self.t_end)
+        return Quintic(ends["start"], ends["goal"], t_end=t_end, t_start=float(self.t_start))
+
+    def describe(self):
+        return f"quintic from offset + {self.start} to offset + {self.goal}"
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class ViaPointsSection(ReferenceSection):
+    """A C² spline through ``offset + points[k]`` at ``times[k]``.
+
+    Attributes:
+        times: ``(K,)`` strictly increasing times [s].
+        points: ``(K, n)`` positions relative to the offset [rad or m].
+    """
+
+    kind = "via_points"
+
+    times: Any
+    points: Any
+
+    def build(self, robot, T):
+        from hoctl.trajectories import ViaPoints
+
+        return ViaPoints(self.times, self.home(robot) + np.asarray(self.points, dtype=float))
+
+    def describe(self):
+        return f"via points at t = {np.asarray(self.times).tolist()} + offset"
+
+
+#: Reference sections by ``kind``.
+REFERENCE_SECTIONS: dict[str, type[ReferenceSection]] = {
+    cls.kind: cls for cls in (SinusoidSection, QuinticSection, ViaPointsSection)
+}
+
+
+def _home_posture(robot) -> np.ndarray:
+    """SRDF reference posture of the controlled joints, if the robot came with one."""
+    desc = robot.description
+    if desc.source and desc.q_reference:
+        import pinocchio as pin
+
+        try:
+            full = pin.buildModelFromXML(desc.xml)
+            q_full = np.array(desc.q_reference)
+            return np.array(
+                [q_full[full.joints[full.getJointId(n)].idx_q] for n in robot.joint_names]
+            )
+        except (RuntimeError, ValueError, IndexError):
+            pass
+    return np.zeros(robot.nv)
+
+
+# ---------------------------------------------------------------- the scenario
+@dataclass(frozen=True)
+class Scenario:
+    """A closed-loop test case.
+
+    Attributes:
+        robot: Robot name or URDF path.
+        joints: Joints to control (others locked), or ``None`` for all.
+        reference: The reference section (default ``q_d = home + 0.1 sin t``).
+        initial_error: ``q(0) = q_d(0) + initial_error`` [rad] on every joint, ``q̇(0) = 0``.
+        disturbance: ``"paper"`` (0.5 sin t [N·m] on every joint) or ``"none"``.
+        uncertainty: ``"paper"``, ``"exact"`` or ``"nominal"`` (see
+            :mod:`hoctl.controllers.knowledge`).
+        T: Duration [s].
+        dt: Plant step [s].
+        control_dt: Controller period [s] (default ``dt``).
+        integrator: ``"rk4"`` or ``"euler"``.
+        controller_params: Per-controller parameter overrides of this scenario.
+        controllers: Controllers compared on this scenario (``hoctl compare``).
+        late_start: Start of the late window of the metrics [s].
+        name: A label.
+    """
+
+    robot: str = "three_joint_arm"
+    joints: tuple[str, ...] | None = None
+    reference: ReferenceSection = field(default_factory=SinusoidSection)
+    initial_error: float = 0.09
+    disturbance: str = "paper"
+    uncertainty: str = "paper"
+    T: float = 10.0
+    dt: float = 1e-3
+    control_dt: float | None = None
+    integrator: str = "rk4"
+    controller_params: dict[str, dict[str, Any]] = field(default_factory=dict)
+    controllers: tuple[str, ...] = DEFAULT_CONTROLLERS
+    late_start: float = 2.0
+    name: str = "scenario"
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.reference, ReferenceSection):
+            raise InvalidParameterError(
+                "reference must be a SinusoidSection, QuinticSection or ViaPointsSection, got "
+                f"{type(self.reference).__name__}."
+            )
+
+    def replace(self, **changes) -> Scenario:
+        """A copy with some fields changed."""
+        return replace(self, **changes)
+
+    def load_robot(self, n_threads: int | None = None):
+        """The plant of the scenario (``n_threads``: threads of its batched dynamics)."""
+        from hoctl.robot import load_robot
+
+        return load_robot(
+            self.robot, joints=list(self.joints) if self.joints else None, n_threads=n_threads
+        )
+
+    def home(self, robot) -> np.ndarray:
+        """The reference offset ``(n,)`` [rad] for ``robot``."""
+        return self.reference.home(robot)
+
+    def build_reference(self, robot):
+        """The scenario's :class:`~hoctl.trajectories.Reference` for ``robot``."""
+        return self.reference.build(robot, self.T)
+
+    def initial_state(self, robot, reference) -> tuple[np.ndarray, np.ndarray]:
+        """``(q0, dq0)`` [rad, rad/s]."""
+        q_d0 = reference(0.0)[0]
+        return q_d0 + self.initial_error, np.zeros(robot.nv)
+
+    def late_window(self, T: float | None = None) -> float:
+        """Start of the late window of the metrics for a run of ``T`` [s] (default the
+        scenario's): :attr:`late_start`, at most half the run."""
+        from hoctl.metrics import late_start_for
+
+        return late_start_for(self.T if T is None else T, self.late_start)
+
+    def controller(self, name: str, robot, **params):
+        """Controller ``name`` with this scenario's overrides, then ``params``."""
+        from hoctl.controllers import make_controller
+
+        merged = {**self.controller_params.get(name, {}), **params}
+        merged.setdefault("uncertainty", self.uncertainty)
+        return make_controller(name, robot, **merged)
+
+    def run(self, controller, robot=None, **simulate_kwargs):
+        """Simulate ``controller`` (a name or a :class:`~hoctl.controllers.Controller`)."""
+        from hoctl.sim import simulate
+
+        robot = self.load_robot() if robot is None else robot
+        if isinstance(controller, str):
+            controller = self.controller(controller, robot)
+        ref = self.build_reference(robot)
+        q0, dq0 = self.initial_state(robot, ref)
+        kwargs = {
+            "T": self.T,
+            "dt": self.dt,
+            "control_dt": self.control_dt,
+            "integrator": self.integrator,
+            "disturbance": None if self.disturbance == "none" else self.disturbance,
+            "q0": q0,
+            "dq0": dq0,
+            "meta": {"scenario": self.describe()},
+        }
+        kwargs.update(simulate_kwargs)
+        return simulate(robot, controller, ref, **kwargs)
+
+    def describe(self) -> dict[str, Any]:
+        """Plain-data description (for metadata and reports)."""
+        return {
+            "robot": self.robot,
+            "joints": list(self.joints) if self.joints else None,
+            "reference": self.reference.describe(),
+            "initial_error": self.initial_error,
+            "disturbance": self.disturbance,
+            "uncertainty": self.uncertainty,
+            "T": self.T,
+            "dt": self.dt,
+            "control_dt": self.control_dt or self.dt,
+            "integrator": self.integrator,
+            "reference_kind": self.reference.kind,
+            "late_start": self.late_start,
+            "name": self.name,
+        }

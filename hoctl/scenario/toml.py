@@ -1,0 +1,223 @@
+"""Scenario files: a TOML file read into a :class:`~hoctl.scenario.Scenario`.
+
+Every key is checked: an unknown key or a value of the wrong type is refused with its key path
+named (``reference.amplitude must be a number, got a string``). The format is documented in
+docs/scenarios.md; ``scenarios/paper.toml`` is the paper's scenario.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from hoctl.errors import InvalidParameterError
+from hoctl.scenario.scenario import (
+    DEFAULT_CONTROLLERS,
+    QuinticSection,
+    Scenario,
+    SinusoidSection,
+    ViaPointsSection,
+)
+
+__all__ = ["load_scenario", "scenario_from_dict"]
+
+_NUM = (int, float)
+
+
+def _type_name(v: Any) -> str:
+    return {str: "a string", bool: "a boolean", list: "an array", dict: "a table"}.get(
+        type(v), type(v).__name__
+    )
+
+
+class _Reader:
+    """Reads one TOML table, refusing unknown keys and wrong types with the key path named."""
+
+    def __init__(self, table: dict, path: str, source: str) -> None:
+        self.table, self.path, self.source, self.used = table, path, source, set()
+
+    def _key(self, key: str) -> str:
+        return f"{self.path}.{key}" if self.path else key
+
+    def error(self, key: str, message: str) -> InvalidParameterError:
+        return InvalidParameterError(f"{self.source}: {self._key(key)} {message}")
+
+    def get(self, key: str, kinds, default=None, *, what: str | None = None):
+        self.used.add(key)
+        if key not in self.table:
+            return default
+        value = self.table[key]
+        ok = isinstance(value, kinds) and not (kinds == _NUM and isinstance(value, bool))
+        if not ok:
+            raise self.error(key, f"must be {what or _kinds_text(kinds)}, got {_type_name(value)}")
+        return value
+
+    def number(self, key: str, default, *, positive: bool = False):
+        v = self.get(key, _NUM, default, what="a number")
+        if v is not None and positive and not v > 0:
+            raise self.error(key, f"must be > 0, got {v}")
+        return None if v is None else float(v)
+
+    def numbers(self, key: str, default=None):
+        v = self.get(key, (list, *_NUM), default, what="a number or an array of numbers")
+        if isinstance(v, list):
+            flat = np.asarray(v, dtype=object).ravel()
+            if not all(isinstance(x, _NUM) and not isinstance(x, bool) for x in flat):
+                raise self.error(key, "must contain numbers only")
+            return np.asarray(v, dtype=float)
+        return v
+
+    def table_of(self, key: str) -> _Reader:
+        t = self.get(key, dict, {}, what="a table")
+        return _Reader(t, self._key(key), self.source)
+
+    def finish(self) -> None:
+        unknown = sorted(set(self.table) - self.used)
+        if unknown:
+            known = ", ".join(sorted(self.used))
+            raise InvalidParameterError(
+                f"{self.source}: unknown key {self._key(unknown[0])!r}"
+                f"{f' (this table knows: {known})' if known else ''}"
+            )
+
+
+def _kinds_text(kinds) -> str:
+    if kinds == _NUM:
+        return "a number"
+    kinds = kinds if isinstance(kinds, tuple) else (kinds,)
+    return " or ".join(_type_name(k()) if k is not type(None) else "nothing" for k in kinds)
+
+
+def scenario_from_dict(data: dict, source: str = "scenario") -> Scenario:
+    """Build a :class:`~hoctl.scenario.Scenario` from the tables of a scenario file
+    (docs/scenarios.md; ``scenarios/paper.toml``).
+
+    Raises:
+        InvalidParameterError: Unknown keys or wrong types, naming the key path.
+    """
+    from hoctl.controllers import available_controllers
+    from hoctl.controllers.knowledge import UNCERTAINTY_MODES
+
+    top = _Reader(data, "", source)
+    name = top.get("name", str, "scenario")
+    T = top.number("T", 10.0, positive=True)
+    dt = top.number("dt", 1e-3, positive=True)
+    control_dt = top.number("control_dt", None, positive=True)
+    integrator = top.get("integrator", str, "rk4")
+    if integrator not in ("rk4", "euler"):
+        raise top.error("integrator", f"must be 'rk4' or 'euler', got {integrator!r}")
+    uncertainty = top.get("uncertainty", str, "paper")
+    if uncertainty not in UNCERTAINTY_MODES:
+        raise top.error(
+            "uncertainty", f"must be one of {list(UNCERTAINTY_MODES)}, got {uncertainty!r}"
+        )
+    late_start = top.number("late_start", 2.0)
+
+    rob = top.table_of("robot")
+    robot = rob.get("name", str, "three_joint_arm")
+    joints = rob.get("joints", list, None)
+    if joints is not None and not all(isinstance(j, str) for j in joints):
+        raise rob.error("joints", "must be an array of joint names (strings)")
+    rob.finish()
+
+    ref = top.table_of("reference")
+    kind = ref.get("type", str, "sinusoid")
+    offset = ref.get("offset", (str, list), "home", what="'home', 'zero' or an array of numbers")
+    if isinstance(offset, str) and offset not in ("home", "zero"):
+        raise ref.error("offset", f"must be 'home', 'zero' or an array of numbers, got {offset!r}")
+    offset = np.asarray(offset, dtype=float) if isinstance(offset, list) else offset
+    if kind == "sinusoid":
+        reference = SinusoidSection(
+            offset=offset, amplitude=ref.number("amplitude", 0.1), omega=ref.number("omega", 1.0)
+        )
+    elif kind == "quintic":
+        reference = QuinticSection(
+            offset=offset,
+            start=ref.numbers("start", 0.0),
+            goal=ref.numbers("goal", 0.5),
+            t_start=ref.number("t_start", 0.0),
+            t_end=ref.number("t_end", 0.5 * T, positive=True),
+        )
+    elif kind == "via_points":
+        times = ref.numbers("times")
+        points = ref.numbers("points")
+        ref.finish()  # a misspelt key is named before the missing one
+        if times is None or points is None:
+            raise ref.error("times", "and reference.points are required for type = 'via_points'")
+        reference = ViaPointsSection(offset=offset, times=times, points=points)
+    else:
+        raise ref.error("type", f"must be 'sinusoid', 'quintic' or 'via_points', got {kind!r}")
+    ref.finish()
+
+    init = top.table_of("initial")
+    initial_error = init.number("error", 0.09)
+    init.finish()
+
+    dist = top.table_of("disturbance")
+    disturbance = dist.get("type", str, "paper")
+    if disturbance not in ("paper", "none"):
+        raise dist.error("type", f"must be 'paper' or 'none', got {disturbance!r}")
+    dist.finish()
+
+    names = top.get(
+        "controllers", list, list(DEFAULT_CONTROLLERS), what="an array of controller names"
+    )
+    known = set(available_controllers())
+    for c in names:
+        if not isinstance(c, str) or c not in known:
+            raise top.error(
+                "controllers", f"names unknown controller {c!r}; known: {sorted(known)}"
+            )
+    params_tbl = top.table_of("params")
+    controller_params: dict[str, dict[str, Any]] = {}
+    for cname in list(params_tbl.table):
+        if cname not in known:
+            raise params_tbl.error(cname, f"is not a controller; known: {sorted(known)}")
+        sub = params_tbl.get(cname, dict, {}, what="a table of parameters")
+        controller_params[cname] = dict(sub)
+    params_tbl.finish()
+    top.finish()
+    return Scenario(
+        robot=robot,
+        joints=tuple(joints) if joints else None,
+        reference=reference,
+        initial_error=initial_error,
+        disturbance=disturbance,
+        uncertainty=uncertainty,
+        T=T,
+        dt=dt,
+        control_dt=control_dt,
+        integrator=integrator,
+        controller_params=controller_params,
+        controllers=tuple(names),
+        late_start=late_start,
+        name=name,
+    )
+
+
+def load_scenario(path) -> Scenario:
+    """Read a TOML scenario file.
+
+    Raises:
+        HoctlError: Missing file, invalid TOML, unknown keys or wrong types (key path named).
+    """
+    from pathlib import Path
+
+    from hoctl.errors import HoctlError
+
+    try:
+        import tomllib
+    except ImportError:  # Python 3.10
+        import tomli as tomllib
+
+    path = Path(path)
+    if not path.is_file():
+        raise HoctlError(f"scenario file '{path}' does not exist.")
+    try:
+        data = tomllib.loads(path.read_text())
+    except (OSError, UnicodeDecodeError) as exc:
+        raise HoctlError(f"cannot read scenario file '{path}': {exc}") from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise HoctlError(f"{path}: invalid TOML: {exc}") from exc
+    return scenario_from_dict(data, source=str(path))
