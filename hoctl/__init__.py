@@ -1,7 +1,14 @@
 """hoctl: model-driven control of robot arms.
 
 Load any serial arm from a URDF (dynamics by Pinocchio), control it with classic and high-order
-sliding-mode controllers with neural compensation, tune them with particle swarms, and compare.
+sliding-mode controllers with neural compensation, tune them with particle swarms, and compare::
+
+    import hoctl
+
+    arm = hoctl.load_robot("ur5")
+    ctrl = hoctl.make_controller("hosmc", arm, uncertainty="exact")
+    result = hoctl.Scenario(robot="ur5", uncertainty="exact", disturbance="none").run(ctrl, arm)
+    result.plot("error")
 
 ``import hoctl`` is fast: the heavy dependencies (Pinocchio, SciPy, matplotlib, meshcat) are
 imported only when the feature that needs them is first used.
@@ -29,6 +36,12 @@ _LAZY: dict[str, str] = {
     "load_robot": "hoctl.robot",
     "list_robots": "hoctl.robot",
     "RobotInfo": "hoctl.robot",
+    "make_controller": "hoctl.controllers",
+    "simulate": "hoctl.sim",
+    "SimResult": "hoctl.sim",
+    "Scenario": "hoctl.scenario",
+    "load_scenario": "hoctl.scenario",
+    "paper_scenario": "hoctl.paper",
 }
 
 __all__ = [
@@ -38,11 +51,17 @@ __all__ = [
     "Robot",
     "RobotInfo",
     "RobotNotFoundError",
+    "Scenario",
     "ShapeError",
+    "SimResult",
     "URDFError",
     "__version__",
     "list_robots",
     "load_robot",
+    "load_scenario",
+    "make_controller",
+    "paper_scenario",
+    "simulate",
 ]
 
 
@@ -80,4 +99,8 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
+    from hoctl.controllers import make_controller
+    from hoctl.paper import paper_scenario
     from hoctl.robot import Robot, RobotInfo, list_robots, load_robot
+    from hoctl.scenario import Scenario, load_scenario
+    from hoctl.sim import SimResult, simulate

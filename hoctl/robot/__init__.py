@@ -1,9 +1,16 @@
 """Robot models: URDF → Pinocchio → :class:`Robot` with batched rigid-body dynamics."""
 
 from hoctl.robot.loader import load_robot
-from hoctl.robot.model import Robot, RobotDescription, gravity_vector
-from hoctl.robot.sources import BUNDLED_ROBOTS, RobotInfo, list_robots, resolve_source
+from hoctl.robot.model import Robot
+from hoctl.robot.sources import (
+    BUNDLED_ROBOTS,
+    RobotDescription,
+    RobotInfo,
+    list_robots,
+    resolve_source,
+)
 from hoctl.robot.urdf import URDFDocument, read_urdf
+from hoctl.robot.variants import gravity_vector
 
 __all__ = [
     "BUNDLED_ROBOTS",

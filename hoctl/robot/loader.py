@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 
 from hoctl.errors import InvalidParameterError, URDFError
-from hoctl.robot.model import Robot, RobotDescription
-from hoctl.robot.sources import resolve_source
+from hoctl.robot.model import Robot
+from hoctl.robot.sources import RobotDescription, resolve_source
 from hoctl.robot.urdf import read_urdf
 
 __all__ = ["load_robot"]

@@ -10,17 +10,18 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from hoctl.errors import InvalidParameterError, ShapeError
+from hoctl.robot import variants
+from hoctl.robot.sources import RobotDescription
 
 if TYPE_CHECKING:  # pragma: no cover
     import pinocchio as pin
 
-__all__ = ["Robot", "RobotDescription"]
+__all__ = ["Robot"]
 
 # Joint models with one configuration and one velocity coordinate (nq = nv = 1).
 _SCALAR_JOINTS = (
@@ -33,27 +34,6 @@ _SCALAR_JOINTS = (
     "JointModelPZ",
     "JointModelPrismaticUnaligned",
 )
-
-
-@dataclass(frozen=True)
-class RobotDescription:
-    """Where a :class:`Robot` came from, enough to rebuild its geometry for visualisation.
-
-    Attributes:
-        source: The URDF file (``None`` when built from a bare ``pin.Model``).
-        xml: Sanitised URDF text (absolute mesh paths), or ``None``.
-        package_dirs: Folders searched for ``package://`` meshes.
-        locked_joints: Names of the joints locked by :func:`~hoctl.load_robot`.
-        q_reference: Configuration of the full model used to lock them (Pinocchio layout).
-        continuous: Names of the joints that are continuous in the URDF.
-    """
-
-    source: str | None = None
-    xml: str | None = None
-    package_dirs: tuple[str, ...] = ()
-    locked_joints: tuple[str, ...] = ()
-    q_reference: tuple[float, ...] = ()
-    continuous: tuple[str, ...] = ()
 
 
 # Errors Pinocchio/eigenpy raise on arguments of the wrong size or type (the lean paths fall back
@@ -476,34 +456,7 @@ class Robot:
         Returns:
             ``(n,)`` or ``(B, n)`` torques [N·m or N].
         """
-        nd = np.ndarray
-        if (
-            type(q) is nd
-            and type(dq) is nd
-            and type(ddq) is nd
-            and q.ndim == 1
-            and dq.ndim == 1
-            and ddq.ndim == 1
-        ):
-            try:
-                out = self._rnea(self._model, self._data, q, dq, ddq)
-            except _PIN_ERRORS:
-                pass
-            else:
-                if out.dot(self._zeros) == 0.0:
-                    return out
-        elif self._is_plain_batch(q, dq, ddq):
-            out = self._rnea_batch(q, dq, ddq)
-            if math.isfinite(out.sum()):
-                return out
-        pairs = (q, "q"), (dq, "dq"), (ddq, "ddq")
-        (q, dq, ddq), batched = self._args(*pairs, batch_finite=False)
-        if not batched:
-            out = self._rnea(self._model, self._data, q, dq, ddq)
-            if out.dot(self._zeros) != 0.0:
-                raise self._nonfinite("RNEA", *pairs)
-            return out
-        return self._checked_batch(self._rnea_batch(q, dq, ddq), "RNEA", *pairs)
+        return self._call3(self._rnea, self._rnea_batch, "RNEA", q, dq, ddq, "ddq")
 
     def forward_dynamics(self, q: Any, dq: Any, tau: Any) -> np.ndarray:
         """Joint accelerations q̈ = M⁻¹(τ − C q̇ − G) (ABA).
@@ -516,34 +469,31 @@ class Robot:
         Returns:
             ``(n,)`` or ``(B, n)`` accelerations [rad/s² or m/s²].
         """
+        return self._call3(self._aba, self._aba_batch, "ABA", q, dq, tau, "tau")
+
+    def _call3(self, single, batch, what: str, q: Any, dq: Any, x: Any, name: str) -> np.ndarray:
+        """RNEA or ABA on ``(q, q̇, x)``: the lean path for plain arrays, else full validation."""
         nd = np.ndarray
-        if (
-            type(q) is nd
-            and type(dq) is nd
-            and type(tau) is nd
-            and q.ndim == 1
-            and dq.ndim == 1
-            and tau.ndim == 1
-        ):
+        if type(q) is nd and type(dq) is nd and type(x) is nd and q.ndim == dq.ndim == x.ndim == 1:
             try:
-                out = self._aba(self._model, self._data, q, dq, tau)
+                out = single(self._model, self._data, q, dq, x)
             except _PIN_ERRORS:
                 pass
             else:
                 if out.dot(self._zeros) == 0.0:
                     return out
-        elif self._is_plain_batch(q, dq, tau):
-            out = self._aba_batch(q, dq, tau)
+        elif self._is_plain_batch(q, dq, x):
+            out = batch(q, dq, x)
             if math.isfinite(out.sum()):
                 return out
-        pairs = (q, "q"), (dq, "dq"), (tau, "tau")
-        (q, dq, tau), batched = self._args(*pairs, batch_finite=False)
+        pairs = (q, "q"), (dq, "dq"), (x, name)
+        (q, dq, x), batched = self._args(*pairs, batch_finite=False)
         if not batched:
-            out = self._aba(self._model, self._data, q, dq, tau)
+            out = single(self._model, self._data, q, dq, x)
             if out.dot(self._zeros) != 0.0:
-                raise self._nonfinite("ABA", *pairs)
+                raise self._nonfinite(what, *pairs)
             return out
-        return self._checked_batch(self._aba_batch(q, dq, tau), "ABA", *pairs)
+        return self._checked_batch(batch(q, dq, x), what, *pairs)
 
     # ------------------------------------------------------------------ variants
     def _derive(self, model: pin.Model, name: str | None = None) -> Robot:
@@ -557,25 +507,6 @@ class Robot:
             n_threads=self._n_threads,
         )
 
-    def _per_joint(self, value: Any, what: str) -> np.ndarray:
-        if isinstance(value, Mapping):
-            unknown = sorted(set(value) - set(self._joint_names))
-            if unknown:
-                raise InvalidParameterError(
-                    f"{what}: unknown joint names {unknown}; "
-                    f"the joints are {list(self._joint_names)}."
-                )
-            return np.array([float(value.get(j, np.nan)) for j in self._joint_names])
-        arr = np.asarray(value, dtype=float)
-        if arr.ndim == 0:
-            return np.full(self._n, float(arr))
-        if arr.shape != (self._n,):
-            raise ShapeError(
-                f"{what} must be a number, a mapping joint → value or have shape ({self._n},); "
-                f"got shape {arr.shape}."
-            )
-        return arr
-
     def with_armature(self, armature: float | Sequence[float] | Mapping[str, float]) -> Robot:
         """A copy with other rotor inertias.
 
@@ -583,24 +514,11 @@ class Robot:
             armature: One value for every joint, ``(n,)`` values, or a mapping joint name → value
                 (joints not named keep theirs) [kg·m²].
         """
-        import pinocchio as pin
-
-        values = self._per_joint(armature, "armature")
-        current = self.armature
-        values = np.where(np.isnan(values), current, values)
-        if not np.all(np.isfinite(values)) or np.any(values < 0):
-            raise InvalidParameterError(f"armature must be finite and >= 0, got {values.tolist()}.")
-        model = pin.Model(self._model)
-        model.armature = values
-        return self._derive(model)
+        return self._derive(variants.with_armature(self._model, self._joint_names, armature))
 
     def with_gravity(self, gravity: float | Sequence[float]) -> Robot:
         """A copy with another gravity: a magnitude along −z [m/s²] or a ``(3,)`` vector."""
-        import pinocchio as pin
-
-        model = pin.Model(self._model)
-        model.gravity = pin.Motion(np.r_[gravity_vector(gravity), 0.0, 0.0, 0.0])
-        return self._derive(model)
+        return self._derive(variants.with_gravity(self._model, gravity))
 
     def perturbed(
         self,
@@ -629,45 +547,17 @@ class Robot:
         Returns:
             A new :class:`Robot`; this one is unchanged.
         """
-        import pinocchio as pin
-
-        ms = self._per_joint(mass_scale, "mass_scale")
-        isc = ms if inertia_scale is None else self._per_joint(inertia_scale, "inertia_scale")
-        asc = self._per_joint(armature_scale, "armature_scale")
-        for what, arr in (("mass_scale", ms), ("inertia_scale", isc), ("armature_scale", asc)):
-            if not np.all(np.isfinite(arr)) or np.any(arr < 0):
-                raise InvalidParameterError(f"{what} must be finite and >= 0, got {arr.tolist()}.")
-        if mass_std < 0 or not math.isfinite(mass_std):
-            raise InvalidParameterError(f"mass_std must be >= 0, got {mass_std}.")
-        if mass_std > 0:
-            if rng is None:
-                raise InvalidParameterError(
-                    "mass_std > 0 needs an explicit rng (seed or Generator)."
-                )
-            gen = np.random.default_rng(rng)
-            factor = np.clip(1.0 + mass_std * gen.standard_normal(self._n), 0.1, 10.0)
-            ms, isc = ms * factor, isc * factor
-        if not math.isfinite(payload) or payload < 0:
-            raise InvalidParameterError(f"payload must be a mass >= 0 [kg], got {payload}.")
-        model = pin.Model(self._model)
-        for k, j in enumerate(range(1, model.njoints)):
-            inertia = model.inertias[j]
-            model.inertias[j] = pin.Inertia(
-                inertia.mass * ms[k], inertia.lever, inertia.inertia * isc[k]
-            )
-        if payload > 0:
-            last = model.njoints - 1
-            if payload_offset is None:
-                frames = [f for f in model.frames if f.parentJoint == last]
-                offset = frames[-1].placement.translation if frames else np.zeros(3)
-            else:
-                offset = np.asarray(payload_offset, dtype=float)
-                if offset.shape != (3,) or not np.all(np.isfinite(offset)):
-                    raise ShapeError(f"payload_offset must be 3 finite numbers [m], got {offset}.")
-            model.inertias[last] = model.inertias[last] + pin.Inertia(
-                payload, np.array(offset, dtype=float), np.zeros((3, 3))
-            )
-        model.armature = np.asarray(model.armature) * asc
+        model = variants.perturbed(
+            self._model,
+            self._joint_names,
+            mass_scale=mass_scale,
+            inertia_scale=inertia_scale,
+            payload=payload,
+            payload_offset=payload_offset,
+            armature_scale=armature_scale,
+            mass_std=mass_std,
+            rng=rng,
+        )
         return self._derive(model, name=f"{self._name} (perturbed)")
 
     # ------------------------------------------------------------------ geometry
@@ -696,15 +586,3 @@ class Robot:
             ids = [full.getJointId(n) for n in desc.locked_joints]
             _, geom = pin.buildReducedModel(full, geom, ids, np.array(desc.q_reference))
         return self._model, geom
-
-
-def gravity_vector(gravity: float | Sequence[float]) -> np.ndarray:
-    """``(3,)`` gravity vector from a magnitude along −z [m/s²] or a 3-vector."""
-    g = np.asarray(gravity, dtype=float)
-    if g.ndim == 0:
-        g = np.array([0.0, 0.0, -float(g)])
-    if g.shape != (3,) or not np.all(np.isfinite(g)):
-        raise InvalidParameterError(
-            f"gravity must be a magnitude [m/s²] or a vector of 3 finite numbers, got {gravity!r}."
-        )
-    return g

@@ -12,11 +12,33 @@ from hoctl.errors import RobotNotFoundError, URDFError
 
 __all__ = [
     "BUNDLED_ROBOTS",
+    "RobotDescription",
     "RobotInfo",
     "RobotSource",
     "list_robots",
     "resolve_source",
 ]
+
+
+@dataclass(frozen=True)
+class RobotDescription:
+    """Where a :class:`Robot` came from, enough to rebuild its geometry for visualisation.
+
+    Attributes:
+        source: The URDF file (``None`` when built from a bare ``pin.Model``).
+        xml: Sanitised URDF text (absolute mesh paths), or ``None``.
+        package_dirs: Folders searched for ``package://`` meshes.
+        locked_joints: Names of the joints locked by :func:`~hoctl.load_robot`.
+        q_reference: Configuration of the full model used to lock them (Pinocchio layout).
+        continuous: Names of the joints that are continuous in the URDF.
+    """
+
+    source: str | None = None
+    xml: str | None = None
+    package_dirs: tuple[str, ...] = ()
+    locked_joints: tuple[str, ...] = ()
+    q_reference: tuple[float, ...] = ()
+    continuous: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)

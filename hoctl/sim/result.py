@@ -116,6 +116,19 @@ class SimResult:
             meta={**self.meta, "batch_index": b},
         )
 
+    # ------------------------------------------------------------------ plots
+    def plot(self, kind: str = "error", **kwargs):
+        """Plot one signal per joint: ``kind`` is ``"position"``, ``"error"`` (default),
+        ``"velocity"`` or ``"torque"``; keywords as :func:`hoctl.viz.plots.plot_result`
+        (needs matplotlib: ``pip install 'hoctl[viz]'``).
+
+        Returns:
+            ``(figure, axes)``.
+        """
+        from hoctl.viz.plots import plot_result
+
+        return plot_result(self, kind, **kwargs)
+
     # ------------------------------------------------------------------ I/O
     def save(self, path: str | os.PathLike) -> Path:
         """Save as ``.npz`` (atomically: temporary file, then rename)."""

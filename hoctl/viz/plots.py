@@ -18,9 +18,11 @@ from hoctl.errors import HoctlError, InvalidParameterError
 
 __all__ = [
     "FIGURES",
+    "SIGNALS",
     "plot_convergence",
     "plot_joint_signal",
     "plot_paper_figure",
+    "plot_result",
     "save_figure",
     "save_paper_figures",
 ]
@@ -32,12 +34,17 @@ FIGURES: dict[int, tuple[str, str, str]] = {
     6: ("velocity", "Velocity tracking", "q̇ [rad/s]"),
     7: ("torque", "Control input", "τ [N·m]"),
 }
-_SIGNALS = ("position", "error", "velocity", "torque")
+#: The signals a result plot shows, with their y labels.
+SIGNALS: dict[str, str] = {kind: label for kind, _title, label in FIGURES.values()}
+_SIGNALS = tuple(SIGNALS)
 _COLORS = ("#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#17becf")
 
 
 def _pyplot():
-    import matplotlib
+    try:
+        import matplotlib
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise HoctlError("plotting needs matplotlib: pip install 'hoctl[viz]'.") from exc
 
     headless = not os.environ.get("DISPLAY")
     if headless and matplotlib.get_backend().lower() not in ("agg", "pdf", "svg"):
@@ -131,6 +138,52 @@ def plot_joint_signal(
         axin.set_title(f"t ≥ {late_start:g} s", fontsize=6)
         axin.grid(alpha=0.3)
     return fig, ax
+
+
+def plot_result(
+    result,
+    kind: str = "error",
+    *,
+    joints: Sequence[int] | None = None,
+    label: str | None = None,
+    late_start: float = 2.0,
+    inset: bool = True,
+):
+    """One signal of one result, one panel per joint (what :meth:`hoctl.sim.SimResult.plot`
+    draws).
+
+    Args:
+        result: A single-run :class:`~hoctl.sim.SimResult` (``result.select(b)`` for a batch).
+        kind: ``"position"``, ``"error"``, ``"velocity"`` or ``"torque"``.
+        joints: Joint indices to draw (default: all).
+        label: Legend label (default: the controller's name).
+        late_start: Start of the inset's late window [s].
+        inset: Draw the late-window inset.
+
+    Returns:
+        ``(figure, axes)`` with one axes per joint.
+
+    Raises:
+        InvalidParameterError: An unknown ``kind``, a batched result or a bad joint index.
+    """
+    if kind not in SIGNALS:
+        raise InvalidParameterError(f"unknown plot kind {kind!r}; choose one of {list(SIGNALS)}.")
+    _check_results([result])
+    idx = list(range(result.n)) if joints is None else [int(j) for j in joints]
+    if not idx or any(not 0 <= j < result.n for j in idx):
+        raise InvalidParameterError(f"joints must be indices in [0, {result.n}), got {joints}.")
+    plt = _pyplot()
+    fig, axes = plt.subplots(len(idx), 1, figsize=(7, 2.2 * len(idx)), sharex=True, squeeze=False)
+    axes = axes[:, 0]
+    names = result.meta.get("joint_names") or [f"joint {j + 1}" for j in range(result.n)]
+    labels = None if label is None else [label]
+    for ax, j in zip(axes, idx, strict=True):
+        plot_joint_signal([result], kind, j, labels=labels, ax=ax, inset=inset, late_start=late_start)
+        ax.set_ylabel(f"{names[j]}\n{SIGNALS[kind]}", fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    axes[0].legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    return fig, axes
 
 
 def plot_paper_figure(
