@@ -1,4 +1,4 @@
-"""The control laws against their formulas (spec §1–§3)."""
+"""The control laws against their formulas (docs/controllers.md)."""
 
 from __future__ import annotations
 
@@ -24,7 +24,7 @@ def test_sig():
     assert sig(np.array([0.0]), 0.3)[0] == 0.0
 
 
-def test_super_twisting_lyapunov_matches_spec_example():
+def test_super_twisting_lyapunov_known_values():
     P = super_twisting_lyapunov(1.5, 1.1, 1.0)
     assert_allclose(P, [[2.1333, -1.0], [-1.0, 1.6515]], atol=1e-3)
     A = np.array([[-0.75, 0.5], [-1.1, 0.0]])
