@@ -178,7 +178,9 @@ def plot_result(
     names = result.meta.get("joint_names") or [f"joint {j + 1}" for j in range(result.n)]
     labels = None if label is None else [label]
     for ax, j in zip(axes, idx, strict=True):
-        plot_joint_signal([result], kind, j, labels=labels, ax=ax, inset=inset, late_start=late_start)
+        plot_joint_signal(
+            [result], kind, j, labels=labels, ax=ax, inset=inset, late_start=late_start
+        )
         ax.set_ylabel(f"{names[j]}\n{SIGNALS[kind]}", fontsize=8)
     axes[-1].set_xlabel("t [s]")
     axes[0].legend(fontsize=7, loc="lower left")
