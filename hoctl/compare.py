@@ -160,13 +160,8 @@ def compare(
 
 def _playback_bytes(runs, labels, robot=None) -> bytes | None:
     """The playback HTML of ``runs`` (``None`` when the Meshcat export is unavailable)."""
-    import tempfile
-
     try:
-        from hoctl.viz import playback
+        from hoctl.viz.meshcat import render_html
     except ImportError:  # pragma: no cover - meshcat missing
         return None
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "playback.html"
-        playback.export_html(runs, path, labels=labels, robot=robot)
-        return path.read_bytes()
+    return render_html(runs, labels=labels, robot=robot).encode("utf-8")

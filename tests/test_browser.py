@@ -171,7 +171,7 @@ def paper_result():
 
 
 def test_paper_arm_renders_animates_and_stays_offline(browser, paper_result, tmp_path):
-    from hoctl.viz.playback import export_html
+    from hoctl.viz.meshcat import export_html
 
     page = export_html(paper_result, tmp_path / "paper arm.html")
     requests = _open(browser, page.as_uri() + "#paused=1")
@@ -210,7 +210,7 @@ def test_paper_arm_renders_animates_and_stays_offline(browser, paper_result, tmp
 
 
 def test_several_arms_side_by_side(browser, paper_result, tmp_path):
-    from hoctl.viz.playback import PALETTE, export_html
+    from hoctl.viz.meshcat import PALETTE, export_html
 
     page = export_html(  # uncompressed: the page's other decoding path
         [paper_result] * 3, tmp_path / "three.html", labels=list("abc"), compress=False
@@ -226,7 +226,7 @@ def test_several_arms_side_by_side(browser, paper_result, tmp_path):
 
 def test_panda_renders(browser, tmp_path):
     from hoctl.scenario import paper_scenario
-    from hoctl.viz.playback import export_html
+    from hoctl.viz.meshcat import export_html
 
     scenario = paper_scenario(
         robot="panda",
@@ -255,7 +255,7 @@ def _free_port() -> int:
 
 
 def test_live_viewer_streams_to_a_connected_browser(browser, paper_result):
-    from hoctl.viz.playback import play_live
+    from hoctl.viz.meshcat import play_live
 
     port = _free_port()
     out: dict = {}

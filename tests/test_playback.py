@@ -20,8 +20,8 @@ import pytest
 from hoctl.cli import main
 from hoctl.errors import HoctlError
 from hoctl.sim import SimResult
-from hoctl.viz import playback
-from hoctl.viz.playback import export_html, parse_color, play_live, read_scene
+from hoctl.viz import meshcat as playback
+from hoctl.viz.meshcat import export_html, parse_color, play_live, read_scene
 
 PANDA_ARM = tuple(f"panda_joint{i}" for i in range(1, 8))
 ARRAYS = ("t", "q", "dq", "q_ref", "dq_ref", "ddq_ref", "tau", "tau_cmd", "tau_d")
@@ -337,7 +337,7 @@ def test_unwritable_output_folder(paper_runs, capsys):
 
 def test_importing_the_cli_and_module_stays_light():
     code = (
-        "import sys, hoctl.cli.play, hoctl.viz.playback\n"
+        "import sys, hoctl.cli.play, hoctl.viz.meshcat\n"
         "print(','.join(m for m in ('meshcat', 'pinocchio', 'umsgpack', 'zmq', 'tornado') "
         "if m in sys.modules))"
     )

@@ -81,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
         raise HoctlError("say where to play: --html FILE (a self-contained page) or --live.")
     from pathlib import Path
 
-    from hoctl.viz import playback
+    from hoctl.viz import meshcat
 
     common = {
         "labels": args.labels,
@@ -94,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
         "opacity": args.opacity,
     }
     if args.html:
-        path = playback.export_html(
+        path = meshcat.export_html(
             args.results,
             Path(args.html),
             title=args.title,
@@ -104,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
             speed=args.speed,
             **common,
         )
-        info, _ = playback.read_scene(path, commands=False)
+        info, _ = meshcat.read_scene(path, commands=False)
         size = path.stat().st_size
         print(
             f"wrote {path} ({size / 1e6:.2f} MB): {len(args.results)} result(s), "
@@ -112,7 +112,7 @@ def run(args: argparse.Namespace) -> int:
         )
     if args.live:
         try:
-            playback.play_live(
+            meshcat.play_live(
                 args.results,
                 port=args.port,
                 timeout=args.timeout,
