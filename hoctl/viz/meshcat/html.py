@@ -37,6 +37,10 @@ CSP = (
 )
 
 
+#: A field of ``page.html``: ``@NAME@``.
+_FIELD = re.compile(r"@([A-Z_]+)@")
+
+
 @functools.cache
 def _resource(name: str) -> str:
     """The text of a file of this package (``page.html``, ``player.js``), read once."""
@@ -90,20 +94,18 @@ def _page(
         mc_version = version("meshcat")
     except PackageNotFoundError:
         mc_version = "unknown"
-    info_json = json.dumps(info, allow_nan=False).replace("<", "\\u003c")
-    page = (
-        _resource("page.html")
-        .replace("@CSP@", CSP)
-        .replace("@VERSION@", html.escape(hoctl.__version__))
-        .replace("@TITLE@", html.escape(title))
-        .replace("@MESHCAT_VERSION@", html.escape(mc_version))
-        .replace("@INFO@", info_json)
-        .replace("@PLAYER@", _resource("player.js").strip())
-    )
-    # the large blocks last, so that no template marker can be found inside them
-    head, rest = page.split("@SCENE@")
-    rest_head, rest_tail = rest.split("@MESHCAT@")
-    return head + scene_text + rest_head + _meshcat_viewer_js() + rest_tail
+    fields = {
+        "CSP": CSP,
+        "VERSION": html.escape(hoctl.__version__),
+        "TITLE": html.escape(title),
+        "MESHCAT_VERSION": html.escape(mc_version),
+        "INFO": json.dumps(info, allow_nan=False).replace("<", "\\u003c"),
+        "SCENE": scene_text,
+        "MESHCAT": _meshcat_viewer_js(),
+        "PLAYER": _resource("player.js").strip(),
+    }
+    # one pass over the template: a marker inside a substituted text (a label, say) stays text
+    return _FIELD.sub(lambda m: fields[m.group(1)], _resource("page.html"))
 
 
 def render_html(
