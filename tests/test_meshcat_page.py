@@ -135,6 +135,43 @@ def test_field_markers_in_labels_and_titles_stay_text(runs, tmp_path):
     assert text.count(_player().strip()) == 1
 
 
+def _scene_bytes(text: str) -> bytes:
+    import base64
+    import gzip
+
+    b64 = re.search(r'id="hoctl-scene">(.*?)</script>', text, re.S).group(1)
+    return gzip.decompress(base64.b64decode("".join(b64.split())))
+
+
+def test_scene_is_one_msgpack_array_of_commands(runs, tmp_path):
+    import umsgpack
+
+    page = export_html(runs[0], tmp_path / "p.html")
+    info, cmds = read_scene(page)
+    raw = _scene_bytes(page.read_text(encoding="utf-8"))
+    assert len(raw) == info["scene_bytes"]
+    assert umsgpack.unpackb(raw) == cmds and len(cmds) == info["commands"]
+    assert [c["type"] for c in cmds][-2:] == ["set_object", "set_animation"]
+
+
+def test_read_scene_refuses_a_scene_that_is_not_a_list_of_commands(runs, tmp_path):
+    import base64
+    import gzip
+
+    import umsgpack
+
+    from hoctl.errors import HoctlError
+
+    text = render_html(runs[0])
+    b64 = re.search(r'id="hoctl-scene">(.*?)</script>', text, re.S).group(1)
+    for scene, message in ((b"\xc1", "not valid msgpack"), (umsgpack.packb({}), "not a list")):
+        bad = base64.b64encode(gzip.compress(scene)).decode()
+        path = tmp_path / "bad.html"
+        path.write_text(text.replace(b64, bad), encoding="utf-8")
+        with pytest.raises(HoctlError, match=message):
+            read_scene(path)
+
+
 # ------------------------------------------------------------------------------ the subpackage
 @pytest.mark.parametrize("name", ["", *MODULES])
 def test_every_module_lists_its_exports(name):

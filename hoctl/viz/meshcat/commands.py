@@ -3,19 +3,19 @@
 :func:`scene_commands` turns a :class:`~hoctl.viz.meshcat.scene.Scene` into the commands the
 MeshCat viewer handles (``set_property``, ``set_transform``, one ``set_object`` holding every arm
 and one ``set_animation``), and the player's description of it; :func:`encode_commands` packs
-them with umsgpack, as MeshCat itself does. umsgpack and Pinocchio are imported inside the
+them into one msgpack array with umsgpack (the library MeshCat packs its commands with), which
+the page decodes with the viewer's own decoder. umsgpack and Pinocchio are imported inside the
 functions.
 """
 
 from __future__ import annotations
 
-import io
-import struct
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
+from hoctl.errors import HoctlError
 from hoctl.viz.meshcat.colors import GHOST_COLOR, GHOST_OPACITY, css_color, hex_color
 from hoctl.viz.meshcat.geometry import EXT_FLOAT32, stable_uuid, translation
 from hoctl.viz.meshcat.scene import Arm, Scene, scene_view
@@ -315,24 +315,31 @@ def _legend_entry(arm: Arm) -> dict:
 
 
 def encode_commands(cmds: list[dict]) -> bytes:
-    """The commands packed with umsgpack, each preceded by its length (uint32, little-endian)."""
+    """The commands as one msgpack array (packed by umsgpack, as MeshCat packs its commands).
+
+    Args:
+        cmds: MeshCat commands (dicts; typed arrays as ``umsgpack.Ext``).
+
+    Returns:
+        The msgpack bytes; the page decodes them with the MeshCat viewer's own decoder.
+    """
     import umsgpack
 
-    out = io.BytesIO()
-    for cmd in cmds:
-        blob = umsgpack.packb(cmd)
-        out.write(struct.pack("<I", len(blob)))
-        out.write(blob)
-    return out.getvalue()
+    return umsgpack.packb(cmds)
 
 
 def decode_commands(raw: bytes) -> list[dict]:
-    """The commands packed by :func:`encode_commands` (typed arrays as ``umsgpack.Ext``)."""
+    """The commands packed by :func:`encode_commands` (typed arrays as ``umsgpack.Ext``).
+
+    Raises:
+        HoctlError: ``raw`` is not a msgpack array.
+    """
     import umsgpack
 
-    cmds, off = [], 0
-    while off + 4 <= len(raw):
-        (n,) = struct.unpack_from("<I", raw, off)
-        cmds.append(umsgpack.unpackb(raw[off + 4 : off + 4 + n]))
-        off += 4 + n
+    try:
+        cmds = umsgpack.unpackb(raw)
+    except umsgpack.UnpackException as exc:
+        raise HoctlError(f"the scene is not valid msgpack ({type(exc).__name__}).") from exc
+    if not isinstance(cmds, list):
+        raise HoctlError("the scene is not a list of MeshCat commands.")
     return cmds

@@ -32,21 +32,25 @@
   } catch (err) { fail(err); return; }
   window.viewer = viewer;
 
+  // The scene is one msgpack array of MeshCat commands. MeshCat's own decoder (msgpack-lite with
+  // its typed-array extensions) is reached through handle_command_bytearray, which decodes the
+  // bytes and hands the value to handle_command: for the array, a function that keeps it.
+  function decode(bytes) {
+    let value;
+    viewer.handle_command = (decoded) => { value = decoded; };
+    try { viewer.handle_command_bytearray(bytes); } finally { delete viewer.handle_command; }
+    return value;
+  }
+
   async function load() {
     let bytes = fromBase64(document.getElementById("hoctl-scene").textContent);
     if (info.compressed) bytes = await gunzip(bytes);
-    const view = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
-    let off = 0, count = 0;
-    while (off + 4 <= bytes.length) {
-      const len = view.getUint32(off, true);
-      off += 4;
-      viewer.handle_command_bytearray(bytes.slice(off, off + len));
-      off += len;
-      count++;
-    }
+    const cmds = decode(bytes);
+    const count = Array.isArray(cmds) ? cmds.length : 0;
     if (count !== info.commands) {
       throw new Error("the scene holds " + count + " commands, expected " + info.commands);
     }
+    for (const cmd of cmds) viewer.handle_command(cmd);
     const root = viewer.scene_tree.find(info.root.split("/").filter(s => s.length > 0)).object;
     const byName = {};
     root.traverse(o => { if (o.name) byName[o.name] = o; });
