@@ -24,7 +24,7 @@ FIELDS = {"CSP", "VERSION", "TITLE", "MESHCAT_VERSION", "INFO", "SCENE", "MESHCA
 
 @pytest.fixture(scope="module")
 def runs():
-    from hoctl.scenario import paper_scenario
+    from hoctl.paper import paper_scenario
 
     scenario = paper_scenario(T=0.5)
     return [scenario.run(c) for c in ("hosmc", "pd")]
@@ -203,7 +203,7 @@ def test_public_api():
 # ------------------------------------------------------------------------------ compare
 def test_compare_writes_the_playback_page(tmp_path):
     from hoctl.compare import compare
-    from hoctl.scenario import paper_scenario
+    from hoctl.paper import paper_scenario
 
     comp = compare(paper_scenario(T=0.5), controllers=["smc", "pd"], out=tmp_path)
     page = tmp_path / "playback.html"
