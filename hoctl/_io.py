@@ -16,7 +16,14 @@ import numpy as np
 
 from hoctl.errors import HoctlError
 
-__all__ = ["atomic_write", "jsonable", "output_folder", "write_bytes", "write_text"]
+__all__ = [
+    "atomic_write",
+    "jsonable",
+    "output_folder",
+    "read_text",
+    "write_bytes",
+    "write_text",
+]
 
 
 def output_folder(path: str | os.PathLike) -> Path:
@@ -73,6 +80,25 @@ def write_text(path: str | os.PathLike, text: str) -> Path:
 def write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     """:func:`atomic_write` of a binary file."""
     return atomic_write(path, lambda tmp: Path(tmp).write_bytes(data))
+
+
+def read_text(path: str | os.PathLike, what: str) -> str:
+    """The text of the file ``path`` (UTF-8).
+
+    Args:
+        path: The file.
+        what: What it is, for the messages (``"params file"``).
+
+    Raises:
+        HoctlError: It does not exist, or cannot be read or decoded.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise HoctlError(f"{what} '{path}' does not exist.")
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise HoctlError(f"cannot read {what} '{path}': {exc}") from exc
 
 
 def jsonable(x: Any) -> Any:

@@ -154,10 +154,8 @@ def compare(
     return comp
 
 
-def _playback_bytes(runs, labels, robot=None) -> bytes | None:
-    """The playback HTML of ``runs`` (``None`` when the Meshcat export is unavailable)."""
-    try:
-        from hoctl.viz.meshcat import render_html
-    except ImportError:  # pragma: no cover - meshcat missing
-        return None
+def _playback_bytes(runs, labels, robot=None) -> bytes:
+    """The playback HTML of ``runs`` (a HoctlError naming the install command without meshcat)."""
+    from hoctl.viz.meshcat import render_html
+
     return render_html(runs, labels=labels, robot=robot).encode("utf-8")

@@ -104,12 +104,12 @@ def parse_params(pairs: list[str], file: str | None) -> dict:
     """Controller parameters from ``--params FILE`` then ``--param KEY=VALUE`` (JSON values)."""
     params: dict = {}
     if file:
+        from hoctl._io import read_text
+
         path = Path(file)
-        if not path.is_file():
-            raise HoctlError(f"parameter file '{path}' does not exist.")
         try:
-            data = json.loads(path.read_text())
-        except (OSError, json.JSONDecodeError) as exc:
+            data = json.loads(read_text(path, "parameter file"))
+        except json.JSONDecodeError as exc:
             raise HoctlError(f"parameter file '{path}' is not valid JSON: {exc}.") from exc
         if isinstance(data, dict) and isinstance(data.get("params"), dict):
             data = data["params"]

@@ -35,12 +35,12 @@ def load_params(path: str | os.PathLike) -> dict[str, Any]:
     Raises:
         HoctlError: Missing or malformed file.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise HoctlError(f"params file '{path}' does not exist.")
+    from hoctl._io import read_text
+
+    text = read_text(path, "params file")
     try:
-        data = json.loads(path.read_text())
-    except (OSError, ValueError) as exc:
+        data = json.loads(text)
+    except ValueError as exc:
         raise HoctlError(f"params file '{path}' is not valid JSON: {exc}") from exc
     if (
         not isinstance(data, dict)

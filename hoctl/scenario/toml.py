@@ -202,8 +202,7 @@ def load_scenario(path) -> Scenario:
     Raises:
         HoctlError: Missing file, invalid TOML, unknown keys or wrong types (key path named).
     """
-    from pathlib import Path
-
+    from hoctl._io import read_text
     from hoctl.errors import HoctlError
 
     try:
@@ -211,13 +210,9 @@ def load_scenario(path) -> Scenario:
     except ImportError:  # Python 3.10
         import tomli as tomllib
 
-    path = Path(path)
-    if not path.is_file():
-        raise HoctlError(f"scenario file '{path}' does not exist.")
+    text = read_text(path, "scenario file")
     try:
-        data = tomllib.loads(path.read_text())
-    except (OSError, UnicodeDecodeError) as exc:
-        raise HoctlError(f"cannot read scenario file '{path}': {exc}") from exc
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise HoctlError(f"{path}: invalid TOML: {exc}") from exc
     return scenario_from_dict(data, source=str(path))
