@@ -9,10 +9,12 @@ The core is a scipy.optimize-like function over a vectorised objective::
 ``fun`` receives all particles at once, shape ``(m, dim)``, and returns ``(m,)``. Randomness comes
 only from ``rng``. ``ipso`` defaults to the variant that beats standard PSO on the paper's Table 2
 (constant accelerations, global-best mutation at every iteration, no escape move);
-``options=IPSOOptions.spec()`` is the spec's reconstruction. :class:`Swarm` is the engine behind
-both functions (ask/tell stepping, checkpoint/resume through :class:`SwarmState`, and R
-independent swarms batched into one array computation for :func:`pso_batch`/:func:`ipso_batch`).
-:mod:`hoctl.optim.table2` reproduces the paper's Table 2 protocol. See ``docs/optim.md``.
+``options=IPSOOptions.spec()`` is the paper's IPSO read as literally as it stays well-posed.
+:class:`Swarm` is the engine behind both functions (ask/tell stepping, checkpoint/resume through
+:class:`SwarmState`, and R independent swarms batched into one array computation for
+:func:`pso_batch`/:func:`ipso_batch`); it runs the step rules its options build
+(:class:`PSORules`, :class:`IPSORules`), so a variant of your own plugs in as an options subclass
+with a rules subclass. See ``docs/optim.md``.
 """
 
 from __future__ import annotations
@@ -27,8 +29,8 @@ from hoctl.optim.functions import (
     rosenbrock,
     sphere,
 )
-from hoctl.optim.ipso import ipso, ipso_batch
-from hoctl.optim.options import IPSOOptions, PSOOptions
+from hoctl.optim.ipso import IPSOOptions, IPSORules, ipso, ipso_batch
+from hoctl.optim.options import PSOOptions, PSORules
 from hoctl.optim.pso import pso, pso_batch, resume
 from hoctl.optim.result import History, OptimizeResult
 from hoctl.optim.state import SwarmState
@@ -39,8 +41,10 @@ __all__ = [
     "BenchmarkFunction",
     "History",
     "IPSOOptions",
+    "IPSORules",
     "OptimizeResult",
     "PSOOptions",
+    "PSORules",
     "Swarm",
     "SwarmState",
     "ackley",

@@ -1,35 +1,49 @@
-"""Options of the particle swarm optimisers, as frozen dataclasses.
+"""Standard PSO's options and step rules: the base classes every swarm variant extends.
 
-:class:`PSOOptions` configures the standard global-best PSO; :class:`IPSOOptions` adds the
-paper's improvements, each of which can be switched off on its own (see ``docs/optim.md`` for the
-ablation). ``PSOOptions()`` follows ``spec/algorithms.md`` section 4; ``IPSOOptions()`` departs
-from it in three fields (constant accelerations, an always-open gate, no escape move), and
-``IPSOOptions.spec()`` is the spec's reconstruction.
+A swarm variant is a pair: a frozen options dataclass (its parameters, validated on construction)
+and a rules class (the step rules those parameters select). The options object builds its rules
+(:meth:`PSOOptions.make_rules`), and the engine (:class:`~hoctl.optim.Swarm`) calls the rules'
+hooks every iteration, so it runs whatever variant it is given without knowing it.
+
+:class:`PSOOptions` and :class:`PSORules` are standard PSO and the base classes; IPSO's pair,
+``IPSOOptions``/``IPSORules``, is in :mod:`hoctl.optim.ipso`. They sit here, below the engine,
+because the engine runs standard PSO when it is given no options. The helpers at the end
+(:func:`with_overrides`, :func:`options_to_dict`, :func:`options_from_dict`) serve every variant.
+The hooks and their order within a move are described in ``docs/optim.md`` ("How a variant plugs
+into the engine").
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Literal, TypeVar
+from typing import Any, Literal, NamedTuple, TypeVar
+
+import numpy as np
 
 from hoctl.errors import InvalidParameterError
 
-__all__ = ["IPSOOptions", "PSOOptions", "options_from_dict", "options_to_dict", "with_overrides"]
+__all__ = [
+    "FitnessStats",
+    "PSOOptions",
+    "PSORules",
+    "check_choice",
+    "check_real",
+    "options_from_dict",
+    "options_to_dict",
+    "with_overrides",
+]
 
 Boundary = Literal["clip", "reflect"]
-Inertia = Literal["linear", "adaptive", "aiwf", "literal"]
-Acceleration = Literal["constant", "tvac", "literal"]
 
 _O = TypeVar("_O", bound="PSOOptions")
 
 _BOUNDARIES = ("clip", "reflect")
-_INERTIAS = ("linear", "adaptive", "aiwf", "literal")
-_ACCELERATIONS = ("constant", "tvac", "literal")
 
 
-def _check_real(
+def check_real(
     name: str,
     value: Any,
     *,
@@ -37,6 +51,8 @@ def _check_real(
     low_open: bool = False,
     allow_inf: bool = False,
 ) -> None:
+    """Raise :class:`InvalidParameterError` unless ``value`` is a real number ``>= low`` (``> low``
+    with ``low_open``), finite unless ``allow_inf``."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise InvalidParameterError(f"`{name}` must be a real number, got {value!r}")
     if math.isnan(value) or (math.isinf(value) and not allow_inf):
@@ -46,11 +62,26 @@ def _check_real(
         raise InvalidParameterError(f"`{name}` must be {op} {low}, got {value!r}")
 
 
-def _check_choice(name: str, value: Any, choices: tuple[str, ...]) -> None:
+def check_choice(name: str, value: Any, choices: tuple[str, ...]) -> None:
+    """Raise :class:`InvalidParameterError` unless ``value`` is one of ``choices``."""
     if value not in choices:
         raise InvalidParameterError(
             f"`{name}` must be one of {', '.join(map(repr, choices))}, got {value!r}"
         )
+
+
+class FitnessStats(NamedTuple):
+    """Statistics of the current fitness of R swarms, computed once per iteration by the engine.
+
+    Attributes:
+        mean: Mean of the finite values per run, shape ``(R,)`` (``nan`` if none is finite).
+        finite: Which values are finite, shape ``(R, n)``.
+        delta2: Group fitness variance per run, shape ``(R,)`` (``docs/optim.md``, IPSO table).
+    """
+
+    mean: np.ndarray
+    finite: np.ndarray
+    delta2: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -82,22 +113,22 @@ class PSOOptions:
     boundary: Boundary = "clip"
 
     def __post_init__(self) -> None:
-        _check_real("w_max", self.w_max)
-        _check_real("w_min", self.w_min)
+        check_real("w_max", self.w_max)
+        check_real("w_min", self.w_min)
         if self.w_min > self.w_max:
             raise InvalidParameterError(
                 f"`w_min` ({self.w_min}) must not exceed `w_max` ({self.w_max})"
             )
-        _check_real("c1", self.c1, low=0.0)
-        _check_real("c2", self.c2, low=0.0)
+        check_real("c1", self.c1, low=0.0)
+        check_real("c2", self.c2, low=0.0)
         if self.velocity_clamp is not None:
-            _check_real("velocity_clamp", self.velocity_clamp, low=0.0, low_open=True)
-        _check_real("init_velocity", self.init_velocity, low=0.0)
-        _check_choice("boundary", self.boundary, _BOUNDARIES)
+            check_real("velocity_clamp", self.velocity_clamp, low=0.0, low_open=True)
+        check_real("init_velocity", self.init_velocity, low=0.0)
+        check_choice("boundary", self.boundary, _BOUNDARIES)
 
     @property
     def method(self) -> str:
-        """``"pso"`` or ``"ipso"``."""
+        """The optimiser's name in results: ``"pso"`` (``"ipso"`` for IPSO)."""
         return "pso"
 
     def linear_inertia(self, t: int, T: int) -> float:
@@ -109,134 +140,135 @@ class PSOOptions:
         """``(c1, c2)`` at iteration ``t`` of ``T`` (constant for standard PSO)."""
         return self.c1, self.c2
 
+    def make_rules(
+        self,
+        gens: Sequence[np.random.Generator],
+        n_particles: int,
+        dim: int,
+        lo: np.ndarray | float,
+        hi: np.ndarray | float,
+    ) -> PSORules:
+        """The step rules these options select, for one :class:`~hoctl.optim.Swarm`.
 
-@dataclass(frozen=True)
-class IPSOOptions(PSOOptions):
-    """The paper's improved PSO; every component can be switched on or off on its own.
+        A variant overrides this to return its own :class:`PSORules` subclass.
 
-    **Defaults.** ``IPSOOptions()`` is chaotic initialisation, the bounded adaptive inertia
-    (``w`` in [0.4, 0.9]), *constant* ``c1 = c2 = 2`` (``acceleration="constant"``), the variance
-    gate *always open* (``epsilon = inf``), *no* escape move (``escape=False``) and the global-best
-    mutation (scale 0.5) at every iteration; velocity clamp and bounds as in :class:`PSOOptions`.
-    These three values deviate from the spec, because with the spec's values the swarm never
-    contracts (time-varying ``c1 + c2 ~ 4.5`` lies outside PSO's stability region for
-    ``w >= 0.4``), the gate never opens on the Table 2 functions (``delta2 >= 1/n`` whenever the
-    fitness spread exceeds 1, and ``epsilon = 1e-2 < 1/n``) and the escape move, when it runs,
-    collapses the swarm. Measured on the Table 2 protocol, the spec's reconstruction loses to
-    standard PSO's mean on all five functions and these defaults beat it on all five;
-    ``c1 = c2 = 2`` are the values the paper itself lists in its simulation settings
-    (``docs/optim.md`` has the numbers and the ablation, ``docs/paper-mapping.md`` the deviation).
+        Args:
+            gens: One random generator per run (the swarm's, in run order).
+            n_particles: Particles per run ``n``.
+            dim: Dimension ``d``.
+            lo: Lower bounds, shape ``(d,)``, or one float when all dimensions share it.
+            hi: Upper bounds, likewise.
+        """
+        return PSORules(self, gens, n_particles, dim, lo, hi)
 
-    :meth:`spec` returns the spec's reconstruction (time-varying accelerations 3 -> 1.6 and
-    1.5 -> 3.1, ``epsilon = 1e-2``, escape move on); :meth:`amended` is an alias of the defaults.
 
-    Components (each independent):
+class PSORules:
+    """Standard PSO's step rules, and the hooks the engine calls for every variant.
 
-    1. ``chaotic_init``: initial positions from the logistic map ``l <- 4 l (1 - l)`` (one chaotic
-       sequence per dimension, ``l0 ~ U(0, 1)`` kept away from the map's fixed and pre-fixed
-       points), ``x = lo + l (hi - lo)``. Off: uniform random positions.
-    2. Group fitness variance ``delta2 = mean(((f_i - mean f) / F)^2)``,
-       ``F = max(1, max_i |f_i - mean f|)``; the gated steps (escape, mutation) run when
-       ``delta2 < epsilon``. ``epsilon = 0`` never opens the gate, ``epsilon = inf`` opens it at
-       every iteration. Because the mean form gives ``delta2 >= 1/n`` whenever ``F > 1``, a
-       finite ``epsilon`` only matters below ``1/n``.
-    3. ``inertia``: ``"adaptive"`` (spec's bounded reconstruction) gives particle ``i``
-       ``w_i = clip(w_min + (w_max - w_min)/2 phi_i + xi r_i (w_max - w_min), w_min, w_max)`` with
-       ``phi_i = clip((f_i - mean f) / max(|mean f|, 1e-12), -1, 1)``, ``xi = (T - t) / T``,
-       ``r_i ~ U(0, 1)``; ``"aiwf"`` is Liu et al.'s adaptive inertia weight factor
-       (``w_min + (w_max - w_min)(f_i - f_min)/(mean f - f_min)`` for particles better than the
-       mean, ``w_max`` otherwise); ``"literal"`` is the paper's printed form without the clips
-       (unbounded, for the ablation only); ``"linear"`` is the standard schedule.
-    4. ``acceleration``: ``"constant"`` uses ``c1``, ``c2``; ``"tvac"`` is
-       ``c1 = c1_start + c1_change t/T``, ``c2 = c2_start + c2_change t/T`` (3 -> 1.6 and
-       1.5 -> 3.1, Ratnaweera's direction, the spec's choice); ``"literal"`` uses ``(T - t)/T``
-       instead of ``t/T`` as printed in the paper (runs the other way).
-    5. ``escape``: when the gate is open, the position update of that iteration is the paper's
-       ``x <- x + r (g - x)`` (``r`` per particle and dimension) instead of the velocity move;
-       velocities are kept for the next iteration. ``mutation``: when the gate is open, the global
-       best is mutated ``g' = clip(g (1 + mutation_scale eta))``, ``eta ~ N(0, I)`` (Lü & Hou),
-       evaluated together with the swarm, and kept only if strictly better.
+    :class:`~hoctl.optim.Swarm` builds one rules object per swarm with
+    :meth:`PSOOptions.make_rules`. Within a move (iteration ``t`` of ``T``) it calls, in this
+    order: :meth:`accelerations`; then draws each run's uniform block ``r1``, ``r2`` (and the
+    :attr:`inertia_draws` per particle); :meth:`inertia`; the velocity update, clamp and
+    ``x + v``; :meth:`gate`; :meth:`gated_move` for the runs whose gate is open; the boundary
+    handling; :meth:`gated_candidates`. :meth:`initial_positions` runs once, at construction.
 
-    Attributes:
-        chaotic_init: Logistic-map initialisation (default on).
-        inertia: ``"adaptive"`` (default), ``"aiwf"``, ``"literal"`` or ``"linear"``.
-        acceleration: ``"constant"`` (default), ``"tvac"`` (spec) or ``"literal"``.
-        c1_start: ``c1`` at ``t = 0`` for ``"tvac"`` (``"literal"``: at ``t = T``).
-        c2_start: ``c2`` at ``t = 0`` for ``"tvac"``.
-        c1_change: Total change of ``c1`` over the run.
-        c2_change: Total change of ``c2`` over the run.
-        epsilon: Gate threshold on ``delta2`` (``>= 0``, may be ``inf``; default ``inf``, spec
-            ``1e-2``).
-        escape: Escape position update while the gate is open (default off, spec on).
-        mutation: Global-best mutation while the gate is open (default on).
-        mutation_scale: Relative standard deviation of the mutation.
+    Every hook draws only from the generator of the run it works on, so run ``r`` of a batch stays
+    bit-identical to the same run alone. Standard PSO: uniform initial positions, the linear
+    inertia of :meth:`PSOOptions.linear_inertia`, constant accelerations, no gated steps.
+
+    Args:
+        options: The options that built these rules.
+        gens: One random generator per run.
+        n_particles: Particles per run ``n``.
+        dim: Dimension ``d``.
+        lo: Lower bounds, shape ``(d,)`` or a float.
+        hi: Upper bounds, shape ``(d,)`` or a float.
     """
 
-    chaotic_init: bool = True
-    inertia: Inertia = "adaptive"
-    acceleration: Acceleration = "constant"
-    c1_start: float = 3.0
-    c2_start: float = 1.5
-    c1_change: float = -1.4
-    c2_change: float = 1.6
-    epsilon: float = math.inf
-    escape: bool = False
-    mutation: bool = True
-    mutation_scale: float = 0.5
+    #: Uniform numbers per particle that :meth:`inertia` takes from each move's block.
+    inertia_draws: int = 0
 
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        for name in ("chaotic_init", "escape", "mutation"):
-            if not isinstance(getattr(self, name), bool):
-                raise InvalidParameterError(f"`{name}` must be True or False")
-        _check_choice("inertia", self.inertia, _INERTIAS)
-        _check_choice("acceleration", self.acceleration, _ACCELERATIONS)
-        _check_real("c1_start", self.c1_start)
-        _check_real("c2_start", self.c2_start)
-        _check_real("c1_change", self.c1_change)
-        _check_real("c2_change", self.c2_change)
-        if self.acceleration != "constant":
-            for which in ("c1", "c2"):
-                start = getattr(self, f"{which}_start")
-                end = start + getattr(self, f"{which}_change")
-                if min(start, end) < 0:
-                    raise InvalidParameterError(
-                        f"`{which}` would become negative ({start} -> {end}); "
-                        f"choose `{which}_start` and `{which}_change` with both ends >= 0"
-                    )
-        _check_real("epsilon", self.epsilon, low=0.0, allow_inf=True)
-        _check_real("mutation_scale", self.mutation_scale, low=0.0, low_open=True)
+    def __init__(
+        self,
+        options: PSOOptions,
+        gens: Sequence[np.random.Generator],
+        n_particles: int,
+        dim: int,
+        lo: np.ndarray | float,
+        hi: np.ndarray | float,
+    ) -> None:
+        self.options = options
+        self.gens = list(gens)
+        self.n_particles = n_particles
+        self.dim = dim
+        self.lo = lo
+        self.hi = hi
 
-    @property
-    def method(self) -> str:
-        return "ipso"
+    def initial_positions(self, gen: np.random.Generator, n: int, d: int) -> np.ndarray:
+        """Initial positions of one run as fractions of the box, shape ``(n, d)``, in ``[0, 1]``
+        (``x = lo + fraction (hi - lo)``); standard PSO: uniform."""
+        return gen.random((n, d))
+
+    def inertia(
+        self, t: int, T: int, f: np.ndarray, stats: FitnessStats, u: np.ndarray | None
+    ) -> float | np.ndarray:
+        """Inertia weight of the move from iteration ``t``.
+
+        Args:
+            t: Iterations done (``0`` for the first move).
+            T: ``max_iter``.
+            f: Current fitness, shape ``(R, n)`` (non-finite values stored as ``+inf``).
+            stats: :class:`FitnessStats` of ``f``.
+            u: The :attr:`inertia_draws` uniforms per particle of this move, shape
+                ``(R, inertia_draws * n)``, or ``None`` when :attr:`inertia_draws` is 0.
+
+        Returns:
+            A float, or an array broadcasting against ``(R, n, d)`` (e.g. ``(R, n, 1)``).
+        """
+        return self.options.linear_inertia(t, T)
 
     def accelerations(self, t: int, T: int) -> tuple[float, float]:
-        """``(c1, c2)`` at iteration ``t`` of ``T`` for the chosen ``acceleration`` form."""
-        if self.acceleration == "constant":
-            return self.c1, self.c2
-        k = t / T if self.acceleration == "tvac" else (T - t) / T
-        return self.c1_start + self.c1_change * k, self.c2_start + self.c2_change * k
+        """``(c1, c2)`` of the move from iteration ``t`` of ``T``."""
+        return self.options.accelerations(t, T)
 
-    @classmethod
-    def spec(cls, **overrides: Any) -> IPSOOptions:
-        """The spec's reconstruction of the paper's IPSO (``spec/algorithms.md`` section 4).
+    def gate(self, stats: FitnessStats) -> np.ndarray | None:
+        """Which runs take the gated steps at this move, shape ``(R,)`` bool, or ``None`` for no
+        run (standard PSO has no gated steps). Counted in ``n_escapes``, recorded in
+        ``history.escaped``."""
+        return None
 
-        Time-varying accelerations ``c1 = 3 - 1.4 t/T`` (3 -> 1.6) and ``c2 = 1.5 + 1.6 t/T``
-        (1.5 -> 3.1), the variance gate at ``epsilon = 1e-2`` and the escape move on; chaotic
-        initialisation, adaptive inertia and the global-best mutation as in the defaults.
-        Keyword arguments override fields (``IPSOOptions.spec(escape=False)``). Measured on the
-        Table 2 protocol, this variant loses to standard PSO on all five functions (see
-        ``docs/optim.md``); it is kept for comparison and for the ablation.
+    def gated_move(
+        self,
+        runs: np.ndarray,
+        x: np.ndarray,
+        v: np.ndarray,
+        gbest: np.ndarray,
+        xn: np.ndarray,
+        vn: np.ndarray,
+    ) -> None:
+        """Change the proposed move of the gated ``runs`` in place (before the boundary handling).
+
+        Args:
+            runs: Indices of the runs whose gate is open, ascending.
+            x: Current positions, shape ``(R, n, d)`` (read only).
+            v: Current velocities, shape ``(R, n, d)`` (read only).
+            gbest: Global bests, shape ``(R, d)`` (read only).
+            xn: Proposed positions, shape ``(R, n, d)``; may be overwritten for ``runs``.
+            vn: Proposed velocities, shape ``(R, n, d)``; may be overwritten for ``runs``.
         """
-        spec = cls(acceleration="tvac", epsilon=1e-2, escape=True)
-        return with_overrides(spec, overrides)
 
-    @classmethod
-    def amended(cls, **overrides: Any) -> IPSOOptions:
-        """Alias of ``IPSOOptions(**overrides)``: the defaults are the amended variant (constant
-        ``c1 = c2 = 2``, gate always open, no escape move)."""
-        return with_overrides(cls(), overrides)
+    def gated_candidates(
+        self, runs: np.ndarray, gbest: np.ndarray, out: np.ndarray
+    ) -> np.ndarray | None:
+        """Candidate global bests of the gated ``runs``, evaluated with the swarm's rows.
+
+        Writes one point per run into ``out`` (shape ``(len(runs), d)``, inside the box); the
+        engine keeps a candidate only if it is strictly better than its run's global best.
+
+        Returns:
+            The runs the rows of ``out`` belong to (``runs``), or ``None`` for no candidates.
+        """
+        return None
 
 
 def with_overrides(options: _O, overrides: dict[str, Any]) -> _O:
@@ -260,13 +292,35 @@ def options_to_dict(options: PSOOptions) -> dict[str, Any]:
     return out
 
 
+def _options_classes() -> dict[str, list[type[PSOOptions]]]:
+    """:class:`PSOOptions` and every subclass defined so far, by class name."""
+    found: dict[str, list[type[PSOOptions]]] = {}
+    stack: list[type[PSOOptions]] = [PSOOptions]
+    while stack:
+        cls = stack.pop()
+        if cls not in found.get(cls.__name__, []):
+            found.setdefault(cls.__name__, []).append(cls)
+            stack.extend(cls.__subclasses__())
+    return found
+
+
 def options_from_dict(data: dict[str, Any]) -> PSOOptions:
-    """Inverse of :func:`options_to_dict`."""
+    """Inverse of :func:`options_to_dict`.
+
+    ``"type"`` names :class:`PSOOptions` or one of its subclasses (``IPSOOptions``, or a variant of
+    your own whose module is imported).
+
+    Raises:
+        InvalidParameterError: an unknown or ambiguous type, or invalid fields.
+    """
     data = dict(data)
     kind = data.pop("type", None)
-    classes = {"PSOOptions": PSOOptions, "IPSOOptions": IPSOOptions}
+    classes = _options_classes()
     if kind not in classes:
         raise InvalidParameterError(
-            f"unknown options type {kind!r}; expected one of {', '.join(classes)}"
+            f"unknown options type {kind!r}; expected one of {', '.join(sorted(classes))}"
         )
-    return with_overrides(classes[kind](), data)
+    if len(classes[kind]) > 1:
+        where = ", ".join(f"{c.__module__}.{c.__qualname__}" for c in classes[kind])
+        raise InvalidParameterError(f"options type {kind!r} is ambiguous: {where}")
+    return with_overrides(classes[kind][0](), data)

@@ -1,52 +1,23 @@
-"""Standard particle swarm optimisation (scipy.optimize-like API) and the shared driver."""
+"""Standard particle swarm optimisation (scipy.optimize-like API), and resuming any saved swarm.
+
+The options and step rules of standard PSO (:class:`~hoctl.optim.PSOOptions`,
+:class:`~hoctl.optim.options.PSORules`) are in :mod:`hoctl.optim.options`, below the engine that
+runs them by default; this module is what calls them.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
-import numpy as np
-
 from hoctl.errors import InvalidParameterError
-from hoctl.optim.options import PSOOptions, with_overrides
+from hoctl.optim._driver import Callback, Objective, drive, minimize, minimize_batch
+from hoctl.optim.options import PSOOptions
 from hoctl.optim.result import OptimizeResult
 from hoctl.optim.state import SwarmState
-from hoctl.optim.swarm import Swarm, evaluate
+from hoctl.optim.swarm import Swarm
 
 __all__ = ["pso", "pso_batch", "resume"]
-
-Objective = Callable[[np.ndarray], np.ndarray]
-Callback = Callable[[OptimizeResult], Any]
-
-
-def _options(options: PSOOptions | None, kind: type[PSOOptions], overrides: dict) -> PSOOptions:
-    if options is None:
-        options = kind()
-    elif type(options) is not kind:
-        raise InvalidParameterError(
-            f"`options` must be a {kind.__name__}, got {type(options).__name__}"
-        )
-    return with_overrides(options, overrides)
-
-
-def drive(swarm: Swarm, fun: Objective, callback: Callback | None) -> OptimizeResult:
-    """Run a single swarm to the end, calling ``callback`` after every iteration.
-
-    The callback receives the intermediate :class:`OptimizeResult` (with ``state``, so it can
-    checkpoint); returning ``True`` or raising ``StopIteration`` stops the run.
-    """
-    if callback is not None and not callable(callback):
-        raise InvalidParameterError("`callback` must be callable (or None)")
-    while not swarm.done:
-        swarm.step(fun)
-        if callback is not None and swarm.nit > 0:
-            try:
-                stop = callback(swarm.result())
-            except StopIteration:
-                stop = True
-            if stop is True:
-                swarm.stop()
-    return swarm.result()
 
 
 def pso(
@@ -92,30 +63,17 @@ def pso(
         >>> bool(res.fun < 1e-6)
         True
     """
-    swarm = Swarm(
+    return minimize(
+        PSOOptions,
+        fun,
         bounds,
         n_particles=n_particles,
         max_iter=max_iter,
-        options=_options(options, PSOOptions, overrides),
         rng=rng,
+        callback=callback,
+        options=options,
+        overrides=overrides,
     )
-    return drive(swarm, fun, callback)
-
-
-def run_batch(
-    fun: Objective,
-    bounds,
-    rngs: Sequence,
-    *,
-    n_particles: int,
-    max_iter: int,
-    options: PSOOptions,
-) -> list[OptimizeResult]:
-    """Run ``len(rngs)`` independent swarms in lock-step; ``fun`` sees all their rows at once."""
-    swarm = Swarm(bounds, n_particles=n_particles, max_iter=max_iter, options=options, rngs=rngs)
-    while not swarm.done:
-        swarm.tell(evaluate(fun, swarm.ask()))
-    return swarm.results()
 
 
 def pso_batch(
@@ -145,13 +103,15 @@ def pso_batch(
     Returns:
         One :class:`OptimizeResult` per run (without ``state``).
     """
-    return run_batch(
+    return minimize_batch(
+        PSOOptions,
         fun,
         bounds,
         rngs,
         n_particles=n_particles,
         max_iter=max_iter,
-        options=_options(options, PSOOptions, overrides),
+        options=options,
+        overrides=overrides,
     )
 
 
@@ -161,7 +121,8 @@ def resume(
     """Continue a single-run :class:`SwarmState` (from ``result.state`` or ``SwarmState.load``)
     to ``max_iter``; the outcome is identical to the run never having stopped.
 
-    A state stopped by a callback continues too (its ``stopped`` flag is cleared).
+    Works for any variant (the state's options select its rules). A state stopped by a callback
+    continues too (its ``stopped`` flag is cleared).
 
     Raises:
         InvalidParameterError: the state holds several runs (use ``state.select(r)``).

@@ -77,7 +77,7 @@ class SwarmState:
     uninterrupted one.
 
     Attributes:
-        options: The optimiser's options (their type selects PSO or IPSO).
+        options: The optimiser's options (they build the step rules the swarm runs).
         max_iter: Total number of iterations (the schedules depend on it).
         nit: Iterations done.
         started: Whether the initial swarm has been evaluated.

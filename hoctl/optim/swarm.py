@@ -1,21 +1,28 @@
-"""The swarm engine shared by PSO and IPSO: R independent swarms advanced in lock-step.
+"""The swarm engine: R independent particle swarms advanced in lock-step.
 
-One :class:`Swarm` holds ``R >= 1`` independent swarms (``R = 1`` for :func:`~hoctl.optim.pso`
-and :func:`~hoctl.optim.ipso`). Every run has its own random generator and draws from it in the
-same order whatever ``R`` is, and every computation is independent per run, so run ``r`` of a
-batch is bit-identical to the same run alone. The objective of a batch is evaluated once per
-iteration on the rows of all runs stacked (run-major).
+One :class:`Swarm` holds ``R >= 1`` independent swarms (``R = 1`` behind the single-run
+functions such as :func:`~hoctl.optim.pso`). Every run has its own random generator and draws
+from it in the same order whatever ``R`` is, and every computation is independent per run, so
+run ``r`` of a batch is bit-identical to the same run alone. The objective of a batch is
+evaluated once per iteration on the rows of all runs stacked (run-major).
+
+The engine does the work every variant shares: the ask/tell protocol, the row buffers, the
+velocity update ``v' = w v + c1 r1 (p - x) + c2 r2 (g - x)`` with its clamp, the boundary handling,
+personal and global bests, the fitness statistics and the history. What differs between variants
+comes from the rules object the options build (:meth:`PSOOptions.make_rules`, hooks documented on
+:class:`~hoctl.optim.options.PSORules`): initial positions, inertia, accelerations, and the gated
+steps (a replaced move, candidate global bests).
 
 Stepping protocol (ask/tell)::
 
-    swarm = Swarm(bounds, options=IPSOOptions(), rng=1)
+    swarm = Swarm(bounds, options=PSOOptions(), rng=1)
     while not swarm.done:
         rows = swarm.ask()          # (m, dim), read-only
         swarm.tell(fun(rows))       # (m,)
     result = swarm.result()
 
 The first ``ask`` returns the initial swarm; every later one returns the moved swarm of the next
-iteration, followed (IPSO, gate open, mutation on) by one mutated global best per run.
+iteration, followed by one candidate global best for each run whose rules propose one.
 """
 
 from __future__ import annotations
@@ -26,14 +33,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from hoctl.errors import InvalidParameterError, ShapeError
-from hoctl.optim.options import IPSOOptions, PSOOptions
+from hoctl.optim.options import FitnessStats, PSOOptions, PSORules
 from hoctl.optim.result import History, OptimizeResult
 from hoctl.optim.state import SwarmState, generator_from_state
 
 __all__ = ["Swarm", "as_bounds", "evaluate"]
-
-#: Logistic-map starting values closer than this to 0, 1/4, 1/2, 3/4 or 1 are redrawn.
-_CHAOS_GUARD = 1e-3
 
 
 def as_bounds(bounds) -> np.ndarray:
@@ -95,9 +99,9 @@ def evaluate(fun: Callable[[np.ndarray], np.ndarray], rows: np.ndarray) -> np.nd
 class _Pending:
     kind: str  # "init" or "move"
     rows: np.ndarray  # (m, d)
-    gate: np.ndarray | None = None  # (R,) bool
-    mutant_runs: np.ndarray | None = None  # indices of runs with a mutated global best row
-    mutants: np.ndarray | None = None  # (k, d)
+    gate: np.ndarray | None = None  # (R,) bool: runs whose gated steps ran
+    candidate_runs: np.ndarray | None = None  # indices of runs with a candidate global best row
+    candidates: np.ndarray | None = None  # (k, d)
     diversity: np.ndarray | None = None  # (R,) of the proposed swarm
 
 
@@ -108,13 +112,14 @@ def _readonly(a: np.ndarray) -> np.ndarray:
 
 
 class Swarm:
-    """R independent particle swarms advanced in lock-step (PSO or IPSO by ``options`` type).
+    """R independent particle swarms advanced in lock-step, running the rules of ``options``.
 
     Args:
         bounds: Search box, ``(dim, 2)`` rows ``[lo, hi]`` (or ``scipy.optimize.Bounds``).
         n_particles: Particles per swarm (``>= 2``).
         max_iter: Iterations (``>= 1``); the time-varying schedules run over this horizon.
-        options: :class:`PSOOptions` (standard PSO) or :class:`IPSOOptions` (IPSO).
+        options: :class:`PSOOptions` (standard PSO, the default) or a subclass of it; its
+            :meth:`~PSOOptions.make_rules` gives the step rules the swarm runs.
         rng: Seed or ``Generator`` of a single swarm (``np.random.default_rng(rng)``).
         rngs: One seed or ``Generator`` per swarm, for a batch; excludes ``rng``.
 
@@ -136,7 +141,8 @@ class Swarm:
         options = PSOOptions() if options is None else options
         if not isinstance(options, PSOOptions):
             raise InvalidParameterError(
-                f"`options` must be a PSOOptions or IPSOOptions, got {type(options).__name__}"
+                "`options` must be a PSOOptions or an instance of a subclass of it, got "
+                f"{type(options).__name__}"
             )
         b = as_bounds(bounds)
         n = _check_count("n_particles", n_particles, 2)
@@ -162,13 +168,10 @@ class Swarm:
         d = b.shape[0]
         lo, hi = b[:, 0], b[:, 1]
         width = hi - lo
-        chaotic = isinstance(options, IPSOOptions) and options.chaotic_init
+        rules = self._make_rules(options, gens, n, b)
         xs, vs = [], []
         for g in gens:
-            if chaotic:
-                lam = _logistic_sequence(g, n, d)
-            else:
-                lam = g.random((n, d))
+            lam = rules.initial_positions(g, n, d)
             xs.append(np.clip(lo + lam * width, lo, hi))
             vs.append((2.0 * g.random((n, d)) - 1.0) * (options.init_velocity * width))
         R = len(gens)
@@ -196,16 +199,32 @@ class Swarm:
             hist_delta2=nan_hist.copy(),
             hist_escaped=np.zeros((R, max_iter + 1), dtype=bool),
         )
-        self._attach(state, gens)
+        self._attach(state, gens, rules)
 
     # ------------------------------------------------------------------ construction helpers
-    def _attach(self, state: SwarmState, gens: list[np.random.Generator]) -> None:
+    @staticmethod
+    def _make_rules(
+        options: PSOOptions, gens: list[np.random.Generator], n: int, bounds: np.ndarray
+    ) -> PSORules:
+        lo, hi = bounds[:, 0], bounds[:, 1]
+        rules = options.make_rules(gens, n, bounds.shape[0], _compact(lo), _compact(hi))
+        if not isinstance(rules, PSORules):
+            raise InvalidParameterError(
+                f"{type(options).__name__}.make_rules() must return a PSORules, got "
+                f"{type(rules).__name__}"
+            )
+        return rules
+
+    def _attach(
+        self, state: SwarmState, gens: list[np.random.Generator], rules: PSORules | None = None
+    ) -> None:
         self._s = state
         self._gens = gens
         self._pending: _Pending | None = None
         self._stats = None
         o = state.options
-        self._ipso = isinstance(o, IPSOOptions)
+        R, n, d = state.x.shape
+        self._rules = self._make_rules(o, gens, n, state.bounds) if rules is None else rules
         lo, hi = state.bounds[:, 0], state.bounds[:, 1]
         width = hi - lo
         # Per-dimension constants collapse to scalars when every dimension has the same box
@@ -214,13 +233,11 @@ class Swarm:
         self._width = _compact(width)
         self._inv_width = _compact(1.0 / width)
         self._vmax = None if o.velocity_clamp is None else _compact(o.velocity_clamp * width)
-        self._inertia = o.inertia if self._ipso else "linear"
-        self._draw_w = self._inertia in ("adaptive", "literal")
+        self._n_inertia_draws = n * int(self._rules.inertia_draws)
         self._neg_vmax = None if self._vmax is None else -self._vmax
-        R, n, d = state.x.shape
         self._ar = np.arange(R)
         # Positions live in (R n + R, d) row buffers: the first R n rows are the swarm, the last
-        # R rows hold the mutated global bests, so the objective's rows need no concatenation.
+        # R rows hold the candidate global bests, so the objective's rows need no concatenation.
         # The current positions and the proposal swap buffers on every commit.
         self._rows_cur = np.empty((R * n + R, d))
         self._rows_new = np.empty((R * n + R, d))
@@ -236,12 +253,9 @@ class Swarm:
         self._tmp = np.empty((R, n, d))
         self._mask = np.empty((R, n, d), dtype=bool)
         self._mask2 = np.empty((R, n, d), dtype=bool)
-        self._ubuf = np.empty((R, 2 * n * d + (n if self._draw_w else 0)))
+        self._ubuf = np.empty((R, 2 * n * d + self._n_inertia_draws))
         # One bound method and one output row per run: the draws of a move, in run order.
         self._draws = [(g.random, self._ubuf[r]) for r, g in enumerate(gens)]
-        self._escape_u = np.empty((n, d))
-        self._eta = np.empty((R, d))
-        self._normal_draws = [(g.standard_normal, self._eta[r]) for r, g in enumerate(gens)]
 
     @classmethod
     def from_state(cls, state: SwarmState) -> Swarm:
@@ -344,8 +358,8 @@ class Swarm:
         if bad.any():
             vals = np.where(bad, np.inf, vals)
             s.n_nonfinite += bad[: R * n].reshape(R, n).sum(axis=1)
-            if p.mutant_runs is not None:
-                np.add.at(s.n_nonfinite, p.mutant_runs, bad[R * n :])
+            if p.candidate_runs is not None:
+                np.add.at(s.n_nonfinite, p.candidate_runs, bad[R * n :])
         fx = vals[: R * n].reshape(R, n)
         if p.kind == "init":
             s.f[...] = fx
@@ -373,13 +387,13 @@ class Swarm:
                 s.gbest_f[upd] = cand[upd]
                 s.gbest_x[upd] = s.pbest_x[self._ar[upd], i[upd]]
             s.nfev += n
-            if p.mutant_runs is not None:
-                mvals = vals[R * n :]
-                s.nfev[p.mutant_runs] += 1
-                keep = mvals < s.gbest_f[p.mutant_runs]
-                runs = p.mutant_runs[keep]
-                s.gbest_f[runs] = mvals[keep]
-                s.gbest_x[runs] = p.mutants[keep]
+            if p.candidate_runs is not None:
+                cvals = vals[R * n :]
+                s.nfev[p.candidate_runs] += 1
+                keep = cvals < s.gbest_f[p.candidate_runs]
+                runs = p.candidate_runs[keep]
+                s.gbest_f[runs] = cvals[keep]
+                s.gbest_x[runs] = p.candidates[keep]
             s.n_escapes += p.gate
             s.nit += 1
             self._record(s.nit, p.gate, p.diversity)
@@ -439,15 +453,17 @@ class Swarm:
         return [self.result(r, with_state=with_state) for r in range(self.n_runs)]
 
     # ------------------------------------------------------------------ internals
-    def _fitness_stats(self, f: np.ndarray):
-        """Mean of the finite values ``(R,)``, their mask, and ``delta2`` ``(R,)``."""
+    def _fitness_stats(self, f: np.ndarray) -> FitnessStats:
+        """Mean of the finite values ``(R,)``, their mask, and the group fitness variance
+        ``delta2 = (1/n) sum(((f_i - mean f) / F)^2)``, ``F = max(1, max_i |f_i - mean f|)``,
+        ``(R,)`` (over the finite values)."""
         fin = np.isfinite(f)
         n = f.shape[1]
         if fin.all():  # the usual case, without masks
             fbar = f.sum(axis=1) / n
             dev = f - fbar[:, None]
             z = dev / np.maximum(1.0, np.abs(dev).max(axis=1))[:, None]
-            return fbar, fin, (z * z).sum(axis=1) / n
+            return FitnessStats(fbar, fin, (z * z).sum(axis=1) / n)
         cnt = fin.sum(axis=1)
         fbar = np.where(fin, f, 0.0).sum(axis=1) / np.maximum(cnt, 1)
         dev = np.where(fin, f - fbar[:, None], 0.0)
@@ -456,9 +472,9 @@ class Swarm:
         none = cnt == 0
         fbar[none] = np.nan
         delta2[none] = np.nan
-        return fbar, fin, delta2
+        return FitnessStats(fbar, fin, delta2)
 
-    def _current_stats(self):
+    def _current_stats(self) -> FitnessStats:
         """:meth:`_fitness_stats` of the current fitness, computed once per iteration."""
         key = (self._s.nit, self._s.started)
         if self._stats is None or self._stats[0] != key:
@@ -484,42 +500,19 @@ class Swarm:
         s.hist_delta2[:, t] = delta2
         s.hist_escaped[:, t] = gate
 
-    def _inertia_weights(self, u_w: np.ndarray | None):
-        """Scalar or ``(R, n, 1)`` inertia for the next move."""
-        o = self._s.options
-        if self._inertia == "linear":
-            return o.linear_inertia(self._s.nit, self._s.max_iter)
-        f = self._s.f
-        fbar, fin, _ = self._current_stats()
-        fbar = np.where(np.isfinite(fbar), fbar, 0.0)[:, None]
-        span = o.w_max - o.w_min
-        xi = (self._s.max_iter - self._s.nit) / self._s.max_iter  # (T - t) / T
-        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-            if self._inertia == "adaptive":
-                phi = np.clip((f - fbar) / np.maximum(np.abs(fbar), 1e-12), -1.0, 1.0)
-                w = np.clip(o.w_min + 0.5 * span * phi + xi * u_w * span, o.w_min, o.w_max)
-            elif self._inertia == "literal":
-                den = np.where(np.abs(fbar) < 1e-12, np.copysign(1e-12, fbar), fbar)
-                w = o.w_min + 0.5 * span * (f - fbar) / den + xi * u_w * span
-                w = np.where(np.isfinite(w), w, o.w_max)
-            else:  # "aiwf"
-                fmin = np.where(fin, f, np.inf).min(axis=1, keepdims=True)
-                den = fbar - fmin
-                ratio = np.where(den > 0, (f - fmin) / np.where(den > 0, den, 1.0), 0.0)
-                w = np.where(f <= fbar, o.w_min + span * ratio, o.w_max)
-        return w[..., None]
-
     def _propose(self) -> _Pending:
-        s, o = self._s, self._s.options
+        s, rules = self._s, self._rules
         R, n, d = s.x.shape
         nd = n * d
-        c1, c2 = o.accelerations(s.nit, s.max_iter)
+        t, T = s.nit, s.max_iter
+        c1, c2 = rules.accelerations(t, T)
         for draw, row in self._draws:
             draw(out=row)
         u = self._ubuf
         r1 = u[:, :nd].reshape(R, n, d)
         r2 = u[:, nd : 2 * nd].reshape(R, n, d)
-        w = self._inertia_weights(u[:, 2 * nd :] if self._draw_w else None)
+        stats = self._current_stats()
+        w = rules.inertia(t, T, s.f, stats, u[:, 2 * nd :] if self._n_inertia_draws else None)
         x, v, gbest = s.x, s.v, s.gbest_x
         xn, vn, tmp = self._xbuf, self._vbuf, self._tmp
         # v' = w v + c1 r1 (p - x) + c2 r2 (g - x), clamped; x' = x + v'
@@ -536,50 +529,43 @@ class Swarm:
             np.clip(vn, self._neg_vmax, self._vmax, out=vn)
         np.add(x, vn, out=xn)
 
-        gate = np.zeros(R, dtype=bool)
-        mutant_runs = mutants = None
-        if self._ipso:
-            gate = s.hist_delta2[:, s.nit] < o.epsilon
-            if o.escape:
-                re = self._escape_u
-                for r in np.flatnonzero(gate):
-                    # Escape: x <- x + r (g - x) replaces this iteration's velocity move.
-                    self._gens[r].random(out=re)
-                    np.subtract(gbest[r], x[r], out=xn[r])
-                    xn[r] *= re
-                    xn[r] += x[r]
-                    vn[r] = v[r]
+        gate = self._gate(rules.gate(stats), R)
+        runs = np.flatnonzero(gate) if gate.any() else None
+        if runs is not None:
+            rules.gated_move(runs, x, v, gbest, xn, vn)
         self._apply_boundary(xn, vn)
         diversity = self._diversity(xn)  # recorded at tell(); computed while xn is in cache
         m = R * n
-        if self._ipso and o.mutation and gate.any():
-            mutant_runs = np.flatnonzero(gate)
-            k = mutant_runs.size
-            mutants = self._rows_new[m : m + k]
-            if k == R:
-                for draw, row in self._normal_draws:
-                    draw(out=row)
-                np.multiply(self._eta, o.mutation_scale, out=mutants)
-                mutants += 1.0
-                mutants *= gbest
-            else:
-                eta = self._eta[:k]
-                for j, r in enumerate(mutant_runs):
-                    self._gens[r].standard_normal(out=eta[j])
-                np.multiply(eta, o.mutation_scale, out=mutants)
-                mutants += 1.0
-                mutants *= gbest[mutant_runs]
-            # g' = clip(g (1 + scale eta)), written after the swarm's rows
-            np.clip(mutants, self._lo, self._hi, out=mutants)
-            m += k
+        candidate_runs = candidates = None
+        if runs is not None:
+            # Candidate global bests are written after the swarm's rows.
+            out = self._rows_new[m : m + runs.size]
+            candidate_runs = rules.gated_candidates(runs, gbest, out)
+            if candidate_runs is not None:
+                candidate_runs = np.asarray(candidate_runs, dtype=np.intp)
+                candidates = out[: candidate_runs.size]
+                m += candidate_runs.size
         return _Pending(
             "move",
             self._rows_new[:m],
             gate=gate,
-            mutant_runs=mutant_runs,
-            mutants=mutants,
+            candidate_runs=candidate_runs,
+            candidates=candidates,
             diversity=diversity,
         )
+
+    @staticmethod
+    def _gate(gate, R: int) -> np.ndarray:
+        """The rules' gate as an ``(R,)`` bool array (``None``: closed for every run)."""
+        if gate is None:
+            return np.zeros(R, dtype=bool)
+        gate = np.asarray(gate)
+        if gate.shape != (R,) or gate.dtype != bool:
+            raise ShapeError(
+                f"the rules' gate() must return None or an ({R},) bool array, got "
+                f"{gate.dtype} of shape {gate.shape}"
+            )
+        return gate
 
     def _apply_boundary(self, xn: np.ndarray, vn: np.ndarray) -> None:
         # Few components are outside after a move (typically < 0.1 %): find them, then fix only
@@ -612,19 +598,3 @@ class Swarm:
 def _compact(a: np.ndarray) -> np.ndarray | float:
     """``a`` itself, or its single value when all entries are equal."""
     return float(a[0]) if np.all(a == a[0]) else a
-
-
-def _logistic_sequence(g: np.random.Generator, n: int, d: int) -> np.ndarray:
-    """``(n, d)`` values of the logistic map ``l <- 4 l (1 - l)``, one sequence per dimension."""
-    lam = g.random(d)
-    special = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
-    while True:
-        near = (np.abs(lam[:, None] - special) < _CHAOS_GUARD).any(axis=1)
-        if not near.any():
-            break
-        lam[near] = g.random(int(near.sum()))
-    out = np.empty((n, d))
-    for i in range(n):
-        out[i] = lam
-        lam = 4.0 * lam * (1.0 - lam)
-    return out

@@ -20,9 +20,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from hoctl.errors import HoctlError, InvalidParameterError
+from hoctl.optim._driver import run_batch
 from hoctl.optim.functions import get_benchmark
-from hoctl.optim.options import IPSOOptions, PSOOptions
-from hoctl.optim.pso import run_batch
+from hoctl.optim.ipso import IPSOOptions
+from hoctl.optim.options import PSOOptions
 
 __all__ = [
     "OPTIMIZERS",
