@@ -52,6 +52,7 @@ _SUBMODULES = (
     "controllers",
     "metrics",
     "optim",
+    "paper",
     "reproduce",
     "robot",
     "scenario",

@@ -105,14 +105,14 @@ def _dynamics_check(report: Report, samples: int) -> None:
 
 # ---------------------------------------------------------------- 2. Table 2
 def _table2(report: Report, out: Path, runs: int) -> None:
-    from hoctl.optim.table2 import (
+    from hoctl.paper.table2 import (
         PAPER_RELIABLE,
         PAPER_TABLE2,
         Table2Protocol,
         plot_convergence,
         run_table2,
-        save_figure,
     )
+    from hoctl.viz.plots import save_figure
 
     res = run_table2(Table2Protocol(runs=runs))
     lines = [
@@ -156,7 +156,7 @@ def _table2(report: Report, out: Path, runs: int) -> None:
     )
     fig = plot_convergence(res)
     path = out / "table2_convergence.png"
-    save_figure(fig, path)
+    save_figure(fig, path, dpi=120)
     report.figures.append(
         ("PSO vs IPSO convergence (mean best-so-far, Table 2 protocol)", str(path))
     )

@@ -32,7 +32,9 @@ def test_cli_help_does_not_import_pinocchio():
     assert out.stdout.strip() == "False"
 
 
-@pytest.mark.parametrize("module", ["hoctl", "hoctl.robot", "hoctl.errors", "hoctl.cli"])
+@pytest.mark.parametrize(
+    "module", ["hoctl", "hoctl.robot", "hoctl.errors", "hoctl.cli", "hoctl.optim", "hoctl.paper"]
+)
 def test_all_exports_resolve(module):
     mod = importlib.import_module(module)
     for name in mod.__all__:

@@ -110,7 +110,7 @@ def _sci(x: float) -> str:
 
 
 def _table(result, methods: list[str]) -> str:
-    from hoctl.optim.table2 import PAPER_COUNTERPART, PAPER_RELIABLE, PAPER_TABLE2
+    from hoctl.paper.table2 import PAPER_COUNTERPART, PAPER_RELIABLE, PAPER_TABLE2
 
     rows = []
     for key in result.curves:
@@ -147,7 +147,7 @@ def _ablation_table(result) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from hoctl.optim.options import options_to_dict
-    from hoctl.optim.table2 import (
+    from hoctl.paper.table2 import (
         OPTIMIZERS,
         PAPER_COUNTERPART,
         PAPER_RELIABLE,
@@ -157,8 +157,8 @@ def run(args: argparse.Namespace) -> int:
         default_methods,
         plot_convergence,
         run_table2,
-        save_figure,
     )
+    from hoctl.viz.plots import save_figure
 
     protocol = Table2Protocol(
         runs=args.runs,
@@ -181,7 +181,7 @@ def run(args: argparse.Namespace) -> int:
         ablations[args.ablation_base] = run_table2(protocol, ablation_variants(base))
     png = None
     if out is not None:
-        png = save_figure(plot_convergence(result), os.path.join(out, PNG_NAME))
+        png = str(save_figure(plot_convergence(result), os.path.join(out, PNG_NAME), dpi=120))
     wall = result.wall_s + sum(a.wall_s for a in ablations.values())
 
     if args.json:

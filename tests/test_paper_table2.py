@@ -9,9 +9,9 @@ import pytest
 from numpy.testing import assert_allclose
 
 from hoctl.cli import main
-from hoctl.errors import InvalidParameterError
+from hoctl.errors import HoctlError, InvalidParameterError
 from hoctl.optim import IPSOOptions, PSOOptions, get_benchmark, ipso, ipso_batch, pso, pso_batch
-from hoctl.optim.table2 import (
+from hoctl.paper.table2 import (
     OPTIMIZERS,
     PAPER_COUNTERPART,
     PAPER_RELIABLE,
@@ -23,8 +23,8 @@ from hoctl.optim.table2 import (
     default_methods,
     plot_convergence,
     run_table2,
-    save_figure,
 )
+from hoctl.viz.plots import save_figure
 
 TINY = Table2Protocol(runs=4, iters=12, pop=8, dim=4, functions=("f1", "ackley"), seed=3)
 
@@ -147,8 +147,10 @@ def test_plot_is_written_atomically(tmp_path):
     path = save_figure(fig, tmp_path / "c.png")
     assert open(path, "rb").read(8) == b"\x89PNG\r\n\x1a\n"
     assert [p.name for p in tmp_path.iterdir()] == ["c.png"]  # no temporary file left behind
-    with pytest.raises(InvalidParameterError, match="writable"):
-        save_figure(fig, tmp_path / "missing" / "c.png")
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(HoctlError, match="writable"):
+        save_figure(fig, blocker / "missing" / "c.png")  # a folder that cannot be created
 
 
 ARGS = [

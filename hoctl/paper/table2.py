@@ -2,7 +2,8 @@
 
 For every benchmark function and optimiser, ``runs`` independent swarms (seeded from
 ``SeedSequence(seed).spawn(runs)``, the same seeds for every optimiser and function) are run
-together as one batched array computation (see :class:`~hoctl.optim.Swarm`). The optimisers
+together as one batched array computation (see :class:`~hoctl.optim.Swarm`). The figure is written
+with :func:`hoctl.viz.plots.save_figure`. The optimisers
 compared are standard PSO (``pso``), hoctl's default IPSO (``ipso``) and the spec's
 reconstruction (``ipso-spec``, ``IPSOOptions.spec()``). Also here: the paper's Table 2 values and
 the ablation variants.
@@ -11,8 +12,6 @@ the ablation variants.
 from __future__ import annotations
 
 import dataclasses
-import os
-import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -20,10 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hoctl.errors import HoctlError, InvalidParameterError
-from hoctl.optim._driver import run_batch
-from hoctl.optim.functions import get_benchmark
-from hoctl.optim.ipso import IPSOOptions
-from hoctl.optim.options import PSOOptions
+from hoctl.optim import IPSOOptions, PSOOptions, Swarm, get_benchmark
 
 __all__ = [
     "OPTIMIZERS",
@@ -38,7 +34,6 @@ __all__ = [
     "default_methods",
     "plot_convergence",
     "run_table2",
-    "save_figure",
 ]
 
 #: The paper's Table 2 (D = 10, 50 runs, population 50, 200 iterations), exponent signs restored.
@@ -259,14 +254,14 @@ def run_table2(
         finals[key], curves[key], escapes[key], seconds[key] = {}, {}, {}, {}
         for label, options in methods.items():
             t0 = time.perf_counter()
-            results = run_batch(
-                bench.fun,
+            swarm = Swarm(
                 bounds,
-                seeds,
                 n_particles=protocol.pop,
                 max_iter=protocol.iters,
                 options=options,
+                rngs=seeds,
             )
+            results = swarm.run(bench.fun).results()
             seconds[key][label] = time.perf_counter() - t0
             finals[key][label] = np.array([r.fun for r in results])
             curves[key][label] = np.mean([r.history.best for r in results], axis=0)
@@ -316,31 +311,3 @@ def plot_convergence(result: Table2Result, methods: Sequence[str] | None = None)
         ax.set_visible(False)
     axes[0].legend()
     return fig
-
-
-def save_figure(fig, path: str | os.PathLike, *, dpi: int = 120) -> str:
-    """Write ``fig`` as PNG atomically (temporary file in the same folder, then ``os.replace``).
-
-    Raises:
-        InvalidParameterError: the folder is not writable.
-    """
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".png", dir=folder)
-    except OSError as exc:
-        raise InvalidParameterError(
-            f"cannot write {path!r}: {exc.strerror or exc}; choose a writable folder"
-        ) from exc
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, format="png", dpi=dpi)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the usual file mode
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
