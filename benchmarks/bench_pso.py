@@ -2,8 +2,8 @@
 
 Runs the whole protocol (functions x runs x iterations x particles) with
 
-* hoctl ``pso`` (standard), ``ipso`` (hoctl's default IPSO) and ``ipso-spec``
-  (``IPSOOptions.spec()``, the spec's reconstruction), each as one batched computation per
+* hoctl ``pso`` (standard), ``ipso`` (hoctl's default IPSO) and ``ipso-paper``
+  (``IPSOOptions.paper()``, the paper's IPSO as literally as it stays well-posed), each as one batched computation per
   function (``pso_batch``/``ipso_batch``);
 * hoctl ``pso`` called once per run (no batching), to show what batching buys;
 * pyswarms' ``GlobalBestPSO`` (the library a user would reach for) configured like hoctl's
@@ -43,7 +43,7 @@ from hoctl.optim import IPSOOptions, PSOOptions, get_benchmark, ipso_batch, pso,
 HOCTL = {
     "hoctl pso": PSOOptions(),
     "hoctl ipso": IPSOOptions(),
-    "hoctl ipso-spec": IPSOOptions.spec(),
+    "hoctl ipso-paper": IPSOOptions.paper(),
 }
 UNBATCHED = "hoctl pso (one call per run)"
 PYSWARMS = "pyswarms GlobalBestPSO"

@@ -119,14 +119,14 @@ def _table2(report: Report, out: Path, runs: int) -> None:
         f"{runs} runs × 200 iterations × 50 particles, D = 10, seed 0 "
         f"({res.wall_s:.1f} s). The paper's f4/f5 rows are internally inconsistent "
         "(not reliable).\n",
-        "| f | PSO best / mean / std | IPSO best / mean / std | IPSO (spec) mean | paper PSO mean | paper IPSO mean |",
+        "| f | PSO best / mean / std | IPSO best / mean / std | IPSO (paper preset) mean | paper PSO mean | paper IPSO mean |",
         "|---|---|---|---|---|---|",
     ]
-    beats, spec_beats = [], []
+    beats, paper_beats = [], []
     for f in res.protocol.functions:
-        p, i, s = res.stats(f, "pso"), res.stats(f, "ipso"), res.stats(f, "ipso-spec")
+        p, i, s = res.stats(f, "pso"), res.stats(f, "ipso"), res.stats(f, "ipso-paper")
         beats.append(i.mean < p.mean)
-        spec_beats.append(s.mean < p.mean)
+        paper_beats.append(s.mean < p.mean)
         tag = "" if PAPER_RELIABLE[f] else " (unreliable)"
         lines.append(
             f"| {f} | {p.best:.3g} / {p.mean:.3g} / {p.std:.3g} | {i.best:.3g} / {i.mean:.3g} / "
@@ -140,8 +140,8 @@ def _table2(report: Report, out: Path, runs: int) -> None:
             "IPSO's mean is better than standard PSO's on all five benchmark functions",
             "IPSO better on "
             + ", ".join(f for f, b in zip(res.protocol.functions, beats, strict=True) if b)
-            + f" ({sum(beats)}/5) with hoctl's default IPSO; the spec's literal reconstruction "
-            f"(IPSOOptions.spec()) is better on {sum(spec_beats)}/5 (see docs/optim.md)",
+            + f" ({sum(beats)}/5) with hoctl's default IPSO; the paper preset "
+            f"(IPSOOptions.paper()) is better on {sum(paper_beats)}/5 (see docs/optim.md)",
             all(beats),
         )
     )

@@ -1,5 +1,5 @@
-"""Contract every optimiser satisfies: standard PSO, hoctl's default IPSO, the spec's IPSO
-(``IPSOOptions.spec()``) and the default IPSO with each component switched in turn."""
+"""Contract every optimiser satisfies: standard PSO, hoctl's default IPSO, the paper preset
+(``IPSOOptions.paper()``) and the default IPSO with each component switched in turn."""
 
 from __future__ import annotations
 
@@ -38,7 +38,7 @@ CONFIGS = {
     "pso": PSOOptions(),
     "pso/reflect": PSOOptions(boundary="reflect"),
     "ipso": IPSOOptions(),
-    "ipso-spec": IPSOOptions.spec(),
+    "ipso-paper": IPSOOptions.paper(),
     # The default IPSO with one component switched (each field away from its default once).
     "ipso/no-chaotic-init": IPSOOptions(chaotic_init=False),
     "ipso/linear-inertia": IPSOOptions(inertia="linear"),
@@ -47,12 +47,12 @@ CONFIGS = {
     "ipso/tvac": IPSOOptions(acceleration="tvac"),
     "ipso/literal-tvac": IPSOOptions(acceleration="literal"),
     "ipso/gate-never-opens": IPSOOptions(epsilon=0.0),
-    "ipso/spec-gate": IPSOOptions(epsilon=1e-2),
+    "ipso/paper-preset-gate": IPSOOptions(epsilon=1e-2),
     "ipso/escape": IPSOOptions(escape=True),
     "ipso/no-mutation": IPSOOptions(mutation=False),
     "ipso/reflect": IPSOOptions(boundary="reflect"),
-    # The spec's escape move at every iteration, with reflecting bounds.
-    "ipso-spec/escape-always-reflect": IPSOOptions.spec(epsilon=np.inf, boundary="reflect"),
+    # The paper preset's escape move at every iteration, with reflecting bounds.
+    "ipso-paper/escape-always-reflect": IPSOOptions.paper(epsilon=np.inf, boundary="reflect"),
 }
 OPTIMISERS = {
     name: _config(ipso, ipso_batch, o) if isinstance(o, IPSOOptions) else _config(pso, pso_batch, o)

@@ -1,4 +1,4 @@
-"""IPSO components, options and the swarm state, checked against the spec's formulas."""
+"""IPSO components, options and the swarm state, checked against the formulas of docs/optim.md."""
 
 from __future__ import annotations
 
@@ -45,15 +45,15 @@ def test_chaotic_initialisation_follows_the_logistic_map():
     assert np.max(np.abs(mu[1:] - 4 * mu[:-1] * (1 - mu[:-1]))) > 0.1
 
 
-def delta2_spec(f):
-    """Spec 4.2: delta2 = (1/n) sum(((f_i - mean f) / F)^2), F = max(1, max |f_i - mean f|)."""
+def delta2_formula(f):
+    """docs/optim.md, IPSO table: delta2 = (1/n) sum(((f_i - mean f) / F)^2), F = max(1, max |f_i - mean f|)."""
     dev = f - f.mean()
     scale = max(1.0, np.max(np.abs(dev)))
     return np.mean((dev / scale) ** 2)
 
 
 @pytest.mark.parametrize("scale", [1e-3, 0.3, 1.0, 50.0])
-def test_group_fitness_variance_matches_the_spec(scale):
+def test_group_fitness_variance_matches_the_formula(scale):
     seen = []
 
     def fun(x):
@@ -63,13 +63,13 @@ def test_group_fitness_variance_matches_the_spec(scale):
 
     res = ipso(fun, BOX, n_particles=15, max_iter=6, rng=5)
     for t in range(res.nit + 1):
-        assert_allclose(res.history.delta2[t], delta2_spec(seen[t][:15]), rtol=1e-12)
+        assert_allclose(res.history.delta2[t], delta2_formula(seen[t][:15]), rtol=1e-12)
 
 
 def test_delta2_is_at_least_one_over_n_when_the_spread_exceeds_one():
     # Why a finite epsilon below 1/n opens the gate only for fitness spreads below 1.
     f = np.random.default_rng(0).normal(size=40) * 10
-    assert delta2_spec(f) >= 1 / 40
+    assert delta2_formula(f) >= 1 / 40
 
 
 @pytest.mark.parametrize(("epsilon", "expected"), [(0.0, 0), (math.inf, 12)])
@@ -79,14 +79,14 @@ def test_gate_threshold(epsilon, expected):
     assert int(res.history.escaped.sum()) == expected
 
 
-def test_spec_gate_opens_only_when_the_fitness_spread_is_small():
+def test_paper_preset_gate_opens_only_when_the_fitness_spread_is_small():
     # A nearly flat objective: spread << 1, so delta2 << 1e-2 and every iteration escapes.
-    spec = IPSOOptions.spec()
-    res = ipso(lambda x: 1e-3 * sphere(x), BOX, n_particles=8, max_iter=10, rng=7, options=spec)
+    preset = IPSOOptions.paper()
+    res = ipso(lambda x: 1e-3 * sphere(x), BOX, n_particles=8, max_iter=10, rng=7, options=preset)
     assert res.n_escapes == 10
     assert np.all(res.history.delta2 < 1e-2)
     # A spread > 1 gives delta2 >= 1/n = 1/8 > 1e-2 at every iteration: the gate stays shut.
-    res = ipso(lambda x: 1e3 * sphere(x), BOX, n_particles=8, max_iter=10, rng=7, options=spec)
+    res = ipso(lambda x: 1e3 * sphere(x), BOX, n_particles=8, max_iter=10, rng=7, options=preset)
     assert res.n_escapes == 0
     assert np.all(res.history.delta2 >= 1 / 8)
 
@@ -121,15 +121,15 @@ def test_mutation_row_is_evaluated_and_kept_only_if_better():
         assert after.nfev[0] == before.nfev[0] + 7
 
 
-def inertia_spec(f, r, t, T, w_min=0.4, w_max=0.9):
-    """Spec 4.3, bounded reconstruction."""
+def inertia_formula(f, r, t, T, w_min=0.4, w_max=0.9):
+    """docs/optim.md, IPSO table: the bounded adaptive inertia."""
     fbar = f.mean()
     phi = np.clip((f - fbar) / max(abs(fbar), 1e-12), -1, 1)
     xi = (T - t) / T
     return np.clip(w_min + (w_max - w_min) / 2 * phi + xi * r * (w_max - w_min), w_min, w_max)
 
 
-def test_adaptive_inertia_matches_the_spec():
+def test_adaptive_inertia_matches_the_formula():
     # Reconstruct w_i of one move from the state before it and the velocity after it, using a
     # problem where p = g = x for one particle, so v' = w v exactly (c1, c2 terms vanish).
     options = IPSOOptions(chaotic_init=False, velocity_clamp=None, epsilon=0.0)
@@ -142,7 +142,7 @@ def test_adaptive_inertia_matches_the_spec():
         gen.bit_generator.state = before.rng_states[0]
         u = gen.random(2 * 5 * 3 + 5)
         r1, r2, rw = u[:15].reshape(5, 3), u[15:30].reshape(5, 3), u[30:]
-        w = inertia_spec(before.f[0], rw, t, T)
+        w = inertia_formula(before.f[0], rw, t, T)
         c1, c2 = options.accelerations(t, T)
         x, v, p, g = before.x[0], before.v[0], before.pbest_x[0], before.gbest_x[0]
         v_new = w[:, None] * v + c1 * r1 * (p - x) + c2 * r2 * (g - x)
@@ -250,10 +250,10 @@ def test_defaults_are_the_amended_variant():
         o.c1 = 3.0  # type: ignore[misc]
 
 
-def test_spec_preset_follows_the_spec_formulas():
-    """spec/algorithms.md 4: c1 = 3 - 1.4 t/T (3 -> 1.6), c2 = 1.5 + 1.6 t/T (1.5 -> 3.1),
+def test_paper_preset_follows_its_formulas():
+    """docs/optim.md, presets: c1 = 3 - 1.4 t/T (3 -> 1.6), c2 = 1.5 + 1.6 t/T (1.5 -> 3.1),
     epsilon = 1e-2, escape followed by the gbest mutation (scale 0.5)."""
-    o = IPSOOptions.spec()
+    o = IPSOOptions.paper()
     T = 200
     assert_allclose(o.accelerations(0, T), (3.0, 1.5), rtol=0, atol=1e-15)
     assert_allclose(o.accelerations(T, T), (1.6, 3.1), rtol=0, atol=1e-15)
@@ -270,15 +270,15 @@ def test_spec_preset_follows_the_spec_formulas():
     }
     assert diff == {"acceleration", "epsilon", "escape"}
     # Overrides, validated like any option.
-    assert IPSOOptions.spec(escape=False).escape is False
-    assert IPSOOptions.spec(escape=False).acceleration == "tvac"
+    assert IPSOOptions.paper(escape=False).escape is False
+    assert IPSOOptions.paper(escape=False).acceleration == "tvac"
     with pytest.raises(InvalidParameterError, match="unknown option"):
-        IPSOOptions.spec(not_a_field=1)
+        IPSOOptions.paper(not_a_field=1)
     with pytest.raises(InvalidParameterError):
-        IPSOOptions.spec(epsilon=-1.0)
+        IPSOOptions.paper(epsilon=-1.0)
     # The preset runs and is repeatable.
     a = ipso(rastrigin, BOX, n_particles=10, max_iter=15, rng=2, options=o)
-    b = ipso(rastrigin, BOX, n_particles=10, max_iter=15, rng=2, options=IPSOOptions.spec())
+    b = ipso(rastrigin, BOX, n_particles=10, max_iter=15, rng=2, options=IPSOOptions.paper())
     assert_array_equal(a.history.best, b.history.best)
 
 

@@ -32,9 +32,9 @@ TINY = Table2Protocol(runs=4, iters=12, pop=8, dim=4, functions=("f1", "ackley")
 def test_protocol_runs_equal_independent_single_runs():
     result = run_table2(TINY)
     assert list(result.curves) == ["f1", "f3"]
-    assert list(result.methods) == ["pso", "ipso", "ipso-spec"]
+    assert list(result.methods) == ["pso", "ipso", "ipso-paper"]
     assert result.methods["ipso"] == IPSOOptions() and result.methods["pso"] == PSOOptions()
-    assert result.methods["ipso-spec"] == IPSOOptions.spec()
+    assert result.methods["ipso-paper"] == IPSOOptions.paper()
     seeds = TINY.seeds()
     for key in ("f1", "f3"):
         b = get_benchmark(key)
@@ -42,8 +42,8 @@ def test_protocol_runs_equal_independent_single_runs():
             kw = {"n_particles": 8, "max_iter": 12, "rng": seed}
             assert result.finals[key]["pso"][r] == pso(b, b.bounds(4), **kw).fun
             assert result.finals[key]["ipso"][r] == ipso(b, b.bounds(4), **kw).fun
-            spec = ipso(b, b.bounds(4), options=IPSOOptions.spec(), **kw)
-            assert result.finals[key]["ipso-spec"][r] == spec.fun
+            preset = ipso(b, b.bounds(4), options=IPSOOptions.paper(), **kw)
+            assert result.finals[key]["ipso-paper"][r] == preset.fun
         for label in result.methods:
             curve = result.curves[key][label]
             assert curve.shape == (13,) and np.all(np.diff(curve) <= 0)
@@ -69,7 +69,7 @@ def test_paper_values_and_reliability():
     assert std > max_std
 
 
-@pytest.mark.parametrize("base", [IPSOOptions(), IPSOOptions.spec()])
+@pytest.mark.parametrize("base", [IPSOOptions(), IPSOOptions.paper()])
 def test_ablation_variants_switch_one_thing_each(base):
     variants = ablation_variants(base)
     assert variants["full"] == base
@@ -81,22 +81,25 @@ def test_ablation_variants_switch_one_thing_each(base):
             assert opt != base, label
 
 
-def test_ablation_around_the_default_includes_the_spec_preset():
+def test_ablation_around_the_default_includes_the_paper_preset():
     variants = ablation_variants()
     assert variants["full"] == IPSOOptions()
-    assert variants["spec preset"] == IPSOOptions.spec()
+    assert variants["paper preset"] == IPSOOptions.paper()
     assert "default preset" not in variants and "gate always open" not in variants
-    assert variants["TVAC (spec)"].acceleration == "tvac"
-    assert variants["spec gate (eps=1e-2)"].epsilon == 1e-2
+    assert variants["TVAC (paper preset)"].acceleration == "tvac"
+    assert variants["paper-preset gate (eps=1e-2)"].epsilon == 1e-2
     assert variants["with escape move"].escape is True
-    around_spec = ablation_variants(IPSOOptions.spec())
-    assert "TVAC (spec)" not in around_spec and around_spec["default preset"] == IPSOOptions()
+    around_paper = ablation_variants(IPSOOptions.paper())
+    assert (
+        "TVAC (paper preset)" not in around_paper
+        and around_paper["default preset"] == IPSOOptions()
+    )
 
 
 def test_optimiser_labels():
-    assert list(OPTIMIZERS) == ["pso", "ipso", "ipso-spec"] == list(default_methods())
-    assert PAPER_COUNTERPART == {"pso": "pso", "ipso": "ipso", "ipso-spec": "ipso"}
-    assert list(default_methods(["ipso-spec", "pso", "pso"])) == ["ipso-spec", "pso"]
+    assert list(OPTIMIZERS) == ["pso", "ipso", "ipso-paper"] == list(default_methods())
+    assert PAPER_COUNTERPART == {"pso": "pso", "ipso": "ipso", "ipso-paper": "ipso"}
+    assert list(default_methods(["ipso-paper", "pso", "pso"])) == ["ipso-paper", "pso"]
     with pytest.raises(InvalidParameterError, match="unknown optimiser"):
         default_methods(["ipso", "ipso_amended"])
     with pytest.raises(InvalidParameterError):
@@ -110,17 +113,17 @@ REDUCED_SEEDS = list(range(10))  # seeds 0..9, fixed before the test was written
 def test_default_ipso_beats_pso_under_a_reduced_protocol(key):
     """Table 2 claim at reduced size: 10 runs x 100 iterations x 50 particles, D = 10, run r
     seeded with r (0..9), same seeds for both optimisers. Measured means: f1 PSO 0.22, default
-    IPSO 1.7e-7, spec preset 1.0; f3 PSO 0.46, default IPSO 1.7e-4, spec preset 1.8. The default
+    IPSO 1.7e-7, paper preset 1.0; f3 PSO 0.46, default IPSO 1.7e-4, paper preset 1.8. The default
     IPSO must beat PSO's mean by a factor of 100 at least (measured 1e6 on f1, 2.8e3 on f3)."""
     b = get_benchmark(key)
     kw = {"n_particles": 50, "max_iter": 100}
     p = np.array([r.fun for r in pso_batch(b, b.bounds(10), REDUCED_SEEDS, **kw)])
     i = np.array([r.fun for r in ipso_batch(b, b.bounds(10), REDUCED_SEEDS, **kw)])
-    spec = ipso_batch(b, b.bounds(10), REDUCED_SEEDS, options=IPSOOptions.spec(), **kw)
-    s = np.array([r.fun for r in spec])
+    preset = ipso_batch(b, b.bounds(10), REDUCED_SEEDS, options=IPSOOptions.paper(), **kw)
+    s = np.array([r.fun for r in preset])
     assert i.mean() * 100 < p.mean()
     assert np.all(i < p)  # run by run too
-    # The spec's reconstruction does not: its mean is worse than PSO's on both functions.
+    # The paper preset does not: its mean is worse than PSO's on both functions.
     assert s.mean() > p.mean()
 
 
@@ -177,15 +180,17 @@ def test_cli_json(tmp_path, capsys):
     assert obj["protocol"]["runs"] == 3 and obj["protocol"]["functions"] == ["f1", "f5"]
     assert set(obj["results"]) == {"f1", "f5"}
     for key in ("f1", "f5"):
-        assert list(obj["results"][key]) == ["pso", "ipso", "ipso-spec"]
-        for method in ("pso", "ipso", "ipso-spec"):
+        assert list(obj["results"][key]) == ["pso", "ipso", "ipso-paper"]
+        for method in ("pso", "ipso", "ipso-paper"):
             stats = obj["results"][key][method]
             assert {"best", "mean", "std"} <= set(stats)
             assert 0 <= stats["best"] <= stats["mean"]
     methods = obj["protocol"]["methods"]
     assert methods["ipso"]["acceleration"] == "constant" and methods["ipso"]["escape"] is False
-    assert methods["ipso-spec"]["acceleration"] == "tvac" and methods["ipso-spec"]["escape"] is True
-    assert obj["paper_counterpart"]["ipso-spec"] == "ipso"
+    assert (
+        methods["ipso-paper"]["acceleration"] == "tvac" and methods["ipso-paper"]["escape"] is True
+    )
+    assert obj["paper_counterpart"]["ipso-paper"] == "ipso"
     assert obj["paper"]["f5"]["reliable"] is False and obj["paper"]["f1"]["reliable"] is True
     assert obj["paper"]["f1"]["ipso"]["mean"] == 1.103658e-17
     assert obj["wall_s"] > 0
@@ -198,8 +203,8 @@ def test_cli_table_and_ablation(tmp_path, capsys):
     assert main([*ARGS, "--ablation", "--no-plot", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "paper row unreliable" in out and "ablation around ipso" in out
-    assert "ipso-spec" in out and "spec preset" in out
-    assert "no chaotic init" in out and "TVAC (spec)" in out and "with escape move" in out
+    assert "ipso-paper" in out and "paper preset" in out
+    assert "no chaotic init" in out and "TVAC (paper preset)" in out and "with escape move" in out
     assert not any(tmp_path.iterdir())  # --no-plot writes nothing
 
 
@@ -211,19 +216,19 @@ def test_cli_ablation_json(tmp_path, capsys):
     assert set(obj["ablation"]) == {"ipso"}
     abl = obj["ablation"]["ipso"]
     assert "f1" in abl["full"]["mean"]
-    assert abl["spec preset"]["options"]["acceleration"] == "tvac"
+    assert abl["paper preset"]["options"]["acceleration"] == "tvac"
     assert abl["full"]["options"]["acceleration"] == "constant"
 
 
 def test_cli_optimizers_and_ablation_base(capsys):
     cmd = [*ARGS, "--functions", "f1", "--json", "--no-plot"]
-    assert main([*cmd, "--optimizers", "ipso-spec", "pso"]) == 0
+    assert main([*cmd, "--optimizers", "ipso-paper", "pso"]) == 0
     obj = json.loads(capsys.readouterr().out)
-    assert list(obj["results"]["f1"]) == ["ipso-spec", "pso"]
-    assert main([*cmd, "--ablation", "--ablation-base", "ipso-spec", "--optimizers", "ipso"]) == 0
+    assert list(obj["results"]["f1"]) == ["ipso-paper", "pso"]
+    assert main([*cmd, "--ablation", "--ablation-base", "ipso-paper", "--optimizers", "ipso"]) == 0
     obj = json.loads(capsys.readouterr().out)
-    assert set(obj["ablation"]) == {"ipso-spec"}
-    abl = obj["ablation"]["ipso-spec"]
+    assert set(obj["ablation"]) == {"ipso-paper"}
+    abl = obj["ablation"]["ipso-paper"]
     assert abl["full"]["options"]["acceleration"] == "tvac"
     assert "default preset" in abl and "constant c1=c2=2" in abl
     assert main([*cmd, "--optimizers", "ipso_amended"]) == 2

@@ -1,7 +1,8 @@
 """``hoctl bench-pso``: the paper's Table 2 protocol with convergence curves.
 
-Compares standard PSO (``pso``), hoctl's default IPSO (``ipso``) and the spec's reconstruction
-(``ipso-spec``, ``IPSOOptions.spec()``) beside the paper's values.
+Compares standard PSO (``pso``), hoctl's default IPSO (``ipso``) and the paper's IPSO read as
+literally as it stays well-posed (``ipso-paper``, ``IPSOOptions.paper()``) beside the paper's
+values.
 """
 
 from __future__ import annotations
@@ -23,8 +24,9 @@ def register(sub) -> None:
         sub,
         "bench-pso",
         "Reproduce the paper's Table 2: best/mean/std of standard PSO, hoctl's default IPSO and "
-        "the spec's IPSO (IPSOOptions.spec()) over independent seeded runs on the benchmark "
-        "functions, beside the paper's values, plus convergence curves (PNG).",
+        "the paper's IPSO read as literally as it stays well-posed (IPSOOptions.paper()) over "
+        "independent seeded runs on the benchmark functions, beside the paper's values, plus "
+        "convergence curves (PNG).",
         "hoctl bench-pso --runs 50 --iters 200 --pop 50 --dim 10 --out results/",
     )
     p.add_argument("--runs", type=int, default=50, help="independent runs (default: 50)")
@@ -48,20 +50,21 @@ def register(sub) -> None:
     p.add_argument(
         "--optimizers",
         nargs="+",
-        default=["pso", "ipso", "ipso-spec"],
+        default=["pso", "ipso", "ipso-paper"],
         metavar="OPT",
-        help="optimisers to compare: pso (standard), ipso (hoctl's default IPSO), ipso-spec "
-        "(the spec's reconstruction, IPSOOptions.spec()) (default: all three)",
+        help="optimisers to compare: pso (standard), ipso (hoctl's default IPSO), ipso-paper "
+        "(the paper's IPSO read as literally as it stays well-posed, IPSOOptions.paper()) "
+        "(default: all three)",
     )
     p.add_argument(
         "--ablation",
         action="store_true",
-        help="also run IPSO with each component turned off or changed in turn, plus the spec "
+        help="also run IPSO with each component turned off or changed in turn, plus the paper "
         "preset as one row",
     )
     p.add_argument(
         "--ablation-base",
-        choices=["ipso", "ipso-spec"],
+        choices=["ipso", "ipso-paper"],
         default="ipso",
         help="the IPSO the ablation changes one component of (default: ipso, hoctl's default)",
     )
@@ -233,8 +236,9 @@ def run(args: argparse.Namespace) -> int:
     )
     print(
         "pso = standard PSO; ipso = hoctl's default IPSO (constant c1 = c2 = 2, gbest mutation\n"
-        "every iteration, no escape move); ipso-spec = the spec's IPSO, IPSOOptions.spec();\n"
-        "both IPSO rows are shown beside the paper's IPSO (see docs/optim.md)"
+        "every iteration, no escape move); ipso-paper = the paper's IPSO read as literally as\n"
+        "it stays well-posed (IPSOOptions.paper()); both IPSO rows are shown beside the\n"
+        "paper's IPSO (see docs/optim.md)"
     )
     print()
     print(_table(result, methods))

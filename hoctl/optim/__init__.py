@@ -9,7 +9,7 @@ The core is a scipy.optimize-like function over a vectorised objective::
 ``fun`` receives all particles at once, shape ``(m, dim)``, and returns ``(m,)``. Randomness comes
 only from ``rng``. ``ipso`` defaults to the variant that beats standard PSO on the paper's Table 2
 (constant accelerations, global-best mutation at every iteration, no escape move);
-``options=IPSOOptions.spec()`` is the paper's IPSO read as literally as it stays well-posed.
+``options=IPSOOptions.paper()`` is the paper's IPSO read as literally as it stays well-posed.
 :class:`Swarm` is the engine behind both functions (ask/tell stepping, checkpoint/resume through
 :class:`SwarmState`, and R independent swarms batched into one array computation for
 :func:`pso_batch`/:func:`ipso_batch`); it runs the step rules its options build

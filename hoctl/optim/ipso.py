@@ -8,7 +8,7 @@ mutation. :class:`IPSOOptions` holds the switches, :class:`IPSORules` (a
 (IPSOOptions)"); how each departs from the printed paper is in ``docs/paper-mapping.md`` (§6).
 
 The defaults (``IPSOOptions()``) are the variant that beats standard PSO on the paper's Table 2
-functions; ``options=IPSOOptions.spec()`` runs the paper's IPSO read as literally as it stays
+functions; ``options=IPSOOptions.paper()`` runs the paper's IPSO read as literally as it stays
 well-posed.
 """
 
@@ -53,16 +53,16 @@ class IPSOOptions(PSOOptions):
     (``w`` in [0.4, 0.9]), *constant* ``c1 = c2 = 2`` (``acceleration="constant"``), the variance
     gate *always open* (``epsilon = inf``), *no* escape move (``escape=False``) and the global-best
     mutation (scale 0.5) at every iteration; velocity clamp and bounds as in :class:`PSOOptions`.
-    Three of these depart from :meth:`spec`, because with the paper's values the swarm never
+    Three of these depart from :meth:`paper`, because with the paper's values the swarm never
     contracts (time-varying ``c1 + c2 ~ 4.5`` lies outside PSO's stability region for
     ``w >= 0.4``), the gate never opens on the Table 2 functions (``delta2 >= 1/n`` whenever the
     fitness spread exceeds 1, and ``epsilon = 1e-2 < 1/n``) and the escape move, when it runs,
-    collapses the swarm. Measured on the Table 2 protocol, :meth:`spec` loses to standard PSO's
+    collapses the swarm. Measured on the Table 2 protocol, :meth:`paper` loses to standard PSO's
     mean on all five functions and these defaults beat it on all five; ``c1 = c2 = 2`` are the
     values the paper itself lists in its simulation settings (``docs/optim.md`` has the numbers
     and the ablation, ``docs/paper-mapping.md`` §6 the deviation).
 
-    :meth:`spec` is the paper's IPSO read as literally as it stays well-posed (time-varying
+    :meth:`paper` is the paper's IPSO read as literally as it stays well-posed (time-varying
     accelerations 3 -> 1.6 and 1.5 -> 3.1, ``epsilon = 1e-2``, escape move on);
     :meth:`amended` is an alias of the defaults.
 
@@ -97,15 +97,15 @@ class IPSOOptions(PSOOptions):
     Attributes:
         chaotic_init: Logistic-map initialisation (default on).
         inertia: ``"adaptive"`` (default), ``"aiwf"``, ``"literal"`` or ``"linear"``.
-        acceleration: ``"constant"`` (default), ``"tvac"`` (:meth:`spec`) or ``"literal"``.
+        acceleration: ``"constant"`` (default), ``"tvac"`` (:meth:`paper`) or ``"literal"``.
         c1_start: ``c1`` at ``t = 0`` for ``"tvac"`` (``"literal"``: at ``t = T``).
         c2_start: ``c2`` at ``t = 0`` for ``"tvac"``.
         c1_change: Total change of ``c1`` over the run.
         c2_change: Total change of ``c2`` over the run.
         epsilon: Gate threshold on ``delta2`` (``>= 0``, may be ``inf``; default ``inf``,
-            :meth:`spec` ``1e-2``).
+            :meth:`paper` ``1e-2``).
         escape: Escape position update while the gate is open (default off, on in
-            :meth:`spec`).
+            :meth:`paper`).
         mutation: Global-best mutation while the gate is open (default on).
         mutation_scale: Relative standard deviation of the mutation.
     """
@@ -168,7 +168,7 @@ class IPSOOptions(PSOOptions):
         return IPSORules(self, gens, n_particles, dim, lo, hi)
 
     @classmethod
-    def spec(cls, **overrides: Any) -> IPSOOptions:
+    def paper(cls, **overrides: Any) -> IPSOOptions:
         """The paper's IPSO read as literally as it stays well-posed.
 
         Time-varying accelerations ``c1 = 3 - 1.4 t/T`` (3 -> 1.6) and ``c2 = 1.5 + 1.6 t/T``
@@ -176,7 +176,7 @@ class IPSOOptions(PSOOptions):
         adaptive inertia (``w`` in [0.4, 0.9]), plus the global-best mutation (scale 0.5) while
         the gate is open; chaotic initialisation, velocity clamp and bounds as in the defaults.
         It differs from ``IPSOOptions()`` in ``acceleration="tvac"``, ``epsilon=1e-2`` and
-        ``escape=True``. Keyword arguments override fields (``IPSOOptions.spec(escape=False)``).
+        ``escape=True``. Keyword arguments override fields (``IPSOOptions.paper(escape=False)``).
         Measured on the Table 2 protocol, this variant loses to standard PSO on all five
         functions (``docs/optim.md``); it is kept for comparison and for the ablation.
         """
@@ -351,7 +351,7 @@ def ipso(
     always open (``epsilon = inf``) with the global-best mutation at every iteration, no escape
     move. This departs from the paper, whose time-varying accelerations keep the swarm from
     contracting and whose gate never opens on the Table 2 functions (``docs/optim.md``);
-    ``options=IPSOOptions.spec()`` is the paper's IPSO read as literally as it stays well-posed
+    ``options=IPSOOptions.paper()`` is the paper's IPSO read as literally as it stays well-posed
     (time-varying accelerations, ``epsilon = 1e-2``, escape move).
 
     Args:
@@ -364,7 +364,7 @@ def ipso(
         rng: Seed or ``numpy.random.Generator``; the same seed gives the same result.
         callback: ``callback(intermediate_result)`` after every iteration; return ``True`` to
             stop.
-        options: :class:`IPSOOptions` (default ``IPSOOptions()``; e.g. ``IPSOOptions.spec()``);
+        options: :class:`IPSOOptions` (default ``IPSOOptions()``; e.g. ``IPSOOptions.paper()``);
             keyword arguments override its fields (``ipso(f, b, epsilon=0.0)``).
 
     Returns:
@@ -379,7 +379,7 @@ def ipso(
         >>> res = ipso(sphere, [(-5, 5)] * 3, rng=0)
         >>> bool(res.fun < 1e-6)
         True
-        >>> paper = ipso(sphere, [(-5, 5)] * 3, rng=0, options=IPSOOptions.spec())
+        >>> paper = ipso(sphere, [(-5, 5)] * 3, rng=0, options=IPSOOptions.paper())
     """
     return minimize(
         IPSOOptions,

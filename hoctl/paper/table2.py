@@ -4,9 +4,10 @@ For every benchmark function and optimiser, ``runs`` independent swarms (seeded 
 ``SeedSequence(seed).spawn(runs)``, the same seeds for every optimiser and function) are run
 together as one batched array computation (see :class:`~hoctl.optim.Swarm`). The figure is written
 with :func:`hoctl.viz.plots.save_figure`. The optimisers
-compared are standard PSO (``pso``), hoctl's default IPSO (``ipso``) and the spec's
-reconstruction (``ipso-spec``, ``IPSOOptions.spec()``). Also here: the paper's Table 2 values and
-the ablation variants.
+compared are standard PSO (``pso``), hoctl's default IPSO (``ipso``) and the paper's IPSO read as
+literally as it stays well-posed (``ipso-paper``, ``IPSOOptions.paper()``). Also here: the paper's
+Table 2 values and the ablation variants. The protocol and the measured numbers are described in
+``docs/optim.md`` ("Table 2 reproduction", "Ablation").
 """
 
 from __future__ import annotations
@@ -169,20 +170,20 @@ class Table2Result:
 OPTIMIZERS: dict[str, Callable[[], PSOOptions]] = {
     "pso": PSOOptions,
     "ipso": IPSOOptions,
-    "ipso-spec": IPSOOptions.spec,
+    "ipso-paper": IPSOOptions.paper,
 }
 
 #: The row of the paper's Table 2 that each optimiser is compared with (both IPSO variants are
 #: attempts at the paper's IPSO).
-PAPER_COUNTERPART: dict[str, str] = {"pso": "pso", "ipso": "ipso", "ipso-spec": "ipso"}
+PAPER_COUNTERPART: dict[str, str] = {"pso": "pso", "ipso": "ipso", "ipso-paper": "ipso"}
 
 #: Ablation rows that change several fields at once (every other row changes exactly one).
-PRESET_VARIANTS = ("spec preset", "default preset")
+PRESET_VARIANTS = ("paper preset", "default preset")
 
 
 def default_methods(labels: Sequence[str] | None = None) -> dict[str, PSOOptions]:
-    """``pso`` (standard), ``ipso`` (hoctl's default IPSO) and ``ipso-spec``
-    (``IPSOOptions.spec()``), or the subset named by ``labels``.
+    """``pso`` (standard), ``ipso`` (hoctl's default IPSO) and ``ipso-paper``
+    (``IPSOOptions.paper()``), or the subset named by ``labels``.
 
     Raises:
         InvalidParameterError: an unknown label.
@@ -199,7 +200,8 @@ def default_methods(labels: Sequence[str] | None = None) -> dict[str, PSOOptions
 
 def ablation_variants(base: IPSOOptions | None = None) -> dict[str, IPSOOptions]:
     """``base`` (default ``IPSOOptions()``) and ``base`` with each IPSO component turned off
-    (or changed) in turn, plus the spec preset and the default preset as whole rows.
+    (or changed) in turn, plus the paper preset (``IPSOOptions.paper()``) and the default preset
+    as whole rows.
 
     Every row except ``"full"`` and :data:`PRESET_VARIANTS` differs from ``base`` in exactly one
     field; rows equal to ``base`` are left out.
@@ -212,18 +214,18 @@ def ablation_variants(base: IPSOOptions | None = None) -> dict[str, IPSOOptions]
         "linear inertia": rep(base, inertia="linear"),
         "AIWF inertia": rep(base, inertia="aiwf"),
         "constant c1=c2=2": rep(base, acceleration="constant"),
-        "TVAC (spec)": rep(base, acceleration="tvac"),
+        "TVAC (paper preset)": rep(base, acceleration="tvac"),
         "TVAC as printed": rep(base, acceleration="literal"),
         "gate never opens": rep(base, epsilon=0.0),
-        "spec gate (eps=1e-2)": rep(base, epsilon=1e-2),
+        "paper-preset gate (eps=1e-2)": rep(base, epsilon=1e-2),
         "gate always open": rep(base, epsilon=np.inf),
         "no escape move": rep(base, escape=False),
         "with escape move": rep(base, escape=True),
         "no gbest mutation": rep(base, mutation=False),
-        "spec preset": IPSOOptions.spec(),
+        "paper preset": IPSOOptions.paper(),
         "default preset": IPSOOptions(),
     }
-    # Drop the variants that equal the base (e.g. "TVAC (spec)" when the base already uses it).
+    # Drop the variants that equal the base (e.g. "TVAC (paper preset)" around the paper preset).
     return {k: v for k, v in variants.items() if k == "full" or v != base}
 
 
@@ -236,7 +238,7 @@ def run_table2(
     Args:
         protocol: Runs, iterations, population, dimension, functions, seed.
         methods: Label -> :class:`PSOOptions`/:class:`IPSOOptions`; default
-            :func:`default_methods` (``pso``, ``ipso``, ``ipso-spec``).
+            :func:`default_methods` (``pso``, ``ipso``, ``ipso-paper``).
     """
     protocol = Table2Protocol() if protocol is None else protocol
     methods = default_methods() if methods is None else dict(methods)
@@ -271,7 +273,7 @@ def run_table2(
     )
 
 
-_STYLES = {"pso": ("tab:blue", "-"), "ipso": ("tab:red", "-"), "ipso-spec": ("tab:orange", "--")}
+_STYLES = {"pso": ("tab:blue", "-"), "ipso": ("tab:red", "-"), "ipso-paper": ("tab:orange", "--")}
 
 
 def plot_convergence(result: Table2Result, methods: Sequence[str] | None = None):
