@@ -6,12 +6,10 @@ from it in the same order whatever ``R`` is, and every computation is independen
 run ``r`` of a batch is bit-identical to the same run alone. The objective of a batch is
 evaluated once per iteration on the rows of all runs stacked (run-major).
 
-The engine does the work every variant shares: the ask/tell protocol, the row buffers, the
-velocity update ``v' = w v + c1 r1 (p - x) + c2 r2 (g - x)`` with its clamp, the boundary handling,
-personal and global bests, the fitness statistics and the history. What differs between variants
-comes from the rules object the options build (:meth:`PSOOptions.make_rules`, hooks documented on
-:class:`~hoctl.optim.options.PSORules`): initial positions, inertia, accelerations, and the gated
-steps (a replaced move, candidate global bests).
+The engine does what every variant shares (ask/tell, row buffers, the velocity update
+``v' = w v + c1 r1 (p - x) + c2 r2 (g - x)`` and its clamp, boundaries, bests, fitness statistics,
+history); the rest comes from the rules the options build (:meth:`PSOOptions.make_rules`, hooks on
+:class:`~hoctl.optim.options.PSORules`): initial positions, inertia, accelerations, gated steps.
 
 Stepping protocol (ask/tell)::
 
@@ -203,11 +201,9 @@ class Swarm:
 
     # ------------------------------------------------------------------ construction helpers
     @staticmethod
-    def _make_rules(
-        options: PSOOptions, gens: list[np.random.Generator], n: int, bounds: np.ndarray
-    ) -> PSORules:
-        lo, hi = bounds[:, 0], bounds[:, 1]
-        rules = options.make_rules(gens, n, bounds.shape[0], _compact(lo), _compact(hi))
+    def _make_rules(options: PSOOptions, gens: list, n: int, bounds: np.ndarray) -> PSORules:
+        lo, hi = _compact(bounds[:, 0]), _compact(bounds[:, 1])
+        rules = options.make_rules(gens, n, bounds.shape[0], lo, hi)
         if not isinstance(rules, PSORules):
             raise InvalidParameterError(
                 f"{type(options).__name__}.make_rules() must return a PSORules, got "
@@ -293,6 +289,11 @@ class Swarm:
     @property
     def options(self) -> PSOOptions:
         return self._s.options
+
+    @property
+    def rules(self) -> PSORules:
+        """The step rules this swarm runs (built by ``options.make_rules``)."""
+        return self._rules
 
     @property
     def state(self) -> SwarmState:
@@ -501,6 +502,7 @@ class Swarm:
         s.hist_escaped[:, t] = gate
 
     def _propose(self) -> _Pending:
+        """The next move, calling the rules' hooks in the order given on :class:`PSORules`."""
         s, rules = self._s, self._rules
         R, n, d = s.x.shape
         nd = n * d
@@ -540,8 +542,7 @@ class Swarm:
         if runs is not None:
             # Candidate global bests are written after the swarm's rows.
             out = self._rows_new[m : m + runs.size]
-            candidate_runs = rules.gated_candidates(runs, gbest, out)
-            if candidate_runs is not None:
+            if (candidate_runs := rules.gated_candidates(runs, gbest, out)) is not None:
                 candidate_runs = np.asarray(candidate_runs, dtype=np.intp)
                 candidates = out[: candidate_runs.size]
                 m += candidate_runs.size
@@ -557,13 +558,10 @@ class Swarm:
     @staticmethod
     def _gate(gate, R: int) -> np.ndarray:
         """The rules' gate as an ``(R,)`` bool array (``None``: closed for every run)."""
-        if gate is None:
-            return np.zeros(R, dtype=bool)
-        gate = np.asarray(gate)
+        gate = np.zeros(R, dtype=bool) if gate is None else np.asarray(gate)
         if gate.shape != (R,) or gate.dtype != bool:
             raise ShapeError(
-                f"the rules' gate() must return None or an ({R},) bool array, got "
-                f"{gate.dtype} of shape {gate.shape}"
+                f"gate() must return None or ({R},) bools, got {gate.dtype} {gate.shape}"
             )
         return gate
 
