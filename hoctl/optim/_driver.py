@@ -88,18 +88,18 @@ def run_batch(
 
 def minimize(
     kind: type[PSOOptions],
+    options: PSOOptions | None,
+    overrides: dict[str, Any],
     fun: Objective,
     bounds,
-    *,
     n_particles: int,
     max_iter: int,
     rng,
     callback: Callback | None,
-    options: PSOOptions | None,
-    overrides: dict[str, Any],
+    /,
 ) -> OptimizeResult:
     """One swarm of the variant ``kind`` (the body of :func:`~hoctl.optim.pso` and
-    :func:`~hoctl.optim.ipso`)."""
+    :func:`~hoctl.optim.ipso`, whose arguments it takes in their order, after the options)."""
     swarm = Swarm(
         bounds,
         n_particles=n_particles,
@@ -112,17 +112,17 @@ def minimize(
 
 def minimize_batch(
     kind: type[PSOOptions],
+    options: PSOOptions | None,
+    overrides: dict[str, Any],
     fun: Objective,
     bounds,
     rngs: Sequence,
-    *,
     n_particles: int,
     max_iter: int,
-    options: PSOOptions | None,
-    overrides: dict[str, Any],
+    /,
 ) -> list[OptimizeResult]:
     """``len(rngs)`` swarms of the variant ``kind`` as one batch (the body of
-    :func:`~hoctl.optim.pso_batch` and :func:`~hoctl.optim.ipso_batch`)."""
+    :func:`~hoctl.optim.pso_batch` and :func:`~hoctl.optim.ipso_batch`, arguments likewise)."""
     return run_batch(
         fun,
         bounds,

@@ -156,14 +156,7 @@ class IPSOOptions(PSOOptions):
         k = t / T if self.acceleration == "tvac" else (T - t) / T
         return self.c1_start + self.c1_change * k, self.c2_start + self.c2_change * k
 
-    def make_rules(
-        self,
-        gens: Sequence[np.random.Generator],
-        n_particles: int,
-        dim: int,
-        lo: np.ndarray | float,
-        hi: np.ndarray | float,
-    ) -> IPSORules:
+    def make_rules(self, gens, n_particles, dim, lo, hi) -> IPSORules:
         """:class:`IPSORules` for one swarm (arguments as :meth:`PSOOptions.make_rules`)."""
         return IPSORules(self, gens, n_particles, dim, lo, hi)
 
@@ -199,26 +192,12 @@ class IPSORules(PSORules):
     :meth:`IPSOOptions.accelerations`. Within a move each run draws its uniform block first, then
     (gate open) the escape move's ``r``, then the mutation's ``eta``.
 
-    Args:
-        options: The :class:`IPSOOptions`.
-        gens: One random generator per run.
-        n_particles: Particles per run ``n``.
-        dim: Dimension ``d``.
-        lo: Lower bounds, shape ``(d,)`` or a float.
-        hi: Upper bounds, shape ``(d,)`` or a float.
+    Arguments as :class:`~hoctl.optim.options.PSORules`, with ``options`` an :class:`IPSOOptions`.
     """
 
     options: IPSOOptions
 
-    def __init__(
-        self,
-        options: IPSOOptions,
-        gens: Sequence[np.random.Generator],
-        n_particles: int,
-        dim: int,
-        lo: np.ndarray | float,
-        hi: np.ndarray | float,
-    ) -> None:
+    def __init__(self, options: IPSOOptions, gens, n_particles, dim, lo, hi) -> None:
         super().__init__(options, gens, n_particles, dim, lo, hi)
         self.inertia_draws = 1 if options.inertia in ("adaptive", "literal") else 0
         self._escape_u = np.empty((n_particles, dim))
@@ -232,9 +211,7 @@ class IPSORules(PSORules):
             return logistic_sequence(gen, n, d)
         return super().initial_positions(gen, n, d)
 
-    def inertia(
-        self, t: int, T: int, f: np.ndarray, stats: FitnessStats, u: np.ndarray | None
-    ) -> float | np.ndarray:
+    def inertia(self, t, T, f, stats: FitnessStats, u) -> float | np.ndarray:
         """The chosen ``inertia`` form: a float (``"linear"``) or ``(R, n, 1)`` per particle."""
         o = self.options
         if o.inertia == "linear":
@@ -262,15 +239,7 @@ class IPSORules(PSORules):
         """The variance gate: open where ``delta2 < epsilon``."""
         return stats.delta2 < self.options.epsilon
 
-    def gated_move(
-        self,
-        runs: np.ndarray,
-        x: np.ndarray,
-        v: np.ndarray,
-        gbest: np.ndarray,
-        xn: np.ndarray,
-        vn: np.ndarray,
-    ) -> None:
+    def gated_move(self, runs, x, v, gbest, xn, vn) -> None:
         """The escape move ``x <- x + r (g - x)`` (``escape``), replacing this iteration's velocity
         move of the gated runs; their velocities are kept."""
         if not self.options.escape:
@@ -283,9 +252,7 @@ class IPSORules(PSORules):
             xn[r] += x[r]
             vn[r] = v[r]
 
-    def gated_candidates(
-        self, runs: np.ndarray, gbest: np.ndarray, out: np.ndarray
-    ) -> np.ndarray | None:
+    def gated_candidates(self, runs, gbest, out) -> np.ndarray | None:
         """The global-best mutation ``g' = clip(g (1 + mutation_scale eta))`` (``mutation``)."""
         o = self.options
         if not o.mutation:
@@ -382,15 +349,7 @@ def ipso(
         >>> paper = ipso(sphere, [(-5, 5)] * 3, rng=0, options=IPSOOptions.paper())
     """
     return minimize(
-        IPSOOptions,
-        fun,
-        bounds,
-        n_particles=n_particles,
-        max_iter=max_iter,
-        rng=rng,
-        callback=callback,
-        options=options,
-        overrides=overrides,
+        IPSOOptions, options, overrides, fun, bounds, n_particles, max_iter, rng, callback
     )
 
 
@@ -412,23 +371,18 @@ def ipso_batch(
     every run, every iteration).
 
     Args:
-        fun: Vectorised objective ``(m, dim) -> (m,)``.
-        bounds: Search box, ``(dim, 2)``.
-        rngs: One seed or ``Generator`` per run (e.g. ``SeedSequence(0).spawn(50)``).
-        n_particles: Particles per run.
-        max_iter: Iterations.
-        options: :class:`IPSOOptions`; keyword arguments override its fields.
+        fun: Vectorised objective ``(m, dim) -> (m,)`` with ``m = len(rngs) * n_particles + k``:
+            the runs' rows, then one mutated global best for each of the ``k`` runs whose gate is
+            open.
+        bounds: Search box, ``(dim, 2)`` rows ``[lo, hi]``.
+        rngs: One seed or ``Generator`` per run; run ``r`` equals ``ipso(..., rng=rngs[r])``.
+        n_particles: Particles per run (``>= 2``).
+        max_iter: Iterations (``>= 1``).
+        options: :class:`IPSOOptions` (default ``IPSOOptions()``); keyword arguments override its
+            fields.
 
     Returns:
-        One :class:`OptimizeResult` per run (without ``state``).
+        ``len(rngs)`` :class:`OptimizeResult` objects, in the order of ``rngs`` (without
+        ``state``).
     """
-    return minimize_batch(
-        IPSOOptions,
-        fun,
-        bounds,
-        rngs,
-        n_particles=n_particles,
-        max_iter=max_iter,
-        options=options,
-        overrides=overrides,
-    )
+    return minimize_batch(IPSOOptions, options, overrides, fun, bounds, rngs, n_particles, max_iter)

@@ -64,15 +64,7 @@ def pso(
         True
     """
     return minimize(
-        PSOOptions,
-        fun,
-        bounds,
-        n_particles=n_particles,
-        max_iter=max_iter,
-        rng=rng,
-        callback=callback,
-        options=options,
-        overrides=overrides,
+        PSOOptions, options, overrides, fun, bounds, n_particles, max_iter, rng, callback
     )
 
 
@@ -103,16 +95,7 @@ def pso_batch(
     Returns:
         One :class:`OptimizeResult` per run (without ``state``).
     """
-    return minimize_batch(
-        PSOOptions,
-        fun,
-        bounds,
-        rngs,
-        n_particles=n_particles,
-        max_iter=max_iter,
-        options=options,
-        overrides=overrides,
-    )
+    return minimize_batch(PSOOptions, options, overrides, fun, bounds, rngs, n_particles, max_iter)
 
 
 def resume(
