@@ -77,12 +77,12 @@ def table2_markdown(res, paper_values, reliable) -> str:
         f"{res.protocol.runs} runs × {res.protocol.iters} iterations × {res.protocol.pop} "
         f"particles, D = {res.protocol.dim}, seed {res.protocol.seed} ({res.wall_s:.1f} s). "
         "The paper's f4/f5 rows are internally inconsistent (not reliable).\n",
-        "| f | PSO best / mean / std | IPSO best / mean / std | IPSO (spec) mean "
+        "| f | PSO best / mean / std | IPSO best / mean / std | IPSO (paper preset) mean "
         "| paper PSO mean | paper IPSO mean |",
         "|---|---|---|---|---|---|",
     ]
     for f in res.protocol.functions:
-        p, i, s = res.stats(f, "pso"), res.stats(f, "ipso"), res.stats(f, "ipso-spec")
+        p, i, s = res.stats(f, "pso"), res.stats(f, "ipso"), res.stats(f, "ipso-paper")
         tag = "" if reliable[f] else " (unreliable)"
         lines.append(
             f"| {f} | {p.best:.3g} / {p.mean:.3g} / {p.std:.3g} | {i.best:.3g} / {i.mean:.3g} / "
@@ -96,7 +96,7 @@ def table2_claims(res) -> list[Claim]:
     """IPSO beats PSO on every function's mean; it reaches the paper's order on f1 and f3."""
     funcs = res.protocol.functions
     beats = [res.stats(f, "ipso").mean < res.stats(f, "pso").mean for f in funcs]
-    spec_beats = [res.stats(f, "ipso-spec").mean < res.stats(f, "pso").mean for f in funcs]
+    paper_beats = [res.stats(f, "ipso-paper").mean < res.stats(f, "pso").mean for f in funcs]
     f1, f3 = res.stats("f1", "ipso").mean, res.stats("f3", "ipso").mean
     return [
         Claim(
@@ -104,8 +104,8 @@ def table2_claims(res) -> list[Claim]:
             "IPSO's mean is better than standard PSO's on all five benchmark functions",
             "IPSO better on "
             + ", ".join(f for f, b in zip(funcs, beats, strict=True) if b)
-            + f" ({sum(beats)}/{len(funcs)}) with hoctl's default IPSO; the spec's literal "
-            f"reconstruction (IPSOOptions.spec()) is better on {sum(spec_beats)}/{len(funcs)} "
+            + f" ({sum(beats)}/{len(funcs)}) with hoctl's default IPSO; the paper preset "
+            f"(IPSOOptions.paper()) is better on {sum(paper_beats)}/{len(funcs)} "
             "(see docs/optim.md)",
             all(beats),
         ),

@@ -33,7 +33,7 @@ def _dynamics(report: Report, samples: int) -> None:
 
 
 def _table2(report: Report, out: Path, runs: int) -> None:
-    from hoctl.optim.table2 import (
+    from hoctl.paper.table2 import (
         PAPER_RELIABLE,
         PAPER_TABLE2,
         Table2Protocol,
@@ -47,7 +47,7 @@ def _table2(report: Report, out: Path, runs: int) -> None:
         ("Table 2: PSO vs IPSO", claims.table2_markdown(res, PAPER_TABLE2, PAPER_RELIABLE))
     )
     report.claims.extend(claims.table2_claims(res))
-    path = save_figure(plot_convergence(res), out / "table2_convergence.png")
+    path = save_figure(plot_convergence(res), out / "table2_convergence.png", dpi=120)
     report.figures.append(
         ("PSO vs IPSO convergence (mean best-so-far, Table 2 protocol)", str(path))
     )
