@@ -1,7 +1,7 @@
-"""Everything specific to Zhang et al. (2022), *High-Order Sliding Mode Control for Three-Joint Rigid
-Manipulators Based on an Improved Particle Swarm Optimization Neural Network* (Mathematics 10(19)
-3418): the paper's arm in closed form, its scenario and controllers, its Table 2 (values, protocol,
-plot), its claims and the reproduction report.
+"""Everything specific to Zhang et al. (2022), *High-Order Sliding Mode Control for Three-Joint
+Rigid Manipulators Based on an Improved Particle Swarm Optimization Neural Network* (Mathematics
+10(19) 3418): the paper's arm in closed form, its scenario and controllers, its Table 2 (values,
+protocol, plot), its claims and the reproduction report.
 
 This wing only imports downward (robot, controllers, simulation, optimisers, tuning, plots); nothing
 below it imports it.
