@@ -49,7 +49,9 @@ def paper_metrics() -> dict[str, dict[str, list[float]]]:
     out = {}
     for name in PAPER_CONTROLLERS:
         summary = metrics.summary(scenario.run(name, robot=robot))
-        out[name] = {k: np.atleast_1d(np.asarray(v, dtype=float)).tolist() for k, v in summary.items()}
+        out[name] = {
+            k: np.atleast_1d(np.asarray(v, dtype=float)).tolist() for k, v in summary.items()
+        }
     return out
 
 
@@ -66,7 +68,9 @@ def record() -> dict:
     pm, t2 = paper_metrics(), table2_means()
     return {
         "environment": environment(),
-        "paper": {c: {k: {"sha": digest(v), "value": v} for k, v in m.items()} for c, m in pm.items()},
+        "paper": {
+            c: {k: {"sha": digest(v), "value": v} for k, v in m.items()} for c, m in pm.items()
+        },
         "table2": {k: {"sha": digest(v), "value": v} for k, v in t2.items()},
     }
 
@@ -88,10 +92,14 @@ def test_paper_scenario_metrics(stored, same_environment):
         assert set(now[name]) == set(table), name
         for key, fp in table.items():
             if same_environment:
-                assert digest(now[name][key]) == fp["sha"], f"{name} {key}: {now[name][key]} vs {fp['value']}"
+                assert digest(now[name][key]) == fp["sha"], (
+                    f"{name} {key}: {now[name][key]} vs {fp['value']}"
+                )
             else:
                 rtol = 5e-2 if (key in CHATTER and name == "smc") else 1e-6
-                np.testing.assert_allclose(now[name][key], fp["value"], rtol=rtol, atol=1e-12, err_msg=f"{name} {key}")
+                np.testing.assert_allclose(
+                    now[name][key], fp["value"], rtol=rtol, atol=1e-12, err_msg=f"{name} {key}"
+                )
 
 
 def test_table2_means(stored, same_environment):
