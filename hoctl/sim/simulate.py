@@ -234,6 +234,7 @@ class _Log:
     signals: dict[str, np.ndarray]
     sat_count: np.ndarray
     alive: np.ndarray  # (B,) with B = 1 for a single run
+    n_alive: int  # alive.sum(), kept as a Python int: the loop tests it every step
     died_at: np.ndarray  # (B,) [s], NaN while alive
     reasons: list[str]
     last: int  # number of samples recorded
@@ -278,6 +279,7 @@ def _mark(log: _Log, newly: np.ndarray, t: float, what: str | None) -> None:
     single run; a batch counts its runs)."""
     log.died_at[newly] = t
     log.alive &= ~newly
+    log.n_alive = int(log.alive.sum())
     if what is None:
         log.reasons.append(f"{int(newly.sum())} run(s) diverged at t = {t:.4g} s")
     else:
@@ -304,6 +306,7 @@ def _run_loop(s: _Setup) -> _Log:
         signals={},
         sat_count=np.zeros(shape),
         alive=np.ones(B, dtype=bool),
+        n_alive=B,
         died_at=np.full(B, np.nan),
         reasons=[],
         last=K,
@@ -311,7 +314,15 @@ def _run_loop(s: _Setup) -> _Log:
     aba = _aba_kernel(robot, batched)
     limits = robot.effort_limits
     neg_limits = -limits
-    zeros = np.zeros(B * n)  # x.dot(zeros) == 0 is the fastest all-finite test
+    # x·0 == 0 only for finite x: the fastest all-finite test (vdot flattens a batch)
+    if batched:
+        zeros_b = np.zeros(shape)
+
+        def dot0(x):
+            return np.vdot(x, zeros_b)
+
+    else:
+        dot0 = np.zeros(n).dot
     gen, q_std, dq_std = s.noise
     alive = log.alive
 
@@ -341,7 +352,7 @@ def _run_loop(s: _Setup) -> _Log:
             # divergence: non-finite torque or |e| over the bound
             err = np.abs(q - qr[k])
             newly = None
-            if not (tau.reshape(-1).dot(zeros) == 0.0 and err.max() <= bound):
+            if not (dot0(tau) == 0.0 and err.max() <= bound):
                 rows_ok = np.isfinite(tau.reshape(B, n)).all(axis=1) & (
                     err.reshape(B, n).max(axis=1) <= bound
                 )
@@ -351,12 +362,12 @@ def _run_loop(s: _Setup) -> _Log:
                     _mark(log, newly, float(t), what)
                 else:
                     newly = None
-            if not alive.all():
+            if log.n_alive < B:
                 tau = _zero_dead(tau, alive, newly)
                 tau_cmd = _zero_dead(tau_cmd, alive, newly)
             log.TAU[k] = tau
             log.TAU_CMD[k] = tau_cmd
-            if not alive.any() and not batched:
+            if log.n_alive == 0 and not batched:
                 log.last = k + 1
                 break
             if k == K - 1:
@@ -367,17 +378,17 @@ def _run_loop(s: _Setup) -> _Log:
             for j in range(sub):
                 i0 = base + 2 * j
                 q, dq = integrate(aba, q, dq, tau, td[i0], td[i0 + 1], td[i0 + 2])
-            if not (q.reshape(-1).dot(zeros) == 0.0 and dq.reshape(-1).dot(zeros) == 0.0):
+            if not (dot0(q) == 0.0 and dot0(dq) == 0.0):
                 finite = np.isfinite(q.reshape(B, n)).all(axis=1) & np.isfinite(
                     dq.reshape(B, n)
                 ).all(axis=1)
                 newly = alive & ~finite
                 if newly.any():
                     _mark(log, newly, float(s.t[k + 1]), None if batched else "non-finite state")
-                if not alive.any() and not batched:
+                if log.n_alive == 0 and not batched:
                     log.last = k + 1
                     break
-            if not alive.all():  # frozen runs keep their last finite state
+            if log.n_alive < B:  # frozen runs keep their last finite state
                 keep = alive[:, None]
                 q = np.where(keep, q.reshape(B, n), q_prev.reshape(B, n)).reshape(shape)
                 dq = np.where(keep, dq.reshape(B, n), 0.0).reshape(shape)
