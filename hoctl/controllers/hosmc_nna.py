@@ -89,6 +89,7 @@ class HOSMCNNA(HOSMC):
         self.nn_signal = p.nn_signal
         if self.nn_signal == "auto":
             self.nn_signal = "sigma" if p.variant == "ism" else "E"
+        self._learning_signal = self._signal_E if self.nn_signal == "E" else self._signal_sigma
         self.network = RBFNetwork(
             self.n,
             centers=p.centers,
@@ -136,13 +137,16 @@ class HOSMCNNA(HOSMC):
         self._h = self.network.features(e, de)
         return self.network.output(self.W, self._h)
 
+    def _signal_E(self, e, de):
+        """The paper's learning signal ``Eᵀ P B`` and its leakage scale ``‖E‖``."""
+        return self.network.error_signal(e, de), np.hypot(e, de)
+
+    def _signal_sigma(self, e, de):
+        """The sliding variable σ as the learning signal, ``|σ|`` as the leakage scale."""
+        return self._sigma, np.abs(self._sigma)
+
     def _update_compensation(self, e, de, dt):
-        if self.nn_signal == "E":
-            signal = self.network.error_signal(e, de)
-            magnitude = np.hypot(e, de)
-        else:
-            signal = self._sigma
-            magnitude = np.abs(self._sigma)
+        signal, magnitude = self._learning_signal(e, de)
         W = self.W + dt * self.network.weight_rate(self.W, self._h, signal, magnitude)
         self.W = self.network.project(W)  # a new array: logged weights stay valid
 
