@@ -214,3 +214,22 @@ def test_compare_writes_the_playback_page(tmp_path):
     runs = [comp.results[name] for name in ("smc", "pd")]
     assert page.read_bytes() == render_html(runs, labels=["smc", "pd"]).encode("utf-8")
     assert not [p for p in tmp_path.rglob("*") if p.name.startswith(".") or p.suffix == ".tmp"]
+
+
+@pytest.mark.parametrize("damage", ["base64", "gzip"])
+def test_damaged_scene_data_is_a_clear_error(tmp_path, damage):
+    """A page whose scene text is not base64, or not gzip, is refused with a HoctlError."""
+    import re
+
+    from hoctl.errors import HoctlError
+    from hoctl.viz.meshcat import read_scene
+
+    info = '{"compressed": true, "frames": 1}'
+    scene = "@@not base64@@" if damage == "base64" else "aGVsbG8gd29ybGQ="  # 'hello world'
+    page = tmp_path / "p.html"
+    page.write_text(
+        f'<script type="application/json" id="hoctl-info">{info}</script>'
+        f'<script type="text/plain" id="hoctl-scene">{scene}</script>'
+    )
+    with pytest.raises(HoctlError, match=re.escape("damaged hoctl playback file")):
+        read_scene(page)

@@ -235,7 +235,7 @@ def test_results_of_different_robots_in_one_scene(paper_runs, ur5_run, tmp_path)
 
 
 def test_failed_write_leaves_the_previous_file(paper_runs, tmp_path, monkeypatch):
-    import hoctl.sim.result as result_module
+    import hoctl._io as io_module
 
     out = tmp_path / "play.html"
     out.write_text("previous")
@@ -243,7 +243,7 @@ def test_failed_write_leaves_the_previous_file(paper_runs, tmp_path, monkeypatch
     def full_disk(src, dst):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(result_module.os, "replace", full_disk)
+    monkeypatch.setattr(io_module.os, "replace", full_disk)
     with pytest.raises(HoctlError, match="No space left"):
         export_html(paper_runs["pd"], out)
     assert out.read_text() == "previous"

@@ -258,10 +258,13 @@ def read_scene(path: str | os.PathLike, *, commands: bool = True) -> tuple[dict,
     scene_m = re.search(r'<script type="text/plain" id="hoctl-scene">(.*?)</script>', text, re.S)
     if not (info_m and scene_m):
         raise HoctlError(f"'{path}' is not a hoctl playback file.")
-    info = json.loads(info_m.group(1))
-    if not commands:
-        return info, []
-    raw = base64.b64decode("".join(scene_m.group(1).split()))
-    if info.get("compressed"):
-        raw = gzip.decompress(raw)
+    try:
+        info = json.loads(info_m.group(1))
+        if not commands:
+            return info, []
+        raw = base64.b64decode("".join(scene_m.group(1).split()), validate=True)
+        if info.get("compressed"):
+            raw = gzip.decompress(raw)
+    except (ValueError, OSError, EOFError) as exc:  # JSON, base64 (binascii), gzip errors
+        raise HoctlError(f"'{path}' is a damaged hoctl playback file ({exc}).") from exc
     return info, decode_commands(raw)
