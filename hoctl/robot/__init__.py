@@ -1,6 +1,6 @@
 """Robot models: URDF → Pinocchio → :class:`Robot` with batched rigid-body dynamics."""
 
-from hoctl.robot.loader import load_robot
+from hoctl.robot.loader import load_recorded, load_robot
 from hoctl.robot.model import Robot
 from hoctl.robot.sources import (
     BUNDLED_ROBOTS,
@@ -20,6 +20,7 @@ __all__ = [
     "URDFDocument",
     "gravity_vector",
     "list_robots",
+    "load_recorded",
     "load_robot",
     "read_urdf",
     "resolve_source",

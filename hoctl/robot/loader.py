@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -13,7 +14,7 @@ from hoctl.robot.model import Robot
 from hoctl.robot.sources import RobotDescription, resolve_source
 from hoctl.robot.urdf import read_urdf
 
-__all__ = ["load_robot"]
+__all__ = ["load_recorded", "load_robot"]
 
 
 def _search_dirs(urdf: Path, package_dirs: Sequence[str | os.PathLike] | None, extra) -> list[str]:
@@ -214,6 +215,11 @@ def load_robot(
     selected, locked_ids = _select_joints(model, doc, joints, src.floating_base, where)
     q_ref = _reference_configuration(model, src, q_locked, locked_ids, where)
     locked_names = tuple(model.names[j] for j in locked_ids)
+    locked_values = tuple(
+        (model.names[j], float(q_ref[model.joints[j].idx_q]))
+        for j in locked_ids
+        if model.joints[j].nq == 1
+    )
     if locked_ids:
         model = pin.buildReducedModel(model, locked_ids, q_ref)
         model.name = src.name
@@ -235,6 +241,10 @@ def load_robot(
             locked_joints=locked_names,
             q_reference=tuple(float(x) for x in q_ref),
             continuous=continuous,
+            origin=src.origin,
+            name=src.name,
+            sha256=hashlib.sha256(src.urdf.read_bytes()).hexdigest(),
+            locked_values=locked_values,
         ),
         n_threads=n_threads,
     )
@@ -260,3 +270,47 @@ def _check_invertible(robot: Robot, where: str) -> None:
             "dynamics are undefined. Leave them out with joints=[...] (they are then locked) or "
             "give them rotor inertia with armature={...}."
         )
+
+
+def load_recorded(record: Mapping, *, n_threads: int | None = None) -> Robot:
+    """The robot of a result, from the record :meth:`Robot.provenance` stored in its metadata
+    (``result.meta["robot_source"]``).
+
+    A bundled or example-robot-data robot is loaded by its name; a robot loaded from a URDF path
+    is loaded from that path (never from a name that happens to match a folder of the working
+    directory), with the same controlled joints and locked positions.
+
+    Raises:
+        HoctlError: The record is malformed, the URDF has moved or been deleted, or it has changed
+            since the result was made (its SHA-256 differs); the message says to pass the robot.
+    """
+    from hoctl.errors import HoctlError
+
+    try:
+        origin, name = str(record["origin"]), str(record["name"])
+        urdf, sha = record.get("urdf"), record.get("sha256")
+        joints = [str(j) for j in record["joints"]]
+        locked = {str(k): float(v) for k, v in dict(record.get("locked", {})).items()}
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise HoctlError(f"the result's robot record is malformed ({exc}).") from exc
+    if origin == "model":
+        raise HoctlError(
+            f"robot '{name}' was built from a Pinocchio model, not a file; pass the robot."
+        )
+    if origin in ("bundled", "example-robot-data"):
+        source: str | Path = name
+    else:
+        if not urdf:
+            raise HoctlError("the result's robot record has no URDF path; pass the robot.")
+        source = Path(str(urdf))
+        if not source.is_file():
+            raise HoctlError(
+                f"the URDF this result was made with, '{source}', has moved or been deleted; "
+                "pass the robot (--robot PATH, or robot=...)."
+            )
+        if sha and hashlib.sha256(source.read_bytes()).hexdigest() != sha:
+            raise HoctlError(
+                f"the URDF '{source}' has changed since this result was made (its SHA-256 "
+                "differs); pass the robot (--robot PATH, or robot=...) to use it as it is now."
+            )
+    return load_robot(source, joints=joints, q_locked=locked or None, n_threads=n_threads)

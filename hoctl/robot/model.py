@@ -560,6 +560,25 @@ class Robot:
         )
         return self._derive(model, name=f"{self._name} (perturbed)")
 
+    def provenance(self) -> dict[str, Any]:
+        """Where this robot came from, as plain data (stored in every result's metadata as
+        ``robot_source``; :func:`hoctl.robot.load_recorded` loads the robot back from it).
+
+        Returns:
+            ``{"name", "origin", "urdf", "sha256", "joints", "locked"}``: the name it was loaded by,
+            ``"bundled"``/``"example-robot-data"``/``"urdf"``, the URDF path and its SHA-256, the
+            controlled joints and the positions of the locked joints [rad or m].
+        """
+        d = self._description
+        return {
+            "name": d.name or self._name,
+            "origin": d.origin if d.source else "model",
+            "urdf": d.source,
+            "sha256": d.sha256,
+            "joints": list(self._joint_names),
+            "locked": dict(d.locked_values),
+        }
+
     # ------------------------------------------------------------------ geometry
     def visual_model(self):
         """Build the visual ``pin.GeometryModel`` matching this robot (locked joints applied).

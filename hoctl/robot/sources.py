@@ -31,6 +31,10 @@ class RobotDescription:
         locked_joints: Names of the joints locked by :func:`~hoctl.load_robot`.
         q_reference: Configuration of the full model used to lock them (Pinocchio layout).
         continuous: Names of the joints that are continuous in the URDF.
+        origin: ``"bundled"``, ``"example-robot-data"`` or ``"urdf"`` (a file path).
+        name: The name the robot was loaded by (bundled or example-robot-data), or the file stem.
+        sha256: SHA-256 of the URDF file's bytes, or ``None``.
+        locked_values: Position of each scalar locked joint [rad or m], by name.
     """
 
     source: str | None = None
@@ -39,6 +43,10 @@ class RobotDescription:
     locked_joints: tuple[str, ...] = ()
     q_reference: tuple[float, ...] = ()
     continuous: tuple[str, ...] = ()
+    origin: str = "urdf"
+    name: str | None = None
+    sha256: str | None = None
+    locked_values: tuple[tuple[str, float], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -71,6 +79,7 @@ class RobotSource:
         rotor_srdf: True if the SRDF carries rotor inertias/gear ratios.
         floating_base: True if the robot is meant to have a free-flyer base.
         gravity: Default gravity magnitude [m/s²] along −z.
+        origin: ``"bundled"``, ``"example-robot-data"`` or ``"urdf"``.
     """
 
     name: str
@@ -81,6 +90,7 @@ class RobotSource:
     rotor_srdf: bool = False
     floating_base: bool = False
     gravity: float = 9.81
+    origin: str = "urdf"
 
 
 @dataclass(frozen=True)
@@ -146,7 +156,7 @@ def _unknown(name: str) -> RobotNotFoundError:
 def _bundled_source(name: str) -> RobotSource:
     b = BUNDLED_ROBOTS[name]
     path = Path(str(resources.files("hoctl.urdf").joinpath(b.file)))
-    return RobotSource(name=name, urdf=path, gravity=b.gravity)
+    return RobotSource(name=name, urdf=path, gravity=b.gravity, origin="bundled")
 
 
 def _erd_source(name: str, cls: type) -> RobotSource:
@@ -178,6 +188,7 @@ def _erd_source(name: str, cls: type) -> RobotSource:
         ref_posture=getattr(cls, "ref_posture", None),
         rotor_srdf=bool(getattr(cls, "has_rotor_parameters", False)),
         floating_base=bool(getattr(cls, "free_flyer", False)),
+        origin="example-robot-data",
     )
 
 
@@ -206,4 +217,4 @@ def resolve_source(source: str | os.PathLike) -> RobotSource:
         raise _unknown(str(source))
     if not path.exists():
         raise URDFError(f"URDF file '{path}' does not exist; check the path.")
-    return RobotSource(name=path.stem, urdf=path.resolve())
+    return RobotSource(name=path.stem, urdf=path.resolve(), origin="urdf")

@@ -184,6 +184,7 @@ def _setup(
     )
     info = {
         "robot": robot.name,
+        "robot_source": robot.provenance(),
         "joint_names": list(robot.joint_names),
         "controller": controller.name,
         "controller_class": type(controller).__name__,

@@ -7,10 +7,11 @@ functions.
 
 from __future__ import annotations
 
+import json
 import math
 import uuid
 import warnings
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -123,7 +124,8 @@ def load_visual(robot: Any, cache: dict, where: str, joints: Sequence[str] | Non
     """The converted visual model of a robot, loaded and converted once per ``cache``.
 
     Args:
-        robot: A :class:`~hoctl.Robot`, or a robot name or URDF path to load.
+        robot: A :class:`~hoctl.Robot`, a robot name or URDF path to load, or a result's robot
+            record (``meta["robot_source"]``, loaded with :func:`hoctl.robot.load_recorded`).
         cache: Visual models converted so far (filled in).
         where: The result the robot is for, as error messages name it.
         joints: The result's joint names (``meta["joint_names"]``), or ``None``: the robot is
@@ -140,11 +142,20 @@ def load_visual(robot: Any, cache: dict, where: str, joints: Sequence[str] | Non
 
     if isinstance(robot, Robot):
         key: Any = ("robot", id(robot))
+    elif isinstance(robot, Mapping):  # a result's robot record
+        key = ("record", json.dumps(robot, sort_keys=True, default=str))
     else:
         key = ("name", str(robot), tuple(joints) if joints else None)
     if key in cache:
         return cache[key]
-    if not isinstance(robot, Robot):
+    if isinstance(robot, Mapping):
+        from hoctl.robot import load_recorded
+
+        try:
+            robot = load_recorded(robot)
+        except HoctlError as exc:
+            raise HoctlError(f"cannot load the robot of {where}: {exc}") from exc
+    elif not isinstance(robot, Robot):
         try:
             try:
                 robot = hoctl.load_robot(str(robot), joints=list(joints) if joints else None)

@@ -226,7 +226,13 @@ def prepare_scene(
     ghosts: list[Arm] = []
     for i, ((t, q, q_ref, res, where), label) in enumerate(zip(motions, labels, strict=True)):
         joints = res.meta.get("joint_names")
-        source = robot if robot is not None else _robot_name(res.meta)
+        record = res.meta.get("robot_source")
+        if robot is not None:
+            source = robot
+        elif isinstance(record, Mapping) and record.get("origin") != "model":
+            source = record
+        else:
+            source = _robot_name(res.meta)
         if source is None:
             raise HoctlError(
                 f"{where} does not name its robot; pass the robot (robot=..., --robot NAME)."
