@@ -160,6 +160,8 @@ def run(args: argparse.Namespace) -> int:
         "late_start": late,
         "uncertainty": result.meta["uncertainty"],
         "diverged": bool(result.diverged),
+        "limits_violated": bool(result.limits_violated),
+        "limit_violations": result.meta.get("limit_violations", []),
         "saturated": result.saturated,
         "message": result.message,
         "metrics": {k: summary[k] for k in CLI_METRICS},
@@ -185,4 +187,4 @@ def run(args: argparse.Namespace) -> int:
             print(f"note: {result.message}")
         for kind, f in files.items():
             print(f"wrote {kind}: {f}")
-    return 1 if result.diverged else 0
+    return 1 if (result.diverged or result.limits_violated) else 0

@@ -38,6 +38,8 @@ class SimResult:
             hold the last finite state (batch) from then on.
         diverged_at: Time of the divergence [s] (NaN if none), float or ``(B,)``.
         saturated_fraction: ``(n,)`` or ``(B, n)`` fraction of control steps at the torque limit.
+        limits_violated: True (or ``(B,)`` bools) if a position left the URDF limits (the first
+            exit of each joint is in ``meta["limit_violations"]``).
         message: Human-readable notes (divergence reason, saturation).
         meta: Scenario description (robot, controller and parameters, T, dt, ...).
     """
@@ -55,6 +57,7 @@ class SimResult:
     diverged: bool | np.ndarray = False
     diverged_at: float | np.ndarray = float("nan")
     saturated_fraction: np.ndarray | None = None
+    limits_violated: bool | np.ndarray = False
     message: str = ""
     meta: dict[str, Any] = field(default_factory=dict)
 
@@ -106,14 +109,21 @@ class SimResult:
         div = np.asarray(self.diverged)
         at = np.asarray(self.diverged_at)
         sat = None if self.saturated_fraction is None else self.saturated_fraction[b]
+        lim = np.asarray(self.limits_violated)
+        events = [
+            {k: v for k, v in e.items() if k != "run"}
+            for e in self.meta.get("limit_violations", [])
+            if e.get("run", b) == b
+        ]
         return SimResult(
             **sel,
             signals=signals,
             diverged=bool(div[b]) if div.ndim else bool(div),
             diverged_at=float(at[b]) if at.ndim else float(at),
             saturated_fraction=sat,
+            limits_violated=bool(lim[b]) if lim.ndim else bool(lim),
             message=self.message,
-            meta={**self.meta, "batch_index": b},
+            meta={**self.meta, "batch_index": b, "limit_violations": events},
         )
 
     # ------------------------------------------------------------------ plots
@@ -140,6 +150,7 @@ class SimResult:
         payload = {k: getattr(self, k) for k in _ARRAYS}
         payload.update({f"signal:{k}": v for k, v in self.signals.items()})
         payload["diverged"] = np.asarray(self.diverged)
+        payload["limits_violated"] = np.asarray(self.limits_violated)
         payload["diverged_at"] = np.asarray(self.diverged_at, dtype=float)
         if self.saturated_fraction is not None:
             payload["saturated_fraction"] = self.saturated_fraction
@@ -177,6 +188,11 @@ class SimResult:
                 }
                 div = np.array(data["diverged"])
                 at = np.array(data["diverged_at"])
+                lim = (
+                    np.array(data["limits_violated"])
+                    if "limits_violated" in data.files
+                    else np.array(False)
+                )
                 sat = (
                     np.array(data["saturated_fraction"])
                     if "saturated_fraction" in data.files
@@ -190,6 +206,7 @@ class SimResult:
             diverged=bool(div) if div.ndim == 0 else div,
             diverged_at=float(at) if at.ndim == 0 else at,
             saturated_fraction=sat,
+            limits_violated=bool(lim) if lim.ndim == 0 else lim,
             message=header.get("message", ""),
             meta=header.get("meta", {}),
         )

@@ -18,6 +18,12 @@ from hoctl.errors import HoctlError, InvalidParameterError, ShapeError
 from hoctl.robot import Robot
 from hoctl.sim.disturbance import as_disturbance
 from hoctl.sim.integrators import INTEGRATORS, Integrator, make_integrator
+from hoctl.sim.limits import (
+    check_reference_limits,
+    divergence_bound,
+    limit_violations,
+    position_unit,
+)
 from hoctl.sim.result import SimResult
 from hoctl.trajectories.base import Reference
 
@@ -129,11 +135,12 @@ class _Setup:
     tau_d_half: np.ndarray  # (2 K' + 1, n) disturbance at every half plant step
     q0: np.ndarray  # (n,) or (B, n)
     dq0: np.ndarray
-    bound: float  # divergence bound on |e| [rad]
+    bound: float | np.ndarray  # divergence bound on |e| [rad or m]: one value, or (n,) per joint
     batch: int | None
     saturate: bool
     record_signals: bool
     noise: tuple[Any, float, float]  # (generator or None, q_std, dq_std)
+    check_limits: bool = True
     info: dict[str, Any] = field(default_factory=dict)
 
 
@@ -157,6 +164,7 @@ def _setup(
     on_divergence,
     record_signals,
     meta,
+    check_limits,
 ) -> _Setup:
     """Check the arguments of :func:`simulate` (same names) and precompute the reference and
     the disturbance samples."""
@@ -179,9 +187,9 @@ def _setup(
     t_half = np.arange(2 * steps * sub + 1) * (0.5 * dt)
     q0 = _initial_state(q0, qr[0], batch, n, "q0")
     dq0 = _initial_state(dq0, dqr[0], batch, n, "dq0")
-    bound = (
-        (1.0 + np.abs(q0 - qr[0]).max()) if max_error is None else _positive(max_error, "max_error")
-    )
+    if check_limits:
+        check_reference_limits(robot, t, qr)
+    bound = divergence_bound(robot, max_error, np.abs(q0 - qr[0]).max())
     info = {
         "robot": robot.name,
         "robot_source": robot.provenance(),
@@ -197,7 +205,7 @@ def _setup(
         "disturbance": dist.description,
         "saturate": saturate,
         "noise": list(noise) if noise is not None else None,
-        "max_error": bound,
+        "max_error": bound if np.ndim(bound) == 0 else bound.tolist(),
         "batch": batch,
     }
     info.update(meta or {})
@@ -219,6 +227,7 @@ def _setup(
         saturate=bool(saturate),
         record_signals=bool(record_signals),
         noise=generator,
+        check_limits=bool(check_limits),
         info=info,
     )
 
@@ -326,6 +335,7 @@ def _run_loop(s: _Setup) -> _Log:
         dot0 = np.zeros(n).dot
     gen, q_std, dq_std = s.noise
     alive = log.alive
+    uniform = np.ndim(bound) == 0  # one bound for every joint: the max is the cheaper test
 
     # a diverging run may overflow before it is detected and stopped: no floating-point warnings
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
@@ -353,9 +363,9 @@ def _run_loop(s: _Setup) -> _Log:
             # divergence: non-finite torque or |e| over the bound
             err = np.abs(q - qr[k])
             newly = None
-            if not (dot0(tau) == 0.0 and err.max() <= bound):
+            if not (dot0(tau) == 0.0 and (err.max() <= bound if uniform else (err <= bound).all())):
                 rows_ok = np.isfinite(tau.reshape(B, n)).all(axis=1) & (
-                    err.reshape(B, n).max(axis=1) <= bound
+                    (err <= bound).reshape(B, n).all(axis=1)
                 )
                 newly = alive & ~rows_ok
                 if newly.any():
@@ -396,12 +406,15 @@ def _run_loop(s: _Setup) -> _Log:
     return log
 
 
-def _what(robot: Robot, tau: np.ndarray, err: np.ndarray, bound: float) -> str:
+def _what(robot: Robot, tau: np.ndarray, err: np.ndarray, bound) -> str:
     """Why a single run diverged."""
     if not np.isfinite(tau).all():
         return "non-finite torque"
-    j = int(np.argmax(err))
-    return f"|e| = {err.max():.3g} rad > {bound:.3g} rad on joint {robot.joint_names[j]}"
+    over = err / np.broadcast_to(bound, err.shape)
+    j = int(np.argmax(over))
+    u = position_unit(robot, j)
+    b = float(np.broadcast_to(bound, err.shape)[j])
+    return f"|e| = {err[j]:.3g} {u} > {b:.3g} {u} on joint {robot.joint_names[j]}"
 
 
 def _zero_dead(x: np.ndarray, alive: np.ndarray, newly: np.ndarray | None) -> np.ndarray:
@@ -419,6 +432,15 @@ def _result(s: _Setup, log: _Log) -> SimResult:
     robot, last, batched = s.robot, log.last, s.batch is not None
     sat_fraction = log.sat_count / max(1, last)
     messages = list(log.reasons)
+    violated, events = limit_violations(robot, s.t[:last], log.Q[:last])
+    if events:
+        first = min(events, key=lambda e: e["t"])
+        unit = position_unit(robot, robot.joint_names.index(first["joint"]))
+        runs = f"{int(np.sum(violated))} run(s): " if batched else ""
+        messages.append(
+            f"position limits left: {runs}joint {first['joint']} at t = {first['t']:.4g} s "
+            f"(q = {first['q']:.4g} {unit}, limits [{first['lower']:.4g}, {first['upper']:.4g}])"
+        )
     if s.saturate and np.any(sat_fraction > 0):
         joints = [
             f"{robot.joint_names[j]} {100 * float(np.max(sat_fraction[..., j])):.1f}%"
@@ -440,8 +462,9 @@ def _result(s: _Setup, log: _Log) -> SimResult:
         diverged=~log.alive if batched else not bool(log.alive[0]),
         diverged_at=log.died_at if batched else float(log.died_at[0]),
         saturated_fraction=sat_fraction,
+        limits_violated=violated,
         message="; ".join(messages),
-        meta=s.info,
+        meta={**s.info, "limit_violations": events},
     )
 
 
@@ -465,6 +488,7 @@ def simulate(
     on_divergence: str = "flag",
     record_signals: bool = True,
     meta: dict[str, Any] | None = None,
+    check_limits: bool = True,
 ) -> SimResult:
     """Simulate ``controller`` on the plant ``robot`` tracking ``reference``.
 
@@ -489,11 +513,17 @@ def simulate(
         saturate: Clip the torque at the URDF effort limits (reported in the result).
         noise: ``(q_std, dq_std)`` Gaussian measurement noise [rad, rad/s]; needs ``rng``.
         rng: Seed or generator for the noise.
-        max_error: Divergence bound on ``|q − q_d|`` [rad]; default ``1 + max |e(0)|``.
+        max_error: Divergence bound on ``|q − q_d|`` [rad or m], a number or ``(n,)``; default
+            per joint type: ``max |e(0)|`` plus 1 rad (revolute) or the stroke, at most 1 m
+            (prismatic).
         on_divergence: ``"flag"`` (default: mark the result, stop that run) or ``"raise"``
             (:class:`DivergenceError` carrying the partial result).
         record_signals: Log the controller's internal signals.
         meta: Extra metadata stored in the result.
+        check_limits: Refuse a reference that leaves the URDF position limits. Whatever it is,
+            a run whose position leaves them is flagged (``result.limits_violated``, the first
+            exit of each joint in ``meta["limit_violations"]``, a note in ``message``); the run
+            goes on (the plant has no joint stops).
 
     Returns:
         The :class:`~hoctl.sim.SimResult`. Its ``meta["controller"]`` and ``meta["params"]``
@@ -523,6 +553,7 @@ def simulate(
         on_divergence=on_divergence,
         record_signals=record_signals,
         meta=meta,
+        check_limits=check_limits,
     )
     result = _result(setup, _run_loop(setup))
     if on_divergence == "raise" and np.any(result.diverged):
