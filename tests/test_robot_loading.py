@@ -54,11 +54,43 @@ def test_ur5_and_panda_load_by_name(ur5, panda7):
 
 
 def test_panda_default_locks_mimic_finger():
-    full = hoctl.load_robot("panda")
+    full = hoctl.load_robot("panda", lock_grippers=False)
     assert "panda_finger_joint2" not in full.joint_names  # mimic joint locked
     assert "panda_finger_joint1" in full.joint_names
     with pytest.raises(hoctl.InvalidParameterError, match="mimic"):
         hoctl.load_robot("panda", joints=[*PANDA_ARM, "panda_finger_joint2"])
+
+
+@pytest.mark.parametrize(
+    ("name", "gripper"),
+    [("panda", "panda_finger_joint1"), ("talos_arm", "gripper_left_joint"), ("z1", "jointGripper")],
+)
+def test_grippers_are_locked_by_default(name, gripper):
+    robot = hoctl.load_robot(name)
+    assert gripper not in robot.joint_names and robot.description.gripper_locked == (gripper,)
+    assert gripper in hoctl.load_robot(name, lock_grippers=False).joint_names
+    assert gripper in hoctl.load_robot(name, joints=[*robot.joint_names, gripper]).joint_names
+
+
+@pytest.mark.parametrize("name", ["so100", "so101"])
+def test_fixed_base_welds_a_floating_base(name):
+    with pytest.raises(hoctl.InvalidParameterError, match="fixed_base=True"):
+        hoctl.load_robot(name)
+    robot = hoctl.load_robot(name, fixed_base=True)
+    assert robot.joint_names == (
+        "shoulder_pan",
+        "shoulder_lift",
+        "elbow_flex",
+        "wrist_flex",
+        "wrist_roll",
+    )
+    assert robot.description.gripper_locked == ("gripper",)  # a joint named like its link
+    assert np.all(np.isfinite(robot.gravity(np.zeros(5))))
+
+
+def test_fixed_base_on_a_fixed_base_robot_is_refused():
+    with pytest.raises(hoctl.InvalidParameterError, match="has a fixed base already"):
+        hoctl.load_robot("ur5", fixed_base=True)
 
 
 def test_joint_subset_of_ur5_equals_locked_full_model(ur5):

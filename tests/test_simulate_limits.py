@@ -101,10 +101,15 @@ def test_cli_reports_and_fails_on_a_limit_violation(tmp_path, capsys):
 
     path = tmp_path / "scara4.urdf"
     path.write_text(SCARA)
-    args = ["simulate", "--robot", str(path), "--disturbance", "none", "--json"]
-    # the default reference (0.1 sin t about zero) leaves the lift's [0, 0.3] m after π s
-    assert main([*args, "--controller", "computed-torque", "--T", "5"]) == 2
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(
+        f'T = 5.0\n[robot]\nname = "{path}"\n[reference]\noffset = "zero"\n'
+        '[disturbance]\ntype = "none"\n'
+    )
+    # a sinusoid about zero leaves the lift's [0, 0.3] m after π s: refused before the run
+    assert main(["simulate", "--scenario", str(scenario), "--controller", "computed-torque"]) == 2
     assert "limits of joint lift" in capsys.readouterr().err
+    args = ["simulate", "--robot", str(path), "--disturbance", "none", "--json"]
     # smc without the model (ε = 0.5) lets the quill fall through its stop: flagged, exit 1
     assert main([*args, "--controller", "smc", "--T", "2"]) == 1
     data = json.loads(capsys.readouterr().out)

@@ -50,13 +50,33 @@ def add_robot_options(p: argparse.ArgumentParser, *, robot: bool = True) -> None
         help="package:// search folder",
     )
     p.add_argument("--gravity", type=float, default=None, help="gravity magnitude [m/s^2]")
+    p.add_argument(
+        "--fixed-base",
+        action="store_true",
+        help="weld a floating base to the world (so100, so101, ...) and control the other joints",
+    )
 
 
 def load_from_args(args: argparse.Namespace, source: str):
     from hoctl.robot import load_robot
 
     return load_robot(
-        source, joints=args.joints, package_dirs=args.package_dir, gravity=args.gravity
+        source,
+        joints=args.joints,
+        package_dirs=args.package_dir,
+        gravity=args.gravity,
+        fixed_base=args.fixed_base,
+    )
+
+
+def gripper_note(robot) -> str | None:
+    """A note naming the gripper joints locked by default, or ``None``."""
+    locked = robot.description.gripper_locked
+    if not locked:
+        return None
+    return (
+        f"gripper joints locked at their reference posture: {', '.join(locked)} "
+        "(name them in --joints to control them)"
     )
 
 
@@ -103,6 +123,8 @@ def robot_summary(robot) -> dict:
         "gravity": robot.gravity_vector,
         "total_mass": robot.total_mass,
         "locked_joints": list(robot.description.locked_joints),
+        "gripper_locked": list(robot.description.gripper_locked),
+        "joint_types": list(robot.joint_types),
         "joints": [
             {
                 "name": name,
@@ -133,6 +155,9 @@ def run_info(args: argparse.Namespace) -> int:
     print(f"mass     {info['total_mass']:.6g} kg (moving bodies)")
     if info["locked_joints"]:
         print(f"locked   {', '.join(info['locked_joints'])}")
+    note = gripper_note(robot)
+    if note:
+        print(f"note     {note}")
     print()
     rows = [
         (

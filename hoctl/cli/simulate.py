@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from hoctl.cli._common import add_command, format_table, print_json
@@ -22,15 +23,19 @@ def register(sub) -> None:
         "Simulate one controller in closed loop (default: the paper's scenario on the paper's arm) "
         "and print tracking and chattering metrics.",
         "hoctl simulate --controller hosmc-nna --T 10 --dt 0.001 --json\n"
-        "  hoctl simulate --robot panda --joints panda_joint1 panda_joint2 panda_joint3 "
-        "panda_joint4 panda_joint5 panda_joint6 panda_joint7 --uncertainty exact "
-        "--disturbance none --controller hosmc",
+        "  hoctl simulate --robot panda --uncertainty exact --controller hosmc\n"
+        "  hoctl simulate --robot so100 --fixed-base --controller computed-torque",
     )
     p.add_argument("--scenario", metavar="FILE", help="TOML scenario file (default: the paper's)")
     p.add_argument(
         "--robot", default=None, help="robot name or URDF path (default: three_joint_arm)"
     )
     p.add_argument("--joints", nargs="+", metavar="JOINT", help="joints to control (others locked)")
+    p.add_argument(
+        "--fixed-base",
+        action="store_true",
+        help="weld a floating base to the world (so100, so101, ...)",
+    )
     p.add_argument(
         "--controller", default="hosmc-nna", help="controller name (default: hosmc-nna); see --list"
     )
@@ -46,9 +51,18 @@ def register(sub) -> None:
         default=None,
         help="what the controller knows: paper (M known, f unknown; default), exact, nominal",
     )
-    p.add_argument("--disturbance", default=None, help="paper (0.5 sin t, default) or none")
     p.add_argument(
-        "--initial-error", type=float, default=None, help="q(0) - q_d(0) [rad] (default 0.09)"
+        "--disturbance",
+        default=None,
+        help="paper (0.5 sin t N·m; the paper's arm's default), effort (1 %% of each joint's "
+        "effort limit × sin t; other robots' default) or none",
+    )
+    p.add_argument(
+        "--initial-error",
+        type=float,
+        default=None,
+        help="q(0) - q_d(0) [rad or m] on every joint (default: 0.09 on the paper's arm, 0.9 × "
+        "each joint's reference amplitude on other robots)",
     )
     p.add_argument(
         "--param",
@@ -71,9 +85,11 @@ def register(sub) -> None:
 
 
 def scenario_from_args(args: argparse.Namespace):
-    """The scenario of ``--scenario FILE`` (or the paper's), with the explicit flags applied."""
+    """The scenario of ``--scenario FILE``; else the paper's on the paper's arm and the
+    robot-aware one (:meth:`hoctl.Scenario.for_robot`) on any other robot; with the explicit
+    flags applied."""
     from hoctl.paper import paper_scenario
-    from hoctl.scenario import load_scenario
+    from hoctl.scenario import Scenario, load_scenario
 
     changes = {}
     for name in (
@@ -91,13 +107,18 @@ def scenario_from_args(args: argparse.Namespace):
             changes[name] = value
     if getattr(args, "joints", None):
         changes["joints"] = tuple(args.joints)
-    if changes.get("disturbance") not in (None, "paper", "none"):
+    if getattr(args, "fixed_base", False):
+        changes["fixed_base"] = True
+    if changes.get("disturbance") not in (None, "paper", "effort", "none"):
         raise InvalidParameterError(
-            f"--disturbance must be 'paper' or 'none', got {changes['disturbance']!r}."
+            f"--disturbance must be 'paper', 'effort' or 'none', got {changes['disturbance']!r}."
         )
     if getattr(args, "scenario", None):
         return load_scenario(args.scenario).replace(**changes)
-    return paper_scenario(**changes)
+    robot = changes.pop("robot", "three_joint_arm")
+    if robot == "three_joint_arm":
+        return paper_scenario(**changes)
+    return Scenario.for_robot(robot, **changes)
 
 
 def parse_params(pairs: list[str], file: str | None) -> dict:
@@ -142,6 +163,11 @@ def run(args: argparse.Namespace) -> int:
 
         output_folder(out_dir)
     robot = scenario.load_robot()
+    from hoctl.cli.robots import gripper_note
+
+    note = gripper_note(robot)
+    if note and not args.json:
+        print(f"note: {note}", file=sys.stderr)
     controller = scenario.controller(
         args.controller, robot, **parse_params(args.param, args.params)
     )

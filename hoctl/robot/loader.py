@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -14,7 +15,7 @@ from hoctl.robot.model import Robot
 from hoctl.robot.sources import RobotDescription, resolve_source
 from hoctl.robot.urdf import read_urdf
 
-__all__ = ["load_recorded", "load_robot"]
+__all__ = ["GRIPPER_PATTERN", "load_recorded", "load_robot"]
 
 
 def _search_dirs(urdf: Path, package_dirs: Sequence[str | os.PathLike] | None, extra) -> list[str]:
@@ -38,25 +39,35 @@ def _build_model(xml: str, where: str):
         raise URDFError(f"Pinocchio could not build a model from {where}: {exc}") from exc
 
 
-def _select_joints(model, doc, joints, floating_base: bool, where: str):
-    """Return (actuated joint names in model order, locked joint ids)."""
+#: Joint names taken for a gripper's (locked unless ``lock_grippers=False`` or named in ``joints``).
+GRIPPER_PATTERN = re.compile(r"finger|gripper|grip|claw|jaw", re.IGNORECASE)
+
+
+def _select_joints(model, doc, joints, floating_base: bool, where: str, weld: bool, grippers: bool):
+    """Return (actuated joint names in model order, locked joint ids, locked gripper names)."""
     movable = [model.names[j] for j in range(1, model.njoints)]
     spec = doc.joint_map
+    gripper_locked: list[str] = []
     if joints is None:
-        if floating_base:
+        if floating_base and not weld:
             raise InvalidParameterError(
                 f"{where} is a floating-base robot; hoctl controls fixed-base chains. Pass "
-                "joints=[...] to choose the chain to control (the base is then fixed in the "
-                "world). "
-                f"Its joints: {movable}."
+                "fixed_base=True (CLI: --fixed-base) to weld its base to the world, or "
+                f"joints=[...] to choose the chain to control. Its joints: {movable}."
             )
         free = [n for n in movable if spec[n].type in ("floating", "planar")]
-        if free:
+        if free and not weld:
             raise InvalidParameterError(
                 f"{where} has floating/planar joints {free}; lock them by passing joints=[...] "
-                "with the joints to control."
+                "with the joints to control, or fixed_base=True (CLI: --fixed-base)."
             )
-        selected = [n for n in movable if spec[n].mimic is None]
+        selected = [n for n in movable if spec[n].mimic is None and n not in free]
+        if grippers:
+            gripper_locked = [n for n in selected if GRIPPER_PATTERN.search(n)]
+            if len(gripper_locked) < len(selected):  # never lock the whole robot
+                selected = [n for n in selected if n not in gripper_locked]
+            else:
+                gripper_locked = []
     else:
         if isinstance(joints, str):
             joints = [joints]
@@ -87,7 +98,7 @@ def _select_joints(model, doc, joints, floating_base: bool, where: str):
                 )
         selected = [n for n in movable if n in set(joints)]
     locked = [model.getJointId(n) for n in movable if n not in set(selected)]
-    return selected, locked
+    return selected, locked, gripper_locked
 
 
 def _reference_configuration(model, source, q_locked, locked_ids, where: str) -> np.ndarray:
@@ -160,6 +171,8 @@ def load_robot(
     check_meshes: bool = True,
     strict_inertia: bool = False,
     n_threads: int | None = None,
+    fixed_base: bool = False,
+    lock_grippers: bool = True,
 ) -> Robot:
     """Load a robot arm and its dynamics.
 
@@ -167,9 +180,10 @@ def load_robot(
         source: A bundled name (``"three_joint_arm"``), an example-robot-data name (``"ur5"``,
             ``"panda"``, ...; see ``hoctl robots``) or the path of a URDF file.
         joints: Names of the joints to control; every other movable joint is locked (Pinocchio
-            ``buildReducedModel``) at ``q_locked``. Default: all movable joints (mimic joints are
-            locked). The robot's joint order is the kinematic-tree order, see
-            :attr:`Robot.joint_names`.
+            ``buildReducedModel``) at ``q_locked``. Default: all movable joints but the mimic
+            joints and the gripper joints (names with finger, gripper, grip, claw or jaw; listed
+            in ``robot.description.gripper_locked``). The robot's joint order is the
+            kinematic-tree order, see :attr:`Robot.joint_names`.
         q_locked: Positions of the locked joints [rad or m]: a mapping name → value, or one value
             per locked joint in tree order. Default: the SRDF reference posture of
             example-robot-data robots, else zero.
@@ -185,6 +199,10 @@ def load_robot(
         strict_inertia: Refuse slightly non-physical inertias (triangle inequality violated,
             massless link with inertia) instead of warning about them.
         n_threads: Threads for batched dynamics.
+        fixed_base: Weld a floating base to the world at its reference posture (robots that
+            example-robot-data loads with a free flyer, such as so100/so101), and control the
+            rest of the joints.
+        lock_grippers: Lock the gripper joints when ``joints`` is not given (default).
 
     Returns:
         The :class:`Robot`.
@@ -212,7 +230,14 @@ def load_robot(
     model.armature = arm
     _apply_rotor_srdf(model, src)
 
-    selected, locked_ids = _select_joints(model, doc, joints, src.floating_base, where)
+    if fixed_base and not src.floating_base:
+        raise InvalidParameterError(
+            f"{where} has a fixed base already; fixed_base (--fixed-base) is for floating-base "
+            "robots such as so100."
+        )
+    selected, locked_ids, gripper_locked = _select_joints(
+        model, doc, joints, src.floating_base, where, weld=fixed_base, grippers=lock_grippers
+    )
     q_ref = _reference_configuration(model, src, q_locked, locked_ids, where)
     locked_names = tuple(model.names[j] for j in locked_ids)
     locked_values = tuple(
@@ -226,8 +251,11 @@ def load_robot(
 
     spec = doc.joint_map
     continuous = tuple(n for n in selected if spec[n].type == "continuous")
-    lower = np.array([spec[n].lower for n in selected])
-    upper = np.array([spec[n].upper for n in selected])
+    lower = np.array([spec[n].lower for n in selected], dtype=float)
+    upper = np.array([spec[n].upper for n in selected], dtype=float)
+    # lower = upper (both default to 0 in URDF) means "no limits given", not a stuck joint
+    unset = lower == upper
+    lower[unset], upper[unset] = -np.inf, np.inf
     robot = Robot(
         model,
         name=src.name,
@@ -245,6 +273,7 @@ def load_robot(
             name=src.name,
             sha256=hashlib.sha256(src.urdf.read_bytes()).hexdigest(),
             locked_values=locked_values,
+            gripper_locked=tuple(gripper_locked),
         ),
         n_threads=n_threads,
     )

@@ -35,6 +35,7 @@ class RobotDescription:
         name: The name the robot was loaded by (bundled or example-robot-data), or the file stem.
         sha256: SHA-256 of the URDF file's bytes, or ``None``.
         locked_values: Position of each scalar locked joint [rad or m], by name.
+        gripper_locked: The gripper joints locked because ``joints`` was not given.
     """
 
     source: str | None = None
@@ -47,6 +48,7 @@ class RobotDescription:
     name: str | None = None
     sha256: str | None = None
     locked_values: tuple[tuple[str, float], ...] = ()
+    gripper_locked: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -437,9 +437,38 @@ def resolve_mesh(filename: str, base_dir: Path | None, package_dirs: Sequence[st
     return None, candidates
 
 
+def _rename_links_named_like_joints(root) -> None:
+    """Rename each link that shares its name with a joint (``<link name="gripper">`` beside
+    ``<joint name="gripper">``, as in so100): Pinocchio's ``buildReducedModel`` cannot tell the
+    two frames apart (stack-of-tasks/pinocchio#2313). The joint keeps its name; the link becomes
+    ``NAME_link`` (made unique), and every ``parent``/``child`` reference follows."""
+    joints = {el.get("name") for el in root.findall("joint")}
+    links = {el.get("name") for el in root.findall("link")}
+    taken = joints | links
+    renamed: dict[str, str] = {}
+    for el in root.findall("link"):
+        name = el.get("name")
+        if name in joints:
+            new, k = f"{name}_link", 2
+            while new in taken:
+                new, k = f"{name}_link{k}", k + 1
+            taken.add(new)
+            renamed[name] = new
+            el.set("name", new)
+    if renamed:
+        for joint in root.findall("joint"):
+            for tag in ("parent", "child"):
+                ref = joint.find(tag)
+                if ref is not None and ref.get("link") in renamed:
+                    ref.set("link", renamed[ref.get("link")])
+
+
 def _rewrite(root, base_dir: Path | None, package_dirs, where: str, check_meshes: bool):
-    """Continuous joints → unbounded revolute; mesh filenames → absolute paths."""
+    """Continuous joints → unbounded revolute; mesh filenames → absolute paths; links named like a
+    joint renamed."""
     from lxml import etree
+
+    _rename_links_named_like_joints(root)
 
     for el in root.findall("joint"):
         if el.get("type") == "continuous":

@@ -91,7 +91,9 @@ class SinusoidSection(ReferenceSection):
         return Sinusoid(self.amplitude, self.omega, offset=self.home(robot))
 
     def describe(self):
-        text = f"{self.amplitude:g} sin({self.omega:g} t) + offset"
+        amp = np.round(np.asarray(self.amplitude, dtype=float), 6).tolist()
+        amp = f"{amp:g}" if isinstance(amp, float) else str(amp)
+        text = f"{amp} sin({self.omega:g} t) + offset"
         return f"{text} ({self.offset})" if isinstance(self.offset, str) else text
 
 
@@ -188,8 +190,13 @@ class Scenario:
         robot: Robot name or URDF path.
         joints: Joints to control (others locked), or ``None`` for all.
         reference: The reference section (default ``q_d = home + 0.1 sin t``).
-        initial_error: ``q(0) = q_d(0) + initial_error`` [rad] on every joint, ``q̇(0) = 0``.
-        disturbance: ``"paper"`` (0.5 sin t [N·m] on every joint) or ``"none"``.
+        initial_error: ``q(0) = q_d(0) + initial_error`` [rad or m]: one value for every joint
+            or ``(n,)``; ``q̇(0) = 0``.
+        disturbance: ``"paper"`` (0.5 sin t [N·m] on every joint), ``"effort"`` (per joint
+            ``min(disturbance_scale τ̄_j, 0.5 M_jj) sin t``, :mod:`hoctl.scenario.defaults`) or
+            ``"none"``.
+        disturbance_scale: Fraction of the effort limits of the ``"effort"`` disturbance.
+        fixed_base: Weld a floating base to the world (``load_robot(fixed_base=True)``).
         uncertainty: ``"paper"``, ``"exact"`` or ``"nominal"`` (see
             :mod:`hoctl.controllers.knowledge`).
         T: Duration [s].
@@ -205,8 +212,10 @@ class Scenario:
     robot: str = "three_joint_arm"
     joints: tuple[str, ...] | None = None
     reference: ReferenceSection = field(default_factory=SinusoidSection)
-    initial_error: float = 0.09
+    initial_error: Any = 0.09
     disturbance: str = "paper"
+    disturbance_scale: float = 0.01
+    fixed_base: bool = False
     uncertainty: str = "paper"
     T: float = 10.0
     dt: float = 1e-3
@@ -223,6 +232,50 @@ class Scenario:
                 "reference must be a SinusoidSection, QuinticSection or ViaPointsSection, got "
                 f"{type(self.reference).__name__}."
             )
+        if self.disturbance not in ("paper", "effort", "none"):
+            raise InvalidParameterError(
+                f"disturbance must be 'paper', 'effort' or 'none', got {self.disturbance!r}."
+            )
+
+    @classmethod
+    def for_robot(cls, robot, *, omega: float = 1.0, **changes) -> Scenario:
+        """A scenario sized to ``robot`` (a name, a URDF path or a :class:`~hoctl.Robot`): a
+        sinusoid about a centre inside every joint's range, per-joint amplitudes and initial
+        errors, and a disturbance of 1 % of each joint's effort limit
+        (:mod:`hoctl.scenario.defaults` states the rules).
+
+        Args:
+            robot: The robot; a name or path is loaded (with ``joints``/``fixed_base`` from
+                ``changes``).
+            omega: Reference angular frequency [rad/s].
+            **changes: Other :class:`Scenario` fields (``uncertainty=``, ``T=`` ...).
+        """
+        from hoctl.robot import Robot
+        from hoctl.scenario.defaults import DISTURBANCE_FRACTION, joint_defaults
+
+        if isinstance(robot, Robot):
+            loaded, name = robot, changes.pop("robot", None) or _source_of(robot)
+            changes.setdefault("joints", tuple(robot.joint_names))
+        else:
+            name = str(robot)
+            probe = cls(
+                robot=name,
+                joints=changes.get("joints"),
+                fixed_base=changes.get("fixed_base", False),
+            )
+            loaded = probe.load_robot()
+        home = _home_posture(loaded) if loaded.description.q_reference else None
+        d = joint_defaults(loaded, omega=omega, home=home)
+        base = cls(
+            robot=name,
+            reference=SinusoidSection(offset=d.center, amplitude=d.amplitude, omega=omega),
+            initial_error=d.initial_error,
+            disturbance="effort",
+            disturbance_scale=DISTURBANCE_FRACTION,
+            controllers=("pd", "computed-torque", "smc", "hosmc", "hosmc-nna"),
+            name=f"{loaded.name} (robot-aware)",
+        )
+        return base.replace(**changes)
 
     def replace(self, **changes) -> Scenario:
         """A copy with some fields changed."""
@@ -233,7 +286,10 @@ class Scenario:
         from hoctl.robot import load_robot
 
         return load_robot(
-            self.robot, joints=list(self.joints) if self.joints else None, n_threads=n_threads
+            self.robot,
+            joints=list(self.joints) if self.joints else None,
+            n_threads=n_threads,
+            fixed_base=self.fixed_base,
         )
 
     def home(self, robot) -> np.ndarray:
@@ -245,9 +301,26 @@ class Scenario:
         return self.reference.build(robot, self.T)
 
     def initial_state(self, robot, reference) -> tuple[np.ndarray, np.ndarray]:
-        """``(q0, dq0)`` [rad, rad/s]."""
+        """``(q0, dq0)`` [rad or m, rad/s or m/s]."""
         q_d0 = reference(0.0)[0]
-        return q_d0 + self.initial_error, np.zeros(robot.nv)
+        err = np.asarray(self.initial_error, dtype=float)
+        if err.shape not in ((), (robot.nv,)):
+            raise InvalidParameterError(
+                f"initial_error must be a number or {robot.nv} values, got {err.size}."
+            )
+        return q_d0 + err, np.zeros(robot.nv)
+
+    def disturbance_for(self, robot):
+        """The scenario's disturbance for ``robot`` (``None`` for none)."""
+        if self.disturbance == "none":
+            return None
+        if self.disturbance == "effort":
+            from hoctl.scenario.defaults import disturbance
+            from hoctl.sim import SinusoidDisturbance
+
+            center = self.build_reference(robot)(0.0)[0]
+            return SinusoidDisturbance(disturbance(robot, center, self.disturbance_scale), 1.0)
+        return self.disturbance
 
     def late_window(self, T: float | None = None) -> float:
         """Start of the late window of the metrics for a run of ``T`` [s] (default the
@@ -278,7 +351,7 @@ class Scenario:
             "dt": self.dt,
             "control_dt": self.control_dt,
             "integrator": self.integrator,
-            "disturbance": None if self.disturbance == "none" else self.disturbance,
+            "disturbance": self.disturbance_for(robot),
             "q0": q0,
             "dq0": dq0,
             "meta": {"scenario": self.describe()},
@@ -292,8 +365,10 @@ class Scenario:
             "robot": self.robot,
             "joints": list(self.joints) if self.joints else None,
             "reference": self.reference.describe(),
-            "initial_error": self.initial_error,
-            "disturbance": self.disturbance,
+            "initial_error": np.asarray(self.initial_error).tolist(),
+            "disturbance": self.disturbance
+            if self.disturbance != "effort"
+            else f"min({self.disturbance_scale:g} × effort limit, 0.5 M_jj) × sin t",
             "uncertainty": self.uncertainty,
             "T": self.T,
             "dt": self.dt,
@@ -303,3 +378,11 @@ class Scenario:
             "late_start": self.late_start,
             "name": self.name,
         }
+
+
+def _source_of(robot) -> str:
+    """The name or path a loaded robot can be loaded again by."""
+    d = robot.description
+    if d.origin in ("bundled", "example-robot-data") and d.name:
+        return d.name
+    return d.source or robot.name
