@@ -110,8 +110,9 @@ def test_cli_reports_and_fails_on_a_limit_violation(tmp_path, capsys):
     assert main(["simulate", "--scenario", str(scenario), "--controller", "computed-torque"]) == 2
     assert "limits of joint lift" in capsys.readouterr().err
     args = ["simulate", "--robot", str(path), "--disturbance", "none", "--json"]
-    # smc without the model (ε = 0.5) lets the quill fall through its stop: flagged, exit 1
-    assert main([*args, "--controller", "smc", "--T", "2"]) == 1
+    # smc with too small a switching gain (ε = 0.5; the design gives what the lift needs) lets
+    # the quill fall through its stop: flagged, exit 1
+    assert main([*args, "--controller", "smc", "--T", "2", "--param", "epsilon=0.5"]) == 1
     data = json.loads(capsys.readouterr().out)
     assert data["limits_violated"] and data["limit_violations"][0]["joint"] == "lift"
     assert "m > 0.39 m on joint lift" in data["message"]

@@ -5,14 +5,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from hoctl.controllers.base import Controller
-from hoctl.controllers.params import ControllerParams, Gain, gain_field
+from hoctl.controllers.params import Gain, SoftStart, gain_field
 
 __all__ = ["ComputedTorque", "ComputedTorqueParams"]
 
 
 @dataclass(frozen=True, eq=False)
-class ComputedTorqueParams(ControllerParams):
-    """Parameters of :class:`ComputedTorque` (error dynamics ``ë + Kd ė + Kp e = 0``).
+class ComputedTorqueParams(SoftStart):
+    """Parameters of :class:`ComputedTorque` (error dynamics ``ë + Kd ė + Kp e = 0``; and the
+    :class:`~hoctl.controllers.params.SoftStart` ramp).
 
     Attributes:
         kp: Stiffness of the error dynamics [1/s²], > 0.
@@ -36,6 +37,6 @@ class ComputedTorque(Controller):
     Params = ComputedTorqueParams
 
     def compute(self, t, q, dq, ref):
-        p = self.params
-        a = ref.ddq - p.kd * (dq - ref.dq) - p.kp * (q - ref.q)
+        kp, kd = self.params.gains(t)
+        a = ref.ddq - kd * (dq - ref.dq) - kp * (q - ref.q)
         return self.knowledge.torque(q, dq, a)

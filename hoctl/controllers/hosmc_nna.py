@@ -36,6 +36,8 @@ class HOSMCNNAParams(HOSMCParams):
             Lyapunov equation, > 0.
         nn_q: ``Q = q I`` of that equation, > 0.
         weight_bound: Optional bound on ``‖Ŵ_i‖`` (projection), > 0.
+        input_scale: Optional ``(2,)`` or ``(n, 2)`` scales of the network's inputs ``(e, ė)``
+            per joint (see :class:`~hoctl.controllers.RBFNetwork`); ``None``: rad and rad/s.
         nn_signal: Learning signal of the weight law: ``"E"`` (the paper's ``Eᵀ P B``),
             ``"sigma"`` (the sliding variable σ) or ``"auto"`` (default: σ for ``variant="ism"``,
             E otherwise). With the integral sliding variable the paper's E-driven law has a
@@ -54,6 +56,7 @@ class HOSMCNNAParams(HOSMCParams):
     nn_q: float = scalar_field(500.0)
     weight_bound: float | None = scalar_field(None, optional=True)
     nn_signal: str = "auto"
+    input_scale: Any = None
 
     def _validate(self) -> None:
         super()._validate()
@@ -101,6 +104,7 @@ class HOSMCNNA(HOSMC):
             kd=p.nn_kd,
             lyapunov_q=p.nn_q,
             weight_bound=p.weight_bound,
+            input_scale=p.input_scale,
         )
         if p.W0 is not None:
             self._check_weights(p.W0)

@@ -33,9 +33,14 @@ class Knowledge:
         model: The robot model the controller believes in.
         knows_bias: If true, the controller knows ``C q̇ + G`` of ``model``; if false, only M(q).
         mode: A label (``"exact"``, ``"paper"``, ``"nominal"``, or ``"custom"``).
+        model_error: The declared relative error of the model's masses and inertias (the plant's
+            may be ``1 ± model_error`` times the model's); the controller design bounds what it
+            does not know with it.
     """
 
-    def __init__(self, model: Robot, *, knows_bias: bool, mode: str = "custom") -> None:
+    def __init__(
+        self, model: Robot, *, knows_bias: bool, mode: str = "custom", model_error: float = 0.0
+    ) -> None:
         if not isinstance(model, Robot):
             raise InvalidParameterError(
                 f"Knowledge needs a hoctl.Robot, got {type(model).__name__}; "
@@ -44,6 +49,9 @@ class Knowledge:
         self.model = model
         self.knows_bias = bool(knows_bias)
         self.mode = mode
+        if not (np.isfinite(model_error) and 0.0 <= model_error < 1.0):
+            raise InvalidParameterError(f"model_error must be in [0, 1), got {model_error}.")
+        self.model_error = float(model_error)
         self.n = model.nv
         # M(q) a = RNEA(q, 0, a) without gravity
         self._inertial = model if knows_bias else model.with_gravity(0.0)
@@ -71,7 +79,11 @@ class Knowledge:
         """
         model = robot.perturbed(mass_scale=mass_scale, payload=payload, **perturbation)
         default = mass_scale == 0.8 and payload == 0.0 and not perturbation
-        return cls(model, knows_bias=True, mode="nominal" if default else "custom")
+        scale = float(np.min(mass_scale)) if np.ndim(mass_scale) else float(mass_scale)
+        error = min(0.99, abs(1.0 / scale - 1.0)) if scale > 0 else 0.99  # plant / model - 1
+        return cls(
+            model, knows_bias=True, mode="nominal" if default else "custom", model_error=error
+        )
 
     def torque(self, q: np.ndarray, dq: np.ndarray, a: np.ndarray) -> np.ndarray:
         """``τ = M̂(q) a (+ Ĉ q̇ + Ĝ)`` [N·m] for ``(n,)`` or ``(B, n)`` arrays."""

@@ -25,6 +25,7 @@ __all__ = [
     "ControllerParams",
     "Gain",
     "GainRange",
+    "SoftStart",
     "check_choice",
     "gain",
     "gain_field",
@@ -208,3 +209,32 @@ class ControllerParams:
         """Every parameter by name (arrays as NumPy arrays): the keyword arguments that rebuild
         these parameters."""
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+
+@dataclass(frozen=True, eq=False)
+class SoftStart(ControllerParams):
+    """A stiffness ramp shared by the linear laws (PD, computed torque): from ``kp0``/``kd0`` at
+    ``t = 0`` to ``kp``/``kd`` at ``t = soft_start`` along ``3s² − 2s³``, so that a stiff law does
+    not meet the initial error with its full gain (a saturated transient). ``soft_start = 0``
+    (default): the gains are constant.
+
+    Attributes:
+        soft_start: Ramp duration [s], ≥ 0.
+        kp0: Stiffness at ``t = 0`` (``None``: ``kp``, no ramp).
+        kd0: Damping at ``t = 0`` (``None``: ``kd``).
+    """
+
+    soft_start: float = scalar_field(0.0, low_inclusive=True)
+    kp0: Gain | None = gain_field(None, optional=True)
+    kd0: Gain | None = gain_field(None, optional=True)
+
+    def gains(self, t: float):
+        """``(kp, kd)`` at time ``t`` [s]."""
+        kp, kd = self.kp, self.kd  # fields of the subclass
+        if self.soft_start <= 0.0 or t >= self.soft_start:
+            return kp, kd
+        s = t / self.soft_start
+        r = s * s * (3.0 - 2.0 * s)
+        kp0 = kp if self.kp0 is None else self.kp0
+        kd0 = kd if self.kd0 is None else self.kd0
+        return kp0 + (kp - kp0) * r, kd0 + (kd - kd0) * r

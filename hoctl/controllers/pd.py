@@ -5,14 +5,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from hoctl.controllers.base import Controller
-from hoctl.controllers.params import ControllerParams, Gain, gain_field
+from hoctl.controllers.params import Gain, SoftStart, gain_field
 
 __all__ = ["PD", "PDParams"]
 
 
 @dataclass(frozen=True, eq=False)
-class PDParams(ControllerParams):
-    """Parameters of :class:`PD`.
+class PDParams(SoftStart):
+    """Parameters of :class:`PD` (and the :class:`~hoctl.controllers.params.SoftStart` ramp).
 
     Attributes:
         kp: Position gain [N·m/rad] (number, ``(n,)`` or ``(B, n)``), > 0.
@@ -36,5 +36,5 @@ class PD(Controller):
     Params = PDParams
 
     def compute(self, t, q, dq, ref):
-        p = self.params
-        return -p.kp * (q - ref.q) - p.kd * (dq - ref.dq) + self.knowledge.gravity(q)
+        kp, kd = self.params.gains(t)
+        return -kp * (q - ref.q) - kd * (dq - ref.dq) + self.knowledge.gravity(q)

@@ -39,6 +39,10 @@ class RBFNetwork:
         kp, kd: The error dynamics Λ of the Lyapunov equation.
         lyapunov_q: Q = q I, > 0.
         weight_bound: Optional bound on ``‖Ŵ_i‖`` (projection), > 0.
+        input_scale: Optional ``(2,)`` or ``(n, 2)`` scales ``(s_e, s_ė)`` [rad, rad/s per unit]:
+            joint i's features are computed at ``(e_i / s_e,i, ė_i / s_ė,i)``, so one set of
+            centres serves joints whose errors differ in size (the design sets them); ``None``
+            (default): the centres are in rad and rad/s.
     """
 
     def __init__(
@@ -54,6 +58,7 @@ class RBFNetwork:
         kd=50.0,
         lyapunov_q=500.0,
         weight_bound=None,
+        input_scale=None,
     ) -> None:
         from scipy.linalg import solve_continuous_lyapunov
 
@@ -103,10 +108,21 @@ class RBFNetwork:
         P = solve_continuous_lyapunov(lam.T, -float(gain(lyapunov_q, "lyapunov_q", 1)) * np.eye(2))
         self.P = 0.5 * (P + P.T)
         self._pb = self.P[:, 1]  # P B
+        self.input_scale = None
+        if input_scale is not None:
+            sc = np.asarray(input_scale, dtype=float)
+            if sc.shape not in ((2,), (self.n, 2)) or not np.all(np.isfinite(sc) & (sc > 0)):
+                raise InvalidParameterError(
+                    f"input_scale must be (2,) or ({self.n}, 2) values > 0, got {sc.tolist()}."
+                )
+            self.input_scale = np.broadcast_to(sc, (self.n, 2)).copy()
+            self._inv_scale = 1.0 / self.input_scale
 
     def features(self, e: np.ndarray, de: np.ndarray) -> np.ndarray:
         """Gaussian features ``(..., n, m)`` of the inputs ``e``, ``ė`` ``(..., n)``."""
         c0, c1 = self.centers[:, 0], self.centers[:, 1]
+        if self.input_scale is not None:
+            e, de = e * self._inv_scale[:, 0], de * self._inv_scale[:, 1]
         d2 = (e[..., None] - c0) ** 2 + (de[..., None] - c1) ** 2
         return np.exp(-d2 * self._inv_denom)
 

@@ -197,6 +197,9 @@ class Scenario:
             ``"none"``.
         disturbance_scale: Fraction of the effort limits of the ``"effort"`` disturbance.
         fixed_base: Weld a floating base to the world (``load_robot(fixed_base=True)``).
+        design: Design each controller's gains from the model for this scenario
+            (:mod:`hoctl.controllers.design`) unless given in ``controller_params`` or by the
+            caller; the robot-aware scenario does, the paper's keeps the paper's values.
         uncertainty: ``"paper"``, ``"exact"`` or ``"nominal"`` (see
             :mod:`hoctl.controllers.knowledge`).
         T: Duration [s].
@@ -216,6 +219,7 @@ class Scenario:
     disturbance: str = "paper"
     disturbance_scale: float = 0.01
     fixed_base: bool = False
+    design: bool = False
     uncertainty: str = "paper"
     T: float = 10.0
     dt: float = 1e-3
@@ -274,6 +278,7 @@ class Scenario:
             disturbance_scale=DISTURBANCE_FRACTION,
             controllers=("pd", "computed-torque", "smc", "hosmc", "hosmc-nna"),
             name=f"{loaded.name} (robot-aware)",
+            design=True,
         )
         return base.replace(**changes)
 
@@ -330,12 +335,48 @@ class Scenario:
         return late_start_for(self.T if T is None else T, self.late_start)
 
     def controller(self, name: str, robot, **params):
-        """Controller ``name`` with this scenario's overrides, then ``params``."""
+        """Controller ``name``: its designed gains (when :attr:`design` is on), overridden by
+        this scenario's ``controller_params``, then by ``params``. A designed controller carries
+        its :class:`~hoctl.controllers.design.Design` as ``controller.design``."""
         from hoctl.controllers import make_controller
+        from hoctl.controllers.design import DESIGNED
 
         merged = {**self.controller_params.get(name, {}), **params}
         merged.setdefault("uncertainty", self.uncertainty)
-        return make_controller(name, robot, **merged)
+        designed = None
+        if self.design and name in DESIGNED:
+            designed = self.design_controller(name, robot, merged["uncertainty"])
+            merged = {**designed.params, **merged}
+        ctrl = make_controller(name, robot, **merged)
+        ctrl.design = designed
+        return ctrl
+
+    def design_problem(self, robot, uncertainty=None):
+        """The :class:`~hoctl.controllers.design.DesignProblem` of this scenario on ``robot``."""
+        from hoctl.controllers import as_knowledge
+        from hoctl.controllers.design import DesignProblem
+
+        dist = self.disturbance_for(robot)
+        if dist is None:
+            bound = 0.0
+        elif isinstance(dist, str):
+            bound = 0.5  # the paper's 0.5 sin t N·m
+        else:
+            bound = np.abs(dist.amplitude)
+        return DesignProblem(
+            knowledge=as_knowledge(robot, self.uncertainty if uncertainty is None else uncertainty),
+            reference=self.build_reference(robot),
+            T=self.T,
+            initial_error=self.initial_error,
+            disturbance=bound,
+            control_dt=self.control_dt or self.dt,
+        )
+
+    def design_controller(self, name: str, robot, uncertainty=None):
+        """The designed gains of controller ``name`` for this scenario on ``robot``."""
+        from hoctl.controllers.design import design
+
+        return design(name, self.design_problem(robot, uncertainty))
 
     def run(self, controller, robot=None, **simulate_kwargs):
         """Simulate ``controller`` (a name or a :class:`~hoctl.controllers.Controller`)."""
@@ -346,6 +387,10 @@ class Scenario:
             controller = self.controller(controller, robot)
         ref = self.build_reference(robot)
         q0, dq0 = self.initial_state(robot, ref)
+        meta = {"scenario": self.describe()}
+        designed = getattr(controller, "design", None)
+        if designed is not None:
+            meta["design"] = designed.describe()
         kwargs = {
             "T": self.T,
             "dt": self.dt,
@@ -354,7 +399,7 @@ class Scenario:
             "disturbance": self.disturbance_for(robot),
             "q0": q0,
             "dq0": dq0,
-            "meta": {"scenario": self.describe()},
+            "meta": meta,
         }
         kwargs.update(simulate_kwargs)
         return simulate(robot, controller, ref, **kwargs)
