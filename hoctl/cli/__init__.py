@@ -19,6 +19,7 @@ __all__ = ["COMMANDS", "build_parser", "main"]
 COMMANDS: tuple[str, ...] = (
     "hoctl.cli.robots",
     "hoctl.cli.simulate",
+    "hoctl.cli.design",
     "hoctl.cli.tune",
     "hoctl.cli.compare",
     "hoctl.cli.reproduce",

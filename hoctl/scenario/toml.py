@@ -113,6 +113,7 @@ def scenario_from_dict(data: dict, source: str = "scenario") -> Scenario:
             "uncertainty", f"must be one of {list(UNCERTAINTY_MODES)}, got {uncertainty!r}"
         )
     late_start = top.number("late_start", 2.0)
+    design = top.get("design", bool, False, what="true or false")
 
     rob = top.table_of("robot")
     robot = rob.get("name", str, "three_joint_arm")
@@ -192,6 +193,7 @@ def scenario_from_dict(data: dict, source: str = "scenario") -> Scenario:
         controller_params=controller_params,
         controllers=tuple(names),
         late_start=late_start,
+        design=design,
         name=name,
     )
 

@@ -1,0 +1,118 @@
+"""Controller design from the model: the bounds (known values on the paper's arm), the gains,
+the warnings, the soft start, and `hoctl design`."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import hoctl
+from hoctl.controllers import as_knowledge
+from hoctl.controllers.design import DESIGNED, DesignProblem, design, design_bounds
+
+
+def problem(robot, mode="paper", **kw):
+    scenario = (
+        hoctl.paper_scenario()
+        if robot.name == "three_joint_arm"
+        else hoctl.Scenario.for_robot(robot)
+    )
+    base = scenario.design_problem(robot, mode)
+    return DesignProblem(**{**base.__dict__, **kw})
+
+
+def test_paper_arm_bound_is_the_papers(arm):
+    """f + d on the paper's arm: 4.09 rad/s² on joint 2 along the paper scenario (the ε = 5 of its
+    scenario file is 1.2 × that), well below 1 on joints 1 and 3."""
+    b = design_bounds(problem(arm))
+    assert 4.0 < b.unknown[1] < 4.3
+    assert b.unknown[0] < 0.2 and b.unknown[2] < 1.0
+    np.testing.assert_allclose(b.initial_error, 0.09)
+    eps = design("smc", problem(arm)).params["epsilon"]
+    np.testing.assert_allclose(eps, 1.2 * b.unknown + 0.05)
+
+
+def test_what_the_controller_knows_sets_the_bound(arm):
+    exact = design_bounds(problem(arm, "exact"))
+    paper = design_bounds(problem(arm, "paper"))
+    nominal = design_bounds(problem(arm, "nominal"))
+    # exact: only the disturbance, 0.5 N·m through M⁻¹ (M_22 ≈ 13 kg·m²)
+    assert np.all(exact.unknown < 0.2)
+    assert np.all(paper.unknown >= exact.unknown)
+    # nominal: the 25 % model error of gravity on joint 2, between the two
+    assert exact.unknown[1] < nominal.unknown[1] < paper.unknown[1]
+    assert as_knowledge(arm, "nominal").model_error == pytest.approx(0.25)
+
+
+def test_design_is_deterministic_and_covers_every_designed_controller(ur5):
+    p = problem(ur5)
+    for name in DESIGNED:
+        a, b = design(name, p), design(name, p)
+        assert a.params.keys() == b.params.keys()
+        for k in a.params:
+            np.testing.assert_array_equal(np.asarray(a.params[k]), np.asarray(b.params[k]))
+        if name.startswith("hosmc-nn-"):  # their Ŵ(0) comes from a file tuned for the paper's arm
+            continue
+        ctrl = hoctl.make_controller(name, ur5, **a.params, uncertainty="paper")
+        assert ctrl.n == 6
+
+
+def test_stiffness_is_capped_for_the_control_period(ur5):
+    d = design("computed-torque", problem(ur5, tolerance=1e-7))
+    assert np.all(np.asarray(d.params["kp"]) <= (0.2 / 1e-3) ** 2 + 1e-6)
+    assert any("capped" in w for w in d.warnings)
+
+
+def test_effort_limits_are_checked_before_the_run(tmp_path):
+    from test_any_arm import PLANAR
+
+    weak = tmp_path / "weak.urdf"
+    weak.write_text(PLANAR.replace('effort="100"', 'effort="2"'))
+    robot = hoctl.load_robot(weak)
+    d = design("smc", problem(robot))
+    assert any("joint j1" in w and "effort limit is 2 N·m" in w for w in d.warnings)
+    assert any("joint j2" in w and "switching term" in w for w in d.warnings)
+
+
+def test_soft_start_ramps_the_gains(arm):
+    ctrl = hoctl.make_controller(
+        "computed-torque", arm, kp=400.0, kd=40.0, kp0=100.0, kd0=20.0, soft_start=0.5
+    )
+    p = ctrl.params
+    assert p.gains(0.0) == (100.0, 20.0)
+    kp, kd = p.gains(0.25)
+    assert kp == pytest.approx(250.0) and kd == pytest.approx(30.0)  # 3s² − 2s³ = 1/2
+    assert p.gains(0.5) == (p.kp, p.kd) and p.gains(3.0) == (p.kp, p.kd)
+    # off by default: the constant law
+    plain = hoctl.make_controller("computed-torque", arm)
+    assert plain.params.gains(0.0) == (plain.params.kp, plain.params.kd)
+
+
+def test_designed_controller_rebuilds_from_its_metadata(ur5):
+    scenario = hoctl.Scenario.for_robot(ur5, T=1.0)
+    first = scenario.run("pd", robot=ur5)
+    assert first.meta["design"]["params"].keys() <= first.meta["params"].keys()
+    rebuilt = hoctl.make_controller("pd", ur5, **first.meta["params"])
+    again = scenario.replace(design=False).run(rebuilt, robot=ur5)
+    np.testing.assert_array_equal(again.q, first.q)
+
+
+def test_unknown_controller_has_no_design(arm):
+    with pytest.raises(hoctl.InvalidParameterError, match="no design for controller 'magic'"):
+        design("magic", problem(arm))
+
+
+def test_cli(capsys):
+    from hoctl.cli import main
+
+    assert main(["design", "--robot", "ur5", "--controller", "smc", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["robot"] == "ur5" and len(out["params"]["epsilon"]) == 6
+    assert out["bounds"]["unknown"][1] > 10 and out["warnings"]
+    assert main(["design", "--controller", "hosmc"]) == 0
+    text = capsys.readouterr().out
+    assert "designed parameters" in text and "alpha0" in text and "joint2" in text
+    assert main(["design", "--controller", "nope"]) == 2
+    assert "no design for controller" in capsys.readouterr().err
