@@ -274,3 +274,184 @@ def test_cli_tune_bad_input(tmp_path, capsys):
     assert main(["tune", "--resume", "--out", str(bad), "--no-progress"]) == 2
     assert "corrupted" in capsys.readouterr().err
     assert (bad / "checkpoint.npz").read_bytes() == b"garbage"
+
+
+# ---------------------------------------------------------------- any arm, the whole controller
+@pytest.mark.slow
+def test_tune_the_whole_controller_on_ur5(tmp_path, capsys):
+    """The acceptance run: strictly better than the designed controller, and its file runs."""
+    from hoctl.cli import main
+
+    out = tmp_path / "ur5"
+    argv = [
+        "tune",
+        "--robot",
+        "ur5",
+        "--controller",
+        "hosmc-nna",
+        "--what",
+        "all",
+        "--particles",
+        "20",
+        "--iters",
+        "20",
+        "--out",
+        str(out),
+        "--no-progress",
+        "--json",
+    ]
+    assert main(argv) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["improved"] and summary["best_fitness"] < summary["baseline_fitness"]
+    params = out / "hosmc-nna-ipso.json"
+    data = json.loads(params.read_text())
+    assert data["problem"]["robot"]["name"] == "ur5" and data["problem"]["what"] == "all"
+    assert len(data["params"]["a1"]) == 6 and np.asarray(data["params"]["W0"]).shape == (6, 7)
+    sim = [
+        "simulate",
+        "--robot",
+        "ur5",
+        "--controller",
+        "hosmc-nna",
+        "--params",
+        str(params),
+        "--T",
+        "5",
+        "--json",
+    ]
+    assert main(sim) == 0
+    assert max(json.loads(capsys.readouterr().out)["metrics"]["max_error_late"]) < 1e-3
+    # a file tuned for UR5 is refused on another robot, and for another controller
+    assert (
+        main(
+            [
+                "simulate",
+                "--robot",
+                "ur10",
+                "--controller",
+                "hosmc-nna",
+                "--params",
+                str(params),
+                "--T",
+                "0.5",
+            ]
+        )
+        == 2
+    )
+    assert "tuned for robot 'ur5'" in capsys.readouterr().err
+    assert (
+        main(
+            [
+                "simulate",
+                "--robot",
+                "ur5",
+                "--controller",
+                "smc",
+                "--params",
+                str(params),
+                "--T",
+                "0.5",
+            ]
+        )
+        == 2
+    )
+    assert "tuned for controller 'hosmc-nna'" in capsys.readouterr().err
+
+
+def test_tune_gains_on_a_urdf_of_its_own(tmp_path, capsys):
+    from test_any_arm import PLANAR
+
+    from hoctl.cli import main
+
+    urdf = tmp_path / "planar2.urdf"
+    urdf.write_text(PLANAR)
+    out = tmp_path / "planar"
+    argv = [
+        "tune",
+        "--robot",
+        str(urdf),
+        "--controller",
+        "smc",
+        "--what",
+        "gains",
+        "--particles",
+        "8",
+        "--iters",
+        "6",
+        "--horizon",
+        "3",
+        "--out",
+        str(out),
+        "--no-progress",
+    ]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    params = out / "smc-ipso.json"
+    data = json.loads(params.read_text())
+    assert data["problem"]["robot"]["sha256"] and data["problem"]["gains"] == ["c", "epsilon"]
+    best, base = data["best_fitness"], data["baseline_fitness"]
+    assert best <= base  # the designed gains are particle 0: never worse
+    if best < base:
+        assert "use it: hoctl simulate --robot" in text
+        assert main(
+            [
+                "simulate",
+                "--robot",
+                str(urdf),
+                "--controller",
+                "smc",
+                "--params",
+                str(params),
+                "--T",
+                "3",
+            ]
+        ) in (0, 1)
+    else:
+        assert "did not beat the untuned controller" in text and "use it" not in text
+
+
+def test_the_designed_controller_is_particle_zero(tmp_path):
+    from hoctl.scenario import Scenario
+    from hoctl.tuning import TuningProblem, tune
+
+    problem = TuningProblem(
+        scenario=Scenario.for_robot("double_pendulum", T=2.0),
+        controller="hosmc",
+        what="gains",
+        late_start=1.0,
+    )
+    assert problem.dim == 5 and np.all(problem.default_vector() == 0.0)
+    res = tune(problem, n_particles=4, max_iter=1, seed=3)
+    assert res.best_fitness <= res.baseline_fitness + 1e-12
+    with_it = tune(problem, n_particles=4, max_iter=1, seed=3)
+    assert with_it.history == res.history  # deterministic
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["--what", "everything"], "unknown --what"),
+        (["--controller", "smc", "--what", "weights"], "has no RBF network"),
+        (
+            ["--controller", "pd", "--what", "gains", "--robot", "ur5", "--fixed-base"],
+            "fixed base already",
+        ),
+    ],
+)
+def test_tune_bad_input(tmp_path, capsys, argv, match):
+    from hoctl.cli import main
+
+    code = main(
+        [
+            "tune",
+            *argv,
+            "--particles",
+            "2",
+            "--iters",
+            "1",
+            "--out",
+            str(tmp_path / "x"),
+            "--no-progress",
+        ]
+    )
+    assert code == 2 and match in capsys.readouterr().err

@@ -121,8 +121,13 @@ def scenario_from_args(args: argparse.Namespace):
     return Scenario.for_robot(robot, **changes)
 
 
-def parse_params(pairs: list[str], file: str | None) -> dict:
-    """Controller parameters from ``--params FILE`` then ``--param KEY=VALUE`` (JSON values)."""
+def parse_params(
+    pairs: list[str], file: str | None, robot=None, controller: str | None = None
+) -> dict:
+    """Controller parameters from ``--params FILE`` then ``--param KEY=VALUE`` (JSON values).
+
+    A tuned-parameters file made for another robot or controller is refused (when ``robot`` and
+    ``controller`` are given)."""
     params: dict = {}
     if file:
         from hoctl._io import read_text
@@ -133,6 +138,10 @@ def parse_params(pairs: list[str], file: str | None) -> dict:
         except json.JSONDecodeError as exc:
             raise HoctlError(f"parameter file '{path}' is not valid JSON: {exc}.") from exc
         if isinstance(data, dict) and isinstance(data.get("params"), dict):
+            if robot is not None and controller is not None and "format" in data:
+                from hoctl.controllers.params_file import check_params_for
+
+                check_params_for(data, robot, controller, where=f"params file '{path}'")
             data = data["params"]
         if not isinstance(data, dict):
             raise HoctlError(f"parameter file '{path}' must hold a JSON object of parameters.")
@@ -169,7 +178,7 @@ def run(args: argparse.Namespace) -> int:
     if note and not args.json:
         print(f"note: {note}", file=sys.stderr)
     controller = scenario.controller(
-        args.controller, robot, **parse_params(args.param, args.params)
+        args.controller, robot, **parse_params(args.param, args.params, robot, args.controller)
     )
     result = scenario.run(controller, robot=robot, saturate=not args.no_saturation)
     late_start = scenario.late_start if args.late_start is None else args.late_start

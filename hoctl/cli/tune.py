@@ -1,4 +1,4 @@
-"""``hoctl tune``: tune HOSMC-NNA's initial weights with IPSO or PSO."""
+"""``hoctl tune``: tune a controller's gains and HOSMC-NNA's initial weights with IPSO or PSO."""
 
 from __future__ import annotations
 
@@ -16,10 +16,13 @@ def register(sub) -> None:
     p = add_command(
         sub,
         "tune",
-        "Tune HOSMC-NNA's initial RBF weights with IPSO or PSO on batched closed-loop simulations "
-        "(default: the paper scenario, 5 s horizon); checkpoints, resumes, writes a params file.",
+        "Tune a controller with IPSO or PSO on batched closed-loop simulations: HOSMC-NNA's "
+        "initial RBF weights (default: the paper scenario, 5 s horizon), the gains of smc, hosmc "
+        "or hosmc-nna around their designed values, or both; checkpoints, resumes, writes a "
+        "params file.",
         "hoctl tune --optimizer ipso --particles 20 --iters 20 --out tune-quick\n"
-        "  hoctl simulate --controller hosmc-nn-ipso --params tune-quick/hosmc-nn-ipso.json",
+        "  hoctl simulate --controller hosmc-nn-ipso --params tune-quick/hosmc-nn-ipso.json\n"
+        "  hoctl tune --robot ur5 --controller hosmc-nna --what all --particles 20 --iters 20",
     )
     p.add_argument("--optimizer", default="ipso", help="ipso (default) or pso")
     p.add_argument("--particles", type=int, default=50, help="swarm size (default 50)")
@@ -40,8 +43,22 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, default=0, help="optimiser seed (default 0)")
     p.add_argument("--robot", default="three_joint_arm", help="robot (default: three_joint_arm)")
     p.add_argument("--joints", nargs="+", metavar="JOINT", help="joints to control")
+    p.add_argument(
+        "--fixed-base", action="store_true", help="weld a floating base to the world (so100, ...)"
+    )
+    p.add_argument("--controller", default="hosmc-nna", help="smc, hosmc or hosmc-nna (default)")
+    p.add_argument(
+        "--what",
+        default="weights",
+        help="weights (HOSMC-NNA's initial weights; default), gains (factors on the designed "
+        "gains, ×1/4…×4) or all",
+    )
     p.add_argument("--uncertainty", default="paper", help="paper (default), exact or nominal")
-    p.add_argument("--disturbance", default="paper", help="paper (default) or none")
+    p.add_argument(
+        "--disturbance",
+        default=None,
+        help="paper, effort or none (default: paper on the paper's arm, effort elsewhere)",
+    )
     p.add_argument(
         "--extras", default="", help="also tune: comma-separated log10_gamma,width,a1,a2"
     )
@@ -73,10 +90,14 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidParameterError(
             f"unknown backend {args.backend!r}; choose one of {', '.join(BACKENDS)}."
         )
-    if args.disturbance not in ("paper", "none"):
+    if args.disturbance not in (None, "paper", "effort", "none"):
         raise InvalidParameterError(
-            f"--disturbance must be 'paper' or 'none', got {args.disturbance!r}."
+            f"--disturbance must be 'paper', 'effort' or 'none', got {args.disturbance!r}."
         )
+    from hoctl.tuning.problem import WHAT
+
+    if args.what not in WHAT:
+        raise InvalidParameterError(f"unknown --what {args.what!r}; choose one of {list(WHAT)}.")
     from hoctl._io import output_folder
 
     out = output_folder(args.out)
@@ -86,16 +107,30 @@ def run(args: argparse.Namespace) -> int:
             f"'{out}' already holds a tuning checkpoint; pass --resume to continue it, or choose "
             "another --out (it is never overwritten by a new run)."
         )
-    scenario = paper_scenario(
-        robot=args.robot,
-        joints=tuple(args.joints) if args.joints else None,
-        T=args.horizon,
-        dt=args.dt,
-        uncertainty=args.uncertainty,
-        disturbance=args.disturbance,
-    )
+    changes = {
+        "joints": tuple(args.joints) if args.joints else None,
+        "T": args.horizon,
+        "dt": args.dt,
+        "uncertainty": args.uncertainty,
+    }
+    if args.disturbance is not None:
+        changes["disturbance"] = args.disturbance
+    if args.fixed_base:
+        changes["fixed_base"] = True
+    if args.robot == "three_joint_arm":
+        scenario = paper_scenario(**changes)
+    else:
+        from hoctl.scenario import Scenario
+
+        scenario = Scenario.for_robot(args.robot, **changes)
     late = scenario.late_window() if args.late_start is None else args.late_start
-    problem = TuningProblem(scenario=scenario, extras=args.extras, late_start=late)
+    problem = TuningProblem(
+        scenario=scenario,
+        controller=args.controller,
+        what=args.what,
+        extras=args.extras,
+        late_start=late,
+    )
     backend_options = {}
     if args.backend == "process" and args.workers:
         backend_options["workers"] = args.workers
@@ -123,19 +158,34 @@ def run(args: argparse.Namespace) -> int:
         )
         return 130
     command = "hoctl " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv else None
-    result.save_params(out / f"hosmc-nn-{args.optimizer}.json", command=command)
+    legacy = args.controller == "hosmc-nna" and args.what == "weights"
+    stem = f"hosmc-nn-{args.optimizer}" if legacy else f"{args.controller}-{args.optimizer}"
+    result.save_params(out / f"{stem}.json", command=command)
     if args.json:
         print_json(result.summary())
-    else:
+        return 0
+    print(
+        f"{args.optimizer}: best fitness {result.best_fitness:.6g} "
+        f"(untuned {result.baseline_fitness:.6g}) after {result.nit} iterations, "
+        f"{result.evaluations} closed-loop runs ({result.diverged} diverged), "
+        f"{result.wall_s:.1f} s"
+    )
+    print(f"wrote {result.params_file}")
+    if not result.improved:
         print(
-            f"{args.optimizer}: best fitness {result.best_fitness:.6g} "
-            f"(untuned {result.baseline_fitness:.6g}) after {result.nit} iterations, "
-            f"{result.evaluations} closed-loop runs ({result.diverged} diverged), "
-            f"{result.wall_s:.1f} s"
+            "the tuning did not beat the untuned controller (fitness "
+            f"{result.best_fitness:.6g} >= {result.baseline_fitness:.6g}); keep its gains (the "
+            "file is written for inspection, not recommended): try more --particles/--iters."
         )
-        print(f"wrote {result.params_file}")
-        print(
-            f"use it: hoctl simulate --controller hosmc-nn-{args.optimizer} "
-            f"--params {shlex.quote(result.params_file)}"
-        )
+        return 0
+    robot = "" if args.robot == "three_joint_arm" else f" --robot {shlex.quote(args.robot)}"
+    if args.joints:
+        robot += " --joints " + " ".join(shlex.quote(j) for j in args.joints)
+    if args.fixed_base:
+        robot += " --fixed-base"
+    name = f"hosmc-nn-{args.optimizer}" if legacy and not robot else args.controller
+    print(
+        f"use it: hoctl simulate{robot} --controller {name} --uncertainty {args.uncertainty} "
+        f"--params {shlex.quote(result.params_file)}"
+    )
     return 0

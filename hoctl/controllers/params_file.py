@@ -18,7 +18,17 @@ from typing import Any
 
 from hoctl.errors import HoctlError
 
-__all__ = ["PARAMS_FORMAT", "load_params", "save_params", "shipped_params_file"]
+__all__ = [
+    "COMPATIBLE",
+    "PARAMS_FORMAT",
+    "check_params_for",
+    "load_params",
+    "save_params",
+    "shipped_params_file",
+]
+
+#: Controllers that can use a file tuned for controller ``key``.
+COMPATIBLE = {"hosmc-nna": ("hosmc-nna", "hosmc-nn-pso", "hosmc-nn-ipso")}
 
 #: The format tag of a tuned-parameters file.
 PARAMS_FORMAT = "hoctl.tuned-params/1"
@@ -71,3 +81,34 @@ def save_params(
     payload = {"format": PARAMS_FORMAT, "controller": controller, "params": params, **info}
     text = json.dumps(jsonable(payload), indent=1, allow_nan=False)
     return write_text(path, text)
+
+
+def check_params_for(data: dict[str, Any], robot, controller: str, where: str = "the file") -> None:
+    """Refuse a tuned-parameters file made for another robot or another controller.
+
+    The file's robot record (``problem.robot``: name, URDF SHA-256, joints) must match ``robot``'s
+    :meth:`~hoctl.Robot.provenance`; files without one (written before robots were recorded)
+    are accepted.
+
+    Raises:
+        HoctlError: Another robot (other joints, or another URDF), or another controller.
+    """
+    made_for = data.get("controller")
+    if made_for and controller not in COMPATIBLE.get(made_for, (made_for,)):
+        raise HoctlError(
+            f"{where} holds parameters tuned for controller {made_for!r}, not {controller!r}; "
+            f"run it with --controller {made_for} or tune {controller!r}."
+        )
+    record = (data.get("problem") or {}).get("robot")
+    if not isinstance(record, dict):
+        return
+    mine = robot.provenance()
+    same = record.get("joints") == mine["joints"] and (
+        record.get("sha256") == mine["sha256"] or not record.get("sha256") or not mine["sha256"]
+    )
+    if not same:
+        raise HoctlError(
+            f"{where} was tuned for robot {record.get('name')!r} (joints {record.get('joints')}), "
+            f"not for {robot.name!r} (joints {mine['joints']}); tune for this robot with "
+            "`hoctl tune --robot ...`."
+        )

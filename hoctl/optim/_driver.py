@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from hoctl.errors import InvalidParameterError
+from hoctl.errors import InvalidParameterError, ShapeError
 from hoctl.optim.options import PSOOptions, with_overrides
 from hoctl.optim.result import OptimizeResult
 from hoctl.optim.swarm import Swarm, evaluate
@@ -25,6 +25,7 @@ __all__ = [
     "minimize_batch",
     "resolve_options",
     "run_batch",
+    "with_initial_particles",
 ]
 
 #: A vectorised objective: ``(m, dim)`` rows -> ``(m,)`` values.
@@ -131,3 +132,29 @@ def minimize_batch(
         max_iter=max_iter,
         options=resolve_options(options, kind, overrides),
     )
+
+
+def with_initial_particles(swarm: Swarm, rows: np.ndarray) -> Swarm:
+    """A not-yet-started swarm whose first ``k`` particles (of every run) start at ``rows``
+    ``(k, dim)`` (clipped to the box) instead of their random draws — e.g. a known good design,
+    so the result can be no worse than it. The random draws are made as usual, so the other
+    particles are those of the same seed.
+
+    Raises:
+        InvalidParameterError: The swarm has started, or more rows than particles.
+        ShapeError: Rows of the wrong width.
+    """
+    state = swarm.state
+    if state.started:
+        raise InvalidParameterError("initial particles can only be set before the first ask().")
+    rows = np.atleast_2d(np.asarray(rows, dtype=float))
+    _, n, d = state.x.shape
+    if rows.shape[1] != d:
+        raise ShapeError(f"initial particles must have {d} coordinates, got {rows.shape}.")
+    if rows.shape[0] > n:
+        raise InvalidParameterError(f"{rows.shape[0]} initial particles for a swarm of {n}.")
+    k = rows.shape[0]
+    lo, hi = state.bounds[:, 0], state.bounds[:, 1]
+    state.x[:, :k] = np.clip(rows, lo, hi)
+    state.pbest_x[:, :k] = state.x[:, :k]
+    return Swarm.from_state(state)

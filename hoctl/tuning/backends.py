@@ -83,10 +83,8 @@ def _chunks(X: np.ndarray, k: int) -> list[np.ndarray]:
 
 
 def _combine(problem: TuningProblem, parts) -> Evaluation:
-    itae = np.concatenate([p[0] for p in parts])
-    tv = np.concatenate([p[1] for p in parts])
-    div = np.concatenate([p[2] for p in parts])
-    return Evaluation(problem.fitness_from_scores(itae, tv, div), div, itae, tv)
+    itae, tv, div, sat = (np.concatenate([p[k] for p in parts]) for k in range(4))
+    return Evaluation(problem.fitness_from_scores(itae, tv, div, sat), div, itae, tv, sat)
 
 
 # ---------------------------------------------------------------- process pool

@@ -70,6 +70,11 @@ class TuningResult:
     options: dict[str, Any] = field(default_factory=dict)
     params_file: str | None = None
 
+    @property
+    def improved(self) -> bool:
+        """True if the best particle beats the untuned (designed) controller."""
+        return self.best_fitness < self.baseline_fitness
+
     def save_params(self, path: str | os.PathLike, *, command: str | None = None) -> Path:
         """Write the best parameters as a tuned-parameters file (atomically; the format of
         :mod:`hoctl.controllers.params_file`)."""
@@ -104,6 +109,7 @@ class TuningResult:
             "diverged": self.diverged,
             "wall_s": self.wall_s,
             "params_file": self.params_file,
+            "improved": self.improved,
             "nit": self.nit,
             "n_particles": self.n_particles,
             "seed": self.seed,
@@ -208,6 +214,7 @@ def tune(
     resume: bool = False,
     progress: bool = False,
     callback: Callable[[int, float], Any] | None = None,
+    include_baseline: bool = True,
 ) -> TuningResult:
     """Tune ``problem`` (default: HOSMC-NNA's Ŵ(0) on the paper scenario, 5 s horizon).
 
@@ -231,6 +238,8 @@ def tune(
         resume: Continue from ``checkpoint``.
         progress: Show a progress bar on stderr.
         callback: ``callback(nit, best_fitness)`` after every iteration; return True to stop.
+        include_baseline: Start particle 0 at the untuned controller (the designed gains on a
+            robot-aware scenario, Ŵ(0) = 0): the result is then never worse than it.
 
     Returns:
         The :class:`TuningResult`.
@@ -241,6 +250,7 @@ def tune(
         HoctlError: A corrupted checkpoint (left untouched), Ray missing for ``backend="ray"``.
     """
     from hoctl.optim import IPSOOptions, PSOOptions, Swarm
+    from hoctl.optim._driver import with_initial_particles
 
     problem = TuningProblem() if problem is None else problem
     if optimizer not in OPTIMIZERS:
@@ -261,6 +271,7 @@ def tune(
         "n_particles": int(n_particles),
         "max_iter": int(max_iter),
         "seed": int(seed),
+        "include_baseline": bool(include_baseline),
     }
     ckpt = Path(checkpoint) if checkpoint is not None else None
     counters = {"evaluations": 0, "diverged": 0, "wall_s": 0.0}
@@ -280,6 +291,8 @@ def tune(
         swarm = Swarm(
             problem.bounds, n_particles=n_particles, max_iter=max_iter, options=options, rng=seed
         )
+        if include_baseline:  # the untuned (designed) controller is particle 0
+            swarm = with_initial_particles(swarm, problem.default_vector()[None, :])
     t0 = time.perf_counter()
     bar = _Progress(int(max_iter), swarm.nit, progress)
     last_state = swarm.state if swarm.nit > 0 or resume else None
