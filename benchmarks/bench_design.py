@@ -45,7 +45,7 @@ def main(argv=None) -> int:
         scenario = hoctl.Scenario.for_robot(name, T=5.0)
         robot = scenario.load_robot()
         times = [
-            best_of(lambda c=c: scenario.design_controller(c, robot), args.repeat)
+            best_of(lambda c=c, s=scenario, r=robot: s.design_controller(c, r), args.repeat)
             for c in CONTROLLERS
         ]
         print(f"{name:16s} {robot.nv:6d} " + " ".join(f"{t * 1e3:13.1f} ms" for t in times))

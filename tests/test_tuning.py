@@ -358,7 +358,8 @@ def test_tune_the_whole_controller_on_ur5(tmp_path, capsys):
     assert "tuned for controller 'hosmc-nna'" in capsys.readouterr().err
 
 
-def test_tune_gains_on_a_urdf_of_its_own(tmp_path, capsys):
+@pytest.mark.slow
+def test_tune_the_whole_controller_on_a_urdf_of_its_own(tmp_path, capsys):
     from test_any_arm import PLANAR
 
     from hoctl.cli import main
@@ -371,43 +372,77 @@ def test_tune_gains_on_a_urdf_of_its_own(tmp_path, capsys):
         "--robot",
         str(urdf),
         "--controller",
-        "smc",
+        "hosmc-nna",
         "--what",
-        "gains",
+        "all",
         "--particles",
-        "8",
+        "20",
         "--iters",
-        "6",
-        "--horizon",
-        "3",
+        "20",
         "--out",
         str(out),
         "--no-progress",
     ]
     assert main(argv) == 0
     text = capsys.readouterr().out
-    params = out / "smc-ipso.json"
+    params = out / "hosmc-nna-ipso.json"
     data = json.loads(params.read_text())
-    assert data["problem"]["robot"]["sha256"] and data["problem"]["gains"] == ["c", "epsilon"]
-    best, base = data["best_fitness"], data["baseline_fitness"]
-    assert best <= base  # the designed gains are particle 0: never worse
-    if best < base:
-        assert "use it: hoctl simulate --robot" in text
-        assert main(
-            [
-                "simulate",
-                "--robot",
-                str(urdf),
-                "--controller",
-                "smc",
-                "--params",
-                str(params),
-                "--T",
-                "3",
-            ]
-        ) in (0, 1)
-    else:
-        assert "did not beat the untuned controller" in text and "use it" not in text
+    assert data["problem"]["robot"]["sha256"] and data["problem"]["robot"]["urdf"] == str(urdf)
+    assert data["best_fitness"] < data["baseline_fitness"]
+    assert "use it: hoctl simulate --robot" in text
+    sim = [
+        "simulate",
+        "--robot",
+        str(urdf),
+        "--controller",
+        "hosmc-nna",
+        "--params",
+        str(params),
+        "--T",
+        "5",
+        "--json",
+    ]
+    assert main(sim) == 0
+    assert max(json.loads(capsys.readouterr().out)["metrics"]["max_error_late"]) < 1e-3
+
+
+def test_a_tuning_that_does_not_beat_the_design_says_so(tmp_path, capsys, monkeypatch):
+    from test_any_arm import PLANAR
+
+    import hoctl.tuning
+    from hoctl.cli import main
+
+    urdf = tmp_path / "planar2.urdf"
+    urdf.write_text(PLANAR)
+    real = hoctl.tuning.tune
+
+    def no_better(*args, **kwargs):  # a run whose best is the designed particle itself
+        res = real(*args, **kwargs)
+        res.best_fitness = res.baseline_fitness
+        return res
+
+    monkeypatch.setattr("hoctl.tuning.tune", no_better)
+    argv = [
+        "tune",
+        "--robot",
+        str(urdf),
+        "--controller",
+        "smc",
+        "--what",
+        "gains",
+        "--particles",
+        "4",
+        "--iters",
+        "1",
+        "--horizon",
+        "2",
+        "--out",
+        str(tmp_path / "o"),
+        "--no-progress",
+    ]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert "did not beat the untuned controller" in text and "use it" not in text
 
 
 def test_the_designed_controller_is_particle_zero(tmp_path):
