@@ -262,3 +262,51 @@ def test_oversized_file_refused(tmp_path, monkeypatch):
     monkeypatch.setattr(urdf_mod, "MAX_URDF_BYTES", 100)
     with pytest.raises(hoctl.URDFError, match="MB"):
         hoctl.load_robot(BUNDLED)
+
+
+@pytest.mark.parametrize("value", [" 2 ", "2 ", "1_000", "２", "٢", "0x10", "2.0kg"])
+def test_numbers_follow_the_urdf_grammar(tmp_path, value):
+    """What Python's float() accepts but Pinocchio's URDF parser refuses (it would then drop the
+    whole <inertial> without an error) is refused with the attribute named."""
+    text = BUNDLED.read_text().replace('<mass value="10.386"/>', f'<mass value="{value}"/>')
+    path = tmp_path / "robot.urdf"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(hoctl.URDFError, match=r"<mass value> = .* as URDF writes them"):
+        hoctl.load_robot(path)
+
+
+def test_vectors_accept_ascii_blanks_only(tmp_path):
+    text = BUNDLED.read_text()
+    path = tmp_path / "robot.urdf"
+    path.write_text(text.replace('<axis xyz="0 0 1"/>', '<axis xyz="  0\t0\n1 "/>', 1))
+    hoctl.load_robot(path)  # blanks and tabs between and around the numbers are fine
+    path.write_text(text.replace('<axis xyz="0 0 1"/>', '<axis xyz="0\u30000\u30001"/>', 1))
+    with pytest.raises(hoctl.URDFError, match="as URDF writes them"):
+        hoctl.load_robot(path)
+
+
+@pytest.mark.parametrize("encoding", ["utf-16", "utf-16-be", "utf-32"])
+def test_dtd_is_refused_in_any_encoding(tmp_path, encoding):
+    body = BUNDLED.read_text().split("?>", 1)[1]
+    text = (
+        f'<?xml version="1.0" encoding="{encoding.upper()}"?>\n'
+        '<!DOCTYPE robot [<!ENTITY e "joint1">]>\n' + body.replace('name="joint1"', 'name="&e;"', 1)
+    )
+    path = tmp_path / "robot.urdf"
+    path.write_bytes(text.encode(encoding))
+    with pytest.raises(hoctl.URDFError, match="DOCTYPE/ENTITY"):
+        hoctl.load_robot(path)
+
+
+def test_the_built_model_carries_the_files_masses(arm):
+    from hoctl.robot.loader import _check_masses_read
+    from hoctl.robot.urdf import read_urdf
+
+    doc = read_urdf(arm.description.source)
+    model = arm.model
+    full = __import__("pinocchio").buildModelFromXML(doc.xml)
+    _check_masses_read(full, doc, "paper arm")  # consistent: no error
+    doc.link_masses[next(iter(doc.link_masses))] += 1.0  # as if Pinocchio had dropped 1 kg
+    with pytest.raises(hoctl.URDFError, match=r"Pinocchio read .* kg of link masses"):
+        _check_masses_read(full, doc, "paper arm")
+    assert model.nv == 3

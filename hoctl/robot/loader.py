@@ -43,6 +43,19 @@ def _build_model(xml: str, where: str):
 GRIPPER_PATTERN = re.compile(r"finger|gripper|grip|claw|jaw", re.IGNORECASE)
 
 
+def _check_masses_read(model, doc, where: str) -> None:
+    """The model Pinocchio built carries the masses the validator read (a value Pinocchio's parser
+    refused would drop its whole ``<inertial>`` without an error)."""
+    built = float(sum(model.inertias[j].mass for j in range(model.njoints)))
+    read = float(sum(doc.link_masses.values()))
+    if abs(built - read) > 1e-9 * max(1.0, read):
+        raise URDFError(
+            f"{where}: Pinocchio read {built:.6g} kg of link masses where the file gives "
+            f"{read:.6g} kg; a mass or inertia value it could not parse was dropped. Write "
+            "every number plainly."
+        )
+
+
 def _select_joints(model, doc, joints, floating_base: bool, where: str, weld: bool, grippers: bool):
     """Return (actuated joint names in model order, locked joint ids, locked gripper names)."""
     movable = [model.names[j] for j in range(1, model.njoints)]
@@ -222,6 +235,7 @@ def load_robot(
     )
     model = _build_model(doc.xml, where)
     model.name = src.name
+    _check_masses_read(model, doc, where)
     arm = np.array(model.armature, dtype=float)
     for name, value in doc.armature.items():
         jid = model.getJointId(name)

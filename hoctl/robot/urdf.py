@@ -163,19 +163,45 @@ def _parse_xml(data: bytes, where: str):
         root = etree.fromstring(data, parser)
     except etree.XMLSyntaxError as exc:
         raise URDFError(f"{where} is not well-formed XML: {exc}. Fix the file.") from exc
+    # the byte check above misses other encodings (UTF-16): check the parsed document too
+    info = root.getroottree().docinfo
+    has_entities = any(isinstance(el, etree._Entity) for el in root.iter())
+    if info.doctype or info.internalDTD is not None or has_entities:
+        raise URDFError(
+            f"{where} contains a DOCTYPE/ENTITY declaration or an entity reference; URDF needs "
+            "none and hoctl refuses them (they allow entity-expansion attacks). Remove them."
+        )
     if not isinstance(root.tag, str) or etree.QName(root).localname != "robot":
         raise URDFError(f"{where}: the root element must be <robot>, found <{root.tag}>.")
     return root
 
 
+#: A number as URDF readers parse it (ASCII digits, an optional sign, point and exponent): what
+#: Python's float() accepts beyond this (surrounding blanks, "1_000", "inf", full-width or other
+#: Unicode digits) Pinocchio's URDF parser refuses, and it then drops the element silently.
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+_NONFINITE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
+#: Separators of the numbers of a vector attribute (``xyz="0 0 1"``): ASCII blanks only.
+_BLANKS = re.compile(r"[ \t\r\n]+")
+
+
 def _floats(text: str | None, n: int, what: str, where: str) -> list[float] | None:
     if text is None:
         return None
-    parts = text.split()
-    try:
-        values = [float(p) for p in parts]
-    except ValueError:
-        raise URDFError(f"{where}: {what} = '{text}' is not a list of numbers.") from None
+    if n == 1:
+        parts = [text]  # a single number: nothing around it
+    else:
+        stripped = text.strip(" \t\r\n")
+        parts = _BLANKS.split(stripped) if stripped else []
+    if any(_NONFINITE.fullmatch(p) for p in parts):
+        raise URDFError(f"{where}: {what} = '{text}' contains a non-finite number.")
+    if not all(_NUMBER.fullmatch(p) for p in parts):
+        raise URDFError(
+            f"{where}: {what} = {text!r} is not a list of numbers as URDF writes them (ASCII "
+            "digits, optional sign, point and exponent, no blanks around a single number); "
+            "Pinocchio would not read it. Write it plainly."
+        )
+    values = [float(p) for p in parts]
     if len(values) != n:
         raise URDFError(f"{where}: {what} = '{text}' must have {n} numbers, has {len(values)}.")
     if not all(math.isfinite(v) for v in values):
