@@ -181,3 +181,10 @@ def test_simulate_scenario_file(tmp_path, capsys):
     assert main(["simulate", "--scenario", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "reference.amplitud" in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_boolean_is_not_a_gain(capsys):
+    from hoctl.cli import main
+
+    assert main(["simulate", "--controller", "hosmc", "--param", "a1=true", "--T", "0.1"]) == 2
+    assert "a1 must be a number" in capsys.readouterr().err

@@ -125,6 +125,8 @@ def test_tracks_the_paper_reference_in_exact_mode(name):
         ("pd", {"kp": [1.0, 2.0]}, "kp must be"),
         ("computed-torque", {"kd": np.nan}, "kd must be in"),
         ("smc", {"uncertainty": "psychic"}, "unknown uncertainty mode"),
+        ("hosmc", {"a1": True}, "a1 must be a number or an array of numbers"),
+        ("smc", {"epsilon": [1.0, False, 2.0]}, "epsilon must be a number or an array of numbers"),
     ],
 )
 def test_bad_gains(arm, name_, params, match):

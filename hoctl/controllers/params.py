@@ -61,6 +61,13 @@ class GainRange:
 
 
 def _as_float_array(value: Any, name: str) -> np.ndarray:
+    raw = np.asarray(value, dtype=object) if not isinstance(value, np.ndarray) else value
+    if raw.dtype == bool or (
+        raw.dtype == object and any(isinstance(v, (bool, np.bool_)) for v in raw.reshape(-1))
+    ):
+        raise InvalidParameterError(
+            f"{name} must be a number or an array of numbers, got {value!r}."
+        )
     try:
         return np.asarray(value, dtype=float)
     except (TypeError, ValueError):
