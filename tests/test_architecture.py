@@ -163,7 +163,9 @@ def test_every_subpackage_is_installed():
 
 
 def test_no_reference_to_documents_outside_the_repository():
-    pattern = re.compile(r"spec §|spec/algorithms|algorithms\.md|\.\./shared")
+    # built from pieces so that this file does not match its own search
+    outside = ("spec" + " §", "spec" + "/algorithms", "algorithms" + r"\.md", r"\.\./" + "shared")
+    pattern = re.compile("|".join(outside))
     offenders = []
     for folder in ("hoctl", "docs", "examples", "tests", "benchmarks", "scenarios"):
         for path in (ROOT / folder).rglob("*"):
