@@ -277,16 +277,12 @@ def test_cli_tune_bad_input(tmp_path, capsys):
 
 
 # ---------------------------------------------------------------- any arm, the whole controller
-@pytest.mark.slow
-def test_tune_the_whole_controller_on_ur5(tmp_path, capsys):
-    """The acceptance run: strictly better than the designed controller, and its file runs."""
-    from hoctl.cli import main
-
-    out = tmp_path / "ur5"
-    argv = [
+def whole_controller_argv(robot: str, out) -> list[str]:
+    """`hoctl tune` of the acceptance: hosmc-nna, weights and gains, 20 particles x 20 iterations."""
+    return [
         "tune",
         "--robot",
-        "ur5",
+        robot,
         "--controller",
         "hosmc-nna",
         "--what",
@@ -298,8 +294,16 @@ def test_tune_the_whole_controller_on_ur5(tmp_path, capsys):
         "--out",
         str(out),
         "--no-progress",
-        "--json",
     ]
+
+
+@pytest.mark.slow
+def test_tune_the_whole_controller_on_ur5(tmp_path, capsys):
+    """The acceptance run: strictly better than the designed controller, and its file runs."""
+    from hoctl.cli import main
+
+    out = tmp_path / "ur5"
+    argv = [*whole_controller_argv("ur5", out), "--json"]
     assert main(argv) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["improved"] and summary["best_fitness"] < summary["baseline_fitness"]
@@ -367,22 +371,7 @@ def test_tune_the_whole_controller_on_a_urdf_of_its_own(tmp_path, capsys):
     urdf = tmp_path / "planar2.urdf"
     urdf.write_text(PLANAR)
     out = tmp_path / "planar"
-    argv = [
-        "tune",
-        "--robot",
-        str(urdf),
-        "--controller",
-        "hosmc-nna",
-        "--what",
-        "all",
-        "--particles",
-        "20",
-        "--iters",
-        "20",
-        "--out",
-        str(out),
-        "--no-progress",
-    ]
+    argv = whole_controller_argv(str(urdf), out)
     assert main(argv) == 0
     text = capsys.readouterr().out
     params = out / "hosmc-nna-ipso.json"
