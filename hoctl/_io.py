@@ -19,11 +19,48 @@ from hoctl.errors import HoctlError
 __all__ = [
     "atomic_write",
     "jsonable",
+    "make_folder",
     "output_folder",
     "read_text",
+    "remove_created_folders",
     "write_bytes",
     "write_text",
 ]
+
+
+#: Folders this process created, in creation order (see :func:`remove_created_folders`).
+_CREATED: list[Path] = []
+
+
+def make_folder(folder: str | os.PathLike) -> Path:
+    """``mkdir -p`` that remembers which folders it created (so a failed command can remove
+    them again if they stayed empty).
+
+    Raises:
+        OSError: As :meth:`pathlib.Path.mkdir`.
+    """
+    folder = Path(folder)
+    missing = []
+    probe = folder.absolute()
+    while not probe.exists() and probe != probe.parent:
+        missing.append(probe)
+        probe = probe.parent
+    folder.mkdir(parents=True, exist_ok=True)
+    _CREATED.extend(reversed(missing))
+    return folder
+
+
+def remove_created_folders() -> None:
+    """Remove the folders :func:`make_folder` created that are still empty (deepest first).
+
+    The command line calls this when a command fails, so a failed run leaves no empty folder.
+    """
+    while _CREATED:
+        folder = _CREATED.pop()
+        try:
+            folder.rmdir()  # only succeeds if empty
+        except OSError:
+            pass
 
 
 def output_folder(path: str | os.PathLike) -> Path:
@@ -33,8 +70,10 @@ def output_folder(path: str | os.PathLike) -> Path:
         HoctlError: It cannot be created (a file in the way, no permission) or written.
     """
     folder = Path(path)
+    if folder.exists() and not folder.is_dir():
+        raise HoctlError(f"output folder '{folder}' is a file, not a folder; choose another name.")
     try:
-        folder.mkdir(parents=True, exist_ok=True)
+        make_folder(folder)
     except OSError as exc:
         raise HoctlError(f"cannot create output folder '{folder}': {exc.strerror}.") from exc
     if not os.access(folder, os.W_OK):
@@ -51,8 +90,10 @@ def atomic_write(path: str | os.PathLike, write: Callable[[str], Any]) -> Path:
     """
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        raise HoctlError(f"cannot write '{path}': it is a folder; give a file name.")
     try:
-        folder.mkdir(parents=True, exist_ok=True)
+        make_folder(folder)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
     except OSError as exc:
         raise HoctlError(
@@ -65,11 +106,23 @@ def atomic_write(path: str | os.PathLike, write: Callable[[str], Any]) -> Path:
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 is for the temporary file only
         os.replace(tmp, path)
+    except OSError as exc:  # a full disk, a file-size limit, a vanished folder
+        _unlink_quietly(tmp)
+        raise HoctlError(
+            f"cannot write '{path}': {exc.strerror or exc}; nothing was written (free some "
+            "space or choose another folder)."
+        ) from exc
     except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+        _unlink_quietly(tmp)
         raise
     return path
+
+
+def _unlink_quietly(tmp: str) -> None:
+    try:
+        os.unlink(tmp)
+    except OSError:
+        pass
 
 
 def write_text(path: str | os.PathLike, text: str) -> Path:

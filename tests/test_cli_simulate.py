@@ -141,7 +141,7 @@ def test_out_is_a_file(tmp_path, capsys):
     f = tmp_path / "file"
     f.write_text("x")
     assert main(["simulate", "--T", "1", "--out", str(f)]) == 2
-    assert "cannot create output folder" in capsys.readouterr().err
+    assert "is a file, not a folder" in capsys.readouterr().err
 
 
 def test_examples_custom_controller_runs():

@@ -98,12 +98,10 @@ def test_divergent_particles_get_the_finite_penalty():
 @pytest.fixture(scope="module")
 def local_ray():
     ray = pytest.importorskip("ray")
-    started = not ray.is_initialized()
-    if started:
-        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    backend = make_backend("ray")  # a local instance, as hoctl starts it (loopback only)
+    backend.connect()
     yield ray
-    if started:
-        ray.shutdown()
+    backend.close()
 
 
 def test_all_backends_give_identical_fitness(short_problem, local_ray):

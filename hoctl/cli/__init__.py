@@ -33,8 +33,9 @@ EXIT_OK, EXIT_ERROR, EXIT_USAGE = 0, 1, 2
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand registered."""
     from hoctl import __version__
+    from hoctl.cli._common import OnePassParser
 
-    parser = argparse.ArgumentParser(
+    parser = OnePassParser(
         prog="hoctl",
         description="Model-driven control of robot arms (sliding-mode, high-order sliding-mode "
         "and neural controllers on any URDF arm).",
@@ -48,20 +49,53 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit code (0 ok, 1 failure, 2 bad input)."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if args.command is None:
-        parser.print_help()
-        return EXIT_USAGE
+    """Run the command line; return the exit code (0 ok, 1 failure, 2 bad input, 128 + the
+    signal's number when interrupted: 130 for SIGINT, 143 for SIGTERM)."""
+    import signal
+    import threading
+
+    from hoctl import _signals
+
+    saved = None
+    if threading.current_thread() is threading.main_thread():
+        saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+        _signals.install()  # before any heavy import: Ctrl-C and SIGTERM work from here on
     try:
-        return int(args.run(args) or EXIT_OK)
+        return _main(argv)
+    finally:
+        for signum, handler in (saved or {}).items():
+            # the command's work is done: a signal arriving while the process exits is
+            # ignored rather than turned into a traceback at interpreter shutdown
+            signal.signal(signum, signal.SIG_IGN if argv is None else handler)
+
+
+def _main(argv: Sequence[str] | None) -> int:
+    from hoctl._signals import Interrupted, raise_pending
+
+    words = list(sys.argv[1:] if argv is None else argv)
+    command = next((w for w in words if not w.startswith("-")), "")
+    ok = False
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        command = args.command
+        if args.command is None:
+            parser.print_help()
+            return EXIT_USAGE
+        code = int(args.run(args) or EXIT_OK)
+        raise_pending()
+        ok = code == EXIT_OK
+        return code
     except HoctlError as exc:
-        print(f"hoctl {args.command}: error: {exc}", file=sys.stderr)
+        print(f"hoctl {command}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt:
-        print(f"hoctl {args.command}: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        print(f"hoctl {command}: interrupted".replace("  ", " "), file=sys.stderr)
+        return exc.exit_code if isinstance(exc, Interrupted) else 130
+    finally:
+        io = sys.modules.get("hoctl._io")  # imported by any command that writes
+        if not ok and io is not None:  # a failed command leaves no empty folder behind
+            io.remove_created_folders()
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -9,7 +9,61 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-__all__ = ["add_command", "format_table", "print_json"]
+__all__ = [
+    "OnePassParser",
+    "add_command",
+    "count",
+    "finite",
+    "format_table",
+    "print_json",
+]
+
+
+class OnePassParser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line: ``hoctl CMD: error: ... (see --help)``."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def count(minimum: int = 1, maximum: int | None = None):
+    """An argparse ``type``: an integer in ``[minimum, maximum]`` (``True``/``1.5`` refused)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text, 10)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        if value < minimum or (maximum is not None and value > maximum):
+            upper = f" and <= {maximum:,}" if maximum is not None else ""
+            raise argparse.ArgumentTypeError(f"must be >= {minimum}{upper}, got {value:,}")
+        return value
+
+    parse.__name__ = "count"
+    return parse
+
+
+def finite(minimum: float | None = None, maximum: float | None = None, *, open_min=False):
+    """An argparse ``type``: a finite float in the range (``open_min``: strictly above it)."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+        low_bad = minimum is not None and (value <= minimum if open_min else value < minimum)
+        if low_bad or (maximum is not None and value > maximum):
+            low = "" if minimum is None else (f"> {minimum:g}" if open_min else f">= {minimum:g}")
+            high = "" if maximum is None else f"<= {maximum:g}"
+            raise argparse.ArgumentTypeError(
+                f"must be {' and '.join(x for x in (low, high) if x)}, got {value:g}"
+            )
+        return value
+
+    parse.__name__ = "number"
+    return parse
 
 
 def add_command(sub, name: str, help: str, example: str) -> argparse.ArgumentParser:
@@ -23,12 +77,15 @@ def add_command(sub, name: str, help: str, example: str) -> argparse.ArgumentPar
     )
 
 
-def print_json(obj: Any) -> None:
-    """Print one JSON object on stdout (non-finite floats as "inf"/"-inf"/null)."""
+def print_json(obj: Any, stream=None) -> None:
+    """Print one JSON object on ``stream`` (default stdout; non-finite floats as
+    "inf"/"-inf"/null)."""
     from hoctl._io import jsonable
 
-    json.dump(jsonable(obj), sys.stdout, indent=2, allow_nan=False)
-    sys.stdout.write("\n")
+    stream = sys.stdout if stream is None else stream
+    json.dump(jsonable(obj), stream, indent=2, allow_nan=False)
+    stream.write("\n")
+    stream.flush()
 
 
 def _fmt(x: Any) -> str:

@@ -3,13 +3,18 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import shlex
 import sys
 
-from hoctl.cli._common import add_command, print_json
+from hoctl.cli._common import add_command, count, finite, print_json
 from hoctl.errors import HoctlError, InvalidParameterError
 
 __all__ = ["register"]
+
+#: Largest swarm ``hoctl tune`` accepts (each particle is one closed loop per iteration).
+MAX_PARTICLES = 10_000
 
 
 def register(sub) -> None:
@@ -25,22 +30,32 @@ def register(sub) -> None:
         "  hoctl tune --robot ur5 --controller hosmc-nna --what all --particles 20 --iters 20",
     )
     p.add_argument("--optimizer", default="ipso", help="ipso (default) or pso")
-    p.add_argument("--particles", type=int, default=50, help="swarm size (default 50)")
-    p.add_argument("--iters", type=int, default=200, help="iterations (default 200)")
     p.add_argument(
-        "--horizon", type=float, default=5.0, help="simulated time per evaluation [s] (default 5)"
+        "--particles", type=count(2, MAX_PARTICLES), default=50, help="swarm size (default 50)"
+    )
+    p.add_argument("--iters", type=count(1, 10**6), default=200, help="iterations (default 200)")
+    p.add_argument(
+        "--horizon",
+        type=finite(0.0, open_min=True),
+        default=5.0,
+        help="simulated time per evaluation [s] (default 5)",
     )
     p.add_argument(
-        "--dt", type=float, default=1e-3, help="plant and control step [s] (default 0.001)"
+        "--dt",
+        type=finite(0.0, 0.1, open_min=True),
+        default=1e-3,
+        help="plant and control step [s] (default 0.001)",
     )
     p.add_argument("--backend", default="batched", help="serial, batched (default), process or ray")
-    p.add_argument("--workers", type=int, default=None, help="processes for --backend process")
+    p.add_argument(
+        "--workers", type=count(1, 1024), default=None, help="processes for --backend process"
+    )
     p.add_argument(
         "--ray-address",
         default=None,
         help="Ray cluster to join (default: RAY_ADDRESS or a local one)",
     )
-    p.add_argument("--seed", type=int, default=0, help="optimiser seed (default 0)")
+    p.add_argument("--seed", type=count(0, 2**63 - 1), default=0, help="optimiser seed (default 0)")
     p.add_argument("--robot", default="three_joint_arm", help="robot (default: three_joint_arm)")
     p.add_argument("--joints", nargs="+", metavar="JOINT", help="joints to control")
     p.add_argument(
@@ -64,7 +79,7 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--late-start",
-        type=float,
+        type=finite(0.0),
         default=None,
         help="start of the chattering window [s] (default: 2, or half a shorter horizon)",
     )
@@ -72,7 +87,12 @@ def register(sub) -> None:
         "--out", default="tune-out", metavar="DIR", help="output folder (default tune-out)"
     )
     p.add_argument("--resume", action="store_true", help="continue the checkpoint in --out")
-    p.add_argument("--checkpoint-every", type=int, default=5, help="iterations between checkpoints")
+    p.add_argument(
+        "--checkpoint-every",
+        type=count(1),
+        default=1,
+        help="iterations between checkpoints (default 1: a crash loses at most one iteration)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=run)
@@ -136,27 +156,30 @@ def run(args: argparse.Namespace) -> int:
         backend_options["workers"] = args.workers
     if args.backend == "ray" and args.ray_address:
         backend_options["address"] = args.ray_address
+    from hoctl._signals import Interrupted
+
     try:
-        result = tune(
-            problem,
-            optimizer=args.optimizer,
-            n_particles=args.particles,
-            max_iter=args.iters,
-            seed=args.seed,
-            backend=args.backend,
-            backend_options=backend_options,
-            checkpoint=ckpt,
-            checkpoint_every=args.checkpoint_every,
-            resume=args.resume,
-            progress=not args.no_progress,
-        )
-    except KeyboardInterrupt:
-        print(
-            f"\nhoctl tune: interrupted; the last complete iteration is saved in {ckpt}. "
-            f"Continue with: hoctl tune --resume --out {shlex.quote(str(out))} (same options).",
-            file=sys.stderr,
-        )
-        return 130
+        with _stdout_for_json(args.json):
+            result = tune(
+                problem,
+                optimizer=args.optimizer,
+                n_particles=args.particles,
+                max_iter=args.iters,
+                seed=args.seed,
+                backend=args.backend,
+                backend_options=backend_options,
+                checkpoint=ckpt,
+                checkpoint_every=args.checkpoint_every,
+                resume=args.resume,
+                progress=not args.no_progress,
+            )
+    except KeyboardInterrupt as exc:
+        print(f"\nhoctl tune: interrupted; {_resume_hint(ckpt, out, args.iters)}", file=sys.stderr)
+        return exc.exit_code if isinstance(exc, Interrupted) else 130
+    except HoctlError as exc:
+        if not ckpt.is_file():
+            raise
+        raise HoctlError(f"{exc} {_resume_hint(ckpt, out, args.iters)}") from exc
     command = "hoctl " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv else None
     legacy = args.controller == "hosmc-nna" and args.what == "weights"
     stem = f"hosmc-nn-{args.optimizer}" if legacy else f"{args.controller}-{args.optimizer}"
@@ -189,3 +212,40 @@ def run(args: argparse.Namespace) -> int:
         f"--params {shlex.quote(result.params_file)}"
     )
     return 0
+
+
+def _resume_hint(ckpt, out, iters: int) -> str:
+    """What is on disk after a run stopped early, and how to continue (true by construction: it
+    names the checkpoint only if that file exists and loads)."""
+    from hoctl.tuning import load_checkpoint
+
+    if not ckpt.is_file():
+        return "no iteration was completed, so nothing was saved; run the command again."
+    try:
+        nit = load_checkpoint(ckpt)[1].get("nit")
+    except HoctlError:
+        return f"the checkpoint '{ckpt}' cannot be read; delete it or choose another --out."
+    return (
+        f"iteration {nit} of {iters} is saved in '{ckpt}'. Continue with: hoctl tune --resume "
+        f"--out {shlex.quote(str(out))} (and the same options)."
+    )
+
+
+@contextlib.contextmanager
+def _stdout_for_json(enabled: bool):
+    """With ``--json``, send everything else written to standard output — by hoctl, by Ray or
+    its workers, by C++ libraries — to standard error while the run lasts, so stdout carries the
+    JSON object only."""
+    if not enabled:
+        yield
+        return
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        os.dup2(2, 1)
+        with contextlib.redirect_stdout(sys.stderr):
+            yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import io
 import json
 import os
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -168,12 +170,8 @@ class SwarmState:
         }
         return self._copy_with(arrays, [_decode(_encode(self.rng_states[run]))])
 
-    def save(self, path: str | os.PathLike) -> None:
-        """Write the state to ``path`` (NumPy ``.npz``; written atomically).
-
-        Raises:
-            InvalidParameterError: ``path`` cannot be written.
-        """
+    def to_bytes(self) -> bytes:
+        """The state as the bytes of a NumPy ``.npz`` archive (what :meth:`save` writes)."""
         meta = {
             "format": _FORMAT,
             "options": options_to_dict(self.options),
@@ -183,23 +181,53 @@ class SwarmState:
             "stopped": bool(self.stopped),
             "rng_states": _encode(self.rng_states),
         }
-        path = os.fspath(path)
-        folder = os.path.dirname(os.path.abspath(path))
-        tmp = os.path.join(folder, f".{os.path.basename(path)}.{os.getpid()}.tmp")
+        buffer = io.BytesIO()
+        np.savez(
+            buffer,
+            meta=np.array(json.dumps(meta)),
+            **{name: getattr(self, name) for name in _ARRAYS},
+        )
+        return buffer.getvalue()
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write the state to ``path`` (NumPy ``.npz``; written atomically).
+
+        Raises:
+            HoctlError: ``path`` cannot be written.
+        """
+        from hoctl._io import write_bytes
+
+        write_bytes(path, self.to_bytes())
+
+    @classmethod
+    def from_bytes(cls, data: bytes, where: str = "swarm state") -> SwarmState:
+        """Read the bytes :meth:`to_bytes` gives.
+
+        Raises:
+            InvalidParameterError: ``data`` is not a saved swarm state (truncated, another
+                format, a missing array, an invalid generator state).
+        """
         try:
-            with open(tmp, "wb") as fh:
-                np.savez(
-                    fh,
-                    meta=np.array(json.dumps(meta)),
-                    **{name: getattr(self, name) for name in _ARRAYS},
-                )
-            os.replace(tmp, path)
-        except OSError as exc:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+            with np.load(io.BytesIO(data), allow_pickle=False) as archive:
+                meta = json.loads(str(archive["meta"]))
+                arrays = {name: np.array(archive[name]) for name in _ARRAYS}
+            if not isinstance(meta, dict) or meta.get("format") != _FORMAT:
+                found = meta.get("format") if isinstance(meta, dict) else type(meta).__name__
+                raise ValueError(f"format {found!r}, expected {_FORMAT!r}")
+            return cls(
+                options=options_from_dict(meta["options"]),
+                max_iter=int(meta["max_iter"]),
+                nit=int(meta["nit"]),
+                started=bool(meta["started"]),
+                stopped=bool(meta["stopped"]),
+                rng_states=_decode(meta["rng_states"]),
+                **arrays,
+            )
+        except Exception as exc:  # zip, JSON, key, type and generator-state errors alike
+            reason = str(exc).split("\n")[0].split(" Use allow_pickle")[0]
             raise InvalidParameterError(
-                f"cannot write the swarm state to {path!r} ({exc.strerror or exc}); "
-                "choose a writable path"
+                f"{where} is not a readable hoctl swarm state ({type(exc).__name__}: {reason}); "
+                "pass a file written by SwarmState.save"
             ) from exc
 
     @classmethod
@@ -211,24 +239,10 @@ class SwarmState:
         """
         path = os.fspath(path)
         try:
-            with np.load(path, allow_pickle=False) as data:
-                meta = json.loads(str(data["meta"]))
-                arrays = {name: np.array(data[name]) for name in _ARRAYS}
-        except (OSError, KeyError, ValueError) as exc:
+            data = Path(path).read_bytes()
+        except OSError as exc:
             raise InvalidParameterError(
-                f"{path!r} is not a readable hoctl swarm state ({exc}); "
+                f"{path!r} cannot be read ({exc.strerror or exc}); "
                 "pass a file written by SwarmState.save"
             ) from exc
-        if meta.get("format") != _FORMAT:
-            raise InvalidParameterError(
-                f"{path!r} has format {meta.get('format')!r}, expected {_FORMAT!r}"
-            )
-        return cls(
-            options=options_from_dict(meta["options"]),
-            max_iter=int(meta["max_iter"]),
-            nit=int(meta["nit"]),
-            started=bool(meta["started"]),
-            stopped=bool(meta["stopped"]),
-            rng_states=_decode(meta["rng_states"]),
-            **arrays,
-        )
+        return cls.from_bytes(data, repr(path))

@@ -292,6 +292,10 @@ def _check_tree(root, where: str) -> None:
 def _yourdfpy_model(data: bytes, where: str):
     import yourdfpy
 
+    from hoctl._signals import raise_pending
+
+    raise_pending()  # trimesh's import guards (through yourdfpy) swallow KeyboardInterrupt
+
     try:
         urdf = yourdfpy.URDF.load(
             io.BytesIO(data), build_scene_graph=False, load_meshes=False, mesh_dir=""

@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import os
 import sys
-import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -15,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from hoctl._signals import raise_pending
 from hoctl.errors import HoctlError, InvalidParameterError
 from hoctl.tuning.backends import Backend, make_backend
 from hoctl.tuning.problem import TuningProblem
@@ -121,16 +121,17 @@ class TuningResult:
 def _save_checkpoint(path: Path, state, meta: dict) -> None:
     from hoctl._io import atomic_write
 
-    with tempfile.TemporaryDirectory() as tmp:
-        swarm_file = Path(tmp) / "swarm.npz"
-        state.save(swarm_file)
-        blob = np.frombuffer(swarm_file.read_bytes(), dtype=np.uint8)
+    blob = np.frombuffer(state.to_bytes(), dtype=np.uint8)
 
     def write(tmp_path):
         with open(tmp_path, "wb") as fh:
             np.savez(fh, swarm=blob, meta=np.array(json.dumps({"format": _CKPT_FORMAT, **meta})))
 
     atomic_write(path, write)
+
+
+#: Counters a checkpoint's metadata must carry, with their types.
+_CKPT_COUNTERS = {"evaluations": int, "diverged": int, "wall_s": float, "nit": int}
 
 
 def load_checkpoint(path: str | os.PathLike):
@@ -144,20 +145,31 @@ def load_checkpoint(path: str | os.PathLike):
 
     path = Path(path)
     if not path.is_file():
-        raise HoctlError(f"no tuning checkpoint at '{path}'; run without --resume to start one.")
+        what = "a folder" if path.is_dir() else "no file"
+        raise HoctlError(
+            f"no tuning checkpoint at '{path}' ({what}); run without --resume to start one."
+        )
     try:
         with np.load(path, allow_pickle=False) as data:
             meta = json.loads(str(data["meta"]))
             blob = np.array(data["swarm"], dtype=np.uint8).tobytes()
-        if meta.get("format") != _CKPT_FORMAT:
-            raise ValueError(f"format {meta.get('format')!r}")
-        with tempfile.TemporaryDirectory() as tmp:
-            swarm_file = Path(tmp) / "swarm.npz"
-            swarm_file.write_bytes(blob)
-            state = SwarmState.load(swarm_file)
+        if not isinstance(meta, dict) or meta.get("format") != _CKPT_FORMAT:
+            raise ValueError("it is not a hoctl tuning checkpoint")
+        for key, kind in _CKPT_COUNTERS.items():
+            value = meta.get(key)
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float) if kind is float else int)
+                or value < 0
+            ):
+                raise ValueError(f"its counter {key!r} is missing or invalid")
+        state = SwarmState.from_bytes(blob, "its swarm")
+        if state.nit != meta["nit"]:
+            raise ValueError("its counters do not match its swarm")
     except Exception as exc:  # zip, JSON, key and state errors alike
+        reason = str(exc).split("\n")[0].split(" Use allow_pickle")[0]
         raise HoctlError(
-            f"the tuning checkpoint '{path}' is corrupted or not a hoctl checkpoint ({exc}); "
+            f"the tuning checkpoint '{path}' is corrupted or not a hoctl checkpoint ({reason}); "
             "it was left untouched: delete it or choose another output folder."
         ) from exc
     return state, meta
@@ -210,7 +222,7 @@ def tune(
     backend_options: dict[str, Any] | None = None,
     options=None,
     checkpoint: str | os.PathLike | None = None,
-    checkpoint_every: int = 5,
+    checkpoint_every: int = 1,
     resume: bool = False,
     progress: bool = False,
     callback: Callable[[int, float], Any] | None = None,
@@ -220,7 +232,8 @@ def tune(
 
     Each iteration scores every particle with one call of the backend (one batched closed-loop
     simulation by default). With ``checkpoint``, the swarm (and the run's counters) is written
-    every ``checkpoint_every`` iterations and when interrupted (``KeyboardInterrupt``); with
+    atomically after every ``checkpoint_every`` iterations (default: every iteration, so a crash
+    loses at most one) and whenever the run stops early (an interrupt, a failing backend); with
     ``resume=True`` the run continues from that file and reaches the same result as an
     uninterrupted run with the same seed.
 
@@ -247,7 +260,9 @@ def tune(
     Raises:
         InvalidParameterError: Unknown optimiser or backend, bad counts, a checkpoint that
             belongs to another problem, ``resume`` without a checkpoint file name.
-        HoctlError: A corrupted checkpoint (left untouched), Ray missing for ``backend="ray"``.
+        HoctlError: A corrupted checkpoint (left untouched), Ray missing for ``backend="ray"``,
+            a backend that failed (a worker pool that broke twice, a lost Ray cluster), a
+            checkpoint that cannot be written (full disk; the previous one is left intact).
     """
     from hoctl.optim import IPSOOptions, PSOOptions, Swarm
     from hoctl.optim._driver import with_initial_particles
@@ -307,10 +322,13 @@ def tune(
                 "nit": state.nit,
             }
             _save_checkpoint(ckpt, state, meta)
+            saved["nit"] = state.nit
 
+    saved = {"nit": swarm.nit if resume else None}
     try:
         problem.baseline  # noqa: B018 - fail early if the untuned controller diverges
         while not swarm.done:
+            raise_pending()
             rows = swarm.ask()
             ev = engine.evaluate(problem, rows)
             counters["evaluations"] += rows.shape[0]
@@ -323,8 +341,12 @@ def tune(
                 save(last_state)
             if callback is not None and callback(swarm.nit, best):
                 swarm.stop()
-    except KeyboardInterrupt:
-        save(last_state)
+    except BaseException:
+        if last_state is not None and saved["nit"] != last_state.nit:
+            try:  # keep the last complete iteration; the error that stopped the run wins
+                save(last_state)
+            except BaseException:
+                pass
         raise
     finally:
         bar.close()

@@ -1,14 +1,20 @@
 """The live viewer: :func:`play_live` streams results in real time to Pinocchio's
 ``MeshcatVisualizer`` through a MeshCat server bound to 127.0.0.1, once a browser has connected.
 
-meshcat, pinocchio, zmq and umsgpack are imported inside the functions.
+The server answers only requests addressed to a loopback name (``Host`` and, when sent,
+``Origin``), so that a page whose host name resolves to 127.0.0.1 (DNS rebinding) cannot read
+the scene.
+
+meshcat, pinocchio, tornado, zmq and umsgpack are imported inside the functions.
 """
 
 from __future__ import annotations
 
 import contextlib
 import io
+import ipaddress
 import math
+import re
 import threading
 import time
 import warnings
@@ -23,6 +29,9 @@ from hoctl.viz.meshcat.geometry import stable_uuid, translation
 from hoctl.viz.meshcat.scene import Arm, prepare_scene, scene_view
 
 __all__ = ["play_live"]
+
+# a Host header: an ASCII name (or a bracketed IPv6 address), then an optional ``:port``
+_HOST = re.compile(r"(?P<name>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9.-]+)(?::(?P<port>[0-9]+))?")
 
 
 class _Command:
@@ -79,6 +88,90 @@ def _sync(vis: Any, timeout: float) -> bool:
     return False
 
 
+def _loopback_host(value: str, port: int) -> bool:
+    """Whether a ``Host`` header value names this machine's loopback interface and ``port``.
+
+    Args:
+        value: The header's value, e.g. ``"127.0.0.1:7000"``.
+        port: The server's port.
+
+    Returns:
+        True for ``localhost``, an IPv4 address in 127.0.0.0/8 (four decimal numbers) or
+        ``[::1]``, alone or followed by ``:port``; False for anything else (another name, another
+        port, an empty value).
+    """
+    match = _HOST.fullmatch(value)
+    if match is None or match["port"] not in (None, str(port)):
+        return False
+    name = match["name"].lower()
+    if name in ("localhost", "[::1]"):
+        return True
+    try:
+        return ipaddress.IPv4Address(name).is_loopback
+    except ValueError:
+        return False
+
+
+def _loopback_origin(value: str, port: int) -> bool:
+    """Whether an ``Origin`` header value is an ``http://`` origin that passes
+    :func:`_loopback_host` (``null`` and other schemes do not). An origin without a port means
+    port 80: it is this server only if this server is on port 80."""
+    scheme, sep, host = value.partition("://")
+    if not sep or scheme.lower() != "http":
+        return False
+    if not host.rsplit("]", 1)[-1].count(":") and port != 80:
+        return False  # another local server's page (port 80), not this one's
+    return _loopback_host(host, port)
+
+
+def _refusal(headers: Any, port: int) -> str | None:
+    """Why a request with these headers is refused, or None when it is addressed to this server.
+
+    Args:
+        headers: The request's ``tornado.httputil.HTTPHeaders``.
+        port: The server's port.
+
+    Returns:
+        A short reason when the request has no single loopback ``Host`` header (HTTP/1.0 may omit
+        it) or an ``Origin`` (or the older ``Sec-WebSocket-Origin``) that is not a loopback
+        origin; None otherwise.
+    """
+    hosts = headers.get_list("Host")
+    if len(hosts) != 1 or not _loopback_host(hosts[0], port):
+        return f"the Host header must be localhost, 127.x.y.z or [::1] (port {port})"
+    for field in ("Origin", "Sec-WebSocket-Origin"):
+        origins = headers.get_list(field)
+        if origins and (len(origins) != 1 or not _loopback_origin(origins[0], port)):
+            return f"the {field} header must be a loopback http:// origin (port {port})"
+    return None
+
+
+def _guard(app: Any, port: int) -> None:
+    """Answer 403 with a plain-text reason to every request of the tornado ``app`` that
+    :func:`_refusal` refuses, before it is routed (static files, websocket upgrade or 404)."""
+    import tornado.web
+
+    class Refused(tornado.web.RequestHandler):
+        def initialize(self, reason: str) -> None:
+            self.reason = reason
+            self.SUPPORTED_METHODS = (self.request.method,)  # a 403 for any method, not a 405
+
+        def prepare(self) -> None:
+            self.set_status(403)
+            self.set_header("Content-Type", "text/plain; charset=utf-8")
+            self.finish(f"Forbidden: {self.reason}.\n")
+
+    find_handler = app.find_handler
+
+    def find_local_handler(request, **kwargs):
+        reason = _refusal(request.headers, port)
+        if reason is None:
+            return find_handler(request, **kwargs)
+        return app.get_handler_delegate(request, Refused, {"reason": reason})
+
+    app.find_handler = find_local_handler
+
+
 class _LiveServer:
     """A MeshCat server (ZMQ ↔ websocket bridge) in a background thread, bound to 127.0.0.1."""
 
@@ -112,7 +205,7 @@ class _LiveServer:
 
         loop = asyncio.new_event_loop()
         asyncio.set_event_loop(loop)
-        http = self._http
+        http, port = self._http, self.port
         try:
             import zmq
             from meshcat.servers.zmqserver import ZMQWebSocketBridge
@@ -120,6 +213,7 @@ class _LiveServer:
             class LocalBridge(ZMQWebSocketBridge):
                 def make_app(self):
                     app = super().make_app()
+                    _guard(app, port)
                     listen = app.listen
 
                     def listen_local(port, **kwargs):

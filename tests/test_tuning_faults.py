@@ -1,0 +1,205 @@
+"""Faults during ``hoctl tune``: signals at any moment (start-up included), a killed worker, a
+full disk. Each time the run stops cleanly or finishes, the checkpoint on disk is valid, and
+``--resume`` reaches the bit-identical result of an uninterrupted run."""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.testing import assert_array_equal
+
+from hoctl.paper import paper_scenario
+from hoctl.tuning import ProcessBackend, TuningProblem, load_checkpoint, tune
+
+ARGS = ["--particles", "6", "--iters", "8", "--horizon", "0.6", "--no-progress"]
+PARAMS = "hosmc-nn-ipso.json"
+#: Keys of the params file that a resumed run must reproduce exactly.
+SAME = ("params", "best_fitness", "baseline_fitness", "evaluations", "nit")
+
+
+def _hoctl(args, cwd, **kw):
+    return subprocess.Popen(
+        [sys.executable, "-m", "hoctl.cli", "tune", *args],
+        cwd=cwd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        **kw,
+    )
+
+
+def _finish(proc, timeout=300):
+    out, err = proc.communicate(timeout=timeout)
+    return proc.returncode, out, err
+
+
+def _params(folder: Path) -> dict:
+    data = json.loads((folder / PARAMS).read_text())
+    return {k: data[k] for k in SAME}
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The uninterrupted run's params file, and its duration [s]."""
+    cwd = tmp_path_factory.mktemp("reference")
+    t0 = time.perf_counter()
+    code, _, err = _finish(_hoctl([*ARGS, "--out", "ref"], cwd))
+    assert code == 0, err
+    return _params(cwd / "ref"), time.perf_counter() - t0
+
+
+def _no_leftovers(folder: Path) -> None:
+    if folder.exists():
+        stray = [p.name for p in folder.iterdir() if p.name.endswith(".tmp")]
+        assert stray == [], stray
+
+
+def _resume_to_the_end(cwd: Path, out: str, reference: dict) -> None:
+    ckpt = cwd / out / "checkpoint.npz"
+    if ckpt.exists():
+        state, meta = load_checkpoint(ckpt)  # valid: loads, and its counters are consistent
+        assert meta["nit"] == state.nit >= 0  # 0: the initial swarm was scored
+        args = [*ARGS, "--out", out, "--resume"]
+    else:
+        args = [*ARGS, "--out", out]
+    code, _, err = _finish(_hoctl(args, cwd))
+    assert code == 0, err
+    assert _params(cwd / out) == reference
+
+
+@pytest.mark.parametrize(
+    ("signum", "fraction"),
+    [
+        (signal.SIGINT, 0.05),  # during start-up (imports, robot loading)
+        (signal.SIGTERM, 0.1),
+        (signal.SIGINT, 0.6),
+        (signal.SIGTERM, 0.75),
+        (signal.SIGINT, 0.9),
+    ],
+)
+def test_signal_at_any_moment_then_resume(tmp_path, reference, signum, fraction):
+    ref, duration = reference
+    rng = np.random.default_rng(int(fraction * 100) + signum)
+    delay = duration * fraction * rng.uniform(0.8, 1.2)
+    proc = _hoctl([*ARGS, "--out", "run"], tmp_path)
+    time.sleep(delay)
+    proc.send_signal(signum)
+    code, _, err = _finish(proc)
+    assert "Traceback" not in err, err
+    assert code in (0, 128 + signum), (code, err)
+    if code != 0:
+        assert "interrupted" in err
+        ckpt = tmp_path / "run" / "checkpoint.npz"
+        if ckpt.exists():  # the hint names a file that exists, and only then
+            assert str(ckpt.relative_to(tmp_path)) in err and "--resume" in err
+        else:  # stopped before the first iteration: no file is promised
+            assert "checkpoint.npz" not in err
+    _no_leftovers(tmp_path / "run")
+    _resume_to_the_end(tmp_path, "run", ref)
+
+
+def test_full_disk_stops_cleanly_and_resumes(tmp_path, reference):
+    """Once a few checkpoints are on disk, the running process's file-size limit drops below a
+    checkpoint's size (``prlimit``, as a disk filling up): the next checkpoint cannot be written;
+    the run stops with one clear line, the previous checkpoint intact, and ``--resume`` (without
+    the limit) finishes with the uninterrupted result."""
+    ref, _ = reference
+    proc = _hoctl([*ARGS, "--out", "run"], tmp_path)
+    ckpt = tmp_path / "run" / "checkpoint.npz"
+    deadline = time.perf_counter() + 120
+    while proc.poll() is None and time.perf_counter() < deadline:
+        try:
+            if load_checkpoint(ckpt)[1]["nit"] >= 2:
+                break
+        except Exception:  # not written yet
+            pass
+        time.sleep(0.005)
+    resource.prlimit(proc.pid, resource.RLIMIT_FSIZE, (4096, 4096))
+    code, _, err = _finish(proc)
+    assert code == 2, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert "cannot write" in err and "File too large" in err, err
+    assert str(ckpt.relative_to(tmp_path)) in err and "--resume" in err, err
+    _no_leftovers(tmp_path / "run")
+    _, meta = load_checkpoint(ckpt)
+    assert 2 <= meta["nit"] < 8  # the last complete iteration before the disk filled
+    assert not (tmp_path / "run" / PARAMS).exists()
+    _resume_to_the_end(tmp_path, "run", ref)
+
+
+def _kill_one_worker(backend: ProcessBackend, after: float, done: threading.Event) -> None:
+    deadline = time.perf_counter() + 120
+    time.sleep(after)
+    while time.perf_counter() < deadline and not done.is_set():
+        pool = backend._pool
+        procs = list(getattr(pool, "_processes", {}).values()) if pool is not None else []
+        if procs:
+            os.kill(procs[0].pid, signal.SIGKILL)
+            return
+        time.sleep(0.01)
+
+
+@pytest.mark.parametrize("after", [0.0, 0.8])
+def test_killed_worker_is_replaced_and_the_result_unchanged(tmp_path, after):
+    problem = TuningProblem(scenario=paper_scenario(T=0.4), late_start=0.2)
+    expected = tune(problem, n_particles=6, max_iter=4, seed=1)
+    backend = ProcessBackend(workers=2)
+    done = threading.Event()
+    killer = threading.Thread(target=_kill_one_worker, args=(backend, after, done))
+    killer.start()
+    try:
+        got = tune(
+            problem,
+            n_particles=6,
+            max_iter=4,
+            seed=1,
+            backend=backend,
+            checkpoint=tmp_path / "ckpt.npz",
+        )
+    finally:
+        done.set()
+        killer.join()
+        backend.close()
+    assert_array_equal(got.best_x, expected.best_x)
+    assert got.history == expected.history
+    assert load_checkpoint(tmp_path / "ckpt.npz")[0].nit == 4
+
+
+def test_a_pool_that_keeps_breaking_stops_with_a_true_resume_hint(tmp_path, monkeypatch):
+    from concurrent.futures.process import BrokenProcessPool
+
+    import hoctl
+
+    problem = TuningProblem(scenario=paper_scenario(T=0.3), late_start=0.1)
+    calls = {"n": 0}
+    real = ProcessBackend.evaluate
+
+    class Flaky(ProcessBackend):
+        def evaluate(self, problem, X):
+            calls["n"] += 1
+            if calls["n"] > 2:  # two good iterations, then every pool dies
+
+                def broken(*a, **k):
+                    raise BrokenProcessPool("a child process terminated abruptly")
+
+                monkeypatch.setattr(
+                    self,
+                    "_get_pool",
+                    lambda p: type("P", (), {"map": broken, "shutdown": lambda *a, **k: None})(),
+                )
+            return real(self, problem, X)
+
+    ckpt = tmp_path / "ckpt.npz"
+    with pytest.raises(hoctl.HoctlError, match="broke twice"):
+        tune(problem, n_particles=4, max_iter=6, seed=0, backend=Flaky(workers=1), checkpoint=ckpt)
+    assert load_checkpoint(ckpt)[0].nit == 1  # iterations 0 (the initial swarm) and 1
