@@ -69,9 +69,7 @@ def test_every_subcommand_help_has_an_example(capsys):
     sub = next(a for a in parser._actions if a.dest == "command")
     assert sub.choices
     for name in sub.choices:
-        with pytest.raises(SystemExit) as info:
-            main([name, "--help"])
-        assert info.value.code == 0
+        assert main([name, "--help"]) == 0
         assert "example:" in capsys.readouterr().out, name
 
 

@@ -263,8 +263,7 @@ def test_cli_writes_the_page(paper_runs, tmp_path, capsys):
 
 
 def test_cli_help_ends_with_an_example(capsys):
-    with pytest.raises(SystemExit):
-        main(["play", "--help"])
+    assert main(["play", "--help"]) == 0
     text = capsys.readouterr().out
     assert "example:" in text and "hoctl play" in text.split("example:")[1]
 

@@ -72,16 +72,24 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _main(argv: Sequence[str] | None) -> int:
     from hoctl._signals import Interrupted, raise_pending
 
+    import os
+
+    saved_env = os.environ.get("HOCTL_ALLOW_MESH_DIRS")
     words = list(sys.argv[1:] if argv is None else argv)
     command = next((w for w in words if not w.startswith("-")), "")
     ok = False
     try:
         parser = build_parser()
-        args = parser.parse_args(argv)
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exc:  # --help, --version (0) or a usage error (2, one line)
+            ok = exc.code == 0
+            return int(exc.code or 0)
         command = args.command
         if args.command is None:
             parser.print_help()
             return EXIT_USAGE
+        _allow_mesh_dirs(getattr(args, "allow_mesh_dir", None))
         code = int(args.run(args) or EXIT_OK)
         raise_pending()
         ok = code == EXIT_OK
@@ -93,6 +101,10 @@ def _main(argv: Sequence[str] | None) -> int:
         print(f"hoctl {command}: interrupted".replace("  ", " "), file=sys.stderr)
         return exc.exit_code if isinstance(exc, Interrupted) else 130
     finally:
+        if saved_env is None:
+            os.environ.pop("HOCTL_ALLOW_MESH_DIRS", None)
+        else:
+            os.environ["HOCTL_ALLOW_MESH_DIRS"] = saved_env
         io = sys.modules.get("hoctl._io")  # imported by any command that writes
         if not ok and io is not None:  # a failed command leaves no empty folder behind
             io.remove_created_folders()
@@ -100,3 +112,19 @@ def _main(argv: Sequence[str] | None) -> int:
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())
+
+
+def _allow_mesh_dirs(dirs) -> None:
+    """``--allow-mesh-dir``: the folders go to the environment every robot loader reads (worker
+    processes included)."""
+    import os
+
+    from hoctl.robot.urdf import MESH_DIRS_ENV
+
+    if not dirs:
+        return
+    for d in dirs:
+        if not os.path.isdir(d):
+            raise HoctlError(f"--allow-mesh-dir '{d}' is not a folder.")
+    old = os.environ.get(MESH_DIRS_ENV)
+    os.environ[MESH_DIRS_ENV] = os.pathsep.join([*dirs, *([old] if old else [])])

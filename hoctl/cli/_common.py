@@ -67,14 +67,24 @@ def finite(minimum: float | None = None, maximum: float | None = None, *, open_m
 
 
 def add_command(sub, name: str, help: str, example: str) -> argparse.ArgumentParser:
-    """Register a subcommand whose ``--help`` ends with an example."""
-    return sub.add_parser(
+    """Register a subcommand whose ``--help`` ends with an example (and every command's
+    ``--allow-mesh-dir``)."""
+    p = sub.add_parser(
         name,
         help=help,
         description=help,
         epilog=f"example:\n  {example}",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    p.add_argument(
+        "--allow-mesh-dir",
+        action="append",
+        default=[],
+        metavar="DIR",
+        help="also read meshes from DIR (default: only the URDF's folder and its packages'; "
+        "repeatable)",
+    )
+    return p
 
 
 def print_json(obj: Any, stream=None) -> None:

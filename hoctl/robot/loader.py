@@ -186,6 +186,7 @@ def load_robot(
     n_threads: int | None = None,
     fixed_base: bool = False,
     lock_grippers: bool = True,
+    allow_mesh_dirs: Sequence[str | os.PathLike] = (),
 ) -> Robot:
     """Load a robot arm and its dynamics.
 
@@ -216,6 +217,9 @@ def load_robot(
             example-robot-data loads with a free flyer, such as so100/so101), and control the
             rest of the joints.
         lock_grippers: Lock the gripper joints when ``joints`` is not given (default).
+        allow_mesh_dirs: Further folders meshes may be read from. By default a mesh is read only
+            from the URDF's folder or, for ``package://``, its package's folder (symlinks
+            resolved); anything else is refused (also the folders of ``HOCTL_ALLOW_MESH_DIRS``).
 
     Returns:
         The :class:`Robot`.
@@ -231,7 +235,11 @@ def load_robot(
     where = f"robot '{src.name}' ({src.urdf})"
     dirs = _search_dirs(src.urdf, package_dirs, src.package_dirs)
     doc = read_urdf(
-        src.urdf, package_dirs=dirs, check_meshes=check_meshes, strict_inertia=strict_inertia
+        src.urdf,
+        package_dirs=dirs,
+        check_meshes=check_meshes,
+        strict_inertia=strict_inertia,
+        allow_mesh_dirs=allow_mesh_dirs,
     )
     model = _build_model(doc.xml, where)
     model.name = src.name

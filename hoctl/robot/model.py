@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from hoctl.errors import InvalidParameterError, ShapeError
+from hoctl.errors import HoctlError, HoctlWarning, InvalidParameterError, ShapeError
 from hoctl.robot import variants
 from hoctl.robot._checks import ArgumentChecks
 from hoctl.robot.sources import RobotDescription
@@ -531,10 +531,45 @@ class Robot(ArgumentChecks):
                 f"robot '{self._name}' was not loaded from a URDF; it has no visual geometry."
             )
         full = pin.buildModelFromXML(desc.xml)
-        geom = pin.buildGeomFromUrdfString(
-            full, desc.xml, pin.GeometryType.VISUAL, package_dirs=list(desc.package_dirs)
-        )
+        xml = _readable_visuals(desc.xml, self._name)
+        try:
+            geom = pin.buildGeomFromUrdfString(
+                full, xml, pin.GeometryType.VISUAL, package_dirs=list(desc.package_dirs)
+            )
+        except Exception as exc:  # the mesh loader's errors (RuntimeError, ValueError, ...)
+            raise HoctlError(
+                f"robot '{self._name}': its visual geometry cannot be built "
+                f"({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})."
+            ) from exc
         if desc.locked_joints:
             ids = [full.getJointId(n) for n in desc.locked_joints]
             _, geom = pin.buildReducedModel(full, geom, ids, np.array(desc.q_reference))
         return self._model, geom
+
+
+def _readable_visuals(xml: str, name: str) -> str:
+    """The URDF without the ``<visual>`` elements whose mesh cannot be read (each one warned
+    about): one bad mesh must not take the whole visual model with it."""
+    import warnings
+
+    from lxml import etree
+
+    from hoctl.robot.meshes import mesh_problem
+
+    root = etree.fromstring(xml.encode())
+    dropped = False
+    for visual in list(root.iter("visual")):
+        for mesh in visual.iter("mesh"):
+            problem = mesh_problem(mesh.get("filename", ""))
+            if problem is not None:
+                link = visual.getparent().get("name")
+                warnings.warn(
+                    f"robot '{name}': the mesh '{mesh.get('filename')}' of link '{link}' "
+                    f"{problem}; that part is left out of the view.",
+                    HoctlWarning,
+                    stacklevel=4,
+                )
+                visual.getparent().remove(visual)
+                dropped = True
+                break
+    return etree.tostring(root, encoding="unicode") if dropped else xml

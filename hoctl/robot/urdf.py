@@ -36,8 +36,10 @@ from hoctl.errors import HoctlWarning, URDFError
 
 __all__ = [
     "MAX_URDF_BYTES",
+    "MESH_DIRS_ENV",
     "JointSpec",
     "URDFDocument",
+    "allowed_mesh_dirs",
     "read_urdf",
     "resolve_mesh",
 ]
@@ -443,28 +445,62 @@ def resolve_mesh(filename: str, base_dir: Path | None, package_dirs: Sequence[st
             followed by the folders of the ``ROS_PACKAGE_PATH`` environment variable.
 
     Returns:
-        tuple: ``(path, candidates)``: the absolute path found (or ``None``) and every path tried.
+        tuple: ``(path, candidates, root)``: the absolute path found (symlinks resolved, or
+        ``None``), every path tried, and the folder the file must stay inside — the package's
+        folder for ``package://``, the URDF's folder for a path (``None`` for a path in a URDF
+        string).
     """
-    candidates: list[Path] = []
+    candidates: list[tuple[Path, Path | None]] = []
     if filename.startswith("package://"):
         rest = filename[len("package://") :].lstrip("/")
+        pkg, _, sub = rest.partition("/")
         dirs = [Path(d) for d in package_dirs]
         dirs += [Path(d) for d in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if d]
         for d in dirs:
-            candidates.append(d / rest)
+            candidates.append((d / rest, d / pkg))
             # ROS_PACKAGE_PATH entries may point at the package folder itself
-            pkg, _, sub = rest.partition("/")
             if d.name == pkg and sub:
-                candidates.append(d / sub)
-    elif filename.startswith("file://"):
-        candidates.append(Path(filename[len("file://") :]))
+                candidates.append((d / sub, d))
     else:
-        p = Path(filename)
-        candidates.append(p if p.is_absolute() or base_dir is None else base_dir / p)
-    for c in candidates:
+        p = Path(filename[len("file://") :] if filename.startswith("file://") else filename)
+        candidates.append((p if p.is_absolute() or base_dir is None else base_dir / p, base_dir))
+    for c, root in candidates:
         if c.is_file():
-            return c.resolve(), candidates
-    return None, candidates
+            return c.resolve(), [t for t, _ in candidates], root.resolve() if root else None
+    return None, [t for t, _ in candidates], None
+
+
+def _inside(path: Path, root: Path) -> bool:
+    try:
+        path.relative_to(root)
+    except ValueError:
+        return False
+    return True
+
+
+#: Environment variable with extra folders meshes may be read from (``os.pathsep``-separated);
+#: the command line's ``--allow-mesh-dir`` sets it.
+MESH_DIRS_ENV = "HOCTL_ALLOW_MESH_DIRS"
+
+
+def allowed_mesh_dirs(extra: Sequence[str | os.PathLike] = ()) -> list[Path]:
+    """``extra`` and the folders of :data:`MESH_DIRS_ENV`, resolved."""
+    dirs = [*extra, *(d for d in os.environ.get(MESH_DIRS_ENV, "").split(os.pathsep) if d)]
+    return [Path(d).expanduser().resolve() for d in dirs]
+
+
+def _confine(found: Path, root: Path | None, allowed: list[Path], fname: str, where: str):
+    """Refuse a mesh outside its package or the URDF's folder (and outside every allowed folder):
+    its bytes would end up in a page the user shares."""
+    roots = ([root] if root is not None else []) + allowed
+    if any(_inside(found, r) for r in roots):
+        return
+    shown = ", ".join(f"'{r}'" for r in roots) or "(none: the URDF is a string)"
+    raise URDFError(
+        f"{where}: mesh '{fname}' resolves to '{found}', outside the folders meshes are read from "
+        f"({shown}). hoctl reads meshes only from the URDF's folder and the packages' folders; "
+        "if that file is meant, allow its folder: --allow-mesh-dir DIR (allow_mesh_dirs=[DIR])."
+    )
 
 
 def _rename_links_named_like_joints(root) -> None:
@@ -493,7 +529,9 @@ def _rename_links_named_like_joints(root) -> None:
                     ref.set("link", renamed[ref.get("link")])
 
 
-def _rewrite(root, base_dir: Path | None, package_dirs, where: str, check_meshes: bool):
+def _rewrite(
+    root, base_dir: Path | None, package_dirs, where: str, check_meshes: bool, allowed: list[Path]
+):
     """Continuous joints → unbounded revolute; mesh filenames → absolute paths; links named like a
     joint renamed."""
     from lxml import etree
@@ -513,7 +551,7 @@ def _rewrite(root, base_dir: Path | None, package_dirs, where: str, check_meshes
         fname = mesh.get("filename")
         if not fname:
             raise URDFError(f"{where}: a <mesh> has no filename.")
-        found, tried = resolve_mesh(fname, base_dir, package_dirs)
+        found, tried, folder = resolve_mesh(fname, base_dir, package_dirs)
         if found is None:
             if not check_meshes:
                 mesh.getparent().getparent().remove(mesh.getparent())
@@ -524,6 +562,7 @@ def _rewrite(root, base_dir: Path | None, package_dirs, where: str, check_meshes
                 "Pass package_dirs=[...] (the folder that contains the package) or fix the path; "
                 "check_meshes=False drops the geometry that cannot be found."
             )
+        _confine(found, folder, allowed, fname, where)
         mesh.set("filename", str(found))
         meshes.append(str(found))
     return etree.tostring(root, encoding="unicode"), tuple(meshes)
@@ -536,6 +575,7 @@ def read_urdf(
     check_meshes: bool = True,
     strict_inertia: bool = False,
     from_string: bool = False,
+    allow_mesh_dirs: Sequence[str | os.PathLike] = (),
 ) -> URDFDocument:
     """Read, validate and sanitise a URDF.
 
@@ -548,6 +588,8 @@ def read_urdf(
             with inertia (by default: a :class:`~hoctl.HoctlWarning`; a negative mass or a
             non-positive-semi-definite inertia is always an error).
         from_string: Treat ``source`` as XML text.
+        allow_mesh_dirs: Folders meshes may also be read from (besides the URDF's folder and, for
+            ``package://``, the package's folder; also :data:`MESH_DIRS_ENV`).
 
     Returns:
         The validated :class:`URDFDocument`.
@@ -573,7 +615,8 @@ def read_urdf(
     masses = {link.name: _check_inertial(link, where, strict_inertia) for link in urdf.robot.links}
     joints = _joint_specs(urdf, where)
     armature = _read_armature(root, {j.name for j in joints}, where)
-    xml, meshes = _rewrite(root, base_dir, package_dirs, where, check_meshes)
+    allowed = allowed_mesh_dirs(allow_mesh_dirs)
+    xml, meshes = _rewrite(root, base_dir, package_dirs, where, check_meshes, allowed)
     return URDFDocument(
         name=urdf.robot.name or (path.stem if path else "robot"),
         path=path,

@@ -1,0 +1,99 @@
+"""Mesh files checked before a visual model is built: a mesh that cannot be read is left out with a
+warning instead of failing the playback (or the whole visual model) deep inside a mesh loader.
+
+The checks are cheap and structural — what a loader needs to not fail:
+
+- ``.stl``: binary (an 80-byte header, a triangle count, 50 bytes per triangle: the size must
+  match exactly) or ASCII (``solid`` ... ``facet`` ... ``endsolid``);
+- ``.dae``: well-formed XML (no DTD, no entities, no network) whose root is ``COLLADA``;
+- ``.obj``: UTF-8 text with at least one vertex (``v x y z``) and one face (``f ...``);
+- any mesh: at most :data:`MAX_MESH_BYTES` (it is embedded byte for byte in the HTML player).
+"""
+
+from __future__ import annotations
+
+import re
+import struct
+from pathlib import Path
+
+__all__ = ["MAX_MESH_BYTES", "mesh_problem"]
+
+#: Largest mesh file read [bytes] (64 MiB; real meshes are a few MB).
+MAX_MESH_BYTES = 64 * 1024 * 1024
+
+_OBJ_VERTEX = re.compile(rb"^v\s+\S+\s+\S+\s+\S+", re.M)
+_OBJ_FACE = re.compile(rb"^f\s+\S+", re.M)
+
+
+def mesh_problem(path: str | Path) -> str | None:
+    """Why the mesh at ``path`` cannot be shown, or ``None`` if it looks readable.
+
+    Args:
+        path: A mesh file (``.stl``, ``.dae``, ``.obj``; other formats are not checked).
+
+    Returns:
+        A short reason (``"truncated binary STL: 1000 bytes for 20 triangles"``), or ``None``.
+    """
+    path = Path(path)
+    try:
+        size = path.stat().st_size
+    except OSError as exc:
+        return f"cannot be read ({exc.strerror or exc})"
+    if size > MAX_MESH_BYTES:
+        return f"is {size / 2**20:.1f} MiB, more than the {MAX_MESH_BYTES // 2**20} MiB cap"
+    suffix = path.suffix.lower()
+    if suffix not in (".stl", ".dae", ".obj"):
+        return None
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        return f"cannot be read ({exc.strerror or exc})"
+    if not data:
+        return "is empty"
+    return {".stl": _stl, ".dae": _dae, ".obj": _obj}[suffix](data)
+
+
+def _stl(data: bytes) -> str | None:
+    if len(data) >= 84:
+        (count,) = struct.unpack_from("<I", data, 80)
+        if len(data) == 84 + 50 * count:
+            return None if count > 0 else "is a binary STL without triangles"
+    head = data[:512].lstrip().lower()
+    if head.startswith(b"solid"):
+        tail = data[-1024:].lower()
+        if b"facet" in data[:4096].lower() and b"endsolid" in tail:
+            return None
+        return "is a truncated or malformed ASCII STL"
+    if len(data) >= 84:
+        (count,) = struct.unpack_from("<I", data, 80)
+        return f"is not a valid STL ({len(data)} bytes, but the header announces {count} triangles)"
+    return f"is not a valid STL ({len(data)} bytes)"
+
+
+def _dae(data: bytes) -> str | None:
+    from lxml import etree
+
+    if b"<!DOCTYPE" in data[:4096] or b"<!ENTITY" in data:
+        return "is a Collada file with a DTD or entities (refused)"
+    parser = etree.XMLParser(
+        resolve_entities=False, no_network=True, load_dtd=False, huge_tree=False
+    )
+    try:
+        root = etree.fromstring(data, parser)
+    except etree.XMLSyntaxError as exc:
+        return f"is not well-formed Collada XML ({exc})"
+    if root.getroottree().docinfo.doctype:
+        return "is a Collada file with a DTD (refused)"
+    if etree.QName(root).localname != "COLLADA":
+        return f"is XML but not Collada (root <{etree.QName(root).localname}>)"
+    return None
+
+
+def _obj(data: bytes) -> str | None:
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError:
+        return "is not a text OBJ file"
+    if not _OBJ_VERTEX.search(data) or not _OBJ_FACE.search(data):
+        return "is an OBJ file without vertices or faces"
+    return None
