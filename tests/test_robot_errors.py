@@ -81,7 +81,7 @@ def test_external_entity_is_refused(tmp_path):
 @pytest.mark.parametrize(
     ("old", "new", "match"),
     [
-        ('<mass value="10.764"/>', '<mass value="-1.0"/>', "masses must be finite and >= 0"),
+        ('<mass value="10.764"/>', '<mass value="-1.0"/>', "masses must be between 0 and"),
         (
             '<origin xyz="0.145 0 0" rpy="0 0 0"/>\n      <mass value="10.764"/>\n      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>',
             '<origin xyz="0.145 0 0" rpy="0 0 0"/>\n      <mass value="10.764"/>\n      <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="-1"/>',
@@ -260,7 +260,7 @@ def test_oversized_file_refused(tmp_path, monkeypatch):
     import hoctl.robot.urdf as urdf_mod
 
     monkeypatch.setattr(urdf_mod, "MAX_URDF_BYTES", 100)
-    with pytest.raises(hoctl.URDFError, match="MB"):
+    with pytest.raises(hoctl.URDFError, match="MiB"):
         hoctl.load_robot(BUNDLED)
 
 

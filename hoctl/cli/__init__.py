@@ -70,9 +70,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _main(argv: Sequence[str] | None) -> int:
-    from hoctl._signals import Interrupted, raise_pending
-
     import os
+
+    from hoctl._signals import Interrupted, raise_pending
 
     saved_env = os.environ.get("HOCTL_ALLOW_MESH_DIRS")
     words = list(sys.argv[1:] if argv is None else argv)

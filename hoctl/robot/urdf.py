@@ -35,6 +35,12 @@ import numpy as np
 from hoctl.errors import HoctlWarning, URDFError
 
 __all__ = [
+    "MAX_ARMATURE",
+    "MAX_DEPTH",
+    "MAX_INERTIA",
+    "MAX_JOINTS",
+    "MAX_MASS",
+    "MAX_MOVABLE_JOINTS",
     "MAX_URDF_BYTES",
     "MESH_DIRS_ENV",
     "JointSpec",
@@ -44,8 +50,20 @@ __all__ = [
     "resolve_mesh",
 ]
 
-#: Largest URDF file accepted [bytes]. Real robot descriptions are a few hundred kB.
-MAX_URDF_BYTES = 32 * 1024 * 1024
+#: Largest URDF file accepted [bytes] (8 MiB). Real robot descriptions are a few hundred kB.
+MAX_URDF_BYTES = 8 * 1024 * 1024
+#: Most joints (of any type, fixed included) a URDF may declare; links: one more.
+MAX_JOINTS = 256
+#: Most movable (non-fixed) joints: Pinocchio's workspace grows as the cube of the joint count
+#: (128 joints: 0.14 GB per copy; 256: 1.1 GB).
+MAX_MOVABLE_JOINTS = 128
+#: Deepest element nesting accepted (URDF needs 5 levels: robot/link/visual/geometry/mesh).
+MAX_DEPTH = 32
+#: Largest link mass [kg], principal inertia [kg·m²] and rotor inertia (armature) [kg·m²]
+#: accepted: beyond these, the dynamics overflow long before any arm is described.
+MAX_MASS = 1.0e6
+MAX_INERTIA = 1.0e6
+MAX_ARMATURE = 1.0e6
 
 #: Position limit given to continuous joints in the sanitised XML (Pinocchio needs a number).
 _UNBOUNDED = 1.0e10
@@ -131,8 +149,7 @@ def _read_bytes(path: Path) -> bytes:
     size = path.stat().st_size
     if size > MAX_URDF_BYTES:
         raise URDFError(
-            f"URDF file '{path}' is {size / 1e6:.1f} MB, "
-            f"more than the {MAX_URDF_BYTES / 1e6:.0f} MB "
+            f"URDF file '{path}' is {_mib(size)}, more than the {_mib(MAX_URDF_BYTES)} "
             "hoctl accepts; is this really a URDF?"
         )
     try:
@@ -141,6 +158,35 @@ def _read_bytes(path: Path) -> bytes:
         raise URDFError(
             f"cannot read URDF file '{path}': {exc.strerror}; check permissions."
         ) from exc
+
+
+def _mib(size: int) -> str:
+    return f"{size / 2**20:.{0 if size % 2**20 == 0 else 2}f} MiB"
+
+
+def _check_size(root, where: str) -> None:
+    """Caps on what a URDF may declare, checked before anything walks the tree."""
+    joints, links = len(root.findall("joint")), len(root.findall("link"))
+    if joints > MAX_JOINTS or links > MAX_JOINTS + 1:
+        raise URDFError(
+            f"{where} declares {joints} joints and {links} links; hoctl accepts at most "
+            f"{MAX_JOINTS} joints (fixed ones included) and {MAX_JOINTS + 1} links."
+        )
+    movable = sum(el.get("type") != "fixed" for el in root.findall("joint"))
+    if movable > MAX_MOVABLE_JOINTS:
+        raise URDFError(
+            f"{where} declares {movable} movable joints; hoctl accepts at most "
+            f"{MAX_MOVABLE_JOINTS} (the dynamics workspace grows as the cube of that number)."
+        )
+    stack = [(root, 1)]
+    while stack:
+        el, depth = stack.pop()
+        if depth > MAX_DEPTH:
+            raise URDFError(
+                f"{where} nests elements {depth} levels deep (at <{el.tag}>); hoctl accepts "
+                f"{MAX_DEPTH} (a URDF needs 5). Is this really a URDF?"
+            )
+        stack.extend((child, depth + 1) for child in el if isinstance(child.tag, str))
 
 
 def _parse_xml(data: bytes, where: str):
@@ -175,6 +221,7 @@ def _parse_xml(data: bytes, where: str):
         )
     if not isinstance(root.tag, str) or etree.QName(root).localname != "robot":
         raise URDFError(f"{where}: the root element must be <robot>, found <{root.tag}>.")
+    _check_size(root, where)
     return root
 
 
@@ -323,9 +370,10 @@ def _check_inertial(link, where: str, strict: bool) -> float:
     if inertial is None:
         return 0.0
     mass = float(inertial.mass or 0.0)
-    if not math.isfinite(mass) or mass < 0.0:
+    if not math.isfinite(mass) or not 0.0 <= mass <= MAX_MASS:
         raise URDFError(
-            f"{where}: link '{link.name}' has mass {mass}; masses must be finite and >= 0 [kg]."
+            f"{where}: link '{link.name}' has mass {mass:g} [kg]; masses must be between 0 and "
+            f"{MAX_MASS:g} kg."
         )
     inertia = inertial.inertia
     if inertia is None:
@@ -333,6 +381,11 @@ def _check_inertial(link, where: str, strict: bool) -> float:
     inertia = np.asarray(inertia, dtype=float)
     if not np.all(np.isfinite(inertia)):
         raise URDFError(f"{where}: link '{link.name}' has a non-finite inertia tensor.")
+    if np.max(np.abs(inertia)) > MAX_INERTIA:
+        raise URDFError(
+            f"{where}: link '{link.name}' has an inertia of {np.max(np.abs(inertia)):g} [kg·m²]; "
+            f"hoctl accepts at most {MAX_INERTIA:g} kg·m² per entry."
+        )
     eig = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
     scale = max(1.0, float(np.max(np.abs(eig))))
     tol = _INERTIA_TOL * scale
@@ -430,7 +483,14 @@ def _read_armature(root, joint_names: set[str], where: str) -> dict[str, float]:
             raise URDFError(
                 f"{where}: joint '{jname}' has negative rotor inertia {inertia[0]} [kg·m²]."
             )
-        armature[jname] = inertia[0] * gear[0] ** 2
+        reflected = inertia[0] * min(abs(gear[0]), 1e150) ** 2  # no float overflow
+        if not math.isfinite(reflected) or reflected > MAX_ARMATURE:
+            raise URDFError(
+                f"{where}: joint '{jname}' has a reflected rotor inertia (rotor_inertia · "
+                f"gear_ratio²) of {reflected:g} [kg·m²]; hoctl accepts at most "
+                f"{MAX_ARMATURE:g} kg·m²."
+            )
+        armature[jname] = reflected
     return armature
 
 
@@ -601,7 +661,10 @@ def read_urdf(
         path, base_dir = None, None
         data = source.encode() if isinstance(source, str) else bytes(source)
         if len(data) > MAX_URDF_BYTES:
-            raise URDFError(f"URDF string is larger than {MAX_URDF_BYTES / 1e6:.0f} MB.")
+            raise URDFError(
+                f"URDF string is {_mib(len(data))}, more than the {_mib(MAX_URDF_BYTES)} hoctl "
+                "accepts."
+            )
     else:
         path = Path(source).expanduser()
         data = _read_bytes(path)
