@@ -21,6 +21,7 @@ __all__ = [
     "jsonable",
     "make_folder",
     "output_folder",
+    "read_json",
     "read_text",
     "remove_created_folders",
     "write_bytes",
@@ -70,9 +71,11 @@ def output_folder(path: str | os.PathLike) -> Path:
         HoctlError: It cannot be created (a file in the way, no permission) or written.
     """
     folder = Path(path)
-    if folder.exists() and not folder.is_dir():
-        raise HoctlError(f"output folder '{folder}' is a file, not a folder; choose another name.")
     try:
+        if folder.exists() and not folder.is_dir():
+            raise HoctlError(
+                f"output folder '{folder}' is a file, not a folder; choose another name."
+            )
         make_folder(folder)
     except OSError as exc:
         raise HoctlError(f"cannot create output folder '{folder}': {exc.strerror}.") from exc
@@ -90,9 +93,9 @@ def atomic_write(path: str | os.PathLike, write: Callable[[str], Any]) -> Path:
     """
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
-    if path.is_dir():
-        raise HoctlError(f"cannot write '{path}': it is a folder; give a file name.")
     try:
+        if path.is_dir():
+            raise HoctlError(f"cannot write '{path}': it is a folder; give a file name.")
         make_folder(folder)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
     except OSError as exc:
@@ -146,12 +149,49 @@ def read_text(path: str | os.PathLike, what: str) -> str:
         HoctlError: It does not exist, or cannot be read or decoded.
     """
     path = Path(path)
+    if path.is_dir():
+        raise HoctlError(f"{what} '{path}' is a folder; give the file's path.")
     if not path.is_file():
         raise HoctlError(f"{what} '{path}' does not exist.")
+    size = path.stat().st_size
+    if size > MAX_TEXT_BYTES:
+        raise HoctlError(
+            f"{what} '{path}' is {size / 2**20:.1f} MiB, more than the "
+            f"{MAX_TEXT_BYTES // 2**20} MiB hoctl reads; is this the right file?"
+        )
     try:
         return path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise HoctlError(f"cannot read {what} '{path}': {exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise HoctlError(
+            f"{what} '{path}' is not UTF-8 text (byte {exc.start} cannot be decoded); is this "
+            "the right file?"
+        ) from exc
+    except OSError as exc:
+        raise HoctlError(f"cannot read {what} '{path}': {exc.strerror or exc}.") from exc
+
+
+#: Largest text file (parameters, scenarios) hoctl reads [bytes].
+MAX_TEXT_BYTES = 16 * 2**20
+
+
+def read_json(path: str | os.PathLike, what: str) -> Any:
+    """The JSON content of the file ``path``.
+
+    Raises:
+        HoctlError: It does not exist, is not UTF-8 text, not JSON, nested too deeply or holds
+            an integer too long to read.
+    """
+    import json
+
+    text = read_text(path, what)
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise HoctlError(f"{what} '{path}' is not valid JSON: {exc}.") from exc
+    except RecursionError:
+        raise HoctlError(f"{what} '{path}' nests JSON too deeply to be a {what}.") from None
+    except ValueError as exc:  # an integer of thousands of digits
+        raise HoctlError(f"{what} '{path}' holds a number hoctl cannot read ({exc}).") from exc
 
 
 def jsonable(x: Any) -> Any:

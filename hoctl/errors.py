@@ -14,6 +14,7 @@ __all__ = [
     "RobotNotFoundError",
     "ShapeError",
     "URDFError",
+    "listed",
 ]
 
 
@@ -42,3 +43,13 @@ class ShapeError(HoctlError, ValueError):
 
 class InvalidParameterError(HoctlError, ValueError):
     """A parameter (gain, option, joint name, ...) is outside its valid range."""
+
+
+def listed(names, limit: int = 8) -> str:
+    """``names`` for a message, at most ``limit`` of them (``['a', 'b', ... 1 998 more]``), so a
+    message stays one short line whatever the input holds."""
+    names = [str(n)[:60] for n in names]
+    if len(names) <= limit:
+        return repr(names)
+    shown = ", ".join(repr(n) for n in names[:limit])
+    return f"[{shown}, ... {len(names) - limit:,} more]"

@@ -115,8 +115,8 @@ def test_list_controllers(capsys):
     ("argv", "match"),
     [
         (["--controller", "nope"], "unknown controller"),
-        (["--T", "0"], "T must be > 0"),
-        (["--dt", "-1"], "dt must be > 0"),
+        (["--T", "0"], "argument --T: must be > 0"),
+        (["--dt", "-1"], "argument --dt: must be > 0"),
         (["--uncertainty", "psychic"], "unknown uncertainty"),
         (["--disturbance", "storm"], "--disturbance"),
         (["--param", "k1=1.5", "--controller", "hosmc"], "k1 must be in"),

@@ -285,13 +285,16 @@ def _bad_inputs(tmp_path: Path, good: str) -> dict:
     out = str(tmp_path / "out.html")
     return {
         "missing result": ([str(tmp_path / "missing.npz"), "--html", out], "does not exist"),
-        "not a result": ([str(not_a_result), "--html", out], "not a hoctl simulation result"),
+        "not a result": (
+            [str(not_a_result), "--html", out],
+            "not a readable hoctl simulation result",
+        ),
         "empty result": ([str(empty), "--html", out], "empty"),
         "batched result": ([str(batch), "--html", out], "batch of 2 runs"),
         "folder is a file": ([good, "--html", str(notes / "out.html")], "not a folder"),
         "output is a folder": ([good, "--html", str(tmp_path)], "is a folder"),
         "labels": ([good, "--html", out, "--labels", "a", "b"], "2 labels for 1 results"),
-        "fps": ([good, "--html", out, "--fps", "0"], "fps must be"),
+        "fps": ([good, "--html", out, "--fps", "0"], "argument --fps: must be"),
         "colour": ([good, "--html", out, "--colors", "mauve-ish"], "is not '#rrggbb'"),
         "wrong robot": ([good, "--html", out, "--robot", "ur5"], "has 3 joint positions"),
         "no target": ([good], "--html FILE"),

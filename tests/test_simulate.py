@@ -197,7 +197,7 @@ def test_save_load_roundtrip(arm, tmp_path):
         SimResult.load(tmp_path / "missing.npz")
     bad = tmp_path / "bad.npz"
     bad.write_bytes(b"not a zip file")
-    with pytest.raises(hoctl.HoctlError, match="not a hoctl simulation result"):
+    with pytest.raises(hoctl.HoctlError, match="not a readable hoctl simulation result"):
         SimResult.load(bad)
 
 

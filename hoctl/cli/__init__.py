@@ -71,6 +71,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(argv: Sequence[str] | None) -> int:
     import os
+    import warnings
 
     from hoctl._signals import Interrupted, raise_pending
 
@@ -78,6 +79,14 @@ def _main(argv: Sequence[str] | None) -> int:
     words = list(sys.argv[1:] if argv is None else argv)
     command = next((w for w in words if not w.startswith("-")), "")
     ok = False
+    default_format = warnings.formatwarning
+
+    def one_line(message, category, *args, **kwargs):  # hoctl's warnings: one line, no source
+        if category.__module__.startswith("hoctl"):
+            return f"hoctl {command}: warning: {message}\n".replace("  ", " ")
+        return default_format(message, category, *args, **kwargs)
+
+    warnings.formatwarning = one_line
     try:
         parser = build_parser()
         try:
@@ -101,6 +110,7 @@ def _main(argv: Sequence[str] | None) -> int:
         print(f"hoctl {command}: interrupted".replace("  ", " "), file=sys.stderr)
         return exc.exit_code if isinstance(exc, Interrupted) else 130
     finally:
+        warnings.formatwarning = default_format
         if saved_env is None:
             os.environ.pop("HOCTL_ALLOW_MESH_DIRS", None)
         else:

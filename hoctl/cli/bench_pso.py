@@ -11,7 +11,8 @@ import argparse
 import math
 import os
 
-from hoctl.cli._common import add_command, format_table, print_json
+from hoctl.cli._common import add_command, count, format_table, print_json
+from hoctl.errors import InvalidParameterError
 
 __all__ = ["register", "run"]
 
@@ -29,10 +30,16 @@ def register(sub) -> None:
         "convergence curves (PNG).",
         "hoctl bench-pso --runs 50 --iters 200 --pop 50 --dim 10 --out results/",
     )
-    p.add_argument("--runs", type=int, default=50, help="independent runs (default: 50)")
-    p.add_argument("--iters", type=int, default=200, help="iterations per run (default: 200)")
-    p.add_argument("--pop", type=int, default=50, help="particles per swarm (default: 50)")
-    p.add_argument("--dim", type=int, default=10, help="dimension D (default: 10)")
+    p.add_argument(
+        "--runs", type=count(1, 10_000), default=50, help="independent runs (default: 50)"
+    )
+    p.add_argument(
+        "--iters", type=count(1, 10**6), default=200, help="iterations per run (default: 200)"
+    )
+    p.add_argument(
+        "--pop", type=count(2, 100_000), default=50, help="particles per swarm (default: 50)"
+    )
+    p.add_argument("--dim", type=count(1, 10_000), default=10, help="dimension D (default: 10)")
     p.add_argument(
         "--functions",
         nargs="+",
@@ -43,7 +50,7 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--seed",
-        type=int,
+        type=count(0, 2**63 - 1),
         default=0,
         help="root seed; run r uses SeedSequence(seed).spawn(runs)[r] (default: 0)",
     )
@@ -163,6 +170,16 @@ def run(args: argparse.Namespace) -> int:
     )
     from hoctl.viz.plots import save_figure
 
+    for option in ("functions", "optimizers"):
+        values = getattr(args, option)
+        twice = sorted({v for v in values if values.count(v) > 1})
+        if twice:
+            raise InvalidParameterError(f"--{option} lists {twice} more than once.")
+    if args.pop * args.dim > 10**7:
+        raise InvalidParameterError(
+            f"--pop {args.pop} × --dim {args.dim} = {args.pop * args.dim:,} coordinates per "
+            "swarm; hoctl accepts at most 10,000,000 (80 MB per array)."
+        )
     protocol = Table2Protocol(
         runs=args.runs,
         iters=args.iters,

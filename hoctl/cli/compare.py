@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from hoctl.cli._common import add_command, print_json
+from hoctl.cli._common import add_command, finite, print_json
+from hoctl.errors import InvalidParameterError
 
 __all__ = ["register"]
 
@@ -22,7 +23,9 @@ def register(sub) -> None:
     p.add_argument(
         "--controllers", nargs="+", metavar="NAME", help="controllers (default: the scenario's)"
     )
-    p.add_argument("--T", type=float, default=None, help="override the duration [s]")
+    p.add_argument(
+        "--T", type=finite(0.0, open_min=True), default=None, help="override the duration [s]"
+    )
     p.add_argument(
         "--out", default="compare-out", metavar="DIR", help="output folder (default compare-out)"
     )
@@ -37,6 +40,10 @@ def run(args: argparse.Namespace) -> int:
     from hoctl.paper import paper_scenario
     from hoctl.scenario import load_scenario
 
+    names = args.controllers or []
+    twice = sorted({c for c in names if names.count(c) > 1})
+    if twice:
+        raise InvalidParameterError(f"--controllers lists {twice} more than once.")
     scenario = load_scenario(args.scenario) if args.scenario else paper_scenario()
     if args.T is not None:
         scenario = scenario.replace(T=args.T)

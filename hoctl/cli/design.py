@@ -7,7 +7,7 @@ import argparse
 
 import numpy as np
 
-from hoctl.cli._common import add_command, format_table, print_json
+from hoctl.cli._common import add_command, finite, format_table, print_json
 
 __all__ = ["register"]
 
@@ -32,7 +32,9 @@ def register(sub) -> None:
     p.add_argument(
         "--uncertainty", default=None, help="paper (default), exact or nominal: what it knows"
     )
-    p.add_argument("--T", type=float, default=None, help="horizon of the scenario [s]")
+    p.add_argument(
+        "--T", type=finite(0.0, open_min=True), default=None, help="horizon of the scenario [s]"
+    )
     p.add_argument(
         "--disturbance", default=None, help="paper, effort or none (default: the scenario's)"
     )

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from hoctl.cli._common import add_command
+from hoctl.cli._common import add_command, count, finite
 from hoctl.errors import HoctlError
 
 __all__ = ["register"]
@@ -35,7 +35,10 @@ def register(sub) -> None:
         help="side: arms next to each other (default); overlay: all at one place",
     )
     p.add_argument(
-        "--fps", type=float, default=30.0, help="playback frames per second (default 30)"
+        "--fps",
+        type=finite(1.0, 240.0),
+        default=30.0,
+        help="playback frames per second (default 30)",
     )
     p.add_argument("--no-ghost", action="store_true", help="do not show the reference ghost arm")
     p.add_argument(
@@ -46,7 +49,10 @@ def register(sub) -> None:
         "(URDF colours); default: own colours for one result, a palette for several",
     )
     p.add_argument(
-        "--opacity", type=float, default=1.0, help="opacity of the result arms (default 1)"
+        "--opacity",
+        type=finite(0.0, 1.0),
+        default=1.0,
+        help="opacity of the result arms (default 1)",
     )
     p.add_argument("--title", help="page title (HTML)")
     p.add_argument(
@@ -54,8 +60,12 @@ def register(sub) -> None:
         metavar="NAME_OR_URDF",
         help="robot of the results (default: the one each result names)",
     )
-    p.add_argument("--spacing", type=float, help="distance between arms side by side [m]")
-    p.add_argument("--speed", type=float, default=1.0, help="playback speed factor (default 1)")
+    p.add_argument(
+        "--spacing", type=finite(0.0, 100.0), help="distance between arms side by side [m]"
+    )
+    p.add_argument(
+        "--speed", type=finite(0.01, 100.0), default=1.0, help="playback speed factor (default 1)"
+    )
     p.add_argument("--loop", action="store_true", help="repeat the motion")
     p.add_argument(
         "--paused", action="store_true", help="HTML: open paused at t = 0 instead of playing"
@@ -65,10 +75,15 @@ def register(sub) -> None:
         action="store_true",
         help="HTML: do not gzip the scene (larger file, for browsers without DecompressionStream)",
     )
-    p.add_argument("--port", type=int, default=7000, help="live: port on 127.0.0.1 (default 7000)")
+    p.add_argument(
+        "--port",
+        type=count(1024, 65535),
+        default=7000,
+        help="live: port on 127.0.0.1 (default 7000)",
+    )
     p.add_argument(
         "--timeout",
-        type=float,
+        type=finite(0.0, 86400.0, open_min=True),
         default=60.0,
         help="live: seconds to wait for a browser to connect (default 60)",
     )

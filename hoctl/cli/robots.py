@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from hoctl.cli._common import add_command, format_table, print_json
+from hoctl.cli._common import add_command, finite, format_table, print_json
 
 __all__ = ["register"]
 
@@ -49,7 +49,9 @@ def add_robot_options(p: argparse.ArgumentParser, *, robot: bool = True) -> None
         metavar="DIR",
         help="package:// search folder",
     )
-    p.add_argument("--gravity", type=float, default=None, help="gravity magnitude [m/s^2]")
+    p.add_argument(
+        "--gravity", type=finite(0.0, 1000.0), default=None, help="gravity magnitude [m/s^2]"
+    )
     p.add_argument(
         "--fixed-base",
         action="store_true",

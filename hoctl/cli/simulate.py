@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from hoctl.cli._common import add_command, format_table, print_json
+from hoctl.cli._common import add_command, finite, format_table, print_json
 from hoctl.errors import HoctlError, InvalidParameterError
 
 __all__ = ["register"]
@@ -40,10 +40,20 @@ def register(sub) -> None:
         "--controller", default="hosmc-nna", help="controller name (default: hosmc-nna); see --list"
     )
     p.add_argument("--list", action="store_true", help="list the controller names and exit")
-    p.add_argument("--T", type=float, default=None, help="duration [s] (default 10)")
-    p.add_argument("--dt", type=float, default=None, help="plant step [s] (default 0.001)")
     p.add_argument(
-        "--control-dt", type=float, default=None, help="controller period [s] (default: dt)"
+        "--T", type=finite(0.0, open_min=True), default=None, help="duration [s] (default 10)"
+    )
+    p.add_argument(
+        "--dt",
+        type=finite(0.0, 0.1, open_min=True),
+        default=None,
+        help="plant step [s] (default 0.001)",
+    )
+    p.add_argument(
+        "--control-dt",
+        type=finite(0.0, 1.0, open_min=True),
+        default=None,
+        help="controller period [s] (default: dt)",
     )
     p.add_argument("--integrator", default=None, help="rk4 (default) or euler")
     p.add_argument(
@@ -59,7 +69,7 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--initial-error",
-        type=float,
+        type=finite(-10.0, 10.0),
         default=None,
         help="q(0) - q_d(0) [rad or m] on every joint (default: 0.09 on the paper's arm, 0.9 × "
         "each joint's reference amplitude on other robots)",
@@ -77,7 +87,10 @@ def register(sub) -> None:
         "--no-saturation", action="store_true", help="do not clip torques at the effort limits"
     )
     p.add_argument(
-        "--late-start", type=float, default=None, help="start of the late window [s] (default 2)"
+        "--late-start",
+        type=finite(0.0),
+        default=None,
+        help="start of the late window [s] (default 2)",
     )
     p.add_argument("--out", metavar="DIR", help="write RESULT.npz and metrics JSON into DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -130,13 +143,10 @@ def parse_params(
     ``controller`` are given)."""
     params: dict = {}
     if file:
-        from hoctl._io import read_text
+        from hoctl._io import read_json
 
         path = Path(file)
-        try:
-            data = json.loads(read_text(path, "parameter file"))
-        except json.JSONDecodeError as exc:
-            raise HoctlError(f"parameter file '{path}' is not valid JSON: {exc}.") from exc
+        data = read_json(path, "parameter file")
         if isinstance(data, dict) and isinstance(data.get("params"), dict):
             if robot is not None and controller is not None and "format" in data:
                 from hoctl.controllers.params_file import check_params_for

@@ -9,7 +9,7 @@ import numpy as np
 
 from hoctl.controllers.knowledge import Knowledge, as_knowledge
 from hoctl.controllers.params import ControllerParams
-from hoctl.errors import InvalidParameterError, ShapeError
+from hoctl.errors import InvalidParameterError, ShapeError, listed
 from hoctl.robot import Robot
 
 __all__ = ["Controller", "RefSample", "sig"]
@@ -84,7 +84,7 @@ class Controller(ABC):
             unknown = sorted(set(overrides) - set(cls.Params.names()))
             if unknown:
                 raise InvalidParameterError(
-                    f"unknown parameter(s) {unknown} for controller {cls.name!r}; its "
+                    f"unknown parameter(s) {listed(unknown)} for controller {cls.name!r}; its "
                     f"parameters are {sorted(cls.Params.names())}."
                 )
             return cls.Params(**overrides)

@@ -18,6 +18,7 @@ from hoctl.controllers.base import Controller, sig
 from hoctl.controllers.params import (
     ControllerParams,
     Gain,
+    _as_float_array,
     check_choice,
     gain,
     gain_field,
@@ -229,7 +230,7 @@ ADAPTATION_LAWS: dict[str, type[GainAdaptation]] = {
 def _bounds_pair(value, what: str) -> tuple[float, float]:
     if np.shape(value) != (2,):
         raise InvalidParameterError(f"{what} must be a pair (low, high), got {value!r}.")
-    lo, hi = (float(v) for v in value)
+    lo, hi = (float(v) for v in _as_float_array(value, what))
     if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
         raise InvalidParameterError(
             f"{what} must be (low, high) with 0 < low < high, got {(lo, hi)}."

@@ -8,7 +8,13 @@ from typing import Any
 import numpy as np
 
 from hoctl.controllers.hosmc import HOSMC, HOSMCParams
-from hoctl.controllers.params import Gain, check_choice, gain_field, scalar_field
+from hoctl.controllers.params import (
+    Gain,
+    _as_float_array,
+    check_choice,
+    gain_field,
+    scalar_field,
+)
 from hoctl.controllers.rbf import RBFNetwork
 from hoctl.errors import ShapeError
 
@@ -62,7 +68,7 @@ class HOSMCNNAParams(HOSMCParams):
         super()._validate()
         check_choice("nn_signal", self.nn_signal, NN_SIGNALS)
         if self.W0 is not None:
-            W = np.array(self.W0, dtype=float)
+            W = np.array(_as_float_array(self.W0, "W0"), dtype=float)
             if not np.all(np.isfinite(W)):
                 raise ShapeError("W0 must be finite.")
             W.flags.writeable = False

@@ -19,7 +19,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-from hoctl.errors import InvalidParameterError, ShapeError
+from hoctl.errors import InvalidParameterError, ShapeError, listed
 
 __all__ = [
     "ControllerParams",
@@ -71,8 +71,10 @@ def _as_float_array(value: Any, name: str) -> np.ndarray:
     try:
         return np.asarray(value, dtype=float)
     except (TypeError, ValueError):
+        text = repr(value)
+        text = text if len(text) <= 80 else text[:77] + "..."
         raise InvalidParameterError(
-            f"{name} must be a number or an array, got {value!r}."
+            f"{name} must be a number or a rectangular array of numbers, got {text}."
         ) from None
 
 
@@ -207,7 +209,7 @@ class ControllerParams:
         unknown = sorted(set(changes) - set(self.names()))
         if unknown:
             raise InvalidParameterError(
-                f"unknown parameter(s) {unknown} of {type(self).__name__}; its parameters "
+                f"unknown parameter(s) {listed(unknown)} of {type(self).__name__}; its parameters "
                 f"are {sorted(self.names())}."
             )
         return dataclasses.replace(self, **changes)

@@ -45,13 +45,9 @@ def load_params(path: str | os.PathLike) -> dict[str, Any]:
     Raises:
         HoctlError: Missing or malformed file.
     """
-    from hoctl._io import read_text
+    from hoctl._io import read_json
 
-    text = read_text(path, "params file")
-    try:
-        data = json.loads(text)
-    except ValueError as exc:
-        raise HoctlError(f"params file '{path}' is not valid JSON: {exc}") from exc
+    data = read_json(path, "params file")
     if (
         not isinstance(data, dict)
         or data.get("format") != PARAMS_FORMAT
@@ -94,6 +90,12 @@ def check_params_for(data: dict[str, Any], robot, controller: str, where: str = 
         HoctlError: Another robot (other joints, or another URDF), or another controller.
     """
     made_for = data.get("controller")
+    problem = data.get("problem")
+    if not isinstance(made_for, (str, type(None))) or not isinstance(problem, (dict, type(None))):
+        raise HoctlError(
+            f"{where} is not a hoctl tuned-parameters file: its 'controller' must be a name and "
+            "its 'problem' a table."
+        )
     if made_for and controller not in COMPATIBLE.get(made_for, (made_for,)):
         raise HoctlError(
             f"{where} holds parameters tuned for controller {made_for!r}, not {controller!r}; "

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hoctl.controllers.params import gain
+from hoctl.controllers.params import _as_float_array, gain
 from hoctl.errors import InvalidParameterError, ShapeError
 
 __all__ = ["DEFAULT_CENTERS", "LIU_CENTERS", "RBFNetwork"]
@@ -73,7 +73,7 @@ class RBFNetwork:
                 raise InvalidParameterError(
                     f"unknown centres preset {centers!r}; use 'default' or 'liu'."
                 )
-        c = np.asarray(centers, dtype=float)
+        c = _as_float_array(centers, "centers")
         if c.ndim != 2 or c.shape[1] != 2 or c.shape[0] < 1 or not np.all(np.isfinite(c)):
             raise ShapeError(f"centers must be a finite (m, 2) array, got shape {c.shape}.")
         self.centers = c

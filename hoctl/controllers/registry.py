@@ -11,7 +11,7 @@ from hoctl.controllers.hosmc_nna import HOSMCNNA
 from hoctl.controllers.pd import PD
 from hoctl.controllers.smc import SMC
 from hoctl.controllers.tuned import HOSMCNNIPSO, HOSMCNNPSO
-from hoctl.errors import InvalidParameterError
+from hoctl.errors import InvalidParameterError, listed
 
 __all__ = [
     "REGISTRY",
@@ -87,7 +87,7 @@ def make_controller(name: str, model, params: Any = None, **kwargs: Any) -> Cont
     unknown = sorted(set(kwargs) - accepted_parameters(cls))
     if unknown:
         raise InvalidParameterError(
-            f"unknown parameter(s) {unknown} for controller {name!r}; its parameters are "
+            f"unknown parameter(s) {listed(unknown)} for controller {name!r}; its parameters are "
             f"{sorted(accepted_parameters(cls) - {'uncertainty'})}."
         )
     return cls(model, **kwargs) if params is None else cls(model, params, **kwargs)

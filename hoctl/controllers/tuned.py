@@ -3,6 +3,7 @@ by PSO or IPSO (paper §6), then adapted online as usual."""
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -55,6 +56,10 @@ class TunedHOSMCNNA(HOSMCNNA):
         if params is not None:
             overrides = {**params.as_dict(), **overrides}
         given = overrides.get("params_file")
+        if given is not None and not isinstance(given, (str, os.PathLike)):
+            raise InvalidParameterError(
+                f"params_file must be the path of a tuned-parameters file, got {given!r}."
+            )
         path = Path(given) if given is not None else shipped_params_file(self.name)
         if given is None and not path.is_file():
             raise HoctlError(

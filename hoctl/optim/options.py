@@ -23,7 +23,7 @@ from typing import Any, Literal, NamedTuple, TypeVar
 
 import numpy as np
 
-from hoctl.errors import InvalidParameterError
+from hoctl.errors import InvalidParameterError, listed
 
 __all__ = [
     "FitnessStats",
@@ -279,7 +279,7 @@ def with_overrides(options: _O, overrides: dict[str, Any]) -> _O:
     unknown = sorted(set(overrides) - names)
     if unknown:
         raise InvalidParameterError(
-            f"unknown option(s) {', '.join(unknown)} for {type(options).__name__}; "
+            f"unknown option(s) {listed(unknown)} for {type(options).__name__}; "
             f"valid: {', '.join(sorted(names))}"
         )
     return dataclasses.replace(options, **overrides)

@@ -211,16 +211,24 @@ class SwarmState:
             with np.load(io.BytesIO(data), allow_pickle=False) as archive:
                 meta = json.loads(str(archive["meta"]))
                 arrays = {name: np.array(archive[name]) for name in _ARRAYS}
+            text = [name for name, arr in arrays.items() if arr.dtype.kind not in "biuf"]
+            if text:
+                raise ValueError(f"arrays {text} do not hold numbers")
             if not isinstance(meta, dict) or meta.get("format") != _FORMAT:
                 found = meta.get("format") if isinstance(meta, dict) else type(meta).__name__
                 raise ValueError(f"format {found!r}, expected {_FORMAT!r}")
+            rng_states = _decode(meta["rng_states"])
+            if not isinstance(rng_states, list):
+                raise ValueError("its generator states are not a list")
+            for rng_state in rng_states:
+                generator_from_state(rng_state)  # a bad generator state fails here, not later
             return cls(
                 options=options_from_dict(meta["options"]),
                 max_iter=int(meta["max_iter"]),
                 nit=int(meta["nit"]),
                 started=bool(meta["started"]),
                 stopped=bool(meta["stopped"]),
-                rng_states=_decode(meta["rng_states"]),
+                rng_states=rng_states,
                 **arrays,
             )
         except Exception as exc:  # zip, JSON, key, type and generator-state errors alike

@@ -452,6 +452,14 @@ def _joint_specs(urdf, where: str) -> tuple[JointSpec, ...]:
                 mimic=j.mimic.joint if j.mimic is not None else None,
             )
         )
+    names = {spec.name for spec in specs}
+    for spec in specs:
+        if spec.mimic is not None and (spec.mimic not in names or spec.mimic == spec.name):
+            raise URDFError(
+                f"{where}: joint '{spec.name}' mimics '{spec.mimic}', which is "
+                + ("itself." if spec.mimic == spec.name else "not a joint of this URDF.")
+                + " Fix the <mimic joint=...> attribute."
+            )
     return tuple(specs)
 
 

@@ -57,7 +57,7 @@ class ReferenceSection(ABC):
             raise InvalidParameterError(
                 f"offset must be 'home', 'zero' or n positions, got {self.offset!r}."
             )
-        off = np.asarray(self.offset, dtype=float)
+        off = _numbers(self.offset, "reference.offset")
         if off.shape != (robot.nv,):
             raise InvalidParameterError(f"offset must have {robot.nv} values, got {off.shape}.")
         return off
@@ -121,7 +121,7 @@ class QuinticSection(ReferenceSection):
         home = self.home(robot)
         ends = {}
         for key in ("start", "goal"):
-            v = np.asarray(getattr(self, key), dtype=float)
+            v = _numbers(getattr(self, key), f"reference.{key}")
             if v.shape not in ((), (robot.nv,)):
                 raise InvalidParameterError(
                     f"reference.{key} must be a number or {robot.nv} values (one per joint of "
@@ -152,10 +152,34 @@ class ViaPointsSection(ReferenceSection):
     def build(self, robot, T):
         from hoctl.trajectories import ViaPoints
 
-        return ViaPoints(self.times, self.home(robot) + np.asarray(self.points, dtype=float))
+        points = _numbers(self.points, "reference.points")
+        if points.ndim != 2 or points.shape[1] != robot.nv or points.shape[0] < 2:
+            raise InvalidParameterError(
+                f"reference.points must be K >= 2 rows of {robot.nv} values (one per joint of "
+                f"{robot.name}), got shape {points.shape}."
+            )
+        return ViaPoints(_numbers(self.times, "reference.times"), self.home(robot) + points)
 
     def describe(self):
         return f"via points at t = {np.asarray(self.times).tolist()} + offset"
+
+
+def _numbers(value, key: str) -> np.ndarray:
+    """``value`` as a float array, or an error naming its key (text, ragged lists, booleans)."""
+    raw = np.asarray(value, dtype=object) if not isinstance(value, np.ndarray) else value
+    if raw.dtype == bool or any(isinstance(v, (bool, np.bool_)) for v in raw.reshape(-1)):
+        raise InvalidParameterError(f"{key} must hold numbers, not booleans.")
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        text = repr(value)
+        raise InvalidParameterError(
+            f"{key} must be a number or a rectangular array of numbers, got "
+            f"{text if len(text) <= 60 else text[:57] + '...'}."
+        ) from None
+    if not np.all(np.isfinite(arr)):
+        raise InvalidParameterError(f"{key} must be finite.")
+    return arr
 
 
 #: Reference sections by ``kind``.

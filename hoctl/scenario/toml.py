@@ -7,6 +7,7 @@ docs/scenarios.md; ``scenarios/paper.toml`` is the paper's scenario.
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import numpy as np
@@ -127,7 +128,8 @@ def scenario_from_dict(data: dict, source: str = "scenario") -> Scenario:
     offset = ref.get("offset", (str, list), "home", what="'home', 'zero' or an array of numbers")
     if isinstance(offset, str) and offset not in ("home", "zero"):
         raise ref.error("offset", f"must be 'home', 'zero' or an array of numbers, got {offset!r}")
-    offset = np.asarray(offset, dtype=float) if isinstance(offset, list) else offset
+    if isinstance(offset, list):
+        offset = ref.numbers("offset")
     if kind == "sinusoid":
         reference = SinusoidSection(
             offset=offset, amplitude=ref.number("amplitude", 0.1), omega=ref.number("omega", 1.0)
@@ -198,6 +200,29 @@ def scenario_from_dict(data: dict, source: str = "scenario") -> Scenario:
     )
 
 
+#: Largest scenario file read [characters] (real ones are a few hundred).
+MAX_SCENARIO_CHARS = 1_000_000
+#: Deepest nesting of arrays, inline tables and dotted keys in a scenario file.
+MAX_NESTING = 16
+_STRINGS = re.compile(r'"""[\s\S]*?"""|\'\'\'[\s\S]*?\'\'\'|"(?:[^"\\\n]|\\.)*"|\'[^\'\n]*\'')
+
+
+def _nesting(text: str) -> int:
+    """Deepest bracket nesting or dotted-key depth of TOML text, strings and comments ignored
+    (checked before the parser, which recurses on nesting)."""
+    text = _STRINGS.sub('""', text)
+    text = re.sub(r"#[^\n]*", "", text)
+    depth = deepest = 0
+    for ch in text:
+        if ch in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif ch in "]}":
+            depth = max(depth - 1, 0)
+    keys = max((line.split("=", 1)[0].count(".") + 1 for line in text.splitlines()), default=0)
+    return max(deepest, keys)
+
+
 def load_scenario(path) -> Scenario:
     """Read a TOML scenario file.
 
@@ -213,8 +238,21 @@ def load_scenario(path) -> Scenario:
         import tomli as tomllib
 
     text = read_text(path, "scenario file")
+    if len(text) > MAX_SCENARIO_CHARS:
+        raise HoctlError(
+            f"{path}: {len(text):,} characters; a scenario file has at most "
+            f"{MAX_SCENARIO_CHARS:,} (they are a few hundred). Is this the right file?"
+        )
+    depth = _nesting(text)
+    if depth > MAX_NESTING:
+        raise HoctlError(
+            f"{path}: arrays, tables or dotted keys nested {depth} levels deep; a scenario "
+            f"nests at most {MAX_NESTING}."
+        )
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise HoctlError(f"{path}: invalid TOML: {exc}") from exc
+    except (RecursionError, MemoryError):
+        raise HoctlError(f"{path}: nested too deeply to be a scenario file.") from None
     return scenario_from_dict(data, source=str(path))

@@ -171,45 +171,24 @@ class SimResult:
             HoctlError: Missing file, or not a hoctl result.
         """
         path = Path(path)
+        if path.is_dir():
+            raise HoctlError(f"result file '{path}' is a folder; give the .npz file's path.")
         if not path.is_file():
             raise HoctlError(
                 f"result file '{path}' does not exist; run `hoctl simulate --out DIR` first."
             )
         try:
-            with np.load(path, allow_pickle=False) as data:
-                header = json.loads(str(data["header"]))
-                if header.get("format") != _FORMAT:
-                    raise KeyError("format")
-                arrays = {k: np.array(data[k]) for k in _ARRAYS}
-                signals = {
-                    k.split(":", 1)[1]: np.array(data[k])
-                    for k in data.files
-                    if k.startswith("signal:")
-                }
-                div = np.array(data["diverged"])
-                at = np.array(data["diverged_at"])
-                lim = (
-                    np.array(data["limits_violated"])
-                    if "limits_violated" in data.files
-                    else np.array(False)
-                )
-                sat = (
-                    np.array(data["saturated_fraction"])
-                    if "saturated_fraction" in data.files
-                    else None
-                )
-        except (OSError, ValueError, KeyError, json.JSONDecodeError) as exc:
-            raise HoctlError(f"'{path}' is not a hoctl simulation result ({exc}).") from exc
-        return cls(
-            **arrays,
-            signals=signals,
-            diverged=bool(div) if div.ndim == 0 else div,
-            diverged_at=float(at) if at.ndim == 0 else at,
-            saturated_fraction=sat,
-            limits_violated=bool(lim) if lim.ndim == 0 else lim,
-            message=header.get("message", ""),
-            meta=header.get("meta", {}),
-        )
+            fields = _read_result(path)
+        except HoctlError:
+            raise
+        except Exception as exc:  # zip, NumPy, JSON and type errors alike
+            reason = str(exc).split("\n")[0].split(" Use allow_pickle")[0].rstrip(". ")
+            raise HoctlError(
+                f"'{path}' is not a readable hoctl simulation result "
+                f"({type(exc).__name__}{': ' + reason if reason else ''}); "
+                "was it written by hoctl simulate and copied whole?"
+            ) from exc
+        return cls(**fields)
 
     def __repr__(self) -> str:
         shape = "x".join(str(s) for s in self.q.shape)
@@ -218,3 +197,57 @@ class SimResult:
             f"robot={self.meta.get('robot')!r}, q={shape}, "
             f"T={self.t[-1] if self.t.size else 0:g} s, diverged={np.any(self.diverged)})"
         )
+
+
+#: Largest result hoctl reads, uncompressed [bytes] (1 GiB; a 10 s run of a 7-joint arm at
+#: 1 kHz is about 5 MB).
+MAX_RESULT_BYTES = 2**30
+
+
+def _read_result(path: Path) -> dict:
+    """The fields of a saved result, checked: a zip of ``.npy`` members within
+    :data:`MAX_RESULT_BYTES`, a JSON header that is a table, numeric arrays of consistent
+    shapes."""
+    import zipfile
+
+    with zipfile.ZipFile(path) as archive:  # refuses an empty or truncated file
+        total = sum(info.file_size for info in archive.infolist())
+    if total > MAX_RESULT_BYTES:
+        raise HoctlError(
+            f"'{path}' would unpack to {total / 2**30:.1f} GiB, more than the "
+            f"{MAX_RESULT_BYTES // 2**30} GiB hoctl reads; it is not a hoctl result."
+        )
+    with np.load(path, allow_pickle=False) as data:
+        header = json.loads(str(data["header"]))
+        if not isinstance(header, dict) or header.get("format") != _FORMAT:
+            raise ValueError("its header is not a hoctl result header")
+        if not isinstance(header.get("meta", {}), dict):
+            raise ValueError("its metadata is not a table")
+        arrays = {k: np.array(data[k]) for k in _ARRAYS}
+        signals = {
+            k.split(":", 1)[1]: np.array(data[k]) for k in data.files if k.startswith("signal:")
+        }
+        div = np.array(data["diverged"])
+        at = np.array(data["diverged_at"])
+        lim = np.array(data["limits_violated"]) if "limits_violated" in data.files else None
+        sat = np.array(data["saturated_fraction"]) if "saturated_fraction" in data.files else None
+    numeric = {**arrays, **{f"signal:{k}": v for k, v in signals.items()}, "diverged_at": at}
+    text = sorted(k for k, v in numeric.items() if v.dtype.kind not in "biuf")
+    if text:
+        raise ValueError(f"arrays {text} do not hold real numbers")
+    t, q = arrays["t"], arrays["q"]
+    if t.ndim != 1 or q.ndim not in (2, 3) or q.shape[0] != t.size:
+        raise ValueError(f"its time {t.shape} and positions {q.shape} do not match")
+    bad = [k for k, v in arrays.items() if v.ndim < 1 or v.shape[0] != t.size]
+    if bad:
+        raise ValueError(f"arrays {bad} do not have one row per time sample ({t.size})")
+    return {
+        **arrays,
+        "signals": signals,
+        "diverged": bool(div) if div.ndim == 0 else div,
+        "diverged_at": float(at) if at.ndim == 0 else at,
+        "saturated_fraction": sat,
+        "limits_violated": (False if lim is None else (bool(lim) if lim.ndim == 0 else lim)),
+        "message": str(header.get("message", "")),
+        "meta": header.get("meta", {}),
+    }

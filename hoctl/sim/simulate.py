@@ -27,7 +27,7 @@ from hoctl.sim.limits import (
 from hoctl.sim.result import SimResult
 from hoctl.trajectories.base import Reference
 
-__all__ = ["INTEGRATORS", "DivergenceError", "simulate"]
+__all__ = ["INTEGRATORS", "MAX_STEPS", "DivergenceError", "simulate"]
 
 
 class DivergenceError(HoctlError, RuntimeError):
@@ -87,11 +87,21 @@ def _check_types(robot, controller, reference) -> None:
         )
 
 
+#: Most plant steps of one run (2·10⁶: 2000 s at 1 kHz; every sample is kept in memory, about
+#: 0.9 GB for a 6-joint arm).
+MAX_STEPS = 2_000_000
+
+
 def _periods(T, dt, control_dt) -> tuple[float, float, float, int, int]:
     """``(T, dt, control_dt, plant steps per control period, control periods)``."""
     T = _positive(T, "T")
     dt = _positive(dt, "dt")
     control_dt = dt if control_dt is None else _positive(control_dt, "control_dt")
+    if T / dt > MAX_STEPS:
+        raise InvalidParameterError(
+            f"T = {T:g} s at dt = {dt:g} s is {T / dt:.3g} plant steps; hoctl simulates at most "
+            f"{MAX_STEPS:,} per run (its arrays are kept in memory): shorten T or raise dt."
+        )
     sub = round(control_dt / dt)
     if sub < 1 or abs(sub * dt - control_dt) > 1e-9 * control_dt:
         raise InvalidParameterError(

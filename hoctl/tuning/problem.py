@@ -131,8 +131,14 @@ class TuningProblem:
         self.weight_bounds = (lo, hi)
         extras = self.extras
         if isinstance(extras, str):
-            extras = [e for e in extras.split(",") if e]
+            extras = [e.strip() for e in extras.split(",") if e.strip()]
         if not isinstance(extras, dict):
+            extras = list(extras)
+            twice = sorted({e for e in extras if extras.count(e) > 1})
+            if twice:
+                raise InvalidParameterError(
+                    f"extras {twice} are given more than once; name each one once."
+                )
             extras = {name: None for name in extras}
         resolved: dict[str, tuple[float, float]] = {}
         for name, bounds in extras.items():
@@ -171,6 +177,16 @@ class TuningProblem:
             raise InvalidParameterError(
                 f"no tunable gains for controller {self.controller!r}; choose among "
                 f"{list(TUNABLE_GAINS)}."
+            )
+        network_extras = sorted({"log10_gamma", "width"} & set(self.extras))
+        if network_extras and not network:
+            raise InvalidParameterError(
+                f"extras {network_extras} belong to the RBF network, which controller "
+                f"{self.controller!r} has not; use them with controller 'hosmc-nna'."
+            )
+        if not network and probe.name not in ("hosmc",) and {"a1", "a2"} & set(self.extras):
+            raise InvalidParameterError(
+                f"extras a1/a2 are HOSMC gains, which controller {self.controller!r} has not."
             )
         self.n_joints = probe.n
         self.n_centers = probe.network.m if network and self.what != "gains" else 0

@@ -141,7 +141,7 @@ def load_checkpoint(path: str | os.PathLike):
         HoctlError: The file is missing, truncated or not a hoctl tuning checkpoint (it is never
             modified).
     """
-    from hoctl.optim import SwarmState
+    from hoctl.optim import Swarm, SwarmState
 
     path = Path(path)
     if not path.is_file():
@@ -166,6 +166,7 @@ def load_checkpoint(path: str | os.PathLike):
         state = SwarmState.from_bytes(blob, "its swarm")
         if state.nit != meta["nit"]:
             raise ValueError("its counters do not match its swarm")
+        Swarm.from_state(state)  # shapes and values consistent: it can be resumed
     except Exception as exc:  # zip, JSON, key and state errors alike
         reason = str(exc).split("\n")[0].split(" Use allow_pickle")[0]
         raise HoctlError(

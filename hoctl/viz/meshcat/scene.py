@@ -142,6 +142,30 @@ def _robot_name(meta: Mapping[str, Any]) -> str | None:
     return re.sub(r"\s*\(perturbed\)\s*$", "", name)
 
 
+def _check_same_robot(meta: Mapping[str, Any], visual: Visual, where: str) -> None:
+    """A result is shown only on a robot with its joints (by name, in order); on a robot of
+    another name with the same joints, with a warning."""
+    import warnings
+
+    from hoctl.errors import HoctlWarning
+
+    joints = meta.get("joint_names")
+    names = [str(n) for n in list(visual.model.names)[1:]]
+    if isinstance(joints, (list, tuple)) and [str(j) for j in joints] != names:
+        raise HoctlError(
+            f"{where} was simulated with joints {list(joints)}, but robot '{visual.name}' has "
+            f"joints {names}; pass the robot it was simulated with (--robot)."
+        )
+    recorded = _robot_name(meta)
+    if recorded and recorded != visual.name and Path(recorded).stem != visual.name:
+        warnings.warn(
+            f"{where} was simulated on robot '{recorded}' and is shown on '{visual.name}' "
+            "(same joint names).",
+            HoctlWarning,
+            stacklevel=4,
+        )
+
+
 def _unique_labels(labels: Sequence[str]) -> list[str]:
     seen: dict[str, int] = {}
     out = []
@@ -243,6 +267,7 @@ def prepare_scene(
                 f"{where} has {q.shape[1]} joint positions but robot '{visual.name}' has "
                 f"{visual.model.nq} joints; pass the robot it was simulated with (--robot)."
             )
+        _check_same_robot(res.meta, visual, where)
         qf = _resample(t, q, times)
         arms.append(Arm(f"arm{i}", label, "result", visual, qf, tints[i], float(opacity)))
         if ghost_reference:
