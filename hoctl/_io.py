@@ -23,6 +23,7 @@ __all__ = [
     "output_folder",
     "read_json",
     "read_text",
+    "reason",
     "remove_created_folders",
     "write_bytes",
     "write_text",
@@ -207,3 +208,13 @@ def jsonable(x: Any) -> Any:
     if isinstance(x, float) and not np.isfinite(x):
         return None if np.isnan(x) else ("inf" if x > 0 else "-inf")
     return x
+
+
+def reason(exc: BaseException) -> str:
+    """A one-line account of why a file could not be read, in the user's terms: the first line
+    of the exception's message, without NumPy's advice to load untrusted data with pickle."""
+    text = str(exc).split("\n")[0].strip()
+    if "pickle" in text.lower():
+        return "it holds pickled Python objects, which hoctl never loads"
+    text = text.rstrip(". ")
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__

@@ -232,9 +232,10 @@ class SwarmState:
                 **arrays,
             )
         except Exception as exc:  # zip, JSON, key, type and generator-state errors alike
-            reason = str(exc).split("\n")[0].split(" Use allow_pickle")[0]
+            from hoctl._io import reason
+
             raise InvalidParameterError(
-                f"{where} is not a readable hoctl swarm state ({type(exc).__name__}: {reason}); "
+                f"{where} is not a readable hoctl swarm state ({reason(exc)}); "
                 "pass a file written by SwarmState.save"
             ) from exc
 

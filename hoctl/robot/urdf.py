@@ -164,6 +164,31 @@ def _mib(size: int) -> str:
     return f"{size / 2**20:.{0 if size % 2**20 == 0 else 2}f} MiB"
 
 
+_INERTIA_ATTRS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+
+
+def _check_inertial_elements(root, where: str) -> None:
+    """An ``<inertial>`` needs a ``<mass value>`` and an ``<inertia>`` with its six entries:
+    Pinocchio's URDF reader drops an ``<inertial>`` without them (the link then has no mass),
+    while a lenient reader would keep them."""
+    for link in root.findall("link"):
+        for inertial in link.findall("inertial"):
+            name = link.get("name")
+            mass = inertial.find("mass")
+            if mass is None or mass.get("value") is None:
+                raise URDFError(
+                    f"{where}: the <inertial> of link '{name}' has no <mass value=...>; "
+                    "Pinocchio would drop the whole <inertial>. Give its mass [kg]."
+                )
+            inertia = inertial.find("inertia")
+            missing = [a for a in _INERTIA_ATTRS if inertia is None or inertia.get(a) is None]
+            if missing:
+                raise URDFError(
+                    f"{where}: the <inertial> of link '{name}' lacks <inertia> entries "
+                    f"{missing}; Pinocchio would drop the whole <inertial>. Give all six [kg·m²]."
+                )
+
+
 def _check_size(root, where: str) -> None:
     """Caps on what a URDF may declare, checked before anything walks the tree."""
     joints, links = len(root.findall("joint")), len(root.findall("link"))
@@ -681,6 +706,7 @@ def read_urdf(
     where = _where(path)
     root = _parse_xml(data, where)
     _check_numbers(root, where)
+    _check_inertial_elements(root, where)
     _check_tree(root, where)
     urdf = _yourdfpy_model(data, where)
     masses = {link.name: _check_inertial(link, where, strict_inertia) for link in urdf.robot.links}

@@ -182,10 +182,10 @@ class SimResult:
         except HoctlError:
             raise
         except Exception as exc:  # zip, NumPy, JSON and type errors alike
-            reason = str(exc).split("\n")[0].split(" Use allow_pickle")[0].rstrip(". ")
+            from hoctl._io import reason
+
             raise HoctlError(
-                f"'{path}' is not a readable hoctl simulation result "
-                f"({type(exc).__name__}{': ' + reason if reason else ''}); "
+                f"'{path}' is not a readable hoctl simulation result ({reason(exc)}); "
                 "was it written by hoctl simulate and copied whole?"
             ) from exc
         return cls(**fields)

@@ -168,9 +168,11 @@ def load_checkpoint(path: str | os.PathLike):
             raise ValueError("its counters do not match its swarm")
         Swarm.from_state(state)  # shapes and values consistent: it can be resumed
     except Exception as exc:  # zip, JSON, key and state errors alike
-        reason = str(exc).split("\n")[0].split(" Use allow_pickle")[0]
+        from hoctl._io import reason
+
         raise HoctlError(
-            f"the tuning checkpoint '{path}' is corrupted or not a hoctl checkpoint ({reason}); "
+            f"the tuning checkpoint '{path}' is corrupted or not a hoctl checkpoint "
+            f"({reason(exc)}); "
             "it was left untouched: delete it or choose another output folder."
         ) from exc
     return state, meta
