@@ -57,7 +57,7 @@ URDFS = {
     "inertia-1e300": chain_urdf(inertia="1e300"),
     "rotor-1e200": chain_urdf(tail=ROTOR.format(v="1e200")),
     "chain-1000": chain_urdf(1000),
-    "mimic-undefined": chain_urdf(3, mimic='<mimic joint="nope"/>'),
+    "mimic-self": chain_urdf(3, mimic='<mimic joint="j3"/>'),
     "nested-10000": chain_urdf(extra="<a>" * 10_000 + "</a>" * 10_000),
     "mesh-outside": chain_urdf(
         extra='<visual><geometry><mesh filename="/etc/hostname"/></geometry></visual>'
@@ -179,7 +179,7 @@ CASES = [
     ("urdf inertia 1e300", [*SIM, "--robot", "{A}/inertia-1e300.urdf"], "kg·m² per entry"),
     ("urdf rotor 1e200", ["design", "--robot", "{A}/rotor-1e200.urdf"], "reflected rotor"),
     ("urdf 1000 links", ["info", "{A}/chain-1000.urdf"], "at most 256 joints"),
-    ("urdf mimic undefined", ["info", "{A}/mimic-undefined.urdf"], "mimics 'nope'"),
+    ("urdf mimic itself", ["info", "{A}/mimic-self.urdf"], "mimic themselves"),
     ("urdf nested 10000", ["info", "{A}/nested-10000.urdf"], "not well-formed XML"),
     ("urdf utf-16 entity", ["info", "{A}/utf16-entity.urdf"], "DOCTYPE/ENTITY"),
     ("urdf over 8 MiB", ["info", "{A}/big.urdf"], "more than the 8 MiB"),

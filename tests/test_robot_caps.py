@@ -93,3 +93,12 @@ def test_file_size_cap_is_stated_in_its_units(tmp_path, monkeypatch):
     big.write_bytes(b" " * (urdf_mod.MAX_URDF_BYTES + 1))
     with pytest.raises(hoctl.URDFError, match=r"8\.00 MiB, more than the 8 MiB"):
         read_urdf(big)
+
+
+def test_mimic_of_an_undefined_joint_is_said_and_the_joint_is_independent():
+    text = chain(3).replace(
+        '<joint name="j3" type="revolute">', '<joint name="j3" type="revolute"><mimic joint="x"/>'
+    )
+    with pytest.warns(hoctl.HoctlWarning, match=r"\['j3'\] mimic joints this URDF does not"):
+        doc = read_urdf(text, from_string=True)
+    assert doc.joint_map["j3"].mimic is None

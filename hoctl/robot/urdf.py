@@ -21,6 +21,7 @@ nq = nv) and mesh filenames replaced by absolute paths.
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import math
 import os
@@ -32,7 +33,26 @@ from pathlib import Path
 
 import numpy as np
 
-from hoctl.errors import HoctlWarning, URDFError
+from hoctl.errors import HoctlWarning, URDFError, listed
+from hoctl.robot.meshes import (
+    MESH_DIRS_ENV,
+    allowed_mesh_dirs,
+    confine_mesh,
+    resolve_mesh,
+)
+from hoctl.robot.urdf_checks import (
+    MAX_ARMATURE,
+    MAX_DEPTH,
+    MAX_INERTIA,
+    MAX_JOINTS,
+    MAX_MASS,
+    MAX_MOVABLE_JOINTS,
+    check_inertial_elements,
+    check_numbers,
+    check_size,
+    floats,
+    mib,
+)
 
 __all__ = [
     "MAX_ARMATURE",
@@ -52,19 +72,6 @@ __all__ = [
 
 #: Largest URDF file accepted [bytes] (8 MiB). Real robot descriptions are a few hundred kB.
 MAX_URDF_BYTES = 8 * 1024 * 1024
-#: Most joints (of any type, fixed included) a URDF may declare; links: one more.
-MAX_JOINTS = 256
-#: Most movable (non-fixed) joints: Pinocchio's workspace grows as the cube of the joint count
-#: (128 joints: 0.14 GB per copy; 256: 1.1 GB).
-MAX_MOVABLE_JOINTS = 128
-#: Deepest element nesting accepted (URDF needs 5 levels: robot/link/visual/geometry/mesh).
-MAX_DEPTH = 32
-#: Largest link mass [kg], principal inertia [kg·m²] and rotor inertia (armature) [kg·m²]
-#: accepted: beyond these, the dynamics overflow long before any arm is described.
-MAX_MASS = 1.0e6
-MAX_INERTIA = 1.0e6
-MAX_ARMATURE = 1.0e6
-
 #: Position limit given to continuous joints in the sanitised XML (Pinocchio needs a number).
 _UNBOUNDED = 1.0e10
 
@@ -149,7 +156,7 @@ def _read_bytes(path: Path) -> bytes:
     size = path.stat().st_size
     if size > MAX_URDF_BYTES:
         raise URDFError(
-            f"URDF file '{path}' is {_mib(size)}, more than the {_mib(MAX_URDF_BYTES)} "
+            f"URDF file '{path}' is {mib(size)}, more than the {mib(MAX_URDF_BYTES)} "
             "hoctl accepts; is this really a URDF?"
         )
     try:
@@ -158,60 +165,6 @@ def _read_bytes(path: Path) -> bytes:
         raise URDFError(
             f"cannot read URDF file '{path}': {exc.strerror}; check permissions."
         ) from exc
-
-
-def _mib(size: int) -> str:
-    return f"{size / 2**20:.{0 if size % 2**20 == 0 else 2}f} MiB"
-
-
-_INERTIA_ATTRS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
-
-
-def _check_inertial_elements(root, where: str) -> None:
-    """An ``<inertial>`` needs a ``<mass value>`` and an ``<inertia>`` with its six entries:
-    Pinocchio's URDF reader drops an ``<inertial>`` without them (the link then has no mass),
-    while a lenient reader would keep them."""
-    for link in root.findall("link"):
-        for inertial in link.findall("inertial"):
-            name = link.get("name")
-            mass = inertial.find("mass")
-            if mass is None or mass.get("value") is None:
-                raise URDFError(
-                    f"{where}: the <inertial> of link '{name}' has no <mass value=...>; "
-                    "Pinocchio would drop the whole <inertial>. Give its mass [kg]."
-                )
-            inertia = inertial.find("inertia")
-            missing = [a for a in _INERTIA_ATTRS if inertia is None or inertia.get(a) is None]
-            if missing:
-                raise URDFError(
-                    f"{where}: the <inertial> of link '{name}' lacks <inertia> entries "
-                    f"{missing}; Pinocchio would drop the whole <inertial>. Give all six [kg·m²]."
-                )
-
-
-def _check_size(root, where: str) -> None:
-    """Caps on what a URDF may declare, checked before anything walks the tree."""
-    joints, links = len(root.findall("joint")), len(root.findall("link"))
-    if joints > MAX_JOINTS or links > MAX_JOINTS + 1:
-        raise URDFError(
-            f"{where} declares {joints} joints and {links} links; hoctl accepts at most "
-            f"{MAX_JOINTS} joints (fixed ones included) and {MAX_JOINTS + 1} links."
-        )
-    movable = sum(el.get("type") != "fixed" for el in root.findall("joint"))
-    if movable > MAX_MOVABLE_JOINTS:
-        raise URDFError(
-            f"{where} declares {movable} movable joints; hoctl accepts at most "
-            f"{MAX_MOVABLE_JOINTS} (the dynamics workspace grows as the cube of that number)."
-        )
-    stack = [(root, 1)]
-    while stack:
-        el, depth = stack.pop()
-        if depth > MAX_DEPTH:
-            raise URDFError(
-                f"{where} nests elements {depth} levels deep (at <{el.tag}>); hoctl accepts "
-                f"{MAX_DEPTH} (a URDF needs 5). Is this really a URDF?"
-            )
-        stack.extend((child, depth + 1) for child in el if isinstance(child.tag, str))
 
 
 def _parse_xml(data: bytes, where: str):
@@ -246,69 +199,8 @@ def _parse_xml(data: bytes, where: str):
         )
     if not isinstance(root.tag, str) or etree.QName(root).localname != "robot":
         raise URDFError(f"{where}: the root element must be <robot>, found <{root.tag}>.")
-    _check_size(root, where)
+    check_size(root, where)
     return root
-
-
-#: A number as URDF readers parse it (ASCII digits, an optional sign, point and exponent): what
-#: Python's float() accepts beyond this (surrounding blanks, "1_000", "inf", full-width or other
-#: Unicode digits) Pinocchio's URDF parser refuses, and it then drops the element silently.
-_NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
-_NONFINITE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
-#: Separators of the numbers of a vector attribute (``xyz="0 0 1"``): ASCII blanks only.
-_BLANKS = re.compile(r"[ \t\r\n]+")
-
-
-def _floats(text: str | None, n: int, what: str, where: str) -> list[float] | None:
-    if text is None:
-        return None
-    if n == 1:
-        parts = [text]  # a single number: nothing around it
-    else:
-        stripped = text.strip(" \t\r\n")
-        parts = _BLANKS.split(stripped) if stripped else []
-    if any(_NONFINITE.fullmatch(p) for p in parts):
-        raise URDFError(f"{where}: {what} = '{text}' contains a non-finite number.")
-    if not all(_NUMBER.fullmatch(p) for p in parts):
-        raise URDFError(
-            f"{where}: {what} = {text!r} is not a list of numbers as URDF writes them (ASCII "
-            "digits, optional sign, point and exponent, no blanks around a single number); "
-            "Pinocchio would not read it. Write it plainly."
-        )
-    values = [float(p) for p in parts]
-    if len(values) != n:
-        raise URDFError(f"{where}: {what} = '{text}' must have {n} numbers, has {len(values)}.")
-    if not all(math.isfinite(v) for v in values):
-        raise URDFError(f"{where}: {what} = '{text}' contains a non-finite number.")
-    return values
-
-
-def _check_numbers(root, where: str) -> None:
-    """Every numeric attribute the dynamics use must parse and be finite."""
-    for el in root.iter("origin"):
-        _floats(el.get("xyz"), 3, "<origin xyz>", where)
-        _floats(el.get("rpy"), 3, "<origin rpy>", where)
-    for joint in root.findall("joint"):
-        el = joint.find("axis")
-        if el is None:
-            continue
-        axis = _floats(el.get("xyz"), 3, "<axis xyz>", where)
-        moving = joint.get("type") in ("revolute", "continuous", "prismatic", "planar")
-        if moving and axis is not None and math.hypot(*axis) < 1e-12:
-            raise URDFError(
-                f"{where}: joint '{joint.get('name')}' has the zero vector as <axis xyz>; "
-                "give a unit direction."
-            )
-    for tag, attrs in (
-        ("mass", ("value",)),
-        ("inertia", ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")),
-        ("limit", ("lower", "upper", "effort", "velocity")),
-    ):
-        for el in root.iter(tag):
-            for a in attrs:
-                text = el.get(a)
-                if text is not None:
-                    _floats(text, 1, f"<{tag} {a}>", where)
 
 
 def _check_tree(root, where: str) -> None:
@@ -478,13 +370,20 @@ def _joint_specs(urdf, where: str) -> tuple[JointSpec, ...]:
             )
         )
     names = {spec.name for spec in specs}
-    for spec in specs:
-        if spec.mimic is not None and (spec.mimic not in names or spec.mimic == spec.name):
-            raise URDFError(
-                f"{where}: joint '{spec.name}' mimics '{spec.mimic}', which is "
-                + ("itself." if spec.mimic == spec.name else "not a joint of this URDF.")
-                + " Fix the <mimic joint=...> attribute."
-            )
+    dangling = [s.name for s in specs if s.mimic is not None and s.mimic not in names | {s.name}]
+    selfish = [s.name for s in specs if s.mimic == s.name]
+    if selfish:
+        raise URDFError(f"{where}: joints {selfish} mimic themselves; fix <mimic joint=...>.")
+    if dangling:
+        # published files have them (example-robot-data's alex_psyonic_hands: 10 hand joints):
+        # Pinocchio builds such a joint as an ordinary one, and so does hoctl — said, not silent
+        warnings.warn(
+            f"{where}: joints {listed(dangling)} mimic joints this URDF does not define; they "
+            "are treated as ordinary, independent joints.",
+            HoctlWarning,
+            stacklevel=4,
+        )
+        specs = [dataclasses.replace(s, mimic=None) if s.name in dangling else s for s in specs]
     return tuple(specs)
 
 
@@ -505,13 +404,13 @@ def _read_armature(root, joint_names: set[str], where: str) -> dict[str, float]:
                 f"{where}: transmission '{tr.get('name')}' names joint '{jname}', "
                 "which is not defined."
             )
-        inertia = _floats(rotor.get("value"), 1, "<drake:rotor_inertia value>", where)
+        inertia = floats(rotor.get("value"), 1, "<drake:rotor_inertia value>", where)
         if inertia is None:
             raise URDFError(f"{where}: <drake:rotor_inertia> of joint '{jname}' has no value.")
         gear_el = actuator.find(f"{{{_DRAKE_NS}}}gear_ratio")
         gear = [1.0]
         if gear_el is not None:
-            gear = _floats(gear_el.get("value"), 1, "<drake:gear_ratio value>", where) or [1.0]
+            gear = floats(gear_el.get("value"), 1, "<drake:gear_ratio value>", where) or [1.0]
         if inertia[0] < 0:
             raise URDFError(
                 f"{where}: joint '{jname}' has negative rotor inertia {inertia[0]} [kg·m²]."
@@ -525,75 +424,6 @@ def _read_armature(root, joint_names: set[str], where: str) -> dict[str, float]:
             )
         armature[jname] = reflected
     return armature
-
-
-def resolve_mesh(filename: str, base_dir: Path | None, package_dirs: Sequence[str | os.PathLike]):
-    """Find a mesh file referenced by a URDF.
-
-    Args:
-        filename: The ``<mesh filename>``: ``package://pkg/rest``, ``file:///abs`` or a path
-            (absolute, or relative to the URDF's folder).
-        base_dir: Folder of the URDF file (``None`` for a string).
-        package_dirs: Folders that contain ROS packages (``<dir>/<pkg>/...``), searched in order,
-            followed by the folders of the ``ROS_PACKAGE_PATH`` environment variable.
-
-    Returns:
-        tuple: ``(path, candidates, root)``: the absolute path found (symlinks resolved, or
-        ``None``), every path tried, and the folder the file must stay inside — the package's
-        folder for ``package://``, the URDF's folder for a path (``None`` for a path in a URDF
-        string).
-    """
-    candidates: list[tuple[Path, Path | None]] = []
-    if filename.startswith("package://"):
-        rest = filename[len("package://") :].lstrip("/")
-        pkg, _, sub = rest.partition("/")
-        dirs = [Path(d) for d in package_dirs]
-        dirs += [Path(d) for d in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if d]
-        for d in dirs:
-            candidates.append((d / rest, d / pkg))
-            # ROS_PACKAGE_PATH entries may point at the package folder itself
-            if d.name == pkg and sub:
-                candidates.append((d / sub, d))
-    else:
-        p = Path(filename[len("file://") :] if filename.startswith("file://") else filename)
-        candidates.append((p if p.is_absolute() or base_dir is None else base_dir / p, base_dir))
-    for c, root in candidates:
-        if c.is_file():
-            return c.resolve(), [t for t, _ in candidates], root.resolve() if root else None
-    return None, [t for t, _ in candidates], None
-
-
-def _inside(path: Path, root: Path) -> bool:
-    try:
-        path.relative_to(root)
-    except ValueError:
-        return False
-    return True
-
-
-#: Environment variable with extra folders meshes may be read from (``os.pathsep``-separated);
-#: the command line's ``--allow-mesh-dir`` sets it.
-MESH_DIRS_ENV = "HOCTL_ALLOW_MESH_DIRS"
-
-
-def allowed_mesh_dirs(extra: Sequence[str | os.PathLike] = ()) -> list[Path]:
-    """``extra`` and the folders of :data:`MESH_DIRS_ENV`, resolved."""
-    dirs = [*extra, *(d for d in os.environ.get(MESH_DIRS_ENV, "").split(os.pathsep) if d)]
-    return [Path(d).expanduser().resolve() for d in dirs]
-
-
-def _confine(found: Path, root: Path | None, allowed: list[Path], fname: str, where: str):
-    """Refuse a mesh outside its package or the URDF's folder (and outside every allowed folder):
-    its bytes would end up in a page the user shares."""
-    roots = ([root] if root is not None else []) + allowed
-    if any(_inside(found, r) for r in roots):
-        return
-    shown = ", ".join(f"'{r}'" for r in roots) or "(none: the URDF is a string)"
-    raise URDFError(
-        f"{where}: mesh '{fname}' resolves to '{found}', outside the folders meshes are read from "
-        f"({shown}). hoctl reads meshes only from the URDF's folder and the packages' folders; "
-        "if that file is meant, allow its folder: --allow-mesh-dir DIR (allow_mesh_dirs=[DIR])."
-    )
 
 
 def _rename_links_named_like_joints(root) -> None:
@@ -655,7 +485,7 @@ def _rewrite(
                 "Pass package_dirs=[...] (the folder that contains the package) or fix the path; "
                 "check_meshes=False drops the geometry that cannot be found."
             )
-        _confine(found, folder, allowed, fname, where)
+        confine_mesh(found, folder, allowed, fname, where)
         mesh.set("filename", str(found))
         meshes.append(str(found))
     return etree.tostring(root, encoding="unicode"), tuple(meshes)
@@ -695,7 +525,7 @@ def read_urdf(
         data = source.encode() if isinstance(source, str) else bytes(source)
         if len(data) > MAX_URDF_BYTES:
             raise URDFError(
-                f"URDF string is {_mib(len(data))}, more than the {_mib(MAX_URDF_BYTES)} hoctl "
+                f"URDF string is {mib(len(data))}, more than the {mib(MAX_URDF_BYTES)} hoctl "
                 "accepts."
             )
     else:
@@ -705,8 +535,8 @@ def read_urdf(
         base_dir = path.parent
     where = _where(path)
     root = _parse_xml(data, where)
-    _check_numbers(root, where)
-    _check_inertial_elements(root, where)
+    check_numbers(root, where)
+    check_inertial_elements(root, where)
     _check_tree(root, where)
     urdf = _yourdfpy_model(data, where)
     masses = {link.name: _check_inertial(link, where, strict_inertia) for link in urdf.robot.links}
