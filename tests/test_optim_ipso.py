@@ -10,7 +10,7 @@ import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 
 import hoctl.optim
-from hoctl.errors import InvalidParameterError, ShapeError
+from hoctl.errors import HoctlError, InvalidParameterError, ShapeError
 from hoctl.optim import IPSOOptions, PSOOptions, Swarm, SwarmState, ipso, pso, rastrigin, sphere
 
 BOX = np.array([[-5.0, 5.0], [-1.0, 3.0], [0.0, 10.0]])
@@ -311,8 +311,10 @@ def test_state_round_trip_and_errors(tmp_path):
         SwarmState.load(tmp_path / "junk.npz")
     with pytest.raises(InvalidParameterError):
         SwarmState.load(tmp_path / "missing.npz")
-    with pytest.raises(InvalidParameterError, match="writable"):
-        state.save(tmp_path / "no-such-folder" / "s.npz")
+    with pytest.raises(HoctlError, match="cannot write"):  # a file where a folder should be
+        state.save(tmp_path / "junk.npz" / "s.npz")
+    state.save(tmp_path / "new-folder" / "s.npz")  # a missing folder is created
+    assert SwarmState.load(tmp_path / "new-folder" / "s.npz").nit == state.nit
 
 
 def test_batch_state_select_and_resume():
