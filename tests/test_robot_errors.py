@@ -298,15 +298,35 @@ def test_dtd_is_refused_in_any_encoding(tmp_path, encoding):
         hoctl.load_robot(path)
 
 
-def test_the_built_model_carries_the_files_masses(arm):
-    from hoctl.robot.loader import _check_masses_read
+def test_the_built_model_carries_the_files_masses_inertias_and_limits(arm):
+    """Value by value: a body whose mass, centre of mass or inertia, or a joint whose type or
+    limits, Pinocchio read differently from the validator is an error."""
+    import dataclasses
+
+    import pinocchio as pin
+
+    from hoctl.robot.loader import _check_model_matches
     from hoctl.robot.urdf import read_urdf
 
     doc = read_urdf(arm.description.source)
-    model = arm.model
-    full = __import__("pinocchio").buildModelFromXML(doc.xml)
-    _check_masses_read(full, doc, "paper arm")  # consistent: no error
-    doc.link_masses[next(iter(doc.link_masses))] += 1.0  # as if Pinocchio had dropped 1 kg
-    with pytest.raises(hoctl.URDFError, match=r"Pinocchio read .* kg of link masses"):
-        _check_masses_read(full, doc, "paper arm")
-    assert model.nv == 3
+    full = pin.buildModelFromXML(doc.xml)
+    _check_model_matches(full, doc, "paper arm")  # consistent: no error
+    name = next(n for n, (m, _, _) in doc.link_inertials.items() if m > 0)
+    m, origin, inertia = doc.link_inertials[name]
+    shifted = origin.copy()
+    shifted[0, 3] += 0.01  # the centre of mass 1 cm away
+    for changed in (
+        (m + 1.0, origin, inertia),  # as if Pinocchio had dropped 1 kg
+        (m, shifted, inertia),
+        (m, origin, inertia + 0.5 * np.eye(3)),
+    ):
+        bad = dataclasses.replace(doc, link_inertials={**doc.link_inertials, name: changed})
+        with pytest.raises(hoctl.URDFError, match=r"Pinocchio built the body of"):
+            _check_model_matches(full, bad, "paper arm")
+    spec = doc.joint_map["joint2"]
+    joints = tuple(
+        dataclasses.replace(j, lower=j.lower - 0.1) if j.name == "joint2" else j for j in doc.joints
+    )
+    with pytest.raises(hoctl.URDFError, match=r"joint 'joint2' as revolute with limits"):
+        _check_model_matches(full, dataclasses.replace(doc, joints=joints), "paper arm")
+    assert spec.type == "revolute"

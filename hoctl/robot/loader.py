@@ -43,17 +43,66 @@ def _build_model(xml: str, where: str):
 GRIPPER_PATTERN = re.compile(r"finger|gripper|grip|claw|jaw", re.IGNORECASE)
 
 
-def _check_masses_read(model, doc, where: str) -> None:
-    """The model Pinocchio built carries the masses the validator read (a value Pinocchio's parser
-    refused would drop its whole ``<inertial>`` without an error)."""
-    built = float(sum(model.inertias[j].mass for j in range(model.njoints)))
-    read = float(sum(doc.link_masses.values()))
-    if abs(built - read) > 1e-9 * max(1.0, read):
-        raise URDFError(
-            f"{where}: Pinocchio read {built:.6g} kg of link masses where the file gives "
-            f"{read:.6g} kg; a mass or inertia value it could not parse was dropped. Write "
-            "every number plainly."
+def _check_model_matches(model, doc, where: str) -> None:
+    """The model Pinocchio built carries, value by value, what the validator read: every body's
+    mass, centre of mass and inertia (the links merged into it through fixed joints summed), every
+    joint's type and limits. A value Pinocchio's parser read differently — or dropped with its
+    whole ``<inertial>`` — is an error instead of a different robot."""
+    import pinocchio as pin
+
+    def about_origin(mass, com, inertia):  # rotational inertia about the joint frame's origin
+        return inertia + mass * (com @ com * np.eye(3) - np.outer(com, com))
+
+    n = model.njoints
+    mass, moment, second = np.zeros(n), np.zeros((n, 3)), np.zeros((n, 3, 3))
+    for name, (m, origin, inertia) in doc.link_inertials.items():
+        fid = model.getFrameId(name, pin.BODY)
+        if fid >= len(model.frames):
+            continue
+        frame = model.frames[fid]
+        j, rot = frame.parentJoint, frame.placement.rotation @ origin[:3, :3]
+        com = frame.placement.act(np.asarray(origin[:3, 3], dtype=float))
+        mass[j] += m
+        moment[j] += m * com
+        second[j] += about_origin(m, com, rot @ np.asarray(inertia, dtype=float) @ rot.T)
+    for j in range(n):
+        built = model.inertias[j]
+        scale = max(1.0, float(mass[j]))
+        same = (
+            abs(built.mass - mass[j]) <= 1e-9 * scale
+            and np.allclose(built.mass * built.lever, moment[j], rtol=1e-7, atol=1e-9 * scale)
+            and np.allclose(
+                about_origin(built.mass, built.lever, built.inertia),
+                second[j],
+                rtol=1e-7,
+                atol=1e-9 * scale,
+            )
         )
+        if not same:
+            body = model.names[j] if j else "the base"
+            raise URDFError(
+                f"{where}: Pinocchio built the body of {body!r} with mass {built.mass:.6g} kg "
+                f"where the file gives {mass[j]:.6g} kg (or another centre of mass or "
+                "inertia); a value it read differently was dropped. Write every number plainly."
+            )
+    spec = doc.joint_map
+    for j in range(1, model.njoints):
+        name, joint = model.names[j], model.joints[j]
+        s = spec.get(name)
+        if s is None or joint.nq != 1:
+            continue
+        kind = "prismatic" if "P" in joint.shortname().replace("JointModel", "")[:1] else "revolute"
+        want = "prismatic" if s.type == "prismatic" else "revolute"
+        lo, hi = model.lowerPositionLimit[joint.idx_q], model.upperPositionLimit[joint.idx_q]
+        limits_ok = s.type == "continuous" or (
+            np.isclose(lo, s.lower, rtol=1e-12, atol=0)
+            and np.isclose(hi, s.upper, rtol=1e-12, atol=0)
+        )
+        if kind != want or not limits_ok:
+            raise URDFError(
+                f"{where}: Pinocchio built joint {name!r} as {kind} with limits [{lo:g}, {hi:g}] "
+                f"where the file gives a {s.type} joint with [{s.lower:g}, {s.upper:g}]."
+            )
 
 
 def _select_joints(model, doc, joints, floating_base: bool, where: str, weld: bool, grippers: bool):
@@ -243,7 +292,7 @@ def load_robot(
     )
     model = _build_model(doc.xml, where)
     model.name = src.name
-    _check_masses_read(model, doc, where)
+    _check_model_matches(model, doc, where)
     arm = np.array(model.armature, dtype=float)
     for name, value in doc.armature.items():
         jid = model.getJointId(name)

@@ -121,6 +121,9 @@ class URDFDocument:
         xml: Sanitised XML for Pinocchio (continuous → unbounded revolute, absolute mesh paths).
         joints: Every joint of the file, in file order.
         link_masses: Mass of every link [kg] (0 for links without ``<inertial>``).
+        link_inertials: Per link with an ``<inertial>``: its mass [kg], the ``(4, 4)`` pose of
+            its inertial frame in the link frame, and its ``(3, 3)`` rotational inertia about the
+            centre of mass [kg·m²] — what the model Pinocchio builds is checked against.
         armature: Reflected rotor inertia per joint name [kg·m²] from ``<transmission>`` blocks.
         meshes: Resolved absolute path of every mesh file referenced.
     """
@@ -131,6 +134,7 @@ class URDFDocument:
     joints: tuple[JointSpec, ...]
     link_masses: dict[str, float]
     armature: dict[str, float] = field(default_factory=dict)
+    link_inertials: dict[str, tuple] = field(default_factory=dict)
     meshes: tuple[str, ...] = ()
 
     @property
@@ -426,7 +430,7 @@ def _read_armature(root, joint_names: set[str], where: str) -> dict[str, float]:
     return armature
 
 
-def _rename_links_named_like_joints(root) -> None:
+def _rename_links_named_like_joints(root) -> dict[str, str]:
     """Rename each link that shares its name with a joint (``<link name="gripper">`` beside
     ``<joint name="gripper">``, as in so100): Pinocchio's ``buildReducedModel`` cannot tell the
     two frames apart (stack-of-tasks/pinocchio#2313). The joint keeps its name; the link becomes
@@ -450,6 +454,7 @@ def _rename_links_named_like_joints(root) -> None:
                 ref = joint.find(tag)
                 if ref is not None and ref.get("link") in renamed:
                     ref.set("link", renamed[ref.get("link")])
+    return renamed
 
 
 def _rewrite(
@@ -459,7 +464,7 @@ def _rewrite(
     joint renamed."""
     from lxml import etree
 
-    _rename_links_named_like_joints(root)
+    renamed = _rename_links_named_like_joints(root)
 
     for el in root.findall("joint"):
         if el.get("type") == "continuous":
@@ -488,7 +493,7 @@ def _rewrite(
         confine_mesh(found, folder, allowed, fname, where)
         mesh.set("filename", str(found))
         meshes.append(str(found))
-    return etree.tostring(root, encoding="unicode"), tuple(meshes)
+    return etree.tostring(root, encoding="unicode"), tuple(meshes), renamed
 
 
 def read_urdf(
@@ -543,13 +548,24 @@ def read_urdf(
     joints = _joint_specs(urdf, where)
     armature = _read_armature(root, {j.name for j in joints}, where)
     allowed = allowed_mesh_dirs(allow_mesh_dirs)
-    xml, meshes = _rewrite(root, base_dir, package_dirs, where, check_meshes, allowed)
+    xml, meshes, renamed = _rewrite(root, base_dir, package_dirs, where, check_meshes, allowed)
     return URDFDocument(
         name=urdf.robot.name or (path.stem if path else "robot"),
         path=path,
         xml=xml,
         joints=joints,
         link_masses=masses,
+        link_inertials={
+            renamed.get(link.name, link.name): (
+                masses[link.name],
+                np.array(link.inertial.origin if link.inertial.origin is not None else np.eye(4)),
+                np.zeros((3, 3))
+                if link.inertial.inertia is None
+                else np.array(link.inertial.inertia, dtype=float),
+            )
+            for link in urdf.robot.links
+            if link.inertial is not None
+        },
         armature=armature,
         meshes=meshes,
     )
