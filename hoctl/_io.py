@@ -18,12 +18,15 @@ from hoctl.errors import HoctlError
 
 __all__ = [
     "atomic_write",
+    "forget_created",
     "jsonable",
+    "keep_on_failure",
     "make_folder",
     "output_folder",
     "read_json",
     "read_text",
     "reason",
+    "remove_created",
     "remove_created_folders",
     "write_bytes",
     "write_text",
@@ -52,11 +55,42 @@ def make_folder(folder: str | os.PathLike) -> Path:
     return folder
 
 
-def remove_created_folders() -> None:
-    """Remove the folders :func:`make_folder` created that are still empty (deepest first).
+#: Files :func:`atomic_write` created (that did not exist before), in creation order.
+_WRITTEN: list[Path] = []
 
-    The command line calls this when a command fails, so a failed run leaves no empty folder.
+
+def forget_created() -> None:
+    """Start a new record of created files and folders (the command line does, per command)."""
+    _CREATED.clear()
+    _WRITTEN.clear()
+
+
+def keep_on_failure(path: str | os.PathLike) -> None:
+    """Exempt ``path`` from :func:`remove_created`: a file worth keeping when the command
+    fails later (the tuner's checkpoint, which ``--resume`` continues)."""
+    path = Path(path).absolute()
+    _WRITTEN[:] = [p for p in _WRITTEN if p != path]
+    for folder in path.parents:  # its folders stay too
+        _CREATED[:] = [f for f in _CREATED if f != folder]
+
+
+def remove_created() -> None:
+    """Remove what this command created: its new files (but those kept with
+    :func:`keep_on_failure`), then its folders that are left empty (deepest first).
+
+    The command line calls this when a command fails, so a failed run leaves no partial output
+    (a metrics file without its figures, a result without its metrics) and no empty folder.
     """
+    while _WRITTEN:
+        try:
+            _WRITTEN.pop().unlink()
+        except OSError:
+            pass
+    remove_created_folders()
+
+
+def remove_created_folders() -> None:
+    """Remove the folders :func:`make_folder` created that are still empty (deepest first)."""
     while _CREATED:
         folder = _CREATED.pop()
         try:
@@ -109,7 +143,10 @@ def atomic_write(path: str | os.PathLike, write: Callable[[str], Any]) -> Path:
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 is for the temporary file only
+        existed = path.exists()
         os.replace(tmp, path)
+        if not existed:
+            _WRITTEN.append(path.absolute())
     except OSError as exc:  # a full disk, a file-size limit, a vanished folder
         _unlink_quietly(tmp)
         raise HoctlError(

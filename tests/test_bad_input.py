@@ -58,6 +58,7 @@ URDFS = {
     "rotor-1e200": chain_urdf(tail=ROTOR.format(v="1e200")),
     "chain-1000": chain_urdf(1000),
     "mimic-self": chain_urdf(3, mimic='<mimic joint="j3"/>'),
+    "origin-1e308": chain_urdf().replace('<origin xyz="0 0 0.1"/>', '<origin xyz="0 0 1e308"/>', 1),
     "nested-10000": chain_urdf(extra="<a>" * 10_000 + "</a>" * 10_000),
     "mesh-outside": chain_urdf(
         extra='<visual><geometry><mesh filename="/etc/hostname"/></geometry></visual>'
@@ -158,11 +159,30 @@ def assets(tmp_path_factory):
         == 0
     )
     (root / "a-file").write_text("x")
+    (root / "sim-blocked" / "pd_metrics.json").mkdir(parents=True)  # the second output is stuck
+    _npz(root / "diverged-text.npz", **{**members, "diverged": np.array("yes")})
+    with np.load(io.BytesIO(blob)) as data:
+        meta, swarm = json.loads(str(data["meta"])), np.array(data["swarm"])
+    with np.load(io.BytesIO(swarm.tobytes())) as inner:
+        parts = {k: np.array(inner[k]) for k in inner.files}
+    parts["x"] = np.full(parts["x"].shape, np.nan)
+    buf = io.BytesIO()
+    np.savez(buf, **parts)
+    (root / "ckpt-nan").mkdir()
+    _npz(
+        root / "ckpt-nan" / "checkpoint.npz",
+        swarm=np.frombuffer(buf.getvalue(), dtype=np.uint8),
+        meta=np.array(json.dumps(meta)),
+    )
     return root
 
 
 def _snapshot(folder: Path) -> dict:
-    return {str(p.relative_to(folder)): p.stat().st_mtime_ns for p in folder.rglob("*")}
+    # files by content time; folders by name only (a file written and removed again touches one)
+    return {
+        str(p.relative_to(folder)): None if p.is_dir() else p.stat().st_mtime_ns
+        for p in folder.rglob("*")
+    }
 
 
 TUNE = ["tune", "--particles", "4", "--iters", "1", "--horizon", "0.2", "--no-progress"]
@@ -180,6 +200,7 @@ CASES = [
     ("urdf rotor 1e200", ["design", "--robot", "{A}/rotor-1e200.urdf"], "reflected rotor"),
     ("urdf 1000 links", ["info", "{A}/chain-1000.urdf"], "at most 256 joints"),
     ("urdf mimic itself", ["info", "{A}/mimic-self.urdf"], "mimic themselves"),
+    ("urdf origin 1e308", ["info", "{A}/origin-1e308.urdf"], "offsets up to"),
     ("urdf nested 10000", ["info", "{A}/nested-10000.urdf"], "not well-formed XML"),
     ("urdf utf-16 entity", ["info", "{A}/utf16-entity.urdf"], "DOCTYPE/ENTITY"),
     ("urdf over 8 MiB", ["info", "{A}/big.urdf"], "more than the 8 MiB"),
@@ -279,6 +300,16 @@ CASES = [
         ["play", "{A}/ur5/pd.npz", "--robot", "panda", "--html", "p.html"],
         "joint positions but robot",
     ),
+    (
+        "result diverged as text",
+        ["play", "{A}/diverged-text.npz", "--html", "p.html"],
+        "do not hold real numbers",
+    ),
+    (
+        "result more colours",
+        ["play", "{A}/sim/pd.npz", "--html", "p.html", "--colors", "red", "blue"],
+        "2 colours for 1 result",
+    ),
     # scenario files
     ("toml nested 5000", ["simulate", "--scenario", "{A}/nested.toml"], "nested 5000 levels"),
     ("toml dotted 3000", ["simulate", "--scenario", "{A}/dotted.toml"], "levels deep"),
@@ -304,10 +335,16 @@ CASES = [
         "counter 'evaluations'",
     ),
     ("checkpoint bad rng", [*TUNE, "--resume", "--out", "{A}/ckpt-bad-rng"], "corrupted"),
+    ("checkpoint NaN positions", [*TUNE, "--resume", "--out", "{A}/ckpt-nan"], "non-finite"),
     ("resume without checkpoint", [*TUNE, "--resume", "--out", "fresh"], "no tuning checkpoint"),
     # outputs
     ("out is a file", [*SIM, "--controller", "pd", "--out", "{A}/a-file"], "not a folder"),
     ("html is a folder", ["play", "{A}/sim/pd.npz", "--html", "{A}/params-dir"], "is a folder"),
+    (
+        "out second file blocked",
+        [*SIM, "--controller", "pd", "--out", "{A}/sim-blocked"],
+        "it is a folder",
+    ),  # the first file (the result) is removed again
     ("out name too long", [*SIM, "--controller", "pd", "--out", "x" * 300], "too long"),
 ]
 

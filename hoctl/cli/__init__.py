@@ -79,6 +79,9 @@ def _main(argv: Sequence[str] | None) -> int:
     words = list(sys.argv[1:] if argv is None else argv)
     command = next((w for w in words if not w.startswith("-")), "")
     ok = False
+    io = sys.modules.get("hoctl._io")
+    if io is not None:  # what an earlier command (same process) created is not this one's
+        io.forget_created()
     default_format = warnings.formatwarning
 
     def one_line(message, category, *args, **kwargs):  # hoctl's warnings: one line, no source
@@ -116,8 +119,8 @@ def _main(argv: Sequence[str] | None) -> int:
         else:
             os.environ["HOCTL_ALLOW_MESH_DIRS"] = saved_env
         io = sys.modules.get("hoctl._io")  # imported by any command that writes
-        if not ok and io is not None:  # a failed command leaves no empty folder behind
-            io.remove_created_folders()
+        if not ok and io is not None:  # a failed command leaves no partial output behind
+            io.remove_created()
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -183,7 +183,10 @@ def run(args: argparse.Namespace) -> int:
     command = "hoctl " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv else None
     legacy = args.controller == "hosmc-nna" and args.what == "weights"
     stem = f"hosmc-nn-{args.optimizer}" if legacy else f"{args.controller}-{args.optimizer}"
-    result.save_params(out / f"{stem}.json", command=command)
+    try:
+        result.save_params(out / f"{stem}.json", command=command)
+    except HoctlError as exc:  # the run is complete in the checkpoint: --resume writes the file
+        raise HoctlError(f"{exc} {_resume_hint(ckpt, out, args.iters)}") from exc
     if args.json:
         print_json(result.summary())
         return 0

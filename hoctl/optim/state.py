@@ -214,6 +214,9 @@ class SwarmState:
             text = [name for name, arr in arrays.items() if arr.dtype.kind not in "biuf"]
             if text:
                 raise ValueError(f"arrays {text} do not hold numbers")
+            unset = [k for k in ("bounds", "x", "v") if not np.all(np.isfinite(arrays[k]))]
+            if unset:
+                raise ValueError(f"arrays {unset} hold non-finite values")
             if not isinstance(meta, dict) or meta.get("format") != _FORMAT:
                 found = meta.get("format") if isinstance(meta, dict) else type(meta).__name__
                 raise ValueError(f"format {found!r}, expected {_FORMAT!r}")

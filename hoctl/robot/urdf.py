@@ -484,9 +484,9 @@ def _rewrite(
             if not check_meshes:
                 mesh.getparent().getparent().remove(mesh.getparent())
                 continue
-            tried_s = "\n  ".join(str(t) for t in tried) or "(no package_dirs given)"
+            tried_s = ", ".join(f"'{t}'" for t in tried) or "(no package_dirs given)"
             raise URDFError(
-                f"{where}: mesh '{fname}' not found. Searched:\n  {tried_s}\n"
+                f"{where}: mesh '{fname}' not found (searched {tried_s}). "
                 "Pass package_dirs=[...] (the folder that contains the package) or fix the path; "
                 "check_meshes=False drops the geometry that cannot be found."
             )

@@ -14,6 +14,7 @@ __all__ = [
     "MAX_DEPTH",
     "MAX_INERTIA",
     "MAX_JOINTS",
+    "MAX_LENGTH",
     "MAX_MASS",
     "MAX_MOVABLE_JOINTS",
     "check_inertial_elements",
@@ -35,6 +36,8 @@ MAX_DEPTH = 32
 MAX_MASS = 1.0e6
 MAX_INERTIA = 1.0e6
 MAX_ARMATURE = 1.0e6
+#: Largest offset of an ``<origin xyz>`` [m].
+MAX_LENGTH = 1.0e4
 
 
 def mib(size: int) -> str:
@@ -127,7 +130,12 @@ def floats(text: str | None, n: int, what: str, where: str) -> list[float] | Non
 def check_numbers(root, where: str) -> None:
     """Every numeric attribute the dynamics use must parse and be finite."""
     for el in root.iter("origin"):
-        floats(el.get("xyz"), 3, "<origin xyz>", where)
+        xyz = floats(el.get("xyz"), 3, "<origin xyz>", where)
+        if xyz is not None and max(abs(v) for v in xyz) > MAX_LENGTH:
+            raise URDFError(
+                f"{where}: <origin xyz=\"{el.get('xyz')}\"> is more than {MAX_LENGTH:g} m from "
+                "its frame; hoctl accepts offsets up to that (an arm is a few metres)."
+            )
         floats(el.get("rpy"), 3, "<origin rpy>", where)
     for joint in root.findall("joint"):
         el = joint.find("axis")

@@ -232,6 +232,7 @@ def _read_result(path: Path) -> dict:
         lim = np.array(data["limits_violated"]) if "limits_violated" in data.files else None
         sat = np.array(data["saturated_fraction"]) if "saturated_fraction" in data.files else None
     numeric = {**arrays, **{f"signal:{k}": v for k, v in signals.items()}, "diverged_at": at}
+    numeric.update({"diverged": div, **({} if lim is None else {"limits_violated": lim})})
     text = sorted(k for k, v in numeric.items() if v.dtype.kind not in "biuf")
     if text:
         raise ValueError(f"arrays {text} do not hold real numbers")

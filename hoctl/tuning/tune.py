@@ -119,7 +119,7 @@ class TuningResult:
 
 # ---------------------------------------------------------------- checkpoints
 def _save_checkpoint(path: Path, state, meta: dict) -> None:
-    from hoctl._io import atomic_write
+    from hoctl._io import atomic_write, keep_on_failure
 
     blob = np.frombuffer(state.to_bytes(), dtype=np.uint8)
 
@@ -128,6 +128,7 @@ def _save_checkpoint(path: Path, state, meta: dict) -> None:
             np.savez(fh, swarm=blob, meta=np.array(json.dumps({"format": _CKPT_FORMAT, **meta})))
 
     atomic_write(path, write)
+    keep_on_failure(path)  # --resume continues it, whatever fails later
 
 
 #: Counters a checkpoint's metadata must carry, with their types.

@@ -225,6 +225,10 @@ def prepare_scene(
         colors = list(colors)
         if not colors:
             raise InvalidParameterError("colors is empty; give one colour per result or none.")
+        if len(colors) > n:
+            raise InvalidParameterError(
+                f"{len(colors)} colours for {n} result(s); give at most one each (fewer repeat)."
+            )
         tints = [parse_color(colors[i % len(colors)]) for i in range(n)]
     elif n == 1:
         tints = [None]
