@@ -133,7 +133,7 @@ def check_numbers(root, where: str) -> None:
         xyz = floats(el.get("xyz"), 3, "<origin xyz>", where)
         if xyz is not None and max(abs(v) for v in xyz) > MAX_LENGTH:
             raise URDFError(
-                f"{where}: <origin xyz=\"{el.get('xyz')}\"> is more than {MAX_LENGTH:g} m from "
+                f'{where}: <origin xyz="{el.get("xyz")}"> is more than {MAX_LENGTH:g} m from '
                 "its frame; hoctl accepts offsets up to that (an arm is a few metres)."
             )
         floats(el.get("rpy"), 3, "<origin rpy>", where)
