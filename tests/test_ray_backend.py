@@ -78,3 +78,42 @@ def test_unreachable_address_fails_fast_with_a_clear_error(address):
 def test_malformed_address_is_refused(address):
     with pytest.raises(hoctl.HoctlError, match="is not host:port"):
         make_backend("ray", address=address).connect()
+
+
+@pytest.mark.parametrize("backend", ["ray", "process"])
+def test_json_output_is_the_only_thing_on_stdout(tmp_path, backend):
+    """Whatever Ray, its workers or a process pool print, ``--json`` stdout is one JSON object."""
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "hoctl.cli",
+            "tune",
+            "--backend",
+            backend,
+            "--json",
+            "--particles",
+            "4",
+            "--iters",
+            "1",
+            "--horizon",
+            "0.2",
+            "--no-progress",
+            "--robot",
+            "ur5",
+            "--controller",
+            "hosmc",
+            "--what",
+            "gains",
+            "--out",
+            "o",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=tmp_path,
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    summary = json.loads(run.stdout)  # the whole of stdout, nothing before or after
+    assert summary["backend"] == backend and summary["nit"] == 1
+    assert (tmp_path / "o" / "checkpoint.npz").is_file()
