@@ -59,3 +59,18 @@ def _close_figures():
 
     if "matplotlib.pyplot" in sys.modules:
         sys.modules["matplotlib.pyplot"].close("all")
+
+
+def wait_for_port(port: int, timeout: float = 30.0, poll: float = 0.05) -> bool:
+    """Wait until something listens on 127.0.0.1:``port``; whether it did within ``timeout``
+    (the live-viewer tests import it: ``from conftest import wait_for_port``)."""
+    import socket
+    import time
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        with socket.socket() as s:
+            if s.connect_ex(("127.0.0.1", port)) == 0:
+                return True
+        time.sleep(poll)
+    return False

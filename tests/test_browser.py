@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import wait_for_port
 
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMEDRIVER = Path("/usr/bin/chromedriver")
@@ -269,12 +270,7 @@ def test_live_viewer_streams_to_a_connected_browser(browser, paper_result):
     thread = threading.Thread(target=run)
     thread.start()
     try:
-        deadline = time.monotonic() + 30
-        while time.monotonic() < deadline:
-            with socket.socket() as s:
-                if s.connect_ex(("127.0.0.1", port)) == 0:
-                    break
-            time.sleep(0.1)
+        wait_for_port(port)
         browser.get(f"http://127.0.0.1:{port}/static/")
         thread.join(90)
         assert not thread.is_alive(), "the live session did not end"

@@ -13,6 +13,7 @@ import threading
 import time
 
 import pytest
+from conftest import wait_for_port
 
 from hoctl.viz.meshcat import play_live
 from hoctl.viz.meshcat.live import _loopback_host, _loopback_origin, _refusal
@@ -170,12 +171,7 @@ def _live(results, timeout: float):
     thread = threading.Thread(target=run, name="test-live-security")
     thread.start()
     try:
-        deadline = time.monotonic() + 30
-        while time.monotonic() < deadline:
-            with socket.socket() as s:
-                if s.connect_ex(("127.0.0.1", port)) == 0:
-                    break
-            time.sleep(0.05)
+        wait_for_port(port)
         yield port, out
     finally:
         thread.join(60)
