@@ -98,10 +98,16 @@ def _check_model_matches(model, doc, where: str) -> None:
             np.isclose(lo, s.lower, rtol=1e-12, atol=0)
             and np.isclose(hi, s.upper, rtol=1e-12, atol=0)
         )
+        effort, velocity = model.effortLimit[joint.idx_v], model.velocityLimit[joint.idx_v]
+        for built, given in ((effort, s.effort), (velocity, s.velocity)):
+            if np.isfinite(given):  # a limit the file states (none: hoctl reads it as inf)
+                limits_ok = limits_ok and np.isclose(built, given, rtol=1e-12, atol=0)
         if kind != want or not limits_ok:
             raise URDFError(
                 f"{where}: Pinocchio built joint {name!r} as {kind} with limits [{lo:g}, {hi:g}] "
-                f"where the file gives a {s.type} joint with [{s.lower:g}, {s.upper:g}]."
+                f"(effort {effort:g}, velocity {velocity:g}) where the file gives a {s.type} "
+                f"joint with [{s.lower:g}, {s.upper:g}] (effort {s.effort:g}, velocity "
+                f"{s.velocity:g})."
             )
 
 
