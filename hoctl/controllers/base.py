@@ -12,7 +12,7 @@ from hoctl.controllers.params import ControllerParams
 from hoctl.errors import InvalidParameterError, ShapeError, listed
 from hoctl.robot import Robot
 
-__all__ = ["Controller", "RefSample", "sig"]
+__all__ = ["Controller", "LawKernel", "RefSample", "sig"]
 
 
 class RefSample(NamedTuple):
@@ -26,6 +26,31 @@ class RefSample(NamedTuple):
 def sig(x: np.ndarray, p: float | np.ndarray) -> np.ndarray:
     """``sig(x)^p = sign(x) |x|^p`` (``sig(0)^p = 0``), element-wise."""
     return np.sign(x) * np.abs(x) ** p
+
+
+class LawKernel(NamedTuple):
+    """The compiled form of a controller's law, as :meth:`Controller.kernel` gives it.
+
+    The kernel ``hoctl.controllers.kernels.<name>`` is called as
+    ``fn(k, t, q, dq, qr, dqr, ddqr, *args, out, sig, record)``: step ``k`` at time ``t`` [s],
+    the state ``(n,)``, the reference arrays ``(K, n)``, then ``args``; it writes ``out`` ``(n,)``
+    and, when ``record``, the signal ``sig[k]`` ``(n,)``. The simulator turns ``out`` into the
+    torque with a Pinocchio call, by ``output``:
+
+    - ``"accel"``: ``τ = knowledge.torque(q, q̇, out)`` (``M̂(q) out (+ Ĉ q̇ + Ĝ)``);
+    - ``"torque+gravity"``: ``τ = out + knowledge.gravity(q)``.
+
+    Attributes:
+        name: The kernel's name in :mod:`hoctl.controllers.kernels`.
+        args: Its parameters (arrays ``(n,)`` and scalars), after the reference.
+        output: ``"accel"`` or ``"torque+gravity"``.
+        signal: The name of the logged signal (``"s"``), or ``None``.
+    """
+
+    name: str
+    args: tuple
+    output: str
+    signal: str | None = None
 
 
 class Controller(ABC):
@@ -136,6 +161,23 @@ class Controller(ABC):
     def signals(self) -> dict[str, np.ndarray]:
         """Internal signals of the last :meth:`compute` (logged by the simulator)."""
         return {}
+
+    def kernel(self) -> LawKernel | None:
+        """The compiled form of this law for one state, or ``None`` (default): the simulator
+        then calls :meth:`compute`. A kernel must give exactly what :meth:`compute` gives; a
+        user-written controller needs none."""
+        return None
+
+    def _gain_vectors(self, *values) -> tuple[np.ndarray, ...] | None:
+        """``values`` as ``(n,)`` float arrays for a kernel, or ``None`` if one is per batch
+        element (``(B, n)``: the NumPy path serves batches)."""
+        out = []
+        for v in values:
+            arr = np.asarray(v, dtype=float)
+            if arr.ndim > 1:
+                return None
+            out.append(np.ascontiguousarray(np.broadcast_to(arr, (self.n,))))
+        return tuple(out)
 
     def rebuild_kwargs(self) -> dict[str, Any]:
         """The keyword arguments of :func:`~hoctl.controllers.make_controller` that rebuild this

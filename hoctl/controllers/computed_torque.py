@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from hoctl.controllers.base import Controller
+from hoctl.controllers.base import Controller, LawKernel
 from hoctl.controllers.params import Gain, SoftStart, gain_field
 
 __all__ = ["ComputedTorque", "ComputedTorqueParams"]
@@ -40,3 +40,13 @@ class ComputedTorque(Controller):
         kp, kd = self.params.gains(t)
         a = ref.ddq - kd * (dq - ref.dq) - kp * (q - ref.q)
         return self.knowledge.torque(q, dq, a)
+
+    def kernel(self):
+        p = self.params
+        kp0 = p.kp if p.kp0 is None else p.kp0
+        kd0 = p.kd if p.kd0 is None else p.kd0
+        gains = self._gain_vectors(p.kp, p.kd, kp0, kd0)
+        if gains is None:
+            return None
+        kp, kd, kp0, kd0 = gains
+        return LawKernel("linear_ct", (kp, kd, float(p.soft_start), kp0, kd0), "accel")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from hoctl.controllers.base import Controller
+from hoctl.controllers.base import Controller, LawKernel
 from hoctl.controllers.params import Gain, SoftStart, gain_field
 
 __all__ = ["PD", "PDParams"]
@@ -38,3 +38,13 @@ class PD(Controller):
     def compute(self, t, q, dq, ref):
         kp, kd = self.params.gains(t)
         return -kp * (q - ref.q) - kd * (dq - ref.dq) + self.knowledge.gravity(q)
+
+    def kernel(self):
+        p = self.params
+        kp0 = p.kp if p.kp0 is None else p.kp0
+        kd0 = p.kd if p.kd0 is None else p.kd0
+        gains = self._gain_vectors(p.kp, p.kd, kp0, kd0)
+        if gains is None:
+            return None
+        kp, kd, kp0, kd0 = gains
+        return LawKernel("linear_pd", (kp, kd, float(p.soft_start), kp0, kd0), "torque+gravity")

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hoctl.controllers.base import Controller
+from hoctl.controllers.base import Controller, LawKernel
 from hoctl.controllers.params import ControllerParams, Gain, gain_field
 
 __all__ = ["SMC", "SMCParams"]
@@ -65,3 +65,12 @@ class SMC(Controller):
 
     def signals(self):
         return {} if self._s is None else {"s": self._s}
+
+    def kernel(self):
+        p = self.params
+        gains = self._gain_vectors(p.c, p.epsilon, p.boundary_layer)
+        if gains is None:
+            return None
+        c, epsilon, layer = gains
+        layered = bool(np.any(np.asarray(p.boundary_layer) > 0))
+        return LawKernel("smc", (c, epsilon, layer, layered), "accel", "s")

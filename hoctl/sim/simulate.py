@@ -1,8 +1,10 @@
 """Closed-loop simulation of a controller on a Pinocchio plant (single runs and batches).
 
-:func:`simulate` checks its arguments into a :class:`_Setup`, runs one stepping loop
-(:func:`_run_loop`: a single run is handled as a batch of one for the divergence bookkeeping) and
-assembles the :class:`~hoctl.sim.SimResult`. The integrators are in :mod:`hoctl.sim.integrators`.
+:func:`simulate` checks its arguments into a :class:`_Setup`, runs one stepping loop — the
+compiled loop (:mod:`hoctl.sim.compiled`: Numba kernels, a single run of a controller that has a
+kernel) or the NumPy loop (:func:`hoctl.sim.loop.run_loop`: a single run is handled as a batch of
+one for the divergence bookkeeping) — and assembles the :class:`~hoctl.sim.SimResult`. The
+integrators are in :mod:`hoctl.sim.integrators`.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from hoctl.controllers.base import Controller, RefSample
+from hoctl.controllers.base import Controller
 from hoctl.errors import HoctlError, InvalidParameterError, ShapeError
 from hoctl.robot import Robot
 from hoctl.sim.disturbance import as_disturbance
@@ -24,6 +26,7 @@ from hoctl.sim.limits import (
     limit_violations,
     position_unit,
 )
+from hoctl.sim.loop import run_loop
 from hoctl.sim.result import SimResult
 from hoctl.trajectories.base import Reference
 
@@ -242,203 +245,22 @@ def _setup(
     )
 
 
-# ---------------------------------------------------------------- the stepping loop
-@dataclass
-class _Log:
-    """What the loop records: ``(K, *shape)`` arrays and the per-run divergence state."""
+def _loop(setup: _Setup, compiled: bool | None):
+    """The compiled loop when it applies (and is wanted), else the NumPy loop."""
+    if compiled is None or compiled:
+        from hoctl._jit import compiled_enabled
 
-    Q: np.ndarray
-    DQ: np.ndarray
-    TAU: np.ndarray
-    TAU_CMD: np.ndarray
-    signals: dict[str, np.ndarray]
-    sat_count: np.ndarray
-    alive: np.ndarray  # (B,) with B = 1 for a single run
-    n_alive: int  # alive.sum(), kept as a Python int: the loop tests it every step
-    died_at: np.ndarray  # (B,) [s], NaN while alive
-    reasons: list[str]
-    last: int  # number of samples recorded
+        if compiled or compiled_enabled():
+            from hoctl.sim.compiled import compiled_plan, run_compiled
 
-
-def _aba_kernel(robot: Robot, batched: bool):
-    """ABA on validated arrays with the least call overhead (a closure over model and data)."""
-    if batched:
-        return robot.aba_unchecked
-    import pinocchio as pin
-
-    aba, model, data = pin.aba, robot.model, robot.data
-
-    def kernel(q, v, tau):
-        return aba(model, data, q, v, tau)
-
-    return kernel
-
-
-def _command(controller: Controller, t: float, q, dq, ref: RefSample, shape) -> np.ndarray:
-    """The controller's torque, with a clear error for a shape mismatch."""
-    try:
-        tau = controller.compute(t, q, dq, ref)
-    except (ValueError, TypeError) as exc:  # typically (B, n) gains, another batch size
-        detail = " ".join(str(exc).split())
-        detail = detail if len(detail) < 160 else detail[:157] + "..."
-        raise ShapeError(
-            f"controller {controller.name!r} failed on states of shape {shape} at "
-            f"t = {t:g} s ({type(exc).__name__}: {detail}); per-batch-element gains of "
-            "shape (B, n) need simulate(..., batch=B)."
-        ) from exc
-    if np.shape(tau) != shape:
-        raise ShapeError(
-            f"controller {controller.name!r} returned torques of shape {np.shape(tau)} for "
-            f"states of shape {shape}; per-batch gains (B, n) need batch=B."
-        )
-    return tau
-
-
-def _mark(log: _Log, newly: np.ndarray, t: float, what: str | None) -> None:
-    """Record the runs ``newly`` (``(B,)`` mask) as diverged at ``t`` [s] (``what``: why, for a
-    single run; a batch counts its runs)."""
-    log.died_at[newly] = t
-    log.alive &= ~newly
-    log.n_alive = int(log.alive.sum())
-    if what is None:
-        log.reasons.append(f"{int(newly.sum())} run(s) diverged at t = {t:.4g} s")
-    else:
-        log.reasons.append(f"diverged at t = {t:.4g} s: {what}")
-
-
-def _run_loop(s: _Setup) -> _Log:
-    """Step the closed loop; a single run stops at its divergence, a batch freezes its diverged
-    runs (last finite state, zero torque) and goes on."""
-    robot, controller, bound, integrate = s.robot, s.controller, s.bound, s.integrator
-    qr, dqr, ddqr, td, sub = s.qr, s.dqr, s.ddqr, s.tau_d_half, s.sub
-    q, dq = s.q0, s.dq0
-    shape = q.shape
-    n = shape[-1]
-    B = 1 if s.batch is None else s.batch
-    batched = s.batch is not None
-    K = s.t.size
-    controller.reset(t=0.0, q=q, dq=dq, ref=RefSample(qr[0], dqr[0], ddqr[0]), dt=s.control_dt)
-    log = _Log(
-        Q=np.empty((K, *shape)),
-        DQ=np.empty((K, *shape)),
-        TAU=np.zeros((K, *shape)),
-        TAU_CMD=np.zeros((K, *shape)),
-        signals={},
-        sat_count=np.zeros(shape),
-        alive=np.ones(B, dtype=bool),
-        n_alive=B,
-        died_at=np.full(B, np.nan),
-        reasons=[],
-        last=K,
-    )
-    aba = _aba_kernel(robot, batched)
-    limits = robot.effort_limits
-    neg_limits = -limits
-    # x·0 == 0 only for finite x: the fastest all-finite test (vdot flattens a batch)
-    if batched:
-        zeros_b = np.zeros(shape)
-
-        def dot0(x):
-            return np.vdot(x, zeros_b)
-
-    else:
-        dot0 = np.zeros(n).dot
-    gen, q_std, dq_std = s.noise
-    alive = log.alive
-    uniform = np.ndim(bound) == 0  # one bound for every joint: the max is the cheaper test
-
-    # a diverging run may overflow before it is detected and stopped: no floating-point warnings
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        for k in range(K):
-            t = s.t[k]
-            log.Q[k] = q
-            log.DQ[k] = dq
-            if gen is not None:
-                qm = q + gen.normal(0.0, q_std, shape)
-                dqm = dq + gen.normal(0.0, dq_std, shape)
-            else:
-                qm, dqm = q, dq
-            tau_cmd = _command(controller, t, qm, dqm, RefSample(qr[k], dqr[k], ddqr[k]), shape)
-            if s.saturate:
-                tau = np.minimum(np.maximum(tau_cmd, neg_limits), limits)
-                log.sat_count += tau != tau_cmd
-            else:
-                tau = tau_cmd
-            if s.record_signals:
-                for name, value in controller.signals().items():
-                    buf = log.signals.get(name)
-                    if buf is None:
-                        buf = log.signals[name] = np.zeros((K, *np.shape(value)))
-                    buf[k] = value
-            # divergence: non-finite torque or |e| over the bound
-            err = np.abs(q - qr[k])
-            newly = None
-            if not (dot0(tau) == 0.0 and (err.max() <= bound if uniform else (err <= bound).all())):
-                rows_ok = np.isfinite(tau.reshape(B, n)).all(axis=1) & (
-                    (err <= bound).reshape(B, n).all(axis=1)
-                )
-                newly = alive & ~rows_ok
-                if newly.any():
-                    what = None if batched else _what(robot, tau, err, bound)
-                    _mark(log, newly, float(t), what)
-                else:
-                    newly = None
-            if log.n_alive < B:
-                tau = _zero_dead(tau, alive, newly)
-                tau_cmd = _zero_dead(tau_cmd, alive, newly)
-            log.TAU[k] = tau
-            log.TAU_CMD[k] = tau_cmd
-            if log.n_alive == 0 and not batched:
-                log.last = k + 1
-                break
-            if k == K - 1:
-                break
-            # integrate the plant over one control period with tau held
-            q_prev = q
-            base = 2 * k * sub
-            for j in range(sub):
-                i0 = base + 2 * j
-                q, dq = integrate(aba, q, dq, tau, td[i0], td[i0 + 1], td[i0 + 2])
-            if not (dot0(q) == 0.0 and dot0(dq) == 0.0):
-                finite = np.isfinite(q.reshape(B, n)).all(axis=1) & np.isfinite(
-                    dq.reshape(B, n)
-                ).all(axis=1)
-                newly = alive & ~finite
-                if newly.any():
-                    _mark(log, newly, float(s.t[k + 1]), None if batched else "non-finite state")
-                if log.n_alive == 0 and not batched:
-                    log.last = k + 1
-                    break
-            if log.n_alive < B:  # frozen runs keep their last finite state
-                keep = alive[:, None]
-                q = np.where(keep, q.reshape(B, n), q_prev.reshape(B, n)).reshape(shape)
-                dq = np.where(keep, dq.reshape(B, n), 0.0).reshape(shape)
-    return log
-
-
-def _what(robot: Robot, tau: np.ndarray, err: np.ndarray, bound) -> str:
-    """Why a single run diverged."""
-    if not np.isfinite(tau).all():
-        return "non-finite torque"
-    over = err / np.broadcast_to(bound, err.shape)
-    j = int(np.argmax(over))
-    u = position_unit(robot, j)
-    b = float(np.broadcast_to(bound, err.shape)[j])
-    return f"|e| = {err[j]:.3g} {u} > {b:.3g} {u} on joint {robot.joint_names[j]}"
-
-
-def _zero_dead(x: np.ndarray, alive: np.ndarray, newly: np.ndarray | None) -> np.ndarray:
-    """``x`` ``(n,)`` or ``(B, n)`` with the rows of runs dead before this step zeroed; the rows
-    that die now (``newly``) keep what they commanded, non-finite entries zeroed."""
-    x2 = x.reshape(alive.size, -1)
-    out = np.where(alive[:, None], x2, 0.0)
-    if newly is not None:
-        out = np.where(newly[:, None], np.where(np.isfinite(x2), x2, 0.0), out)
-    return out.reshape(x.shape)
+            plan = compiled_plan(setup)
+            if plan is not None:
+                return run_compiled(setup, plan)
+    return run_loop(setup)
 
 
 # ---------------------------------------------------------------- the result
-def _result(s: _Setup, log: _Log) -> SimResult:
+def _result(s: _Setup, log) -> SimResult:
     robot, last, batched = s.robot, log.last, s.batch is not None
     sat_fraction = log.sat_count / max(1, last)
     messages = list(log.reasons)
@@ -499,6 +321,7 @@ def simulate(
     record_signals: bool = True,
     meta: dict[str, Any] | None = None,
     check_limits: bool = True,
+    compiled: bool | None = None,
 ) -> SimResult:
     """Simulate ``controller`` on the plant ``robot`` tracking ``reference``.
 
@@ -535,6 +358,12 @@ def simulate(
             exit of each joint in ``meta["limit_violations"]``, a note in ``message``); the run
             goes on (the plant has no joint stops).
 
+        compiled: Run the compiled loop (Numba kernels for the controller's law and the
+            integrator; the same numbers as the NumPy loop) when the controller has a kernel
+            (:meth:`~hoctl.controllers.Controller.kernel`) and the run allows it (a single run
+            without sensor noise). ``None`` (default): yes unless ``HOCTL_COMPILED=0``;
+            ``False``: always the NumPy loop.
+
     Returns:
         The :class:`~hoctl.sim.SimResult`. Its ``meta["controller"]`` and ``meta["params"]``
         rebuild the controller: ``make_controller(meta["controller"], robot, **meta["params"])``.
@@ -565,7 +394,7 @@ def simulate(
         meta=meta,
         check_limits=check_limits,
     )
-    result = _result(setup, _run_loop(setup))
+    result = _result(setup, _loop(setup, compiled))
     if on_divergence == "raise" and np.any(result.diverged):
         raise DivergenceError(
             f"simulation of {controller.name} on {robot.name}: {result.message}", result

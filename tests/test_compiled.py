@@ -1,0 +1,156 @@
+"""The compiled loop gives exactly the NumPy loop's numbers: trajectories, torques, signals,
+saturation counts and divergence, for every controller that has a kernel, on the paper's arm and
+on a 7-joint arm; a controller without a kernel (or a subclass with its own law) runs the NumPy
+loop unchanged."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import hoctl
+from hoctl.controllers import SMC
+from hoctl.paper import paper_scenario
+from hoctl.scenario import Scenario
+from hoctl.sim.compiled import compiled_plan
+
+pytest.importorskip("numba")
+
+FIELDS = ("t", "q", "dq", "q_ref", "tau", "tau_cmd")
+
+#: (controller, parameters): every law with a kernel, and its options.
+LAWS = [
+    ("pd", {}),
+    ("pd", {"soft_start": 0.5, "kp0": 10.0, "kd0": 2.0}),
+    ("computed-torque", {}),
+    ("computed-torque", {"soft_start": 0.3}),
+    ("smc", {}),
+    ("smc", {"boundary_layer": 0.05}),
+    ("smc", {"boundary_layer": [0.0, 0.05, 0.1]}),
+]
+
+
+def _assert_same(a, b):
+    for key in FIELDS:
+        np.testing.assert_array_equal(getattr(a, key), getattr(b, key), err_msg=key)
+    assert a.signals.keys() == b.signals.keys()
+    for key in a.signals:
+        np.testing.assert_array_equal(a.signals[key], b.signals[key], err_msg=key)
+    np.testing.assert_array_equal(a.saturated_fraction, b.saturated_fraction)
+    assert np.array_equal(a.diverged, b.diverged) and a.message == b.message
+    np.testing.assert_array_equal(a.diverged_at, b.diverged_at)
+
+
+def _both(scenario, robot, name, params=None, **kwargs):
+    runs = []
+    for compiled in (False, True):
+        controller = scenario.controller(name, robot)
+        if params:
+            controller = hoctl.make_controller(
+                name, robot, **{**controller.rebuild_kwargs(), **params}
+            )
+        runs.append(scenario.run(controller, robot, compiled=compiled, **kwargs))
+    return runs
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return paper_scenario(T=2.0)
+
+
+@pytest.fixture(scope="module")
+def panda_scenario(panda7):
+    return Scenario.for_robot(panda7, T=2.0)
+
+
+def _fit(params, n):
+    return {
+        k: (v + [v[-1]] * (n - len(v)))[:n] if isinstance(v, list) else v for k, v in params.items()
+    }
+
+
+@pytest.mark.parametrize(("name", "params"), LAWS)
+def test_paper_arm_identical(arm, paper, name, params):
+    numpy_run, compiled_run = _both(paper, arm, name, params)
+    _assert_same(numpy_run, compiled_run)
+
+
+@pytest.mark.parametrize(("name", "params"), LAWS)
+def test_seven_joint_arm_identical(panda7, panda_scenario, name, params):
+    numpy_run, compiled_run = _both(panda_scenario, panda7, name, _fit(params, 7))
+    _assert_same(numpy_run, compiled_run)
+
+
+@pytest.mark.parametrize("name", ["pd", "computed-torque", "smc"])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"integrator": "euler"},
+        {"control_dt": 5e-3},  # a control period of five plant steps
+        {"max_error": 2e-3},  # diverges: flagged at the same step, same message
+        {"saturate": False},
+    ],
+    ids=["euler", "zoh-5", "diverges", "no-saturation"],
+)
+def test_run_options_identical(arm, paper, name, kwargs):
+    numpy_run, compiled_run = _both(paper, arm, name, **kwargs)
+    _assert_same(numpy_run, compiled_run)
+    if "max_error" in kwargs:
+        assert numpy_run.diverged and compiled_run.t.size == numpy_run.t.size
+
+
+def test_saturation_identical(arm, paper):
+    numpy_run, compiled_run = _both(paper, arm, "pd", {"kp": 5e4, "kd": 2e3})
+    assert np.max(numpy_run.saturated_fraction) > 0.0  # the limits were hit
+    _assert_same(numpy_run, compiled_run)
+
+
+def test_the_compiled_loop_is_used_only_where_it_applies(arm, paper):
+    from hoctl.sim import simulate as sim_mod  # noqa: F401 - the module under test
+
+    setup = _setup_for(arm, paper, "smc")
+    assert compiled_plan(setup) is not None
+    assert compiled_plan(_setup_for(arm, paper, "hosmc")) is None  # no kernel (yet)
+    assert compiled_plan(_setup_for(arm, paper, "smc", batch=2)) is None  # batches: NumPy
+
+    class MySMC(SMC):  # a user's law on top of SMC: its own compute must run
+        def compute(self, t, q, dq, ref):
+            return 0.5 * super().compute(t, q, dq, ref)
+
+    setup = _setup_for(arm, paper, MySMC(arm, uncertainty="paper"))
+    assert compiled_plan(setup) is None
+    mine = paper.run(MySMC(arm, uncertainty="paper"), arm)
+    plain = paper.run(SMC(arm, uncertainty="paper"), arm)
+    assert not np.array_equal(mine.tau_cmd, plain.tau_cmd)
+
+
+def test_environment_variable_forces_the_numpy_loop(arm, paper, monkeypatch):
+    import hoctl.sim.compiled as compiled_mod
+
+    def refuse(*a, **k):
+        raise AssertionError("the compiled loop ran")
+
+    monkeypatch.setattr(compiled_mod, "run_compiled", refuse)
+    monkeypatch.setenv("HOCTL_COMPILED", "0")
+    paper.run("smc", arm)  # the NumPy loop
+    monkeypatch.setenv("HOCTL_COMPILED", "1")
+    with pytest.raises(AssertionError, match="compiled loop ran"):
+        paper.run("smc", arm)
+    paper.run("smc", arm, compiled=False)
+
+
+def _setup_for(robot, scenario, controller, batch=None):
+    from hoctl.sim.simulate import _setup
+
+    if isinstance(controller, str):
+        controller = scenario.controller(controller, robot)
+    ref = scenario.build_reference(robot)
+    q0, dq0 = scenario.initial_state(robot, ref)
+    if batch:
+        q0, dq0 = np.tile(q0, (batch, 1)), np.tile(dq0, (batch, 1))
+    return _setup(
+        robot, controller, ref, T=scenario.T, dt=scenario.dt, control_dt=None,
+        integrator="rk4", disturbance=None, q0=q0, dq0=dq0, batch=batch, saturate=True,
+        noise=None, rng=None, max_error=None, on_divergence="flag", record_signals=True,
+        meta=None, check_limits=True,
+    )  # fmt: skip
