@@ -27,6 +27,20 @@ LAWS = [
     ("smc", {}),
     ("smc", {"boundary_layer": 0.05}),
     ("smc", {"boundary_layer": [0.0, 0.05, 0.1]}),
+    ("hosmc", {}),
+    ("hosmc", {"variant": "sigma", "sigma_nominal": True}),
+    ("hosmc", {"variant": "literal", "adapt": "moreno"}),
+    ("hosmc", {"adapt": "none"}),
+    ("hosmc-nna", {}),
+    ("hosmc-nna", {"variant": "sigma"}),
+    ("hosmc-nna", {"variant": "literal"}),
+    ("hosmc-nna", {"adapt": "moreno"}),
+    ("hosmc-nna", {"adapt": "none", "nn_signal": "E"}),
+    ("hosmc-nna", {"weight_bound": 0.5, "width_factor": "2b2"}),
+    ("hosmc-nna", {"centers": "liu", "leakage": 0.0}),
+    ("hosmc-nna", {"input_scale": [0.05, 0.2]}),
+    ("hosmc-nn-ipso", {}),
+    ("hosmc-nn-pso", {}),
 ]
 
 
@@ -65,7 +79,8 @@ def panda_scenario(panda7):
 
 def _fit(params, n):
     return {
-        k: (v + [v[-1]] * (n - len(v)))[:n] if isinstance(v, list) else v for k, v in params.items()
+        k: (v + [v[-1]] * (n - len(v)))[:n] if k == "boundary_layer" and isinstance(v, list) else v
+        for k, v in params.items()
     }
 
 
@@ -75,13 +90,14 @@ def test_paper_arm_identical(arm, paper, name, params):
     _assert_same(numpy_run, compiled_run)
 
 
-@pytest.mark.parametrize(("name", "params"), LAWS)
+@pytest.mark.parametrize(("name", "params"), [law for law in LAWS if "-nn-" not in law[0]])
 def test_seven_joint_arm_identical(panda7, panda_scenario, name, params):
+    """(The shipped tuned weights are the paper arm's: they refuse a 7-joint arm.)"""
     numpy_run, compiled_run = _both(panda_scenario, panda7, name, _fit(params, 7))
     _assert_same(numpy_run, compiled_run)
 
 
-@pytest.mark.parametrize("name", ["pd", "computed-torque", "smc"])
+@pytest.mark.parametrize("name", ["pd", "computed-torque", "smc", "hosmc", "hosmc-nna"])
 @pytest.mark.parametrize(
     "kwargs",
     [
@@ -108,9 +124,8 @@ def test_saturation_identical(arm, paper):
 def test_the_compiled_loop_is_used_only_where_it_applies(arm, paper):
     from hoctl.sim import simulate as sim_mod  # noqa: F401 - the module under test
 
-    setup = _setup_for(arm, paper, "smc")
-    assert compiled_plan(setup) is not None
-    assert compiled_plan(_setup_for(arm, paper, "hosmc")) is None  # no kernel (yet)
+    for name in ("pd", "computed-torque", "smc", "hosmc", "hosmc-nna", "hosmc-nn-ipso"):
+        assert compiled_plan(_setup_for(arm, paper, name)) is not None, name
     assert compiled_plan(_setup_for(arm, paper, "smc", batch=2)) is None  # batches: NumPy
 
     class MySMC(SMC):  # a user's law on top of SMC: its own compute must run

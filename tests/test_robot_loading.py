@@ -216,7 +216,7 @@ def test_relative_and_package_meshes_resolve(tmp_path):
 
 def test_missing_mesh_lists_paths_searched(tmp_path):
     urdf = _copy_arm_with_mesh(tmp_path, "package://nowhere/meshes/missing.stl")
-    with pytest.raises(hoctl.URDFError, match="not found \(searched ") as info:
+    with pytest.raises(hoctl.URDFError, match=r"not found \(searched ") as info:
         hoctl.load_robot(urdf, package_dirs=[tmp_path / "pkgs"])
     assert str(tmp_path / "pkgs" / "nowhere" / "meshes" / "missing.stl") in str(info.value)
     # dynamics-only loading without the mesh is possible on request

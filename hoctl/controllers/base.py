@@ -31,26 +31,37 @@ def sig(x: np.ndarray, p: float | np.ndarray) -> np.ndarray:
 class LawKernel(NamedTuple):
     """The compiled form of a controller's law, as :meth:`Controller.kernel` gives it.
 
-    The kernel ``hoctl.controllers.kernels.<name>`` is called as
-    ``fn(k, t, q, dq, qr, dqr, ddqr, *args, out, sig, record)``: step ``k`` at time ``t`` [s],
-    the state ``(n,)``, the reference arrays ``(K, n)``, then ``args``; it writes ``out`` ``(n,)``
-    and, when ``record``, the signal ``sig[k]`` ``(n,)``. The simulator turns ``out`` into the
-    torque with a Pinocchio call, by ``output``:
+    The kernel ``hoctl.controllers.kernels.<name>`` is called once per control period as
+    ``fn(k, t, q, dq, qr, dqr, ddqr, *args, out, record)``: step ``k`` at time ``t`` [s], the
+    state ``(n,)``, the reference arrays ``(K, n)``, then ``args`` (parameters, the controller's
+    state arrays, which it advances in place, and its signal logs); it writes ``out`` ``(n,)``.
+    The simulator turns ``out`` into the torque with a Pinocchio call, by ``output``:
 
     - ``"accel"``: ``τ = knowledge.torque(q, q̇, out)`` (``M̂(q) out (+ Ĉ q̇ + Ĝ)``);
     - ``"torque+gravity"``: ``τ = out + knowledge.gravity(q)``.
 
     Attributes:
         name: The kernel's name in :mod:`hoctl.controllers.kernels`.
-        args: Its parameters (arrays ``(n,)`` and scalars), after the reference.
+        args: Its arguments after the reference.
         output: ``"accel"`` or ``"torque+gravity"``.
-        signal: The name of the logged signal (``"s"``), or ``None``.
+        logs: The signal logs the kernel fills, by signal name (``(K, n)`` arrays or more),
+            as the simulator's ``result.signals`` holds them (``None``: none).
+        pre: A kernel run first, ``pre(k, t, q, dq, qr, dqr, ddqr, *pre_args)``, that prepares
+            the inputs of ``ufuncs``.
+        pre_args: Its arguments.
+        ufuncs: ``(ufunc, inputs, out)`` triples evaluated after ``pre``, ``ufunc(*inputs,
+            out=out)``: the law's transcendental functions (``power``, ``exp``) taken from NumPy
+            itself, so the kernel's values are the NumPy law's to the last bit (NumPy's SIMD
+            ``exp``/``power`` and the C library's differ in the last bit).
     """
 
     name: str
     args: tuple
     output: str
-    signal: str | None = None
+    logs: Any = None
+    pre: str | None = None
+    pre_args: tuple = ()
+    ufuncs: tuple = ()
 
 
 class Controller(ABC):
@@ -162,10 +173,11 @@ class Controller(ABC):
         """Internal signals of the last :meth:`compute` (logged by the simulator)."""
         return {}
 
-    def kernel(self) -> LawKernel | None:
+    def kernel(self, steps: int, record: bool) -> LawKernel | None:
         """The compiled form of this law for one state, or ``None`` (default): the simulator
-        then calls :meth:`compute`. A kernel must give exactly what :meth:`compute` gives; a
-        user-written controller needs none."""
+        then calls :meth:`compute`. Called after :meth:`reset`, for a run of ``steps`` control
+        periods (``record``: fill the signal logs). A kernel must give what :meth:`compute`
+        gives; a user-written controller needs none."""
         return None
 
     def _gain_vectors(self, *values) -> tuple[np.ndarray, ...] | None:

@@ -41,7 +41,7 @@ class ComputedTorque(Controller):
         a = ref.ddq - kd * (dq - ref.dq) - kp * (q - ref.q)
         return self.knowledge.torque(q, dq, a)
 
-    def kernel(self):
+    def kernel(self, steps, record):
         p = self.params
         kp0 = p.kp if p.kp0 is None else p.kp0
         kd0 = p.kd if p.kd0 is None else p.kd0

@@ -14,7 +14,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from hoctl.controllers.base import Controller, sig
+from hoctl.controllers.base import Controller, LawKernel, sig
 from hoctl.controllers.params import (
     ControllerParams,
     Gain,
@@ -397,3 +397,68 @@ class HOSMC(Controller):
 
     def signals(self):
         return self._signals
+
+    # -------------------------------------------------------------- compiled form
+    #: Signals of the compiled law, in the order of its log (HOSMC-NNA adds fhat and W_norm).
+    _KERNEL_SIGNALS = ("sigma", "alpha", "beta", "u_ast", "u_nom")
+
+    def kernel(self, steps, record):
+        from hoctl.controllers.kernels import ADAPT_CODES, VARIANT_CODES
+
+        p, n = self.params, self.n
+        vectors = self._gain_vectors(
+            p.a1, p.a2, p.k1, self.k2, p.lam, p.gamma_alpha, p.gamma_beta, p.dead_zone,
+            p.shtessel_gamma, p.shtessel_eps,
+        )  # fmt: skip
+        if vectors is None or self._alpha.ndim != 1:
+            return None
+        a1, a2, _k1, _k2, lam, ga, gb, dead_zone, sh_gamma, sh_eps = vectors
+        (amin, amax), (bmin, bmax) = p.alpha_bounds, p.beta_bounds
+        P = getattr(self.adaptation, "P", np.zeros((2, 2)))
+        surface = self.surface
+        ds0 = getattr(surface, "_ds0", np.zeros(n))
+        z = getattr(surface, "_z", np.zeros(n))
+        nn = self._kernel_network(steps, record)
+        if nn is None:
+            return None
+        pre_nn, main_nn, names, h, arg = nn
+        abs_e, abs_de, pe, pde = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
+        # the exponents as the NumPy law holds them: ``x ** 0.5`` with a scalar exponent is a
+        # square root in NumPy, not the power function
+        ufuncs = [(_power, (abs_e, p.k1), pe), (_power, (abs_de, self.k2), pde)]
+        if arg is not None:
+            ufuncs.append((np.exp, (arg,), h))
+        signals = self._KERNEL_SIGNALS + names
+        sig = np.zeros((len(signals), steps if record else 1, n))
+        args = (
+            a1, a2, pe, pde, VARIANT_CODES[p.variant], lam, bool(p.sigma_nominal),
+            ADAPT_CODES[p.adapt], np.array([amin, amax, bmin, bmax]), ga, gb, dead_zone,
+            sh_gamma, sh_eps, np.ascontiguousarray(P, dtype=float), float(self.dt), ds0, z,
+            self._u_ast, self._alpha, self._beta, *main_nn[:-1], sig, main_nn[-1],
+        )  # fmt: skip
+        logs = {name: sig[i] for i, name in enumerate(signals)} if record else {}
+        if record and names:
+            logs["W"] = main_nn[-1]  # the weight log
+        exponents = np.zeros((n, 1)) if arg is None else arg
+        pre_args = (*pre_nn, abs_e, abs_de, exponents)
+        return LawKernel("hosmc", args, "accel", logs, "hosmc_inputs", pre_args, tuple(ufuncs))
+
+    def _kernel_network(self, steps, record):
+        """The network's part of the kernel: the arguments of ``hosmc_inputs`` and of
+        ``hosmc`` (none in plain HOSMC), the names of the signals it adds, the features array
+        and the exponents array (``None`` without a network); ``None`` if it cannot be
+        compiled."""
+        n = self.n
+        one = np.zeros(1)
+        pre = (False, False, np.zeros((n, 2)), one, one, one)
+        main = (
+            False, np.zeros((n, 1)), np.zeros(n), np.zeros(n), False, np.zeros(2), -1.0, True,
+            np.zeros((n, 1)), np.zeros(1), np.zeros((1, n, 1)),
+        )  # fmt: skip
+        return pre, main, (), main[8], None
+
+
+def _power(base: np.ndarray, exponent, out: np.ndarray) -> None:
+    """``out[:] = base ** exponent`` with NumPy's ``**`` (its fast paths included), as
+    :func:`~hoctl.controllers.base.sig` computes it."""
+    out[:] = base**exponent

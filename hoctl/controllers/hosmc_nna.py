@@ -160,10 +160,36 @@ class HOSMCNNA(HOSMC):
         W = self.W + dt * self.network.weight_rate(self.W, self._h, signal, magnitude)
         self.W = self.network.project(W)  # a new array: logged weights stay valid
 
+    def _kernel_network(self, steps, record):
+        net, n = self.network, self.n
+        W = self.W
+        if W is None or W.ndim != 2 or net.width.ndim != 1:
+            return None
+        vectors = self._gain_vectors(net.gamma, net.leakage)
+        if vectors is None:
+            return None
+        gamma, leakage = vectors
+        m = net.m
+        scaled = net.input_scale is not None
+        inv_scale = net._inv_scale if scaled else np.zeros((n, 2))
+        h, arg = np.zeros((n, m)), np.zeros((n, m))
+        pre = (
+            True, scaled, np.ascontiguousarray(inv_scale, dtype=float),
+            np.ascontiguousarray(net.centers[:, 0]), np.ascontiguousarray(net.centers[:, 1]),
+            np.ascontiguousarray(net._inv_denom, dtype=float),
+        )  # fmt: skip
+        main = (
+            True, W, gamma, leakage, bool(net._leaky), np.ascontiguousarray(net._pb, dtype=float),
+            -1.0 if net.weight_bound is None else float(net.weight_bound),
+            self.nn_signal != "E", h, np.zeros(m),
+            np.zeros((steps, n, m) if record else (1, n, m)),
+        )  # fmt: skip
+        return pre, main, ("fhat", "W_norm"), h, arg
+
     def signals(self):
         sig = dict(super().signals())
         W = self.W
-        sig["W_norm"] = np.sqrt(np.einsum("...j,...j->...", W, W))
+        sig["W_norm"] = np.sqrt((W * W).sum(axis=-1))
         if self.batch is None:
             sig["W"] = W
         return sig

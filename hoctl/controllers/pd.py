@@ -39,7 +39,7 @@ class PD(Controller):
         kp, kd = self.params.gains(t)
         return -kp * (q - ref.q) - kd * (dq - ref.dq) + self.knowledge.gravity(q)
 
-    def kernel(self):
+    def kernel(self, steps, record):
         p = self.params
         kp0 = p.kp if p.kp0 is None else p.kp0
         kd0 = p.kd if p.kd0 is None else p.kd0

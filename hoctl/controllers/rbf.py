@@ -128,8 +128,9 @@ class RBFNetwork:
 
     @staticmethod
     def output(W: np.ndarray, h: np.ndarray) -> np.ndarray:
-        """Network output ``f̂ = Σ_j W_j h_j`` ``(..., n)``."""
-        return np.einsum("...j,...j->...", W, h)
+        """Network output ``f̂ = Σ_j W_j h_j`` ``(..., n)`` (NumPy's ``sum``, whose order the
+        compiled kernel follows)."""
+        return (W * h).sum(axis=-1)
 
     def error_signal(self, e: np.ndarray, de: np.ndarray) -> np.ndarray:
         """The paper's learning signal ``Eᵀ P B`` ``(..., n)`` for ``E = [e, ė]``."""

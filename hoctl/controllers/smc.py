@@ -66,11 +66,13 @@ class SMC(Controller):
     def signals(self):
         return {} if self._s is None else {"s": self._s}
 
-    def kernel(self):
+    def kernel(self, steps, record):
         p = self.params
         gains = self._gain_vectors(p.c, p.epsilon, p.boundary_layer)
         if gains is None:
             return None
         c, epsilon, layer = gains
         layered = bool(np.any(np.asarray(p.boundary_layer) > 0))
-        return LawKernel("smc", (c, epsilon, layer, layered), "accel", "s")
+        s = np.zeros((steps, self.n) if record else (1, self.n))
+        logs = {"s": s} if record else {}
+        return LawKernel("smc", (c, epsilon, layer, layered, s), "accel", logs)

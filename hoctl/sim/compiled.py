@@ -19,29 +19,28 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from hoctl.controllers.base import Controller, LawKernel, RefSample
+from hoctl.controllers.base import Controller, RefSample
 from hoctl.sim.integrators import RK4, SemiImplicitEuler
-from hoctl.sim.loop import _Log, _mark, _what, _zero_dead
+from hoctl.sim.loop import _Log, _mark, _what, _zero_dead, run_loop
 
-__all__ = ["CompiledPlan", "compiled_plan", "run_compiled"]
+__all__ = ["CompiledPlan", "compiled_plan", "has_own_kernel", "run_compiled"]
 
 
 class CompiledPlan(NamedTuple):
-    """What the compiled loop runs: the law kernel and the integrator's kind."""
+    """What the compiled loop runs: the integrator's kind (the law kernel is asked for after
+    the controller's reset, when its states exist)."""
 
-    law: LawKernel
-    fn: Any
     integrator: str
 
 
-def _own_kernel(controller: Controller) -> LawKernel | None:
-    """The controller's kernel, if the class that defines it also defines the ``compute`` in
-    use (a subclass that overrides ``compute`` runs its own law, on the NumPy path)."""
+def has_own_kernel(controller: Controller) -> bool:
+    """Whether the controller's class provides a kernel for the ``compute`` in use (a subclass
+    that overrides ``compute`` runs its own law, on the NumPy path)."""
     cls = type(controller)
     owner = next((c for c in cls.__mro__ if "kernel" in vars(c)), None)
-    if owner is None or owner is Controller or cls.compute is not owner.compute:
-        return None
-    return controller.kernel()
+    if owner is None or owner is Controller:
+        return False
+    return cls.compute is owner.compute
 
 
 def compiled_plan(s: Any) -> CompiledPlan | None:
@@ -50,15 +49,9 @@ def compiled_plan(s: Any) -> CompiledPlan | None:
         return None
     if not isinstance(s.integrator, (RK4, SemiImplicitEuler)):
         return None
-    law = _own_kernel(s.controller)
-    if law is None:
+    if not has_own_kernel(s.controller):
         return None
-    from hoctl._jit import announce_compilation
-
-    announce_compilation("simulation")
-    fn = getattr(importlib.import_module("hoctl.controllers.kernels"), law.name)
-    kind = "rk4" if isinstance(s.integrator, RK4) else "euler"
-    return CompiledPlan(law, fn, kind)
+    return CompiledPlan("rk4" if isinstance(s.integrator, RK4) else "euler")
 
 
 def run_compiled(s: Any, plan: CompiledPlan) -> _Log:
@@ -73,6 +66,16 @@ def run_compiled(s: Any, plan: CompiledPlan) -> _Log:
     n = q.size
     K = s.t.size
     controller.reset(t=0.0, q=q, dq=dq, ref=RefSample(qr[0], dqr[0], ddqr[0]), dt=s.control_dt)
+    law = controller.kernel(K, bool(s.record_signals))
+    if law is None:  # e.g. per-batch-element gains: the NumPy loop serves it
+        return run_loop(s)
+    from hoctl._jit import announce_compilation
+
+    announce_compilation("simulation")
+    kernels = importlib.import_module("hoctl.controllers.kernels")
+    fn = getattr(kernels, law.name)
+    pre = getattr(kernels, law.pre) if law.pre else None
+    pre_args, ufuncs = law.pre_args, law.ufuncs
     log = _Log(
         Q=np.empty((K, n)),
         DQ=np.empty((K, n)),
@@ -86,11 +89,8 @@ def run_compiled(s: Any, plan: CompiledPlan) -> _Log:
         reasons=[],
         last=K,
     )
-    law, fn = plan.law, plan.fn
-    record = bool(s.record_signals and law.signal)
-    sig = np.zeros((K, n) if record else (1, n))
-    if record:
-        log.signals[law.signal] = sig
+    record = bool(s.record_signals)
+    log.signals.update(law.logs or {})
     args = law.args
     knowledge = controller.knowledge
     torque = knowledge.torque if law.output == "accel" else knowledge.gravity
@@ -116,7 +116,11 @@ def run_compiled(s: Any, plan: CompiledPlan) -> _Log:
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         for k in range(K):
             t = t_all[k]
-            fn(k, t, q, dq, qr, dqr, ddqr, *args, out, sig, record)
+            if pre is not None:
+                pre(k, t, q, dq, qr, dqr, ddqr, *pre_args)
+                for ufunc, inputs, result in ufuncs:
+                    ufunc(*inputs, out=result)  # NumPy's own values (see LawKernel.ufuncs)
+            fn(k, t, q, dq, qr, dqr, ddqr, *args, out, record)
             if add_gravity:
                 tau_cmd = out + torque(q)
             else:
