@@ -32,10 +32,11 @@ class LawKernel(NamedTuple):
     """The compiled form of a controller's law, as :meth:`Controller.kernel` gives it.
 
     The kernel ``hoctl.controllers.kernels.<name>`` is called once per control period as
-    ``fn(k, t, q, dq, qr, dqr, ddqr, *args, out, record)``: step ``k`` at time ``t`` [s], the
-    state ``(n,)``, the reference arrays ``(K, n)``, then ``args`` (parameters, the controller's
-    state arrays, which it advances in place, and its signal logs); it writes ``out`` ``(n,)``.
-    The simulator turns ``out`` into the torque with a Pinocchio call, by ``output``:
+    ``fn(k, t, w, ref, *args, record)``: step ``k`` at time ``t`` [s], the simulator's work array
+    ``w`` (the state in its rows ``Q``, ``DQ``; the kernel writes row ``OUT``), the reference
+    ``ref`` ``(3, K, n)``, then ``args`` (parameters, the controller's state arrays, which it
+    advances in place, its signal logs). The simulator turns ``w[OUT]`` into the torque with a
+    Pinocchio call, by ``output``:
 
     - ``"accel"``: ``τ = knowledge.torque(q, q̇, out)`` (``M̂(q) out (+ Ĉ q̇ + Ĝ)``);
     - ``"torque+gravity"``: ``τ = out + knowledge.gravity(q)``.
@@ -46,8 +47,8 @@ class LawKernel(NamedTuple):
         output: ``"accel"`` or ``"torque+gravity"``.
         logs: The signal logs the kernel fills, by signal name (``(K, n)`` arrays or more),
             as the simulator's ``result.signals`` holds them (``None``: none).
-        pre: A kernel run first, ``pre(k, t, q, dq, qr, dqr, ddqr, *pre_args)``, that prepares
-            the inputs of ``ufuncs``.
+        pre: A kernel run first, ``pre(k, t, w, ref, *pre_args)``, that prepares the inputs of
+            ``ufuncs``.
         pre_args: Its arguments.
         ufuncs: ``(ufunc, inputs, out)`` triples evaluated after ``pre``, ``ufunc(*inputs,
             out=out)``: the law's transcendental functions (``power``, ``exp``) taken from NumPy
@@ -180,16 +181,16 @@ class Controller(ABC):
         gives; a user-written controller needs none."""
         return None
 
-    def _gain_vectors(self, *values) -> tuple[np.ndarray, ...] | None:
-        """``values`` as ``(n,)`` float arrays for a kernel, or ``None`` if one is per batch
-        element (``(B, n)``: the NumPy path serves batches)."""
-        out = []
-        for v in values:
+    def _gain_vectors(self, *values) -> np.ndarray | None:
+        """``values`` as the rows of one ``(len(values), n)`` float array for a kernel, or
+        ``None`` if one is per batch element (``(B, n)``: the NumPy path serves batches)."""
+        out = np.empty((len(values), self.n))
+        for row, v in enumerate(values):
             arr = np.asarray(v, dtype=float)
             if arr.ndim > 1:
                 return None
-            out.append(np.ascontiguousarray(np.broadcast_to(arr, (self.n,))))
-        return tuple(out)
+            out[row] = np.broadcast_to(arr, (self.n,))
+        return out
 
     def rebuild_kwargs(self) -> dict[str, Any]:
         """The keyword arguments of :func:`~hoctl.controllers.make_controller` that rebuild this

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from hoctl.controllers.base import Controller, LawKernel
 from hoctl.controllers.params import Gain, SoftStart, gain_field
 
@@ -45,8 +47,7 @@ class ComputedTorque(Controller):
         p = self.params
         kp0 = p.kp if p.kp0 is None else p.kp0
         kd0 = p.kd if p.kd0 is None else p.kd0
-        gains = self._gain_vectors(p.kp, p.kd, kp0, kd0)
-        if gains is None:
+        P = self._gain_vectors(p.kp, p.kd, kp0, kd0)
+        if P is None:
             return None
-        kp, kd, kp0, kd0 = gains
-        return LawKernel("linear_ct", (kp, kd, float(p.soft_start), kp0, kd0), "accel")
+        return LawKernel("linear_ct", (P, np.array([float(p.soft_start)])), "accel")

@@ -403,59 +403,69 @@ class HOSMC(Controller):
     _KERNEL_SIGNALS = ("sigma", "alpha", "beta", "u_ast", "u_nom")
 
     def kernel(self, steps, record):
-        from hoctl.controllers.kernels import ADAPT_CODES, VARIANT_CODES
+        import hoctl.controllers.kernels as kn
 
         p, n = self.params, self.n
-        vectors = self._gain_vectors(
-            p.a1, p.a2, p.k1, self.k2, p.lam, p.gamma_alpha, p.gamma_beta, p.dead_zone,
-            p.shtessel_gamma, p.shtessel_eps,
+        if self._alpha.ndim != 1:
+            return None
+        net = self._kernel_network(steps, record)
+        if net is None:
+            return None
+        gamma, leakage, scale, C_net, W, H, net_rows, names, wlog = net
+        P = self._gain_vectors(
+            p.a1, p.a2, p.lam, p.gamma_alpha, p.gamma_beta, p.dead_zone, p.shtessel_gamma,
+            p.shtessel_eps, gamma, leakage, scale[:, 0], scale[:, 1], p.k1, self.k2,
         )  # fmt: skip
-        if vectors is None or self._alpha.ndim != 1:
+        if P is None:
             return None
-        a1, a2, _k1, _k2, lam, ga, gb, dead_zone, sh_gamma, sh_eps = vectors
+        P = np.ascontiguousarray(P[:12])  # k1, k2 were checked for a batch axis only
         (amin, amax), (bmin, bmax) = p.alpha_bounds, p.beta_bounds
-        P = getattr(self.adaptation, "P", np.zeros((2, 2)))
+        Pm = getattr(self.adaptation, "P", np.zeros((2, 2)))
+        k1_sqrt = np.ndim(p.k1) == 0 and float(p.k1) == 0.5  # NumPy's x ** 0.5 is sqrt(x)
+        C = np.zeros(19)
+        C[[kn.VARIANT, kn.ADAPT, kn.SIGMA_NOMINAL]] = (
+            kn.VARIANT_CODES[p.variant],
+            kn.ADAPT_CODES[p.adapt],
+            float(p.sigma_nominal),
+        )
+        C[[kn.AMIN, kn.AMAX, kn.BMIN, kn.BMAX]] = amin, amax, bmin, bmax
+        C[[kn.PAA, kn.PAC, kn.PBB]] = Pm[0, 0], Pm[0, 1], Pm[1, 1]
+        C[kn.DT], C[kn.K1_SQRT] = float(self.dt), float(k1_sqrt)
+        C[[kn.NN, kn.LEAKY, kn.PB0, kn.PB1, kn.WBOUND, kn.NN_SIGMA, kn.SCALED]] = C_net
+        # the states become rows of one array: the controller keeps seeing them (as views)
+        S = np.zeros((9, n))
         surface = self.surface
-        ds0 = getattr(surface, "_ds0", np.zeros(n))
-        z = getattr(surface, "_z", np.zeros(n))
-        nn = self._kernel_network(steps, record)
-        if nn is None:
-            return None
-        pre_nn, main_nn, names, h, arg = nn
-        abs_e, abs_de, pe, pde = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
-        # the exponents as the NumPy law holds them: ``x ** 0.5`` with a scalar exponent is a
-        # square root in NumPy, not the power function
-        ufuncs = [(_power, (abs_e, p.k1), pe), (_power, (abs_de, self.k2), pde)]
-        if arg is not None:
-            ufuncs.append((np.exp, (arg,), h))
+        for row, name in ((kn.DS0, "_ds0"), (kn.Z, "_z")):
+            if hasattr(surface, name):
+                S[row] = getattr(surface, name)
+                setattr(surface, name, S[row])
+        S[kn.U_AST], S[kn.ALPHA], S[kn.BETA] = self._u_ast, self._alpha, self._beta
+        self._u_ast, self._alpha, self._beta = S[kn.U_AST], S[kn.ALPHA], S[kn.BETA]
+        ufuncs = [] if k1_sqrt else [(_power, (S[kn.ABS_E], p.k1), S[kn.PE])]
+        ufuncs.append((_power, (S[kn.ABS_DE], self.k2), S[kn.PDE]))
+        if names:
+            ufuncs.append((np.exp, (H[1],), H[0]))
         signals = self._KERNEL_SIGNALS + names
         sig = np.zeros((len(signals), steps if record else 1, n))
-        args = (
-            a1, a2, pe, pde, VARIANT_CODES[p.variant], lam, bool(p.sigma_nominal),
-            ADAPT_CODES[p.adapt], np.array([amin, amax, bmin, bmax]), ga, gb, dead_zone,
-            sh_gamma, sh_eps, np.ascontiguousarray(P, dtype=float), float(self.dt), ds0, z,
-            self._u_ast, self._alpha, self._beta, *main_nn[:-1], sig, main_nn[-1],
-        )  # fmt: skip
         logs = {name: sig[i] for i, name in enumerate(signals)} if record else {}
         if record and names:
-            logs["W"] = main_nn[-1]  # the weight log
-        exponents = np.zeros((n, 1)) if arg is None else arg
-        pre_args = (*pre_nn, abs_e, abs_de, exponents)
-        return LawKernel("hosmc", args, "accel", logs, "hosmc_inputs", pre_args, tuple(ufuncs))
+            logs["W"] = wlog
+        return LawKernel(
+            "hosmc", (P, C, S, W, H, net_rows, sig, wlog), "accel", logs, "hosmc_inputs",
+            (P, C, S, H, net_rows), tuple(ufuncs),
+        )  # fmt: skip
 
     def _kernel_network(self, steps, record):
-        """The network's part of the kernel: the arguments of ``hosmc_inputs`` and of
-        ``hosmc`` (none in plain HOSMC), the names of the signals it adds, the features array
-        and the exponents array (``None`` without a network); ``None`` if it cannot be
-        compiled."""
+        """The network's part of the kernel (none in plain HOSMC): its per-joint γ and κ and
+        input scales, its scalars (for ``C[NN:]``), the weights, features/exponents, the
+        ``(4, m)`` network array, the names of the signals it adds and the weight log; ``None``
+        if it cannot be compiled."""
         n = self.n
-        one = np.zeros(1)
-        pre = (False, False, np.zeros((n, 2)), one, one, one)
-        main = (
-            False, np.zeros((n, 1)), np.zeros(n), np.zeros(n), False, np.zeros(2), -1.0, True,
-            np.zeros((n, 1)), np.zeros(1), np.zeros((1, n, 1)),
+        zeros = np.zeros(n)
+        return (
+            zeros, zeros, np.ones((n, 2)), (0.0, 0.0, 0.0, 0.0, -1.0, 1.0, 0.0),
+            np.zeros((n, 1)), np.zeros((2, n, 1)), np.zeros((4, 1)), (), np.zeros((1, 1, 1)),
         )  # fmt: skip
-        return pre, main, (), main[8], None
 
 
 def _power(base: np.ndarray, exponent, out: np.ndarray) -> None:

@@ -165,26 +165,21 @@ class HOSMCNNA(HOSMC):
         W = self.W
         if W is None or W.ndim != 2 or net.width.ndim != 1:
             return None
-        vectors = self._gain_vectors(net.gamma, net.leakage)
-        if vectors is None:
+        if np.ndim(net.gamma) > 1 or np.ndim(net.leakage) > 1:
             return None
-        gamma, leakage = vectors
         m = net.m
         scaled = net.input_scale is not None
-        inv_scale = net._inv_scale if scaled else np.zeros((n, 2))
-        h, arg = np.zeros((n, m)), np.zeros((n, m))
-        pre = (
-            True, scaled, np.ascontiguousarray(inv_scale, dtype=float),
-            np.ascontiguousarray(net.centers[:, 0]), np.ascontiguousarray(net.centers[:, 1]),
-            np.ascontiguousarray(net._inv_denom, dtype=float),
-        )  # fmt: skip
-        main = (
-            True, W, gamma, leakage, bool(net._leaky), np.ascontiguousarray(net._pb, dtype=float),
+        scale = net._inv_scale if scaled else np.ones((n, 2))
+        rows = np.zeros((4, m))
+        rows[0], rows[1], rows[2] = net.centers[:, 0], net.centers[:, 1], net._inv_denom
+        flags = (
+            1.0, float(net._leaky), float(net._pb[0]), float(net._pb[1]),
             -1.0 if net.weight_bound is None else float(net.weight_bound),
-            self.nn_signal != "E", h, np.zeros(m),
-            np.zeros((steps, n, m) if record else (1, n, m)),
+            float(self.nn_signal != "E"), float(scaled),
         )  # fmt: skip
-        return pre, main, ("fhat", "W_norm"), h, arg
+        wlog = np.zeros((steps, n, m) if record else (1, n, m))
+        H = np.zeros((2, n, m))
+        return net.gamma, net.leakage, scale, flags, W, H, rows, ("fhat", "W_norm"), wlog
 
     def signals(self):
         sig = dict(super().signals())

@@ -2,11 +2,20 @@
 ``(n,)``, on preallocated arrays.
 
 Each kernel performs the operations of its controller's NumPy ``compute`` in the same order
-(no fast-math), so the two give the same numbers; the Pinocchio part of a law (``M̂(q) a`` by
-RNEA, the gravity ``Ĝ(q)``) stays a Pinocchio call in the simulator's Python loop. A controller
-offers its kernel through :meth:`hoctl.controllers.Controller.kernel`; the readable ``compute``
-remains the reference (and the path of every user-written controller). Importing this module
-imports Numba.
+(no fast-math; sums in NumPy's order, :func:`numpy_sum`; the law's ``power`` and ``exp`` left to
+NumPy itself, see :class:`~hoctl.controllers.LawKernel`), so the two give the same numbers to the
+last bit. The Pinocchio part of a law (``M̂(q) a`` by RNEA, the gravity ``Ĝ(q)``) stays a
+Pinocchio call in the simulator's Python loop. A controller offers its kernel through
+:meth:`hoctl.controllers.Controller.kernel`; the readable ``compute`` remains the reference (and
+the path of every user-written controller). Importing this module imports Numba.
+
+Arguments are packed into few arrays (each array argument costs a call about 60 ns):
+
+- ``w`` ``(R, n)``: the simulator's work array; a law reads the state from rows :data:`Q` and
+  :data:`DQ` and writes its output to row :data:`OUT`;
+- ``ref`` ``(3, K, n)``: the reference ``q_d``, ``q̇_d``, ``q̈_d`` at every control instant;
+- ``P`` ``(p, n)``: the law's per-joint parameters; ``C`` ``(c,)``: its scalars (codes and flags
+  as floats); ``S`` ``(s, n)``: its states and scratch rows, advanced in place.
 """
 
 from __future__ import annotations
@@ -17,35 +26,20 @@ import numpy as np
 
 from hoctl._jit import njit
 
-__all__ = ["hosmc", "hosmc_inputs", "linear_ct", "linear_pd", "numpy_sum", "smc"]
+__all__ = [
+    "DQ",
+    "OUT",
+    "Q",
+    "hosmc",
+    "hosmc_inputs",
+    "linear_ct",
+    "linear_pd",
+    "numpy_sum",
+    "smc",
+]
 
-
-@njit
-def _ramp(t, soft_start, g, g0, i):
-    """A SoftStart gain at ``t`` (``g0`` the value at 0): ``g0 + (g − g0) r``, r = 3s² − 2s³."""
-    if soft_start <= 0.0 or t >= soft_start:
-        return g[i]
-    s = t / soft_start
-    r = s * s * (3.0 - 2.0 * s)
-    return g0[i] + (g[i] - g0[i]) * r
-
-
-@njit
-def linear_pd(k, t, q, dq, qr, dqr, ddqr, kp, kd, soft_start, kp0, kd0, out, record):
-    """PD without its gravity term: ``out = −Kp e − Kd ė`` (the simulator adds Ĝ(q))."""
-    for i in range(q.size):
-        p = _ramp(t, soft_start, kp, kp0, i)
-        d = _ramp(t, soft_start, kd, kd0, i)
-        out[i] = -p * (q[i] - qr[k, i]) - d * (dq[i] - dqr[k, i])
-
-
-@njit
-def linear_ct(k, t, q, dq, qr, dqr, ddqr, kp, kd, soft_start, kp0, kd0, out, record):
-    """Computed torque's acceleration: ``out = q̈_d − Kd ė − Kp e``."""
-    for i in range(q.size):
-        p = _ramp(t, soft_start, kp, kp0, i)
-        d = _ramp(t, soft_start, kd, kd0, i)
-        out[i] = ddqr[k, i] - d * (dq[i] - dqr[k, i]) - p * (q[i] - qr[k, i])
+#: Rows of the simulator's work array a law uses: the state and the law's output.
+Q, DQ, OUT = 0, 1, 2
 
 
 @njit
@@ -55,27 +49,6 @@ def _sign(x):
     if x < 0.0:
         return -1.0
     return x  # 0.0 (signed) or NaN, as numpy.sign
-
-
-@njit
-def smc(k, t, q, dq, qr, dqr, ddqr, c, epsilon, boundary_layer, layered, sig, out, record):
-    """SMC's acceleration: ``s = c e + ė``, ``out = q̈_d − c ė − ε sign(s)`` (``sat(s/φ)`` on the
-    joints with a boundary layer φ > 0 when ``layered``); ``sig[k] = s`` when ``record``."""
-    for i in range(q.size):
-        de = dq[i] - dqr[k, i]
-        s = c[i] * (q[i] - qr[k, i]) + de
-        if layered and boundary_layer[i] > 0.0:
-            switch = _clip(s / boundary_layer[i], -1.0, 1.0)
-        else:
-            switch = _sign(s)
-        if record:
-            sig[k, i] = s
-        out[i] = ddqr[k, i] - c[i] * de - epsilon[i] * switch
-
-
-#: ``variant`` and ``adapt`` codes of the HOSMC kernel.
-VARIANT_CODES = {"ism": 0, "sigma": 1, "literal": 2}
-ADAPT_CODES = {"shtessel": 0, "moreno": 1, "none": 2}
 
 
 @njit
@@ -121,131 +94,176 @@ def _block_sum(a, lo, n):
 def numpy_sum(a, lo, n):
     """``a[lo:lo + n].sum()`` in NumPy's order — its pairwise summation: sequential below 8
     terms, eight accumulators up to 128, the two halves (split at a multiple of 8) above — so a
-    kernel's sum is NumPy's sum. (Without recursion: Numba's on-disk cache does not keep
-    recursive functions.)"""
+    kernel's sum is NumPy's sum. Without recursion (Numba's disk cache does not keep recursive
+    functions): the halves are visited in order with an explicit stack."""
     if n <= 128:
         return _block_sum(a, lo, n)
-    # the halves of NumPy's recursion, left to right, as a stack of (start, length, partial)
     starts = np.empty(64, dtype=np.int64)
     lengths = np.empty(64, dtype=np.int64)
-    sums = np.empty(64)
-    state = np.zeros(64, dtype=np.int64)  # 0: not split yet, 1: left done, 2: both done
+    left = np.empty(64)
+    done = np.zeros(64, dtype=np.int64)  # 1: the left half's sum is in ``left``
     top = 0
-    starts[0], lengths[0], state[0] = lo, n, 0
-    result = 0.0
-    while top >= 0:
+    starts[0], lengths[0], done[0] = lo, n, 0
+    while True:
         length = lengths[top]
-        if length <= 128:
-            value = _block_sum(a, starts[top], length)
-            top -= 1
-            if top < 0:
-                result = value
-                break
-            if state[top] == 0:
-                sums[top] = value
-                state[top] = 1
-                half = lengths[top] // 2
-                half -= half % 8
-                top += 1
-                starts[top], lengths[top], state[top] = (
-                    starts[top - 1] + half,
-                    lengths[top - 1] - half,
-                    0,
-                )
-            else:
-                value = sums[top] + value
-                # fold finished nodes upwards
-                while True:
-                    top -= 1
-                    if top < 0:
-                        result = value
-                        break
-                    if state[top] == 0:
-                        sums[top] = value
-                        state[top] = 1
-                        half = lengths[top] // 2
-                        half -= half % 8
-                        top += 1
-                        starts[top] = starts[top - 1] + half
-                        lengths[top] = lengths[top - 1] - half
-                        state[top] = 0
-                        break
-                    value = sums[top] + value
-                if top < 0:
-                    break
-        else:
+        if length > 128:  # split: visit the left half first
             half = length // 2
             half -= half % 8
             top += 1
-            starts[top], lengths[top], state[top] = starts[top - 1], half, 0
-    return result
+            starts[top], lengths[top], done[top] = starts[top - 1], half, 0
+            continue
+        value = _block_sum(a, starts[top], length)
+        while True:  # hand the value to the parent: its left half, or its whole sum
+            top -= 1
+            if top < 0:
+                return value
+            if done[top] == 0:
+                left[top] = value
+                done[top] = 1
+                half = lengths[top] // 2
+                half -= half % 8
+                top += 1
+                starts[top] = starts[top - 1] + half
+                lengths[top] = lengths[top - 1] - half
+                done[top] = 0
+                break
+            value = left[top] + value
+
+
+# ---------------------------------------------------------------- linear laws
+@njit
+def _ramp(t, soft_start, g, g0):
+    """A SoftStart gain at ``t`` (``g0`` the value at 0): ``g0 + (g − g0) r``, r = 3s² − 2s³."""
+    if soft_start <= 0.0 or t >= soft_start:
+        return g
+    s = t / soft_start
+    r = s * s * (3.0 - 2.0 * s)
+    return g0 + (g - g0) * r
 
 
 @njit
-def hosmc_inputs(
-    k, t, q, dq, qr, dqr, ddqr, nn, scaled, inv_scale, c0, c1, inv_denom, abs_e, abs_de, arg
-):  # fmt: skip
-    """The inputs of HOSMC's transcendental functions, which the simulator evaluates with NumPy
-    (its ``power`` and ``exp``, so the values are the NumPy law's to the last bit): ``|e|``,
-    ``|ė|`` and, with the network, the exponents ``−‖x − c_j‖² / b_j²`` ``(n, m)``."""
-    for i in range(q.size):
-        e = q[i] - qr[k, i]
-        de = dq[i] - dqr[k, i]
-        abs_e[i] = abs(e)
-        abs_de[i] = abs(de)
+def linear_pd(k, t, w, ref, P, C, record):
+    """PD without its gravity term: ``out = −Kp e − Kd ė`` (the simulator adds Ĝ(q)).
+    ``P`` rows: kp, kd, kp0, kd0; ``C[0]``: the soft-start duration [s]."""
+    for i in range(w.shape[1]):
+        p = _ramp(t, C[0], P[0, i], P[2, i])
+        d = _ramp(t, C[0], P[1, i], P[3, i])
+        w[OUT, i] = -p * (w[Q, i] - ref[0, k, i]) - d * (w[DQ, i] - ref[1, k, i])
+
+
+@njit
+def linear_ct(k, t, w, ref, P, C, record):
+    """Computed torque's acceleration: ``out = q̈_d − Kd ė − Kp e`` (``P``, ``C`` as
+    :func:`linear_pd`)."""
+    for i in range(w.shape[1]):
+        p = _ramp(t, C[0], P[0, i], P[2, i])
+        d = _ramp(t, C[0], P[1, i], P[3, i])
+        w[OUT, i] = ref[2, k, i] - d * (w[DQ, i] - ref[1, k, i]) - p * (w[Q, i] - ref[0, k, i])
+
+
+# ---------------------------------------------------------------- SMC
+@njit
+def smc(k, t, w, ref, P, C, sig, record):
+    """SMC's acceleration: ``s = c e + ė``, ``out = q̈_d − c ė − ε sign(s)`` (``sat(s/φ)`` on the
+    joints with a boundary layer φ > 0 when ``C[0]``); ``sig[k] = s`` when ``record``. ``P``
+    rows: c, ε, φ."""
+    layered = C[0] != 0.0
+    for i in range(w.shape[1]):
+        de = w[DQ, i] - ref[1, k, i]
+        s = P[0, i] * (w[Q, i] - ref[0, k, i]) + de
+        if layered and P[2, i] > 0.0:
+            switch = _clip(s / P[2, i], -1.0, 1.0)
+        else:
+            switch = _sign(s)
+        if record:
+            sig[k, i] = s
+        w[OUT, i] = ref[2, k, i] - P[0, i] * de - P[1, i] * switch
+
+
+# ---------------------------------------------------------------- HOSMC (and its network)
+#: ``variant`` and ``adapt`` codes of the HOSMC kernel.
+VARIANT_CODES = {"ism": 0, "sigma": 1, "literal": 2}
+ADAPT_CODES = {"shtessel": 0, "moreno": 1, "none": 2}
+
+#: Rows of the HOSMC parameter array ``P``.
+A1, A2, LAM, GA, GB, DEAD, SHG, SHE, GAMMA, LEAK, SCALE_E, SCALE_DE = range(12)
+#: Entries of its scalars ``C``.
+(
+    VARIANT, ADAPT, SIGMA_NOMINAL, AMIN, AMAX, BMIN, BMAX, PAA, PAC, PBB, DT, NN, LEAKY, PB0,
+    PB1, WBOUND, NN_SIGMA, SCALED, K1_SQRT,
+) = range(19)  # fmt: skip
+#: Rows of its states and scratch ``S``.
+DS0, Z, U_AST, ALPHA, BETA, ABS_E, ABS_DE, PE, PDE = range(9)
+#: Rows of the network array ``net`` ``(4, m)``: centres, ``1/b²`` (or ``1/(2b²)``), scratch.
+C0, C1, INV_DENOM, PROD = range(4)
+
+
+@njit
+def hosmc_inputs(k, t, w, ref, P, C, S, H, net):
+    """The inputs of the law's power and exp, which the simulator evaluates with NumPy: ``|e|``,
+    ``|ė|`` (and ``|e|^½`` itself when k1 = ½, NumPy's square root), with the network the
+    exponents ``H[1] = −‖x − c_j‖² / b_j²`` ``(n, m)``."""
+    nn = C[NN] != 0.0
+    scaled = C[SCALED] != 0.0
+    m = net.shape[1]
+    for i in range(w.shape[1]):
+        e = w[Q, i] - ref[0, k, i]
+        de = w[DQ, i] - ref[1, k, i]
+        S[ABS_E, i] = abs(e)
+        S[ABS_DE, i] = abs(de)
+        if C[K1_SQRT] != 0.0:
+            S[PE, i] = math.sqrt(abs(e))
         if nn:
             if scaled:
-                xe, xde = e * inv_scale[i, 0], de * inv_scale[i, 1]
+                xe, xde = e * P[SCALE_E, i], de * P[SCALE_DE, i]
             else:
                 xe, xde = e, de
-            for j in range(c0.size):
-                d2 = (xe - c0[j]) ** 2 + (xde - c1[j]) ** 2
-                arg[i, j] = -d2 * inv_denom[j]
+            for j in range(m):
+                d2 = (xe - net[C0, j]) ** 2 + (xde - net[C1, j]) ** 2
+                H[1, i, j] = -d2 * net[INV_DENOM, j]
 
 
 @njit
-def hosmc(
-    k, t, q, dq, qr, dqr, ddqr,
-    a1, a2, pe, pde, variant, lam, sigma_nominal, adapt, bounds, ga, gb, dead_zone, sh_gamma,
-    sh_eps, P, dt, ds0, z, u_ast, alpha, beta,
-    nn, W, gamma, leakage, leaky, pb, weight_bound, nn_sigma, h, prod, sig, wlog,
-    out, record,
-):  # fmt: skip
+def hosmc(k, t, w, ref, P, C, S, W, H, net, sig, wlog, record):
     """HOSMC's (and HOSMC-NNA's) acceleration ``q̈_d + u − f̂`` and one control period of its
-    states — the sliding variable's integral ``z``, ``u_ast``, the gains ``alpha``/``beta`` and,
-    with ``nn``, the network weights ``W`` ``(n, m)`` — all updated in place. ``pe``/``pde`` are
-    ``|e|^k1``/``|ė|^k2`` and ``h`` the features, from :func:`hosmc_inputs` and NumPy. Signals
-    (when ``record``): ``sig[0..4, k]`` = σ, α̂, β̂, u_ast, u_nom (before the update); with ``nn``
+    states — the sliding variable's integral, ``u_ast``, the gains α̂/β̂ and, with the network,
+    its weights ``W`` ``(n, m)`` — all updated in place. ``S[PE]``/``S[PDE]`` hold ``|e|^k1`` and
+    ``|ė|^k2``, ``H[0]`` the features (from :func:`hosmc_inputs` and NumPy). Signals (when
+    ``record``): ``sig[0..4, k]`` = σ, α̂, β̂, u_ast, u_nom (before the update); with the network
     ``sig[5, k]`` = f̂, ``sig[6, k]`` = ‖Ŵ‖ and ``wlog[k]`` = Ŵ (after it)."""
-    n = q.size
+    variant, adapt = int(C[VARIANT]), int(C[ADAPT])
+    nn = C[NN] != 0.0
+    amin, amax, bmin, bmax = C[AMIN], C[AMAX], C[BMIN], C[BMAX]
+    dt = C[DT]
     m = W.shape[1]
-    amin, amax, bmin, bmax = bounds[0], bounds[1], bounds[2], bounds[3]
-    for i in range(n):
-        e = q[i] - qr[k, i]
-        de = dq[i] - dqr[k, i]
-        u_nom = -a1[i] * (_sign(e) * pe[i]) - a2[i] * (_sign(de) * pde[i])
+    prod = net[PROD]
+    for i in range(w.shape[1]):
+        e = w[Q, i] - ref[0, k, i]
+        de = w[DQ, i] - ref[1, k, i]
+        u_nom = -P[A1, i] * (_sign(e) * S[PE, i]) - P[A2, i] * (_sign(de) * S[PDE, i])
         if variant == 0:
-            sigma = de - ds0[i] - z[i]
+            sigma = de - S[DS0, i] - S[Z, i]
         elif variant == 1:
-            sigma = de + lam[i] * e
+            sigma = de + P[LAM, i] * e
         else:
             sigma = e
         abs_sigma = abs(sigma)
         sign_sigma = _sign(sigma)
         root = math.sqrt(abs_sigma)
-        al, be, ua = alpha[i], beta[i], u_ast[i]
+        al, be, ua = S[ALPHA, i], S[BETA, i], S[U_AST, i]
         u_vst = ua - al * sign_sigma * root
         if variant == 1:
-            u = u_vst - lam[i] * de + (u_nom if sigma_nominal else 0.0)
+            u = u_vst - P[LAM, i] * de + (u_nom if C[SIGMA_NOMINAL] != 0.0 else 0.0)
         else:
             u = u_nom + u_vst
+        fhat = 0.0
         if nn:
             for j in range(m):
-                prod[j] = W[i, j] * h[i, j]
+                prod[j] = W[i, j] * H[0, i, j]
             fhat = numpy_sum(prod, 0, m)
-            out[i] = ddqr[k, i] + u - fhat
+            w[OUT, i] = ref[2, k, i] + u - fhat
         else:
-            out[i] = ddqr[k, i] + u - 0.0
+            w[OUT, i] = ref[2, k, i] + u - 0.0
         if record:
             sig[0, k, i] = sigma
             sig[1, k, i] = al
@@ -256,42 +274,50 @@ def hosmc(
                 sig[5, k, i] = fhat
         # one control period of the states (explicit Euler, after the output)
         if variant == 0:
-            z[i] = z[i] + dt * u_nom
-        u_ast[i] = ua - (dt * be) * sign_sigma
-        active = 1.0 if abs_sigma >= dead_zone[i] else 0.0
+            S[Z, i] = S[Z, i] + dt * u_nom
+        S[U_AST, i] = ua - (dt * be) * sign_sigma
+        active = 1.0 if abs_sigma >= P[DEAD, i] else 0.0
         if adapt == 0:
-            rate = dt * ga[i] * math.sqrt(sh_gamma[i] / 2.0)
+            rate = dt * P[GA, i] * math.sqrt(P[SHG, i] / 2.0)
             a_new = al + rate * (2.0 * active - 1.0)
-            b_new = (2.0 * sh_eps[i]) * _clip(a_new, amin, amax)
-            alpha[i] = _clip(a_new, amin, amax)
-            beta[i] = _clip(b_new, bmin, bmax)
+            b_new = (2.0 * P[SHE, i]) * _clip(a_new, amin, amax)
+            S[ALPHA, i] = _clip(a_new, amin, amax)
+            S[BETA, i] = _clip(b_new, bmin, bmax)
         elif adapt == 1:
             s_u = sign_sigma * ua
-            dalpha = ga[i] * (P[0, 0] * root + P[0, 1] * s_u)
-            dbeta = 2.0 * gb[i] * (P[0, 1] * root + P[1, 1] * s_u)
-            alpha[i] = _clip(al + dt * (dalpha * active), amin, amax)
-            beta[i] = _clip(be + dt * (dbeta * active), bmin, bmax)
+            dalpha = P[GA, i] * (C[PAA] * root + C[PAC] * s_u)
+            dbeta = 2.0 * P[GB, i] * (C[PAC] * root + C[PBB] * s_u)
+            S[ALPHA, i] = _clip(al + dt * (dalpha * active), amin, amax)
+            S[BETA, i] = _clip(be + dt * (dbeta * active), bmin, bmax)
         if nn:
-            if nn_sigma:
-                signal, magnitude = sigma, abs_sigma
-            else:
-                signal = e * pb[0] + de * pb[1]
-                magnitude = math.hypot(e, de)
-            g = gamma[i]
-            for j in range(m):
-                rate_w = (g * signal) * h[i, j]
-                if leaky:
-                    rate_w -= (g * leakage[i] * magnitude) * W[i, j]
-                W[i, j] = W[i, j] + dt * rate_w
-            if weight_bound > 0.0:
-                for j in range(m):
-                    prod[j] = W[i, j] * W[i, j]
-                norm = math.sqrt(numpy_sum(prod, 0, m))
-                scale = min(1.0, weight_bound / max(norm, 1e-300))
-                for j in range(m):
-                    W[i, j] *= scale
+            _learn(i, e, de, sigma, abs_sigma, dt, P, C, W, H, prod, m)
             if record:
                 for j in range(m):
                     prod[j] = W[i, j] * W[i, j]
                     wlog[k, i, j] = W[i, j]
                 sig[6, k, i] = math.sqrt(numpy_sum(prod, 0, m))
+
+
+@njit
+def _learn(i, e, de, sigma, abs_sigma, dt, P, C, W, H, prod, m):
+    """One control period of joint ``i``'s network weights: the adaptive law, then the norm
+    projection (``W`` updated in place)."""
+    if C[NN_SIGMA] != 0.0:
+        signal, magnitude = sigma, abs_sigma
+    else:
+        signal = e * C[PB0] + de * C[PB1]
+        magnitude = math.hypot(e, de)
+    g = P[GAMMA, i]
+    for j in range(m):
+        rate_w = (g * signal) * H[0, i, j]
+        if C[LEAKY] != 0.0:
+            rate_w -= (g * P[LEAK, i] * magnitude) * W[i, j]
+        W[i, j] = W[i, j] + dt * rate_w
+    bound = C[WBOUND]
+    if bound > 0.0:
+        for j in range(m):
+            prod[j] = W[i, j] * W[i, j]
+        norm = math.sqrt(numpy_sum(prod, 0, m))
+        scale = min(1.0, bound / max(norm, 1e-300))
+        for j in range(m):
+            W[i, j] *= scale

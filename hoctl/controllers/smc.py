@@ -68,11 +68,10 @@ class SMC(Controller):
 
     def kernel(self, steps, record):
         p = self.params
-        gains = self._gain_vectors(p.c, p.epsilon, p.boundary_layer)
-        if gains is None:
+        P = self._gain_vectors(p.c, p.epsilon, p.boundary_layer)
+        if P is None:
             return None
-        c, epsilon, layer = gains
-        layered = bool(np.any(np.asarray(p.boundary_layer) > 0))
+        layered = float(np.any(np.asarray(p.boundary_layer) > 0))
         s = np.zeros((steps, self.n) if record else (1, self.n))
         logs = {"s": s} if record else {}
-        return LawKernel("smc", (c, epsilon, layer, layered, s), "accel", logs)
+        return LawKernel("smc", (P, np.array([layered]), s), "accel", logs)

@@ -58,14 +58,23 @@ def run_compiled(s: Any, plan: CompiledPlan) -> _Log:
     """Step the closed loop of a single run (the compiled counterpart of ``run_loop``)."""
     import pinocchio as pin
 
+    from hoctl.controllers.kernels import DQ, OUT, Q
     from hoctl.sim import kernels as kn
 
     robot, controller, integ = s.robot, s.controller, s.integrator
-    qr, dqr, ddqr, td, sub = s.qr, s.dqr, s.ddqr, s.tau_d_half, s.sub
-    q, dq = np.array(s.q0, dtype=float), np.array(s.dq0, dtype=float)
-    n = q.size
+    td, sub = s.tau_d_half, s.sub
+    n = np.shape(s.q0)[-1]
     K = s.t.size
-    controller.reset(t=0.0, q=q, dq=dq, ref=RefSample(qr[0], dqr[0], ddqr[0]), dt=s.control_dt)
+    ref = np.ascontiguousarray(np.stack([s.qr, s.dqr, s.ddqr]), dtype=float)
+    w = np.zeros((kn.ROWS, n))
+    w[Q], w[DQ] = s.q0, s.dq0
+    q, dq, out, tau = w[Q], w[DQ], w[OUT], w[kn.TAU]
+    qs, teff = w[kn.QS], w[kn.TEFF]
+    v2, v3, v4 = w[kn.V2], w[kn.V3], w[kn.V4]
+    controller.reset(
+        t=0.0, q=q.copy(), dq=dq.copy(), ref=RefSample(s.qr[0], s.dqr[0], s.ddqr[0]),
+        dt=s.control_dt,
+    )  # fmt: skip
     law = controller.kernel(K, bool(s.record_signals))
     if law is None:  # e.g. per-batch-element gains: the NumPy loop serves it
         return run_loop(s)
@@ -75,14 +84,15 @@ def run_compiled(s: Any, plan: CompiledPlan) -> _Log:
     kernels = importlib.import_module("hoctl.controllers.kernels")
     fn = getattr(kernels, law.name)
     pre = getattr(kernels, law.pre) if law.pre else None
-    pre_args, ufuncs = law.pre_args, law.ufuncs
+    pre_args, ufuncs, args = law.pre_args, law.ufuncs, law.args
+    logs = np.zeros((4, K, n))
     log = _Log(
-        Q=np.empty((K, n)),
-        DQ=np.empty((K, n)),
-        TAU=np.zeros((K, n)),
-        TAU_CMD=np.zeros((K, n)),
-        signals={},
-        sat_count=np.zeros(n),
+        Q=logs[0],
+        DQ=logs[1],
+        TAU=logs[2],
+        TAU_CMD=logs[3],
+        signals=dict(law.logs or {}),
+        sat_count=w[kn.SAT],
         alive=np.ones(1, dtype=bool),
         n_alive=1,
         died_at=np.full(1, np.nan),
@@ -90,52 +100,37 @@ def run_compiled(s: Any, plan: CompiledPlan) -> _Log:
         last=K,
     )
     record = bool(s.record_signals)
-    log.signals.update(law.logs or {})
-    args = law.args
     knowledge = controller.knowledge
     torque = knowledge.torque if law.output == "accel" else knowledge.gravity
     add_gravity = law.output != "accel"
-    limits = np.ascontiguousarray(robot.effort_limits, dtype=float)
-    bound = np.ascontiguousarray(np.broadcast_to(s.bound, (n,)), dtype=float)
+    w[kn.LIMIT] = robot.effort_limits
+    w[kn.BOUND] = np.broadcast_to(s.bound, (n,))
     saturate = bool(s.saturate)
     t_all = s.t
-    out = np.zeros(n)
-    tau = np.zeros(n)
-    teff = np.zeros(n)
-    qs, v2, v3, v4 = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
-    a1, a2, a3, a4 = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
-    q_next, dq_next = np.zeros(n), np.zeros(n)
     model, data = robot.model, robot.data
     aba = pin.aba
     h = integ.h
     rk4 = plan.integrator == "rk4"
-    hh, h6 = 0.5 * h, h / 6.0
-    record_step, shift, stage = kn.record_step, kn.shift, kn.rk4_stage
-    final, euler, finite = kn.rk4_final, kn.euler_step, kn.state_finite
+    h6 = h / 6.0
+    record_step, stage_torque, stage = kn.record_step, kn.stage_torque, kn.rk4_stage
+    rk4_end, euler_end, finite = kn.rk4_end, kn.euler_end, kn.state_finite
 
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         for k in range(K):
             t = t_all[k]
             if pre is not None:
-                pre(k, t, q, dq, qr, dqr, ddqr, *pre_args)
+                pre(k, t, w, ref, *pre_args)
                 for ufunc, inputs, result in ufuncs:
                     ufunc(*inputs, out=result)  # NumPy's own values (see LawKernel.ufuncs)
-            fn(k, t, q, dq, qr, dqr, ddqr, *args, out, record)
-            if add_gravity:
-                tau_cmd = out + torque(q)
-            else:
-                tau_cmd = torque(q, dq, out)
-            if not record_step(
-                k, q, dq, tau_cmd, limits, saturate, qr, bound, log.Q, log.DQ, log.TAU,
-                log.TAU_CMD, log.sat_count, tau,
-            ):  # fmt: skip
-                err = np.abs(q - qr[k])
-                ok = bool(np.isfinite(tau).all() and (err <= bound).all())
-                if not ok:
-                    _mark(log, np.ones(1, dtype=bool), float(t), _what(robot, tau, err, s.bound))
+            fn(k, t, w, ref, *args, record)
+            tau_cmd = out + torque(q) if add_gravity else torque(q, dq, out)
+            if not record_step(k, w, tau_cmd, ref, logs, saturate):
+                err = np.abs(q - s.qr[k])
+                if not (np.isfinite(tau).all() and (err <= w[kn.BOUND]).all()):
                     newly = np.ones(1, dtype=bool)
-                    log.TAU[k] = _zero_dead(tau, np.zeros(1, dtype=bool), newly)
-                    log.TAU_CMD[k] = _zero_dead(tau_cmd, np.zeros(1, dtype=bool), newly)
+                    _mark(log, newly, float(t), _what(robot, tau, err, s.bound))
+                    logs[2, k] = _zero_dead(tau, np.zeros(1, dtype=bool), newly)
+                    logs[3, k] = _zero_dead(tau_cmd, np.zeros(1, dtype=bool), newly)
                     log.last = k + 1
                     break
             if k == K - 1:
@@ -143,22 +138,15 @@ def run_compiled(s: Any, plan: CompiledPlan) -> _Log:
             base = 2 * k * sub
             for j in range(sub):
                 i0 = base + 2 * j
+                stage_torque(w, td, i0)
                 if rk4:
-                    shift(tau, td[i0], teff)
-                    a1[:] = aba(model, data, q, dq, teff)
-                    stage(q, dq, a1, hh, tau, td[i0 + 1], dq, qs, v2, teff)
-                    a2[:] = aba(model, data, qs, v2, teff)
-                    stage(q, dq, a2, hh, tau, td[i0 + 1], v2, qs, v3, teff)
-                    a3[:] = aba(model, data, qs, v3, teff)
-                    stage(q, dq, a3, h, tau, td[i0 + 2], v3, qs, v4, teff)
-                    a4[:] = aba(model, data, qs, v4, teff)
-                    final(q, dq, h6, v2, v3, v4, a1, a2, a3, a4, q_next, dq_next)
+                    stage(w, aba(model, data, q, dq, teff), 1, h, td, i0 + 1)
+                    stage(w, aba(model, data, qs, v2, teff), 2, h, td, i0 + 1)
+                    stage(w, aba(model, data, qs, v3, teff), 3, h, td, i0 + 2)
+                    rk4_end(w, aba(model, data, qs, v4, teff), h6)
                 else:
-                    shift(tau, td[i0], teff)
-                    euler(q, dq, h, aba(model, data, q, dq, teff), q_next, dq_next)
-                q, q_next = q_next, q
-                dq, dq_next = dq_next, dq
-            if not finite(q, dq):
+                    euler_end(w, aba(model, data, q, dq, teff), h)
+            if not finite(w):
                 _mark(log, np.ones(1, dtype=bool), float(t_all[k + 1]), "non-finite state")
                 log.last = k + 1
                 break
