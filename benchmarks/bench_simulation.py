@@ -1,14 +1,17 @@
-"""Closed-loop simulation speed: hoctl vs a hand-written NumPy + Pinocchio loop vs the floor.
+"""Closed-loop simulation speed: the compiled loop, the NumPy loop, a hand-written NumPy +
+Pinocchio loop and the floor, in one run.
 
-For the paper scenario (10 s, dt = 1 ms, RK4) it prints, per controller, the real-time factor
-(simulated seconds per wall second) of ``hoctl.simulate``, of a plain loop a user would write for
-the same HOSMC-NNA law and integrator (``pin.crba`` + ``M @ a``, ``pin.aba`` four times a step), and
-of the floor: the bare Pinocchio calls one step needs (four ``aba`` and one ``rnea``) with nothing
-else. Then it compares a batch of 50 closed loops (one batched simulation, ``abaInParallel``) with
-50 sequential single runs, in robot-steps per second.
+For the paper scenario (10 s, dt = 1 ms, RK4) it prints, per built-in controller, µs per step of
+``hoctl.simulate`` with the compiled loop (Numba kernels) and with the NumPy loop, next to a plain
+loop a user would write for the HOSMC-NNA law (``pin.crba`` + ``M @ a``, ``pin.aba`` four times a
+step) and the floor: the bare Pinocchio calls one step needs (four ``aba`` and one ``rnea``).
+Then a batch of 50 closed loops (one batched simulation, ``abaInParallel``, NumPy loop) against
+50 compiled and 50 NumPy single runs, in robot-steps per second, and the cold and warm start of
+``hoctl simulate`` end to end.
 
-Goals: hosmc-nna ≥ 100× real time on one core; the batch ≥ 10× the robot-steps/s of sequential runs.
-Run: ``python benchmarks/bench_simulation.py [--T 10] [--batch 50]``.
+Goals: single runs of hosmc-nna ≥ 50 % of the floor (≈ 100× real time on an idle 2-core
+machine); warm ``hoctl simulate`` ≤ 1.5 s. Run:
+``python benchmarks/bench_simulation.py [--T 10] [--batch 50] [--skip-start]``.
 """
 
 from __future__ import annotations
@@ -109,47 +112,72 @@ def floor(robot, T: float, dt: float) -> None:
         aba(m, d, q, v, tau)
 
 
+def start_times(repeat: int = 3) -> tuple[float, float]:
+    """Wall time [s] of ``hoctl simulate --json`` end to end (process start to JSON), cold (an
+    empty kernel cache: the kernels compile) and warm (the cache filled), 1 s of the paper
+    scenario."""
+    import os
+    import subprocess
+    import sys
+    import tempfile
+
+    cmd = [sys.executable, "-m", "hoctl.cli", "simulate", "--controller", "hosmc-nna",
+           "--T", "1", "--json"]  # fmt: skip
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache, "XDG_CACHE_HOME": cache}
+        t0 = time.perf_counter()
+        subprocess.run(cmd, env=env, check=True, capture_output=True)
+        cold = time.perf_counter() - t0
+        warm = np.inf
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            subprocess.run(cmd, env=env, check=True, capture_output=True)
+            warm = min(warm, time.perf_counter() - t0)
+    return cold, warm
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--T", type=float, default=10.0, help="simulated time [s]")
     parser.add_argument("--batch", type=int, default=50, help="batch size for the batch comparison")
+    parser.add_argument("--skip-start", action="store_true", help="skip the cold/warm start")
     args = parser.parse_args(argv)
     scenario = paper_scenario(T=args.T)
     robot = scenario.load_robot()
     T, dt = args.T, scenario.dt
-    print(f"paper scenario, T = {T:g} s, dt = {dt:g} s, RK4, {round(T / dt)} steps\n")
-    print(f"{'what':34s} {'wall [s]':>9s} {'real-time factor':>17s} {'µs/step':>8s}")
-    rows = []
-    for name in ("smc", "hosmc", "hosmc-nna", "computed-torque"):
-        w = wall(lambda name=name: scenario.run(name, robot=robot), repeat=2)
-        rows.append((f"hoctl.simulate {name}", w))
-    rows.append(
-        ("hand-written hosmc-nna loop", wall(lambda: hand_written_hosmc_nna(robot, T, dt), 2))
-    )
-    rows.append(("floor (4 aba + 1 rnea per step)", wall(lambda: floor(robot, T, dt), 3)))
-    for label, w in rows:
-        print(f"{label:34s} {w:9.3f} {T / w:17.1f} {w / round(T / dt) * 1e6:8.1f}")
-    ours = dict(rows)["hoctl.simulate hosmc-nna"]
-    print(
-        f"\nhosmc-nna: {dict(rows)['hand-written hosmc-nna loop'] / ours:.2f}× "
-        "the hand-written loop's speed, "
-        f"{dict(rows)['floor (4 aba + 1 rnea per step)'] / ours:.3f}× the floor's"
-    )
+    steps = round(T / dt)
+    scenario.run("hosmc-nna", robot=robot, compiled=True)  # compile (or load) the kernels once
+    base = wall(lambda: floor(robot, T, dt), 3)
+    hand = wall(lambda: hand_written_hosmc_nna(robot, T, dt), 2)
+    print(f"paper scenario, T = {T:g} s, dt = {dt:g} s, RK4, {steps} steps")
+    print(f"floor (4 aba + 1 rnea per step): {base / steps * 1e6:.1f} µs/step; hand-written "
+          f"NumPy hosmc-nna loop: {hand / steps * 1e6:.1f} µs/step\n")  # fmt: skip
+    print(f"{'controller':16s} {'compiled':>9s} {'NumPy':>8s} {'speed-up':>9s} "
+          f"{'compiled/floor':>15s} {'real time':>10s}   [µs/step]")  # fmt: skip
+    for name in ("pd", "computed-torque", "smc", "hosmc", "hosmc-nna"):
+        fast = wall(lambda name=name: scenario.run(name, robot=robot, compiled=True), 3)
+        slow = wall(lambda name=name: scenario.run(name, robot=robot, compiled=False), 2)
+        print(f"{name:16s} {fast / steps * 1e6:9.1f} {slow / steps * 1e6:8.1f} "
+              f"{slow / fast:8.1f}× {base / fast:14.0%} {T / fast:9.0f}×")  # fmt: skip
 
     B = args.batch
     short = scenario.replace(T=min(T, 2.0))
-    steps = round(short.T / dt)
+    bsteps = round(short.T / dt)
     q0 = short.initial_state(robot, short.build_reference(robot))[0]
     w_batch = wall(lambda: short.run("hosmc-nna", robot=robot, batch=B, q0=q0), 2)
-    w_one = wall(lambda: short.run("hosmc-nna", robot=robot), 2)
-    seq = w_one * B
-    print(f"\nbatch of {B} closed loops, T = {short.T:g} s, hosmc-nna:")
-    print(f"  one batched simulation : {w_batch:7.3f} s  {B * steps / w_batch:12.0f} robot-steps/s")
-    print(
-        f"  {B} sequential runs    : {seq:7.3f} s  {B * steps / seq:12.0f} robot-steps/s "
-        f"(1 run × {B})"
-    )
-    print(f"  ratio                  : {seq / w_batch:.1f}×  (goal ≥ 10×)")
+    w_fast = wall(lambda: short.run("hosmc-nna", robot=robot, compiled=True), 3) * B
+    w_slow = wall(lambda: short.run("hosmc-nna", robot=robot, compiled=False), 2) * B
+    print(f"\nbatch of {B} closed loops, T = {short.T:g} s, hosmc-nna [robot-steps/s]:")
+    for label, w in (
+        ("one batched simulation (NumPy loop)", w_batch),
+        (f"{B} compiled single runs", w_fast),
+        (f"{B} NumPy single runs", w_slow),
+    ):
+        print(f"  {label:36s} {w:7.3f} s  {B * bsteps / w:12.0f}")
+    if not args.skip_start:
+        cold, warm = start_times()
+        print(f"\nhoctl simulate --controller hosmc-nna --T 1 --json, end to end: cold (compiling) "
+              f"{cold:.2f} s, warm {warm:.2f} s (goal ≤ 1.5 s)")  # fmt: skip
     return 0
 
 

@@ -441,8 +441,8 @@ class HOSMC(Controller):
                 setattr(surface, name, S[row])
         S[kn.U_AST], S[kn.ALPHA], S[kn.BETA] = self._u_ast, self._alpha, self._beta
         self._u_ast, self._alpha, self._beta = S[kn.U_AST], S[kn.ALPHA], S[kn.BETA]
-        ufuncs = [] if k1_sqrt else [(_power, (S[kn.ABS_E], p.k1), S[kn.PE])]
-        ufuncs.append((_power, (S[kn.ABS_DE], self.k2), S[kn.PDE]))
+        ufuncs = [] if k1_sqrt else [(_power_of(p.k1), (S[kn.ABS_E], p.k1), S[kn.PE])]
+        ufuncs.append((_power_of(self.k2), (S[kn.ABS_DE], self.k2), S[kn.PDE]))
         if names:
             ufuncs.append((np.exp, (H[1],), H[0]))
         signals = self._KERNEL_SIGNALS + names
@@ -472,3 +472,16 @@ def _power(base: np.ndarray, exponent, out: np.ndarray) -> None:
     """``out[:] = base ** exponent`` with NumPy's ``**`` (its fast paths included), as
     :func:`~hoctl.controllers.base.sig` computes it."""
     out[:] = base**exponent
+
+
+#: Scalar exponents for which NumPy's ``**`` is not its ``power`` function (a square root, a
+#: square, a reciprocal, ...).
+_FAST_EXPONENTS = (-1.0, 0.0, 0.5, 1.0, 2.0)
+
+
+def _power_of(exponent):
+    """How to evaluate ``base ** exponent`` exactly as NumPy's ``**`` does: ``numpy.power``
+    itself (no temporary array) unless ``**`` takes one of its fast paths."""
+    if np.ndim(exponent) == 0 and float(exponent) in _FAST_EXPONENTS:
+        return _power
+    return np.power

@@ -101,8 +101,13 @@ def run_compiled(s: Any, plan: CompiledPlan) -> _Log:
     )
     record = bool(s.record_signals)
     knowledge = controller.knowledge
-    torque = knowledge.torque if law.output == "accel" else knowledge.gravity
     add_gravity = law.output != "accel"
+    gravity = knowledge.gravity
+    # Knowledge.torque for one state, without its two Python frames: RNEA of the controller's
+    # model at (q, q̇ or 0, a)
+    inertial = knowledge._inertial
+    rnea, r_model, r_data = pin.rnea, inertial.model, inertial.data
+    bias_v = dq if knowledge.knows_bias else np.zeros(n)
     w[kn.LIMIT] = robot.effort_limits
     w[kn.BOUND] = np.broadcast_to(s.bound, (n,))
     saturate = bool(s.saturate)
@@ -123,8 +128,12 @@ def run_compiled(s: Any, plan: CompiledPlan) -> _Log:
                 for ufunc, inputs, result in ufuncs:
                     ufunc(*inputs, out=result)  # NumPy's own values (see LawKernel.ufuncs)
             fn(k, t, w, ref, *args, record)
-            tau_cmd = out + torque(q) if add_gravity else torque(q, dq, out)
-            if not record_step(k, w, tau_cmd, ref, logs, saturate):
+            if add_gravity:
+                tau_cmd = out + gravity(q)
+            else:
+                tau_cmd = rnea(r_model, r_data, q, bias_v, out)
+            base = 2 * k * sub
+            if not record_step(k, w, tau_cmd, ref, logs, saturate, td, min(base, td.shape[0] - 1)):
                 err = np.abs(q - s.qr[k])
                 if not (np.isfinite(tau).all() and (err <= w[kn.BOUND]).all()):
                     newly = np.ones(1, dtype=bool)
@@ -135,10 +144,10 @@ def run_compiled(s: Any, plan: CompiledPlan) -> _Log:
                     break
             if k == K - 1:
                 break
-            base = 2 * k * sub
             for j in range(sub):
                 i0 = base + 2 * j
-                stage_torque(w, td, i0)
+                if j:  # the first plant step's torque is set by record_step
+                    stage_torque(w, td, i0)
                 if rk4:
                     stage(w, aba(model, data, q, dq, teff), 1, h, td, i0 + 1)
                     stage(w, aba(model, data, qs, v2, teff), 2, h, td, i0 + 1)

@@ -46,9 +46,10 @@ ROWS = 16
 
 
 @njit
-def record_step(k, w, tau_cmd, ref, logs, saturate):
+def record_step(k, w, tau_cmd, ref, logs, saturate, td, j):
     """Log step ``k`` and apply the saturation: ``logs[0..3, k]`` = q, q̇, τ, τ_cmd with τ the
-    clipped ``tau_cmd`` (``w[SAT]`` counts the clipped joints), kept in ``w[TAU]``.
+    clipped ``tau_cmd`` (``w[SAT]`` counts the clipped joints), kept in ``w[TAU]``; and
+    ``w[TEFF] = τ − τ_d`` at ``td[j]``, the first ABA's torque (as :func:`stage_torque`).
 
     Returns:
         True if the run is still healthy: every torque finite and every ``|q − q_d| <= bound``.
@@ -68,6 +69,7 @@ def record_step(k, w, tau_cmd, ref, logs, saturate):
             if x != c:  # NaN != NaN: counted, as the NumPy loop counts it
                 w[SAT, i] += 1.0
         w[TAU, i] = x
+        w[TEFF, i] = x - td[j, i]
         logs[2, k, i] = x
         logs[3, k, i] = c
         if not math.isfinite(x) or not abs(w[Q, i] - ref[0, k, i]) <= w[BOUND, i]:
