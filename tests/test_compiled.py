@@ -126,7 +126,7 @@ def test_the_compiled_loop_is_used_only_where_it_applies(arm, paper):
 
     for name in ("pd", "computed-torque", "smc", "hosmc", "hosmc-nna", "hosmc-nn-ipso"):
         assert compiled_plan(_setup_for(arm, paper, name)) is not None, name
-    assert compiled_plan(_setup_for(arm, paper, "smc", batch=2)) is None  # batches: NumPy
+        assert compiled_plan(_setup_for(arm, paper, name, batch=2)) is not None, name
 
     class MySMC(SMC):  # a user's law on top of SMC: its own compute must run
         def compute(self, t, q, dq, ref):
@@ -169,3 +169,82 @@ def _setup_for(robot, scenario, controller, batch=None):
         noise=None, rng=None, max_error=None, on_divergence="flag", record_signals=True,
         meta=None, check_limits=True,
     )  # fmt: skip
+
+
+# ---------------------------------------------------------------- batches
+def _batch(scenario, robot, name, params=None, B=4, **kwargs):
+    ref = scenario.build_reference(robot)
+    q0, _ = scenario.initial_state(robot, ref)
+    Q0 = np.tile(q0, (B, 1)) + np.linspace(-0.02, 0.02, B)[:, None]
+    runs = []
+    for compiled in (False, True):
+        controller = scenario.controller(name, robot)
+        if params:
+            controller = hoctl.make_controller(
+                name, robot, **{**controller.rebuild_kwargs(), **params}
+            )
+        runs.append(
+            scenario.run(
+                controller,
+                robot,
+                batch=B,
+                q0=Q0,
+                dq0=np.zeros_like(Q0),
+                compiled=compiled,
+                **kwargs,
+            )
+        )
+    return runs
+
+
+def _per_run(values, B, n):
+    return np.linspace(values[0], values[1], B)[:, None] * np.ones((B, n))
+
+
+@pytest.mark.parametrize(("name", "params"), LAWS)
+def test_batch_identical(arm, paper, name, params):
+    numpy_run, compiled_run = _batch(paper, arm, name, params)
+    _assert_same(numpy_run, compiled_run)
+
+
+@pytest.mark.parametrize(
+    ("name", "params"),
+    [
+        ("pd", {"kp": _per_run((200.0, 800.0), 4, 3)}),
+        ("smc", {"epsilon": _per_run((1.0, 8.0), 4, 3)}),
+        ("hosmc", {"a1": _per_run((20.0, 60.0), 4, 3), "gamma_alpha": _per_run((1, 20), 4, 3)}),
+        (
+            "hosmc-nna",
+            {
+                "W0": np.random.default_rng(0).normal(scale=0.1, size=(4, 3, 7)),
+                "width": _per_run((0.1, 0.3), 4, 7),
+                "gamma": _per_run((10.0, 80.0), 4, 3),
+            },
+        ),
+    ],
+    ids=["pd-kp", "smc-epsilon", "hosmc-gains", "nna-weights-widths-rates"],
+)
+def test_batch_with_parameters_per_run_identical(arm, paper, name, params):
+    """Every run of the batch with its own gains (as the tuner's particles)."""
+    numpy_run, compiled_run = _batch(paper, arm, name, params)
+    _assert_same(numpy_run, compiled_run)
+
+
+@pytest.mark.parametrize("name", ["smc", "hosmc-nna"])
+def test_batch_where_some_runs_diverge_identical(arm, paper, name):
+    """Two of four runs start beyond the bound: they are frozen, the others go on."""
+    numpy_run, compiled_run = _batch(paper, arm, name, max_error=0.1)
+    assert 0 < int(np.sum(numpy_run.diverged)) < 4
+    _assert_same(numpy_run, compiled_run)
+
+
+@pytest.mark.parametrize("kwargs", [{"integrator": "euler"}, {"control_dt": 5e-3}])
+def test_batch_options_identical(arm, paper, kwargs):
+    numpy_run, compiled_run = _batch(paper, arm, "hosmc-nna", **kwargs)
+    _assert_same(numpy_run, compiled_run)
+
+
+@pytest.mark.parametrize("name", ["pd", "smc", "hosmc", "hosmc-nna"])
+def test_seven_joint_batch_identical(panda7, panda_scenario, name):
+    numpy_run, compiled_run = _batch(panda_scenario, panda7, name, B=3)
+    _assert_same(numpy_run, compiled_run)

@@ -182,14 +182,16 @@ class Controller(ABC):
         return None
 
     def _gain_vectors(self, *values) -> np.ndarray | None:
-        """``values`` as the rows of one ``(len(values), n)`` float array for a kernel, or
-        ``None`` if one is per batch element (``(B, n)``: the NumPy path serves batches)."""
-        out = np.empty((len(values), self.n))
+        """``values`` as the rows of one ``(len(values), B, n)`` float array for a kernel (B = 1
+        for a single run; a value may be a number, ``(n,)`` or, in a batch, ``(B, n)``), or
+        ``None`` if one cannot be broadcast so."""
+        shape = (1 if self.batch is None else self.batch, self.n)
+        out = np.empty((len(values), *shape))
         for row, v in enumerate(values):
-            arr = np.asarray(v, dtype=float)
-            if arr.ndim > 1:
+            try:
+                out[row] = np.broadcast_to(np.asarray(v, dtype=float), shape)
+            except ValueError:
                 return None
-            out[row] = np.broadcast_to(arr, (self.n,))
         return out
 
     def rebuild_kwargs(self) -> dict[str, Any]:

@@ -406,8 +406,7 @@ class HOSMC(Controller):
         import hoctl.controllers.kernels as kn
 
         p, n = self.params, self.n
-        if self._alpha.ndim != 1:
-            return None
+        B = 1 if self.batch is None else self.batch
         net = self._kernel_network(steps, record)
         if net is None:
             return None
@@ -418,7 +417,7 @@ class HOSMC(Controller):
         )  # fmt: skip
         if P is None:
             return None
-        P = np.ascontiguousarray(P[:12])  # k1, k2 were checked for a batch axis only
+        P = np.ascontiguousarray(P[:12])  # k1, k2 were checked for their shape only
         (amin, amax), (bmin, bmax) = p.alpha_bounds, p.beta_bounds
         Pm = getattr(self.adaptation, "P", np.zeros((2, 2)))
         k1_sqrt = np.ndim(p.k1) == 0 and float(p.k1) == 0.5  # NumPy's x ** 0.5 is sqrt(x)
@@ -432,24 +431,31 @@ class HOSMC(Controller):
         C[[kn.PAA, kn.PAC, kn.PBB]] = Pm[0, 0], Pm[0, 1], Pm[1, 1]
         C[kn.DT], C[kn.K1_SQRT] = float(self.dt), float(k1_sqrt)
         C[[kn.NN, kn.LEAKY, kn.PB0, kn.PB1, kn.WBOUND, kn.NN_SIGMA, kn.SCALED]] = C_net
-        # the states become rows of one array: the controller keeps seeing them (as views)
-        S = np.zeros((9, n))
+        # the states become rows of one array; the controller keeps seeing them (as views)
+        S = np.zeros((9, B, n))
+        state = S.reshape(9, *self._state_shape())
         surface = self.surface
         for row, name in ((kn.DS0, "_ds0"), (kn.Z, "_z")):
             if hasattr(surface, name):
-                S[row] = getattr(surface, name)
-                setattr(surface, name, S[row])
-        S[kn.U_AST], S[kn.ALPHA], S[kn.BETA] = self._u_ast, self._alpha, self._beta
-        self._u_ast, self._alpha, self._beta = S[kn.U_AST], S[kn.ALPHA], S[kn.BETA]
-        ufuncs = [] if k1_sqrt else [(_power_of(p.k1), (S[kn.ABS_E], p.k1), S[kn.PE])]
-        ufuncs.append((_power_of(self.k2), (S[kn.ABS_DE], self.k2), S[kn.PDE]))
+                state[row] = getattr(surface, name)
+                setattr(surface, name, state[row])
+        state[kn.U_AST], state[kn.ALPHA], state[kn.BETA] = self._u_ast, self._alpha, self._beta
+        self._u_ast, self._alpha, self._beta = state[kn.U_AST], state[kn.ALPHA], state[kn.BETA]
+        # the NumPy law's power and exp, on arrays of the shapes the law uses
+        e_abs, de_abs = state[kn.ABS_E], state[kn.ABS_DE]
+        ufuncs = [] if k1_sqrt else [(_power_of(p.k1), (e_abs, p.k1), state[kn.PE])]
+        ufuncs.append((_power_of(self.k2), (de_abs, self.k2), state[kn.PDE]))
         if names:
-            ufuncs.append((np.exp, (H[1],), H[0]))
+            shape = (*self._state_shape(), W.shape[-1])
+            ufuncs.append((np.exp, (H[1].reshape(shape),), H[0].reshape(shape)))
         signals = self._KERNEL_SIGNALS + names
-        sig = np.zeros((len(signals), steps if record else 1, n))
-        logs = {name: sig[i] for i, name in enumerate(signals)} if record else {}
-        if record and names:
-            logs["W"] = wlog
+        sig = np.zeros((len(signals), steps if record else 1, B, n))
+        logs = {}
+        if record:
+            logs = {name: sig[i].reshape(steps, *self._state_shape()) for i, name in
+                    enumerate(signals)}  # fmt: skip
+            if names and self.batch is None:
+                logs["W"] = wlog.reshape(steps, n, W.shape[-1])
         return LawKernel(
             "hosmc", (P, C, S, W, H, net_rows, sig, wlog), "accel", logs, "hosmc_inputs",
             (P, C, S, H, net_rows), tuple(ufuncs),
@@ -457,14 +463,15 @@ class HOSMC(Controller):
 
     def _kernel_network(self, steps, record):
         """The network's part of the kernel (none in plain HOSMC): its per-joint γ and κ and
-        input scales, its scalars (for ``C[NN:]``), the weights, features/exponents, the
-        ``(4, m)`` network array, the names of the signals it adds and the weight log; ``None``
-        if it cannot be compiled."""
-        n = self.n
+        input scales, its scalars (for ``C[NN:]``), the weights ``(B, n, m)``, the features and
+        exponents ``(2, B, n, m)``, the ``(4, B, m)`` network array, the names of the signals it
+        adds and the weight log; ``None`` if it cannot be compiled."""
+        n, B = self.n, 1 if self.batch is None else self.batch
         zeros = np.zeros(n)
         return (
             zeros, zeros, np.ones((n, 2)), (0.0, 0.0, 0.0, 0.0, -1.0, 1.0, 0.0),
-            np.zeros((n, 1)), np.zeros((2, n, 1)), np.zeros((4, 1)), (), np.zeros((1, 1, 1)),
+            np.zeros((B, n, 1)), np.zeros((2, B, n, 1)), np.zeros((4, B, 1)), (),
+            np.zeros((1, 1, 1, 1)),
         )  # fmt: skip
 
 

@@ -162,23 +162,23 @@ class HOSMCNNA(HOSMC):
 
     def _kernel_network(self, steps, record):
         net, n = self.network, self.n
-        W = self.W
-        if W is None or W.ndim != 2 or net.width.ndim != 1:
-            return None
-        if np.ndim(net.gamma) > 1 or np.ndim(net.leakage) > 1:
+        B = 1 if self.batch is None else self.batch
+        if self.W is None:
             return None
         m = net.m
+        W = self.W.reshape(B, n, m)  # a view: the kernel advances the controller's weights
         scaled = net.input_scale is not None
         scale = net._inv_scale if scaled else np.ones((n, 2))
-        rows = np.zeros((4, m))
-        rows[0], rows[1], rows[2] = net.centers[:, 0], net.centers[:, 1], net._inv_denom
+        rows = np.zeros((4, B, m))
+        rows[0], rows[1] = net.centers[:, 0], net.centers[:, 1]
+        rows[2] = np.broadcast_to(np.asarray(net._inv_denom).reshape(-1, m), (B, m))
         flags = (
             1.0, float(net._leaky), float(net._pb[0]), float(net._pb[1]),
             -1.0 if net.weight_bound is None else float(net.weight_bound),
             float(self.nn_signal != "E"), float(scaled),
         )  # fmt: skip
-        wlog = np.zeros((steps, n, m) if record else (1, n, m))
-        H = np.zeros((2, n, m))
+        wlog = np.zeros((steps, 1, n, m) if record and self.batch is None else (1, 1, 1, 1))
+        H = np.zeros((2, B, n, m))
         return net.gamma, net.leakage, scale, flags, W, H, rows, ("fhat", "W_norm"), wlog
 
     def signals(self):

@@ -72,6 +72,6 @@ class SMC(Controller):
         if P is None:
             return None
         layered = float(np.any(np.asarray(p.boundary_layer) > 0))
-        s = np.zeros((steps, self.n) if record else (1, self.n))
-        logs = {"s": s} if record else {}
+        s = np.zeros((steps, *P.shape[1:]) if record else (1, *P.shape[1:]))
+        logs = {"s": s if self.batch else s[:, 0]} if record else {}
         return LawKernel("smc", (P, np.array([layered]), s), "accel", logs)

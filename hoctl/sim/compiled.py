@@ -45,7 +45,7 @@ def has_own_kernel(controller: Controller) -> bool:
 
 def compiled_plan(s: Any) -> CompiledPlan | None:
     """The plan for the setup ``s``, or ``None`` when the compiled loop does not serve it."""
-    if s.batch is not None or s.noise[0] is not None:
+    if s.noise[0] is not None:
         return None
     if not isinstance(s.integrator, (RK4, SemiImplicitEuler)):
         return None
@@ -55,7 +55,8 @@ def compiled_plan(s: Any) -> CompiledPlan | None:
 
 
 def run_compiled(s: Any, plan: CompiledPlan) -> _Log:
-    """Step the closed loop of a single run (the compiled counterpart of ``run_loop``)."""
+    """Step the closed loop (the compiled counterpart of ``run_loop``): a single run stops at
+    its divergence, a batch freezes its diverged runs (last finite state, zero torque)."""
     import pinocchio as pin
 
     from hoctl.controllers.kernels import DQ, OUT, Q
@@ -63,20 +64,20 @@ def run_compiled(s: Any, plan: CompiledPlan) -> _Log:
 
     robot, controller, integ = s.robot, s.controller, s.integrator
     td, sub = s.tau_d_half, s.sub
-    n = np.shape(s.q0)[-1]
+    shape = np.shape(s.q0)
+    n = shape[-1]
+    batched = s.batch is not None
+    B = s.batch if batched else 1
     K = s.t.size
     ref = np.ascontiguousarray(np.stack([s.qr, s.dqr, s.ddqr]), dtype=float)
-    w = np.zeros((kn.ROWS, n))
-    w[Q], w[DQ] = s.q0, s.dq0
-    q, dq, out, tau = w[Q], w[DQ], w[OUT], w[kn.TAU]
-    qs, teff = w[kn.QS], w[kn.TEFF]
-    v2, v3, v4 = w[kn.V2], w[kn.V3], w[kn.V4]
+    w = np.zeros((kn.ROWS, B, n))
+    w[Q], w[DQ] = np.reshape(s.q0, (B, n)), np.reshape(s.dq0, (B, n))
     controller.reset(
-        t=0.0, q=q.copy(), dq=dq.copy(), ref=RefSample(s.qr[0], s.dqr[0], s.ddqr[0]),
-        dt=s.control_dt,
+        t=0.0, q=np.array(s.q0, dtype=float), dq=np.array(s.dq0, dtype=float),
+        ref=RefSample(s.qr[0], s.dqr[0], s.ddqr[0]), dt=s.control_dt,
     )  # fmt: skip
     law = controller.kernel(K, bool(s.record_signals))
-    if law is None:  # e.g. per-batch-element gains: the NumPy loop serves it
+    if law is None:  # parameters the kernel cannot take: the NumPy loop serves them
         return run_loop(s)
     from hoctl._jit import announce_compilation
 
@@ -85,40 +86,64 @@ def run_compiled(s: Any, plan: CompiledPlan) -> _Log:
     fn = getattr(kernels, law.name)
     pre = getattr(kernels, law.pre) if law.pre else None
     pre_args, ufuncs, args = law.pre_args, law.ufuncs, law.args
-    logs = np.zeros((4, K, n))
+    logs = np.zeros((4, K, B, n))
+    view = (lambda a: a.reshape(K, *shape)) if batched else (lambda a: a[:, 0])
     log = _Log(
-        Q=logs[0],
-        DQ=logs[1],
-        TAU=logs[2],
-        TAU_CMD=logs[3],
+        Q=view(logs[0]),
+        DQ=view(logs[1]),
+        TAU=view(logs[2]),
+        TAU_CMD=view(logs[3]),
         signals=dict(law.logs or {}),
-        sat_count=w[kn.SAT],
-        alive=np.ones(1, dtype=bool),
-        n_alive=1,
-        died_at=np.full(1, np.nan),
+        sat_count=w[kn.SAT].reshape(shape),
+        alive=np.ones(B, dtype=bool),
+        n_alive=B,
+        died_at=np.full(B, np.nan),
         reasons=[],
         last=K,
     )
+    alive = log.alive
     record = bool(s.record_signals)
     knowledge = controller.knowledge
     add_gravity = law.output != "accel"
-    gravity = knowledge.gravity
-    # Knowledge.torque for one state, without its two Python frames: RNEA of the controller's
-    # model at (q, q̇ or 0, a)
-    inertial = knowledge._inertial
-    rnea, r_model, r_data = pin.rnea, inertial.model, inertial.data
-    bias_v = dq if knowledge.knows_bias else np.zeros(n)
     w[kn.LIMIT] = robot.effort_limits
     w[kn.BOUND] = np.broadcast_to(s.bound, (n,))
     saturate = bool(s.saturate)
     t_all = s.t
-    model, data = robot.model, robot.data
-    aba = pin.aba
     h = integ.h
     rk4 = plan.integrator == "rk4"
     h6 = h / 6.0
+    # the Pinocchio calls, with the least overhead: one state, or the batch (InParallel)
+    if batched:
+        q, dq, out, qs, teff = w[Q], w[DQ], w[OUT], w[kn.QS], w[kn.TEFF]
+        v2, v3, v4 = w[kn.V2], w[kn.V3], w[kn.V4]
+        aba = robot.aba_unchecked
+
+        def dynamics(qa, va, ta):
+            return aba(qa, va, ta)
+
+        def command():
+            return out + knowledge.gravity(q) if add_gravity else knowledge.torque(q, dq, out)
+
+    else:
+        q, dq, out, qs, teff = (w[r, 0] for r in (Q, DQ, OUT, kn.QS, kn.TEFF))
+        v2, v3, v4 = w[kn.V2, 0], w[kn.V3, 0], w[kn.V4, 0]
+        model, data, pin_aba = robot.model, robot.data, pin.aba
+
+        def dynamics(qa, va, ta):
+            return pin_aba(model, data, qa, va, ta)
+
+        # Knowledge.torque for one state, without its two Python frames
+        inertial = knowledge._inertial
+        rnea, r_model, r_data = pin.rnea, inertial.model, inertial.data
+        bias_v = dq if knowledge.knows_bias else np.zeros(n)
+        gravity = knowledge.gravity
+
+        def command():
+            return out + gravity(q) if add_gravity else rnea(r_model, r_data, q, bias_v, out)
+
     record_step, stage_torque, stage = kn.record_step, kn.stage_torque, kn.rk4_stage
-    rk4_end, euler_end, finite = kn.rk4_end, kn.euler_end, kn.state_finite
+    rk4_end, euler_end, finite, freeze = kn.rk4_end, kn.euler_end, kn.state_finite, kn.freeze
+    one = (lambda a: a) if batched else (lambda a: a[None, :])
 
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         for k in range(K):
@@ -128,20 +153,15 @@ def run_compiled(s: Any, plan: CompiledPlan) -> _Log:
                 for ufunc, inputs, result in ufuncs:
                     ufunc(*inputs, out=result)  # NumPy's own values (see LawKernel.ufuncs)
             fn(k, t, w, ref, *args, record)
-            if add_gravity:
-                tau_cmd = out + gravity(q)
-            else:
-                tau_cmd = rnea(r_model, r_data, q, bias_v, out)
+            tau_cmd = command()
             base = 2 * k * sub
-            if not record_step(k, w, tau_cmd, ref, logs, saturate, td, min(base, td.shape[0] - 1)):
-                err = np.abs(q - s.qr[k])
-                if not (np.isfinite(tau).all() and (err <= w[kn.BOUND]).all()):
-                    newly = np.ones(1, dtype=bool)
-                    _mark(log, newly, float(t), _what(robot, tau, err, s.bound))
-                    logs[2, k] = _zero_dead(tau, np.zeros(1, dtype=bool), newly)
-                    logs[3, k] = _zero_dead(tau_cmd, np.zeros(1, dtype=bool), newly)
-                    log.last = k + 1
+            everyone = log.n_alive == B
+            if not record_step(
+                k, w, one(tau_cmd), ref, logs, saturate, td, base, alive, everyone
+            ):  # fmt: skip
+                if _diverged(s, robot, log, k, float(t), w, tau_cmd, logs, batched, B, n, kn):
                     break
+                stage_torque(w, td, base)
             if k == K - 1:
                 break
             for j in range(sub):
@@ -149,14 +169,43 @@ def run_compiled(s: Any, plan: CompiledPlan) -> _Log:
                 if j:  # the first plant step's torque is set by record_step
                     stage_torque(w, td, i0)
                 if rk4:
-                    stage(w, aba(model, data, q, dq, teff), 1, h, td, i0 + 1)
-                    stage(w, aba(model, data, qs, v2, teff), 2, h, td, i0 + 1)
-                    stage(w, aba(model, data, qs, v3, teff), 3, h, td, i0 + 2)
-                    rk4_end(w, aba(model, data, qs, v4, teff), h6)
+                    stage(w, one(dynamics(q, dq, teff)), 1, h, td, i0 + 1)
+                    stage(w, one(dynamics(qs, v2, teff)), 2, h, td, i0 + 1)
+                    stage(w, one(dynamics(qs, v3, teff)), 3, h, td, i0 + 2)
+                    rk4_end(w, one(dynamics(qs, v4, teff)), h6)
                 else:
-                    euler_end(w, aba(model, data, q, dq, teff), h)
-            if not finite(w):
-                _mark(log, np.ones(1, dtype=bool), float(t_all[k + 1]), "non-finite state")
-                log.last = k + 1
-                break
+                    euler_end(w, one(dynamics(q, dq, teff)), h)
+            if not finite(w, alive, log.n_alive == B):
+                finite_rows = np.isfinite(w[Q]).all(axis=1) & np.isfinite(w[DQ]).all(axis=1)
+                newly = alive & ~finite_rows
+                _mark(log, newly, float(t_all[k + 1]), None if batched else "non-finite state")
+                if log.n_alive == 0 and not batched:
+                    log.last = k + 1
+                    break
+            if log.n_alive < B:  # frozen runs keep their last finite state
+                freeze(w, alive)
     return log
+
+
+def _diverged(s, robot, log, k, t, w, tau_cmd, logs, batched, B, n, kn) -> bool:
+    """The NumPy loop's bookkeeping of a step where a live run diverged (rare): mark it, log
+    the finite part of what it commanded; True if the run (a single one) ends here."""
+    from hoctl.controllers.kernels import Q
+
+    tau = w[kn.TAU].reshape(B, n)
+    err = np.abs(w[Q] - s.qr[k])
+    rows_ok = np.isfinite(tau).all(axis=1) & (err <= w[kn.BOUND]).all(axis=1)
+    before = log.alive.copy()
+    newly = before & ~rows_ok
+    if not newly.any():
+        return False
+    what = None if batched else _what(robot, tau[0], err[0], s.bound)
+    _mark(log, newly, t, what)
+    tau_z = _zero_dead(tau, log.alive, newly)
+    logs[2, k] = tau_z
+    logs[3, k] = _zero_dead(np.reshape(tau_cmd, (B, n)), log.alive, newly)
+    w[kn.TAU] = tau_z
+    if log.n_alive == 0 and not batched:
+        log.last = k + 1
+        return True
+    return False

@@ -1,11 +1,11 @@
-"""Compiled kernels of the stepping loop (one state ``(n,)``): the per-step bookkeeping and the
-integrators' stage arithmetic.
+"""Compiled kernels of the stepping loop: the per-step bookkeeping and the integrators' stage
+arithmetic, for a single run or a batch.
 
 Each kernel does exactly the operations of the NumPy loop in :mod:`hoctl.sim.loop`, in the same
 order and without fast-math, so both loops give the same numbers; only the Pinocchio calls (ABA,
-RNEA) stay in the Python loop between them. They work on one work array ``w`` ``(ROWS, n)``
-whose rows are named below (few array arguments: each costs a call about 60 ns). Importing this
-module imports Numba.
+RNEA, or their batched forms) stay in the Python loop between them. They work on one work array
+``w`` ``(ROWS, B, n)`` (B = 1 for a single run) whose rows are named below (few array arguments:
+each costs a Numba call about 60 ns). Importing this module imports Numba.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ __all__ = [
     "A4",
     "BOUND",
     "LIMIT",
+    "QPREV",
     "QS",
     "ROWS",
     "SAT",
@@ -31,6 +32,7 @@ __all__ = [
     "V3",
     "V4",
     "euler_end",
+    "freeze",
     "record_step",
     "rk4_end",
     "rk4_stage",
@@ -40,48 +42,56 @@ __all__ = [
 
 #: Rows of the work array beyond the law's (``Q``, ``DQ``, ``OUT``): the RK4 stage state and
 #: velocities, the four accelerations, the torque minus the disturbance, the applied torque, the
-#: saturation counts, the effort limits and the divergence bound.
-QS, V2, V3, V4, A1, A2, A3, A4, TEFF, TAU, SAT, LIMIT, BOUND = range(3, 16)
-ROWS = 16
+#: saturation counts, the effort limits, the divergence bound and the state before the step.
+QS, V2, V3, V4, A1, A2, A3, A4, TEFF, TAU, SAT, LIMIT, BOUND, QPREV = range(3, 17)
+ROWS = 17
 
 
 @njit
-def record_step(k, w, tau_cmd, ref, logs, saturate, td, j):
+def record_step(k, w, tau_cmd, ref, logs, saturate, td, j, alive, all_alive):
     """Log step ``k`` and apply the saturation: ``logs[0..3, k]`` = q, q̇, τ, τ_cmd with τ the
-    clipped ``tau_cmd`` (``w[SAT]`` counts the clipped joints), kept in ``w[TAU]``; and
-    ``w[TEFF] = τ − τ_d`` at ``td[j]``, the first ABA's torque (as :func:`stage_torque`).
+    clipped ``tau_cmd`` (``w[SAT]`` counts the clipped joints), kept in ``w[TAU]``; the runs
+    dead before this step (``alive`` false) log and apply zero torque, as the NumPy loop does.
+    Sets ``w[TEFF] = τ − τ_d`` at ``td[j]`` (the first ABA's torque) and ``w[QPREV] = q``.
 
     Returns:
-        True if the run is still healthy: every torque finite and every ``|q − q_d| <= bound``.
+        True if every live run is healthy: its torques finite, every ``|q − q_d| <= bound``.
     """
     ok = True
-    for i in range(w.shape[1]):
-        logs[0, k, i] = w[Q, i]
-        logs[1, k, i] = w[DQ, i]
-        c = tau_cmd[i]
-        x = c
-        if saturate:  # as numpy.minimum(numpy.maximum(c, -limit), limit): NaN stays NaN
-            lim = w[LIMIT, i]
-            if x < -lim:
-                x = -lim
-            if x > lim:
-                x = lim
-            if x != c:  # NaN != NaN: counted, as the NumPy loop counts it
-                w[SAT, i] += 1.0
-        w[TAU, i] = x
-        w[TEFF, i] = x - td[j, i]
-        logs[2, k, i] = x
-        logs[3, k, i] = c
-        if not math.isfinite(x) or not abs(w[Q, i] - ref[0, k, i]) <= w[BOUND, i]:
-            ok = False
+    for b in range(w.shape[1]):
+        live = all_alive or alive[b]
+        for i in range(w.shape[2]):
+            logs[0, k, b, i] = w[Q, b, i]
+            logs[1, k, b, i] = w[DQ, b, i]
+            w[QPREV, b, i] = w[Q, b, i]
+            c = tau_cmd[b, i]
+            x = c
+            if saturate:  # as numpy.minimum(numpy.maximum(c, -limit), limit): NaN stays NaN
+                lim = w[LIMIT, b, i]
+                if x < -lim:
+                    x = -lim
+                if x > lim:
+                    x = lim
+                if x != c:  # NaN != NaN: counted, as the NumPy loop counts it
+                    w[SAT, b, i] += 1.0
+            if live:
+                if not math.isfinite(x) or not abs(w[Q, b, i] - ref[0, k, i]) <= w[BOUND, b, i]:
+                    ok = False
+            else:
+                x, c = 0.0, 0.0
+            w[TAU, b, i] = x
+            w[TEFF, b, i] = x - td[j, i]
+            logs[2, k, b, i] = x
+            logs[3, k, b, i] = c
     return ok
 
 
 @njit
 def stage_torque(w, td, j):
     """``w[TEFF] = τ − τ_d`` at the disturbance sample ``td[j]`` (the first ABA's torque)."""
-    for i in range(w.shape[1]):
-        w[TEFF, i] = w[TAU, i] - td[j, i]
+    for b in range(w.shape[1]):
+        for i in range(w.shape[2]):
+            w[TEFF, b, i] = w[TAU, b, i] - td[j, i]
 
 
 @njit
@@ -94,36 +104,53 @@ def rk4_stage(w, a, stage, h, td, j):
     acc = A1 + stage - 1
     vel = V2 + stage - 1
     prev = DQ if stage == 1 else vel - 1
-    for i in range(w.shape[1]):
-        w[acc, i] = a[i]
-        w[vel, i] = w[DQ, i] + c * a[i]
-        w[QS, i] = w[Q, i] + c * w[prev, i]
-        w[TEFF, i] = w[TAU, i] - td[j, i]
+    for b in range(w.shape[1]):
+        for i in range(w.shape[2]):
+            ab = a[b, i]
+            w[acc, b, i] = ab
+            w[vel, b, i] = w[DQ, b, i] + c * ab
+            w[QS, b, i] = w[Q, b, i] + c * w[prev, b, i]
+            w[TEFF, b, i] = w[TAU, b, i] - td[j, i]
 
 
 @njit
 def rk4_end(w, a4, h6):
     """The RK4 step, in place: ``q += h/6 (q̇ + 2 (v2 + v3) + v4)``,
     ``q̇ += h/6 (a1 + 2 (a2 + a3) + a4)``."""
-    for i in range(w.shape[1]):
-        dq = w[DQ, i]
-        w[Q, i] = w[Q, i] + h6 * (dq + 2.0 * (w[V2, i] + w[V3, i]) + w[V4, i])
-        w[DQ, i] = dq + h6 * (w[A1, i] + 2.0 * (w[A2, i] + w[A3, i]) + a4[i])
+    for b in range(w.shape[1]):
+        for i in range(w.shape[2]):
+            dq = w[DQ, b, i]
+            w[Q, b, i] = w[Q, b, i] + h6 * (dq + 2.0 * (w[V2, b, i] + w[V3, b, i]) + w[V4, b, i])
+            w[DQ, b, i] = dq + h6 * (w[A1, b, i] + 2.0 * (w[A2, b, i] + w[A3, b, i]) + a4[b, i])
 
 
 @njit
 def euler_end(w, a, h):
     """Semi-implicit Euler, in place: ``q̇ += h a``, then ``q += h q̇``."""
-    for i in range(w.shape[1]):
-        v = w[DQ, i] + h * a[i]
-        w[DQ, i] = v
-        w[Q, i] = w[Q, i] + h * v
+    for b in range(w.shape[1]):
+        for i in range(w.shape[2]):
+            v = w[DQ, b, i] + h * a[b, i]
+            w[DQ, b, i] = v
+            w[Q, b, i] = w[Q, b, i] + h * v
 
 
 @njit
-def state_finite(w):
-    """Whether every position and velocity is finite."""
-    for i in range(w.shape[1]):
-        if not (math.isfinite(w[Q, i]) and math.isfinite(w[DQ, i])):
-            return False
+def state_finite(w, alive, all_alive):
+    """Whether every live run's positions and velocities are finite."""
+    for b in range(w.shape[1]):
+        if not (all_alive or alive[b]):
+            continue
+        for i in range(w.shape[2]):
+            if not (math.isfinite(w[Q, b, i]) and math.isfinite(w[DQ, b, i])):
+                return False
     return True
+
+
+@njit
+def freeze(w, alive):
+    """The dead runs keep their last finite state, at rest: ``q = q_prev``, ``q̇ = 0``."""
+    for b in range(w.shape[1]):
+        if not alive[b]:
+            for i in range(w.shape[2]):
+                w[Q, b, i] = w[QPREV, b, i]
+                w[DQ, b, i] = 0.0
