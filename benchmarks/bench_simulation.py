@@ -112,6 +112,20 @@ def floor(robot, T: float, dt: float) -> None:
         aba(m, d, q, v, tau)
 
 
+def batch_floor(robot, B: int, steps: int) -> None:
+    """Only the batched Pinocchio calls a batch step needs: 4 × abaInParallel + 1 ×
+    rneaInParallel on ``(n, B)`` arrays, through the same robot methods the simulator uses."""
+    q = np.full((B, robot.nv), 0.09)
+    v, tau = np.zeros_like(q), np.zeros_like(q)
+    aba, rnea = robot.aba_unchecked, robot.rnea_unchecked
+    for _ in range(steps):
+        rnea(q, v, tau)
+        aba(q, v, tau)
+        aba(q, v, tau)
+        aba(q, v, tau)
+        aba(q, v, tau)
+
+
 def start_times(repeat: int = 3) -> tuple[float, float]:
     """Wall time [s] of ``hoctl simulate --json`` end to end (process start to JSON), cold (an
     empty kernel cache: the kernels compile) and warm (the cache filled), 1 s of the paper
@@ -164,16 +178,22 @@ def main(argv=None) -> int:
     short = scenario.replace(T=min(T, 2.0))
     bsteps = round(short.T / dt)
     q0 = short.initial_state(robot, short.build_reference(robot))[0]
-    w_batch = wall(lambda: short.run("hosmc-nna", robot=robot, batch=B, q0=q0), 2)
+    Q0 = np.tile(q0, (B, 1))
+    w_batch = wall(lambda: short.run("hosmc-nna", robot=robot, batch=B, q0=Q0, compiled=True), 3)
+    w_nbatch = wall(lambda: short.run("hosmc-nna", robot=robot, batch=B, q0=Q0, compiled=False), 2)
     w_fast = wall(lambda: short.run("hosmc-nna", robot=robot, compiled=True), 3) * B
     w_slow = wall(lambda: short.run("hosmc-nna", robot=robot, compiled=False), 2) * B
+    w_floor = wall(lambda: batch_floor(robot, B, bsteps), 3)
     print(f"\nbatch of {B} closed loops, T = {short.T:g} s, hosmc-nna [robot-steps/s]:")
     for label, w in (
-        ("one batched simulation (NumPy loop)", w_batch),
+        ("one batched simulation, compiled", w_batch),
+        ("one batched simulation, NumPy loop", w_nbatch),
         (f"{B} compiled single runs", w_fast),
         (f"{B} NumPy single runs", w_slow),
+        ("batched floor (InParallel calls only)", w_floor),
     ):
-        print(f"  {label:36s} {w:7.3f} s  {B * bsteps / w:12.0f}")
+        print(f"  {label:38s} {w:7.3f} s  {B * bsteps / w:12.0f}")
+    print(f"  compiled batch: {w_floor / w_batch:.0%} of the batched floor (goal ≥ 80 %)")
     if not args.skip_start:
         cold, warm = start_times()
         print(f"\nhoctl simulate --controller hosmc-nna --T 1 --json, end to end: cold (compiling) "
