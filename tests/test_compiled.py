@@ -5,6 +5,8 @@ loop unchanged."""
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 
@@ -248,3 +250,42 @@ def test_batch_options_identical(arm, paper, kwargs):
 def test_seven_joint_batch_identical(panda7, panda_scenario, name):
     numpy_run, compiled_run = _batch(panda_scenario, panda7, name, B=3)
     _assert_same(numpy_run, compiled_run)
+
+
+# ---------------------------------------------------------------- whole workflows
+def test_paper_metrics_identical(arm):
+    """The reproduction's numbers: the paper scenario's four controllers, 10 s, every metric."""
+    from hoctl import metrics
+    from hoctl.paper import PAPER_CONTROLLERS
+
+    scenario = paper_scenario()
+    for name in PAPER_CONTROLLERS:
+        fast = metrics.summary(scenario.run(name, arm, compiled=True))
+        slow = metrics.summary(scenario.run(name, arm, compiled=False))
+        assert fast.keys() == slow.keys()
+        for key in fast:
+            np.testing.assert_array_equal(fast[key], slow[key], err_msg=f"{name} {key}")
+
+
+def test_a_user_written_controller_runs_unchanged_single_and_batched(arm, paper):
+    """examples/custom_controller.py's PID: no kernel, the NumPy loop, the same as before."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "custom_controller.py"
+    spec = importlib.util.spec_from_file_location("custom_controller", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # its dataclasses look their module up
+    spec.loader.exec_module(module)
+    pid = module.PIDGravity(arm, uncertainty="paper")
+    setup = _setup_for(arm, paper, pid)
+    assert compiled_plan(setup) is None
+    single = paper.run(module.PIDGravity(arm, uncertainty="paper"), arm)
+    assert not single.diverged and np.isfinite(single.tau).all()
+    ref = paper.build_reference(arm)
+    q0, _ = paper.initial_state(arm, ref)
+    batch = paper.run(
+        module.PIDGravity(arm, uncertainty="paper"), arm, batch=2, q0=np.tile(q0, (2, 1))
+    )
+    # (the batched Pinocchio calls differ from the plain ones in the last bits)
+    np.testing.assert_allclose(batch.q[:, 0], single.q, rtol=1e-9, atol=1e-12)
