@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hoctl.errors import InvalidParameterError, ShapeError
+from hoctl.optim._move import move
 from hoctl.optim.options import FitnessStats, PSOOptions, PSORules
 from hoctl.optim.result import History, OptimizeResult
 from hoctl.optim.state import SwarmState, generator_from_state
@@ -517,19 +518,8 @@ class Swarm:
         w = rules.inertia(t, T, s.f, stats, u[:, 2 * nd :] if self._n_inertia_draws else None)
         x, v, gbest = s.x, s.v, s.gbest_x
         xn, vn, tmp = self._xbuf, self._vbuf, self._tmp
-        # v' = w v + c1 r1 (p - x) + c2 r2 (g - x), clamped; x' = x + v'
-        np.subtract(s.pbest_x, x, out=tmp)
-        tmp *= r1
-        tmp *= c1
-        np.multiply(v, w, out=vn)
-        vn += tmp
-        np.subtract(gbest[:, None, :], x, out=tmp)
-        tmp *= r2
-        tmp *= c2
-        vn += tmp
-        if self._vmax is not None:
-            np.clip(vn, self._neg_vmax, self._vmax, out=vn)
-        np.add(x, vn, out=xn)
+        # v' = w v + c1 r1 (p - x) + c2 r2 (g - x), clamped; x' = x + v' (compiled when it can)
+        move(x, v, s.pbest_x, gbest, r1, r2, c1, c2, w, self._vmax, self._neg_vmax, xn, vn, tmp)
 
         gate = self._gate(rules.gate(stats), R)
         runs = np.flatnonzero(gate) if gate.any() else None
