@@ -289,3 +289,28 @@ def test_a_user_written_controller_runs_unchanged_single_and_batched(arm, paper)
     )
     # (the batched Pinocchio calls differ from the plain ones in the last bits)
     np.testing.assert_allclose(batch.q[:, 0], single.q, rtol=1e-9, atol=1e-12)
+
+
+# ---------------------------------------------------------------- the swarm's move
+@pytest.mark.parametrize("boundary", ["clip", "reflect"])
+def test_swarm_passes_identical(monkeypatch, boundary):
+    """The compiled move and boundary/diversity pass give the NumPy passes' numbers exactly."""
+    import hoctl.optim._move as move_mod
+    from hoctl.optim import IPSOOptions, get_benchmark, ipso_batch, pso_batch
+
+    b = get_benchmark("f4")
+
+    def run():
+        kw = {"n_particles": 12, "max_iter": 30}
+        out = pso_batch(b.fun, b.bounds(6), [1, 2], options=None, **kw)
+        out += ipso_batch(b.fun, b.bounds(6), [3, 4], options=IPSOOptions(boundary=boundary), **kw)
+        return [(r.x, r.fun, r.history.best, r.history.mean, r.history.diversity) for r in out]
+
+    compiled = run()
+    assert move_mod._KERNEL and move_mod._SETTLE  # the compiled passes ran
+    monkeypatch.setattr(move_mod, "_KERNEL", False)
+    monkeypatch.setattr(move_mod, "_SETTLE", False)
+    plain = run()
+    for a, c in zip(plain, compiled, strict=True):
+        for x, y in zip(a, c, strict=True):
+            np.testing.assert_array_equal(x, y)

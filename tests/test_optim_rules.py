@@ -168,27 +168,30 @@ def _digest(results) -> str:
 
 
 #: Digests of single runs (seed 3) and batches (seeds 4, 5, 6) on f4, D = 5, 10 particles,
-#: 25 iterations, recorded before the engine was split into engine and rules. A change means the
-#: random draws or the arithmetic changed: every result of every optimiser would differ.
+#: 25 iterations, recorded before the engine was split into engine and rules, and again when the
+#: diversity's sums became NumPy sums instead of einsum (so the compiled pass can follow their
+#: order; only ``history.diversity`` changed, in its last bits). A change means the random draws
+#: or the arithmetic changed: every result of every optimiser would differ. The compiled and the
+#: NumPy passes (``HOCTL_COMPILED=0``) give these same digests.
 FINGERPRINTS = {
-    "pso": (PSOOptions(), "6a237941648a3f02", "f9405f7825483ae0"),
+    "pso": (PSOOptions(), "0506e5675281b6be", "339af1bfa46b78a9"),
     "pso/reflect-noclamp": (
         PSOOptions(boundary="reflect", velocity_clamp=None),
-        "50492c8994498ae0",
-        "8dfbf6981849f745",
+        "6f3843a9a6c2363f",
+        "66da4e9fb4509c5e",
     ),
-    "ipso": (IPSOOptions(), "43db92d0c0d7b2cb", "d382d04d21ccd3df"),
-    "ipso-paper": (IPSOOptions.paper(), "172b250d2de3dd18", "fa27819b55bf7cf9"),
-    "ipso/aiwf": (IPSOOptions(inertia="aiwf"), "bcaba53cc54937ec", "261a9d164a4d15dc"),
+    "ipso": (IPSOOptions(), "30026834e383fc51", "82dd8bdff8507b63"),
+    "ipso-paper": (IPSOOptions.paper(), "140ac085c3f41869", "4702e02d4f8f6cdb"),
+    "ipso/aiwf": (IPSOOptions(inertia="aiwf"), "25eb909e9190321b", "0875f87aca9c305f"),
     "ipso/literal": (
         IPSOOptions(inertia="literal", acceleration="literal"),
-        "27fe5963dc0aee5f",
-        "a12a3e327e606229",
+        "73a56ee7197dfcdd",
+        "50df39e13c6a4fcf",
     ),
     "ipso/escape-always": (
         IPSOOptions.paper(epsilon=np.inf),
-        "cf291da172910540",
-        "9c2468e4c767b063",
+        "8bbbb8d6fc073256",
+        "00b51bea591bab99",
     ),
 }
 
@@ -211,4 +214,4 @@ def test_gates_open_in_some_runs_only_are_recorded():
         lambda x: 0.1 * sphere(x), box, [1, 2, 3, 4], n_particles=9, max_iter=25, options=options
     )
     assert [r.n_escapes for r in res] == [23, 22, 23, 23]
-    assert _digest(res) == "34dd993ebb6bddd5"
+    assert _digest(res) == "28d1f1fecbcfdf09"

@@ -23,9 +23,7 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
-from hoctl._jit import njit
+from hoctl._jit import njit, numpy_sum
 
 __all__ = [
     "DQ",
@@ -60,75 +58,6 @@ def _clip(x, lo, hi):
     if x > hi:
         x = hi
     return x
-
-
-@njit
-def _block_sum(a, lo, n):
-    """NumPy's pairwise sum of a block of at most 128 terms."""
-    if n < 8:
-        res = 0.0
-        for i in range(lo, lo + n):
-            res += a[i]
-        return res
-    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
-    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
-    i = 8
-    while i < n - (n % 8):
-        j = lo + i
-        r0 += a[j]
-        r1 += a[j + 1]
-        r2 += a[j + 2]
-        r3 += a[j + 3]
-        r4 += a[j + 4]
-        r5 += a[j + 5]
-        r6 += a[j + 6]
-        r7 += a[j + 7]
-        i += 8
-    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    while i < n:
-        res += a[lo + i]
-        i += 1
-    return res
-
-
-@njit
-def numpy_sum(a, lo, n):
-    """``a[lo:lo + n].sum()`` in NumPy's order — its pairwise summation: sequential below 8
-    terms, eight accumulators up to 128, the two halves (split at a multiple of 8) above — so a
-    kernel's sum is NumPy's sum. Without recursion (Numba's disk cache does not keep recursive
-    functions): the halves are visited in order with an explicit stack."""
-    if n <= 128:
-        return _block_sum(a, lo, n)
-    starts = np.empty(64, dtype=np.int64)
-    lengths = np.empty(64, dtype=np.int64)
-    left = np.empty(64)
-    done = np.zeros(64, dtype=np.int64)  # 1: the left half's sum is in ``left``
-    top = 0
-    starts[0], lengths[0], done[0] = lo, n, 0
-    while True:
-        length = lengths[top]
-        if length > 128:  # split: visit the left half first
-            half = length // 2
-            half -= half % 8
-            top += 1
-            starts[top], lengths[top], done[top] = starts[top - 1], half, 0
-            continue
-        value = _block_sum(a, starts[top], length)
-        while True:  # hand the value to the parent: its left half, or its whole sum
-            top -= 1
-            if top < 0:
-                return value
-            if done[top] == 0:
-                left[top] = value
-                done[top] = 1
-                half = lengths[top] // 2
-                half -= half % 8
-                top += 1
-                starts[top] = starts[top - 1] + half
-                lengths[top] = lengths[top - 1] - half
-                done[top] = 0
-                break
-            value = left[top] + value
 
 
 # ---------------------------------------------------------------- linear laws

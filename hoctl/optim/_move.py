@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["move"]
+__all__ = ["move", "settle"]
 
 _KERNEL = None
+_SETTLE = None
 
 
 def _kernel():
@@ -78,3 +79,60 @@ def move(x, v, pbest, gbest, r1, r2, c1, c2, w, vmax, neg_vmax, xn, vn, tmp) -> 
     if vmax is not None:
         np.clip(vn, neg_vmax, vmax, out=vn)
     np.add(x, vn, out=xn)
+
+
+def _settle_kernel():
+    global _SETTLE
+    if _SETTLE is None:
+        if not _kernel():
+            _SETTLE = False
+            return _SETTLE
+        from hoctl._jit import njit, numpy_sum
+
+        @njit
+        def kernel(xn, vn, lo, hi, reflect, inv_width, centre, squares, diversity):
+            R, n, d = xn.shape
+            for r in range(R):
+                for k in range(d):
+                    centre[k] = 0.0
+                for i in range(n):
+                    for k in range(d):
+                        xv = xn[r, i, k]
+                        if xv < lo[k] or xv > hi[k]:
+                            if reflect:  # mirror back inside, reverse the velocity, then clip
+                                xv = 2.0 * hi[k] - xv if xv > hi[k] else 2.0 * lo[k] - xv
+                                vn[r, i, k] = -vn[r, i, k]
+                            else:
+                                vn[r, i, k] = 0.0
+                            if xv < lo[k]:
+                                xv = lo[k]
+                            if xv > hi[k]:
+                                xv = hi[k]
+                            xn[r, i, k] = xv
+                        centre[k] += xv
+                for k in range(d):
+                    centre[k] = centre[k] / n
+                for i in range(n):
+                    for k in range(d):
+                        z = (xn[r, i, k] - centre[k]) * inv_width[k]
+                        squares[i * d + k] = z * z
+                diversity[r] = np.sqrt(numpy_sum(squares, 0, n * d) / (n * d))
+
+        _SETTLE = kernel
+    return _SETTLE
+
+
+def settle(xn, vn, lo, hi, reflect: bool, inv_width):
+    """Put the moved particles back inside the box (``clip``: on the bound, velocity zero;
+    ``reflect``: mirrored, velocity reversed, then clipped) and return their diversity ``(R,)``
+    (RMS distance from their centre, in box widths) in one compiled pass, or ``None`` when the
+    compiled passes are off (the caller then does both with NumPy). Both give the NumPy values
+    exactly (the sums in NumPy's order)."""
+    kernel = _settle_kernel()
+    if not kernel:
+        return None
+    R, n, d = xn.shape
+    f = lambda a: np.broadcast_to(np.asarray(a, dtype=float), (d,))  # noqa: E731
+    out = np.empty(R)
+    kernel(xn, vn, f(lo), f(hi), bool(reflect), f(inv_width), np.empty(d), np.empty(n * d), out)
+    return out

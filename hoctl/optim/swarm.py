@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hoctl.errors import InvalidParameterError, ShapeError
-from hoctl.optim._move import move
+from hoctl.optim._move import move, settle
 from hoctl.optim.options import FitnessStats, PSOOptions, PSORules
 from hoctl.optim.result import History, OptimizeResult
 from hoctl.optim.state import SwarmState, generator_from_state
@@ -484,14 +484,15 @@ class Swarm:
         return self._stats[1]
 
     def _diversity(self, x: np.ndarray) -> np.ndarray:
-        """RMS distance of the particles from their centre, in box widths, ``(R,)``."""
+        """RMS distance of the particles from their centre, in box widths, ``(R,)`` (NumPy
+        sums, whose order the compiled pass follows)."""
         R, n, d = x.shape
         z = self._tmp
-        centre = np.einsum("rnd->rd", x) / n  # faster than mean(axis=1) for short rows
+        centre = x.sum(axis=1) / n
         np.subtract(x, centre[:, None, :], out=z)
         z *= self._inv_width
         z2 = z.reshape(R, n * d)
-        return np.sqrt(np.einsum("ij,ij->i", z2, z2) / (n * d))
+        return np.sqrt((z2 * z2).sum(axis=1) / (n * d))
 
     def _record(self, t: int, gate: np.ndarray, diversity: np.ndarray | None = None) -> None:
         s = self._s
@@ -525,8 +526,11 @@ class Swarm:
         runs = np.flatnonzero(gate) if gate.any() else None
         if runs is not None:
             rules.gated_move(runs, x, v, gbest, xn, vn)
-        self._apply_boundary(xn, vn)
-        diversity = self._diversity(xn)  # recorded at tell(); computed while xn is in cache
+        reflect = self._s.options.boundary != "clip"
+        diversity = settle(xn, vn, self._lo, self._hi, reflect, self._inv_width)
+        if diversity is None:  # the NumPy passes
+            self._apply_boundary(xn, vn)
+            diversity = self._diversity(xn)  # recorded at tell(); computed while xn is in cache
         m = R * n
         candidate_runs = candidates = None
         if runs is not None:
