@@ -144,16 +144,28 @@ def mean_squared_derivative(result, start: float | None = LATE_START) -> np.ndar
 def hf_energy_ratio(result, start: float | None = LATE_START, cutoff: float = 5.0) -> np.ndarray:
     """Fraction of the (linearly detrended) torque's energy above ``cutoff`` [Hz] on
     ``t >= start`` (0: smooth, → 1: dominated by chattering)."""
-    from scipy.signal import detrend
-
     m = _window(result, start)
     tau, t = result.tau[m], result.t[m]
-    x = detrend(tau, axis=0, type="linear")
+    x = _detrend_linear(tau)
     spec = np.abs(np.fft.rfft(x, axis=0)) ** 2
     freqs = np.fft.rfftfreq(x.shape[0], d=float(np.mean(np.diff(t))))
     total = spec[1:].sum(axis=0)
     high = spec[freqs > cutoff].sum(axis=0)
     return np.where(total > 0, high / np.where(total > 0, total, 1.0), 0.0)
+
+
+def _detrend_linear(x: np.ndarray) -> np.ndarray:
+    """``scipy.signal.detrend(x, axis=0, type="linear")``, computed the way SciPy computes it
+    (the least-squares line by ``scipy.linalg.lstsq`` on the same design matrix, so the same
+    numbers) without importing ``scipy.signal`` (a third of a second at every start)."""
+    from scipy import linalg
+
+    n = x.shape[0]
+    data = np.array(x, dtype=float).reshape(n, -1)
+    A = np.ones((n, 2))
+    A[:, 0] = np.arange(1, n + 1, dtype=float) / n
+    coef = linalg.lstsq(A, data)[0]
+    return (data - A @ coef).reshape(x.shape)
 
 
 def sign_change_rate(result, start: float | None = LATE_START) -> np.ndarray:
