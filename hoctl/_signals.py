@@ -3,9 +3,10 @@
 The command line installs :func:`install` before anything heavy is imported. Python's own SIGINT
 handler raises ``KeyboardInterrupt`` at the next bytecode, wherever that is: inside a module being
 imported, where a library catching ``BaseException`` swallows it (trimesh's optional-import
-guards) or a native extension's initialisation aborts the process on it (nanobind). The handler
-here raises only outside imports: a signal that arrives during an import is recorded and sent
-again a few milliseconds later, until it lands in ordinary code. SIGTERM, which would otherwise
+guards) or a native extension's initialisation aborts the process on it (nanobind), or inside
+Numba's compilation, whose LLVM callbacks lose it. The handler here raises only outside imports
+and compilation: a signal that arrives there is recorded and sent again a few milliseconds later,
+until it lands in ordinary code. SIGTERM, which would otherwise
 kill the process without cleanup (temporary files, the tuner's checkpoint), takes the same path.
 SIGXFSZ is ignored so a file-size limit makes a write fail with an ``OSError`` (reported as an
 error) instead of killing the process.
@@ -45,9 +46,16 @@ _RETRY_S = 0.02
 _IMPORT_FILES = ("<frozen importlib._bootstrap>", "<frozen importlib._bootstrap_external>")
 
 
+#: Packages whose Python code must not be interrupted by an exception: Numba compiling a kernel
+#: (its LLVM callbacks run through ctypes, where an exception is printed and lost).
+_CRITICAL = (f"{os.sep}numba{os.sep}", f"{os.sep}llvmlite{os.sep}")
+
+
 def _importing(frame) -> bool:
+    """Whether the interrupted code is an import or a kernel's compilation."""
     while frame is not None:
-        if frame.f_code.co_filename in _IMPORT_FILES:
+        name = frame.f_code.co_filename
+        if name in _IMPORT_FILES or any(part in name for part in _CRITICAL):
             return True
         frame = frame.f_back
     return False
