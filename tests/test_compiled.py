@@ -57,16 +57,19 @@ def _assert_same(a, b):
     np.testing.assert_array_equal(a.diverged_at, b.diverged_at)
 
 
+def _controller(scenario, robot, name, params=None):
+    """The scenario's controller ``name``, with ``params`` changed."""
+    controller = scenario.controller(name, robot)
+    if not params:
+        return controller
+    return hoctl.make_controller(name, robot, **{**controller.rebuild_kwargs(), **params})
+
+
 def _both(scenario, robot, name, params=None, **kwargs):
-    runs = []
-    for compiled in (False, True):
-        controller = scenario.controller(name, robot)
-        if params:
-            controller = hoctl.make_controller(
-                name, robot, **{**controller.rebuild_kwargs(), **params}
-            )
-        runs.append(scenario.run(controller, robot, compiled=compiled, **kwargs))
-    return runs
+    return [
+        scenario.run(_controller(scenario, robot, name, params), robot, compiled=c, **kwargs)
+        for c in (False, True)
+    ]
 
 
 @pytest.fixture(scope="module")
@@ -178,25 +181,18 @@ def _batch(scenario, robot, name, params=None, B=4, **kwargs):
     ref = scenario.build_reference(robot)
     q0, _ = scenario.initial_state(robot, ref)
     Q0 = np.tile(q0, (B, 1)) + np.linspace(-0.02, 0.02, B)[:, None]
-    runs = []
-    for compiled in (False, True):
-        controller = scenario.controller(name, robot)
-        if params:
-            controller = hoctl.make_controller(
-                name, robot, **{**controller.rebuild_kwargs(), **params}
-            )
-        runs.append(
-            scenario.run(
-                controller,
-                robot,
-                batch=B,
-                q0=Q0,
-                dq0=np.zeros_like(Q0),
-                compiled=compiled,
-                **kwargs,
-            )
+    return [
+        scenario.run(
+            _controller(scenario, robot, name, params),
+            robot,
+            batch=B,
+            q0=Q0,
+            dq0=np.zeros_like(Q0),
+            compiled=compiled,
+            **kwargs,
         )
-    return runs
+        for compiled in (False, True)
+    ]
 
 
 def _per_run(values, B, n):

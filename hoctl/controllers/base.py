@@ -181,6 +181,18 @@ class Controller(ABC):
         gives; a user-written controller needs none."""
         return None
 
+    def _soft_start_kernel(self, name: str, output: str) -> LawKernel | None:
+        """The kernel of a linear law with a :class:`~hoctl.controllers.params.SoftStart` ramp
+        (PD, computed torque): its gains ``kp``, ``kd``, ``kp0``, ``kd0`` as rows, the ramp's
+        duration as the scalar."""
+        p = self.params
+        kp0 = p.kp if p.kp0 is None else p.kp0
+        kd0 = p.kd if p.kd0 is None else p.kd0
+        P = self._gain_vectors(p.kp, p.kd, kp0, kd0)
+        if P is None:
+            return None
+        return LawKernel(name, (P, np.array([float(p.soft_start)])), output)
+
     def _gain_vectors(self, *values) -> np.ndarray | None:
         """``values`` as the rows of one ``(len(values), B, n)`` float array for a kernel (B = 1
         for a single run; a value may be a number, ``(n,)`` or, in a batch, ``(B, n)``), or

@@ -4,9 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
-from hoctl.controllers.base import Controller, LawKernel
+from hoctl.controllers.base import Controller
 from hoctl.controllers.params import Gain, SoftStart, gain_field
 
 __all__ = ["ComputedTorque", "ComputedTorqueParams"]
@@ -44,10 +42,4 @@ class ComputedTorque(Controller):
         return self.knowledge.torque(q, dq, a)
 
     def kernel(self, steps, record):
-        p = self.params
-        kp0 = p.kp if p.kp0 is None else p.kp0
-        kd0 = p.kd if p.kd0 is None else p.kd0
-        P = self._gain_vectors(p.kp, p.kd, kp0, kd0)
-        if P is None:
-            return None
-        return LawKernel("linear_ct", (P, np.array([float(p.soft_start)])), "accel")
+        return self._soft_start_kernel("linear_ct", "accel")
