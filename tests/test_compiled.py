@@ -126,6 +126,34 @@ def test_saturation_identical(arm, paper):
     _assert_same(numpy_run, compiled_run)
 
 
+def test_a_state_that_becomes_non_finite_is_flagged_at_the_same_step(arm, paper):
+    """An unsaturated gain of 1e12 sends the state to infinity in three steps."""
+    numpy_run, compiled_run = _both(
+        paper, arm, "pd", {"kp": 1e12, "kd": 1e3}, saturate=False, max_error=1e300
+    )
+    assert numpy_run.diverged and "non-finite state" in numpy_run.message
+    assert numpy_run.t.size == 3
+    _assert_same(numpy_run, compiled_run)
+
+
+@pytest.mark.parametrize("name", ["pd", "hosmc-nna"])
+def test_without_views_of_pinocchio_data_the_loop_gives_the_same_numbers(
+    arm, paper, name, monkeypatch
+):
+    """Where Pinocchio's results are not views of its ``Data`` the loop takes them as returned."""
+    import pinocchio as pin
+
+    from hoctl.sim import compiled
+
+    assert compiled._live_view(lambda: np.zeros(2), np.zeros((1, 2))) is None  # a copy
+    q, v, tau = np.full(arm.nv, 0.1), np.zeros(arm.nv), np.ones(arm.nv)
+    live = arm.data.ddq.reshape(1, arm.nv)  # what the loop reads by default: a view
+    assert compiled._live_view(lambda: pin.aba(arm.model, arm.data, q, v, tau), live) is live
+    monkeypatch.setattr(compiled, "_live_view", lambda call, view: None)
+    numpy_run, compiled_run = _both(paper, arm, name)
+    _assert_same(numpy_run, compiled_run)
+
+
 def test_the_compiled_loop_is_used_only_where_it_applies(arm, paper):
     from hoctl.sim import simulate as sim_mod  # noqa: F401 - the module under test
 

@@ -443,8 +443,8 @@ class HOSMC(Controller):
         self._u_ast, self._alpha, self._beta = state[kn.U_AST], state[kn.ALPHA], state[kn.BETA]
         # the NumPy law's power and exp, on arrays of the shapes the law uses
         e_abs, de_abs = state[kn.ABS_E], state[kn.ABS_DE]
-        ufuncs = [] if k1_sqrt else [(_power_of(p.k1), (e_abs, p.k1), state[kn.PE])]
-        ufuncs.append((_power_of(self.k2), (de_abs, self.k2), state[kn.PDE]))
+        ufuncs = [] if k1_sqrt else [(_power_of(p.k1), (e_abs, _exponent(p.k1)), state[kn.PE])]
+        ufuncs.append((_power_of(self.k2), (de_abs, _exponent(self.k2)), state[kn.PDE]))
         if names:
             shape = (*self._state_shape(), W.shape[-1])
             ufuncs.append((np.exp, (H[1].reshape(shape),), H[0].reshape(shape)))
@@ -484,6 +484,14 @@ def _power(base: np.ndarray, exponent, out: np.ndarray) -> None:
 #: Scalar exponents for which NumPy's ``**`` is not its ``power`` function (a square root, a
 #: square, a reciprocal, ...).
 _FAST_EXPONENTS = (-1.0, 0.0, 0.5, 1.0, 2.0)
+
+
+def _exponent(exponent):
+    """The exponent argument for :func:`_power_of`'s function: for ``numpy.power`` a scalar as
+    the 0-d array NumPy turns it into at every call (the same values, 0.14 µs less per call)."""
+    if _power_of(exponent) is np.power and np.ndim(exponent) == 0:
+        return np.array(exponent, dtype=float)
+    return exponent
 
 
 def _power_of(exponent):

@@ -57,13 +57,10 @@ def compiled_plan(s: Any) -> CompiledPlan | None:
 def run_compiled(s: Any, plan: CompiledPlan) -> _Log:
     """Step the closed loop (the compiled counterpart of ``run_loop``): a single run stops at
     its divergence, a batch freezes its diverged runs (last finite state, zero torque)."""
-    import pinocchio as pin
-
-    from hoctl.controllers.kernels import DQ, OUT, Q
+    from hoctl.controllers.kernels import DQ, Q
     from hoctl.sim import kernels as kn
 
-    robot, controller, integ = s.robot, s.controller, s.integrator
-    td, sub = s.tau_d_half, s.sub
+    robot, controller = s.robot, s.controller
     shape = np.shape(s.q0)
     n = shape[-1]
     batched = s.batch is not None
@@ -82,10 +79,6 @@ def run_compiled(s: Any, plan: CompiledPlan) -> _Log:
     from hoctl._jit import announce_compilation
 
     announce_compilation("simulation")
-    kernels = importlib.import_module("hoctl.controllers.kernels")
-    fn = getattr(kernels, law.name)
-    pre = getattr(kernels, law.pre) if law.pre else None
-    pre_args, ufuncs, args = law.pre_args, law.ufuncs, law.args
     logs = np.zeros((4, K, B, n))
     view = (lambda a: a.reshape(K, *shape)) if batched else (lambda a: a[:, 0])
     log = _Log(
@@ -101,89 +94,11 @@ def run_compiled(s: Any, plan: CompiledPlan) -> _Log:
         reasons=[],
         last=K,
     )
-    alive = log.alive
-    record = bool(s.record_signals)
-    knowledge = controller.knowledge
-    add_gravity = law.output != "accel"
     w[kn.LIMIT] = robot.effort_limits
     w[kn.BOUND] = np.broadcast_to(s.bound, (n,))
-    saturate = bool(s.saturate)
-    t_all = s.t
-    h = integ.h
-    rk4 = plan.integrator == "rk4"
-    h6 = h / 6.0
-    # the Pinocchio calls, with the least overhead: one state, or the batch (InParallel)
-    if batched:
-        q, dq, out, qs, teff = w[Q], w[DQ], w[OUT], w[kn.QS], w[kn.TEFF]
-        v2, v3, v4 = w[kn.V2], w[kn.V3], w[kn.V4]
-        aba = robot.aba_unchecked
-
-        def dynamics(qa, va, ta):
-            return aba(qa, va, ta)
-
-        def command():
-            return out + knowledge.gravity(q) if add_gravity else knowledge.torque(q, dq, out)
-
-    else:
-        q, dq, out, qs, teff = (w[r, 0] for r in (Q, DQ, OUT, kn.QS, kn.TEFF))
-        v2, v3, v4 = w[kn.V2, 0], w[kn.V3, 0], w[kn.V4, 0]
-        model, data, pin_aba = robot.model, robot.data, pin.aba
-
-        def dynamics(qa, va, ta):
-            return pin_aba(model, data, qa, va, ta)
-
-        # Knowledge.torque for one state, without its two Python frames
-        inertial = knowledge._inertial
-        rnea, r_model, r_data = pin.rnea, inertial.model, inertial.data
-        bias_v = dq if knowledge.knows_bias else np.zeros(n)
-        gravity = knowledge.gravity
-
-        def command():
-            return out + gravity(q) if add_gravity else rnea(r_model, r_data, q, bias_v, out)
-
-    record_step, stage_torque, stage = kn.record_step, kn.stage_torque, kn.rk4_stage
-    rk4_end, euler_end, finite, freeze = kn.rk4_end, kn.euler_end, kn.state_finite, kn.freeze
-    one = (lambda a: a) if batched else (lambda a: a[None, :])
-
+    loop = _single_loop if not batched else _batch_loop
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        for k in range(K):
-            t = t_all[k]
-            if pre is not None:
-                pre(k, t, w, ref, *pre_args)
-                for ufunc, inputs, result in ufuncs:
-                    ufunc(*inputs, out=result)  # NumPy's own values (see LawKernel.ufuncs)
-            fn(k, t, w, ref, *args, record)
-            tau_cmd = command()
-            base = 2 * k * sub
-            everyone = log.n_alive == B
-            if not record_step(
-                k, w, one(tau_cmd), ref, logs, saturate, td, base, alive, everyone
-            ):  # fmt: skip
-                if _diverged(s, robot, log, k, float(t), w, tau_cmd, logs, batched, B, n, kn):
-                    break
-                stage_torque(w, td, base)
-            if k == K - 1:
-                break
-            for j in range(sub):
-                i0 = base + 2 * j
-                if j:  # the first plant step's torque is set by record_step
-                    stage_torque(w, td, i0)
-                if rk4:
-                    stage(w, one(dynamics(q, dq, teff)), 1, h, td, i0 + 1)
-                    stage(w, one(dynamics(qs, v2, teff)), 2, h, td, i0 + 1)
-                    stage(w, one(dynamics(qs, v3, teff)), 3, h, td, i0 + 2)
-                    rk4_end(w, one(dynamics(qs, v4, teff)), h6)
-                else:
-                    euler_end(w, one(dynamics(q, dq, teff)), h)
-            if not finite(w, alive, log.n_alive == B):
-                finite_rows = np.isfinite(w[Q]).all(axis=1) & np.isfinite(w[DQ]).all(axis=1)
-                newly = alive & ~finite_rows
-                _mark(log, newly, float(t_all[k + 1]), None if batched else "non-finite state")
-                if log.n_alive == 0 and not batched:
-                    log.last = k + 1
-                    break
-            if log.n_alive < B:  # frozen runs keep their last finite state
-                freeze(w, alive)
+        loop(s, plan, law, w, ref, logs, log, kn, B, n)
     return log
 
 
@@ -209,3 +124,154 @@ def _diverged(s, robot, log, k, t, w, tau_cmd, logs, batched, B, n, kn) -> bool:
         log.last = k + 1
         return True
     return False
+
+
+def _law(law, record: bool):
+    """The law's kernels and arguments: ``(fn, args, pre, pre_args, ufunc calls)``, each ufunc
+    call as ``(ufunc, (*inputs, out))`` (a positional ``out``: the cheapest call)."""
+    kernels = importlib.import_module("hoctl.controllers.kernels")
+    fn = getattr(kernels, law.name)
+    pre = getattr(kernels, law.pre) if law.pre else None
+    calls = tuple((ufunc, (*inputs, out)) for ufunc, inputs, out in law.ufuncs)
+    return fn, (*law.args, record), pre, law.pre_args, calls
+
+
+def _live_view(call, view):
+    """``view`` if it is the memory ``call()`` writes its result to (Pinocchio exposes its
+    ``Data`` vectors as views: reading one spares a reshape per call), else ``None``. Tested
+    by filling it with NaN first, so a stale copy cannot pass."""
+    if not view.flags.writeable:
+        return None
+    view[...] = np.nan
+    with np.errstate(all="ignore"):
+        result = call()
+    return view if np.array_equal(view[0], result) else None
+
+
+def _single_loop(s, plan, law, w, ref, logs, log, kn, B, n) -> None:
+    """The loop of one run: the least Python per step (the Pinocchio results read through
+    views of their ``Data`` where they are views, the kernels' arguments bound once)."""
+    import pinocchio as pin
+
+    from hoctl.controllers.kernels import DQ, OUT, Q
+
+    robot, knowledge, integ = s.robot, s.controller.knowledge, s.integrator
+    fn, args, pre, pre_args, calls = _law(law, bool(s.record_signals))
+    td, sub, K, t_all = s.tau_d_half, s.sub, s.t.size, s.t
+    h, rk4, saturate, alive = integ.h, plan.integrator == "rk4", bool(s.saturate), log.alive
+    q, dq, out, qs, teff = (w[r, 0] for r in (Q, DQ, OUT, kn.QS, kn.TEFF))
+    v2, v3, v4 = w[kn.V2, 0], w[kn.V3, 0], w[kn.V4, 0]
+    model, data, aba = robot.model, robot.data, pin.aba
+    acc = _live_view(lambda: aba(model, data, q, dq, teff), data.ddq.reshape(1, n))
+    inertial = knowledge._inertial  # Knowledge.torque for one state, without its Python frames
+    rnea, r_model, r_data = pin.rnea, inertial.model, inertial.data
+    bias_v = dq if knowledge.knows_bias else np.zeros(n)
+    accel = law.output == "accel"
+    tau_view = None
+    if accel:
+        tau_view = _live_view(
+            lambda: rnea(r_model, r_data, q, bias_v, out), r_data.tau.reshape(1, n)
+        )
+    gravity = knowledge.gravity
+    stage, rk4_end, euler_end = kn.rk4_stage, kn.rk4_end, kn.euler_end
+    record_step, stage_torque = kn.record_step, kn.stage_torque
+    h6 = h / 6.0
+    for k in range(K):
+        t = t_all[k]
+        if pre is not None:
+            pre(k, t, w, ref, *pre_args)
+            for ufunc, ufunc_args in calls:
+                ufunc(*ufunc_args)  # NumPy's own values (see LawKernel.ufuncs)
+        fn(k, t, w, ref, *args)
+        if tau_view is not None:
+            rnea(r_model, r_data, q, bias_v, out)
+            tau_cmd = tau_view
+        elif accel:
+            tau_cmd = rnea(r_model, r_data, q, bias_v, out)[None, :]
+        else:
+            tau_cmd = (out + gravity(q))[None, :]
+        base = 2 * k * sub
+        if not record_step(k, w, tau_cmd, ref, logs, saturate, td, base, alive, True):
+            if _diverged(s, robot, log, k, float(t), w, tau_cmd[0], logs, False, B, n, kn):
+                return
+            stage_torque(w, td, base)
+        if k == K - 1:
+            return
+        for j in range(sub):
+            i0 = base + 2 * j
+            if j:  # the first plant step's torque is set by record_step
+                stage_torque(w, td, i0)
+            if acc is None:
+                if rk4:
+                    stage(w, aba(model, data, q, dq, teff)[None, :], 1, h, td, i0 + 1)
+                    stage(w, aba(model, data, qs, v2, teff)[None, :], 2, h, td, i0 + 1)
+                    stage(w, aba(model, data, qs, v3, teff)[None, :], 3, h, td, i0 + 2)
+                    ok = rk4_end(w, aba(model, data, qs, v4, teff)[None, :], h6, alive, True)
+                else:
+                    ok = euler_end(w, aba(model, data, q, dq, teff)[None, :], h, alive, True)
+            elif rk4:
+                aba(model, data, q, dq, teff)
+                stage(w, acc, 1, h, td, i0 + 1)
+                aba(model, data, qs, v2, teff)
+                stage(w, acc, 2, h, td, i0 + 1)
+                aba(model, data, qs, v3, teff)
+                stage(w, acc, 3, h, td, i0 + 2)
+                aba(model, data, qs, v4, teff)
+                ok = rk4_end(w, acc, h6, alive, True)
+            else:
+                aba(model, data, q, dq, teff)
+                ok = euler_end(w, acc, h, alive, True)
+        if not ok:
+            _mark(log, alive.copy(), float(t_all[k + 1]), "non-finite state")
+            log.last = k + 1
+            return
+
+
+def _batch_loop(s, plan, law, w, ref, logs, log, kn, B, n) -> None:
+    """The loop of a batch: the batched Pinocchio calls (``InParallel``); a run that diverges
+    is frozen (last finite state, zero torque) while the others go on."""
+    from hoctl.controllers.kernels import DQ, OUT, Q
+
+    robot, knowledge, integ = s.robot, s.controller.knowledge, s.integrator
+    fn, args, pre, pre_args, calls = _law(law, bool(s.record_signals))
+    td, sub, K, t_all = s.tau_d_half, s.sub, s.t.size, s.t
+    h, rk4, saturate, alive = integ.h, plan.integrator == "rk4", bool(s.saturate), log.alive
+    q, dq, out, qs, teff = w[Q], w[DQ], w[OUT], w[kn.QS], w[kn.TEFF]
+    v2, v3, v4 = w[kn.V2], w[kn.V3], w[kn.V4]
+    aba = robot.aba_unchecked
+    add_gravity = law.output != "accel"
+    stage, rk4_end, euler_end = kn.rk4_stage, kn.rk4_end, kn.euler_end
+    record_step, stage_torque, freeze = kn.record_step, kn.stage_torque, kn.freeze
+    h6 = h / 6.0
+    for k in range(K):
+        t = t_all[k]
+        if pre is not None:
+            pre(k, t, w, ref, *pre_args)
+            for ufunc, ufunc_args in calls:
+                ufunc(*ufunc_args)  # NumPy's own values (see LawKernel.ufuncs)
+        fn(k, t, w, ref, *args)
+        tau_cmd = out + knowledge.gravity(q) if add_gravity else knowledge.torque(q, dq, out)
+        base = 2 * k * sub
+        everyone = log.n_alive == B
+        if not record_step(k, w, tau_cmd, ref, logs, saturate, td, base, alive, everyone):
+            _diverged(s, robot, log, k, float(t), w, tau_cmd, logs, True, B, n, kn)
+            stage_torque(w, td, base)
+        if k == K - 1:
+            return
+        everyone = log.n_alive == B
+        for j in range(sub):
+            i0 = base + 2 * j
+            if j:  # the first plant step's torque is set by record_step
+                stage_torque(w, td, i0)
+            if rk4:
+                stage(w, aba(q, dq, teff), 1, h, td, i0 + 1)
+                stage(w, aba(qs, v2, teff), 2, h, td, i0 + 1)
+                stage(w, aba(qs, v3, teff), 3, h, td, i0 + 2)
+                ok = rk4_end(w, aba(qs, v4, teff), h6, alive, everyone)
+            else:
+                ok = euler_end(w, aba(q, dq, teff), h, alive, everyone)
+        if not ok:
+            finite_rows = np.isfinite(w[Q]).all(axis=1) & np.isfinite(w[DQ]).all(axis=1)
+            _mark(log, alive & ~finite_rows, float(t_all[k + 1]), None)
+        if log.n_alive < B:  # frozen runs keep their last finite state
+            freeze(w, alive)

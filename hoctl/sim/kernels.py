@@ -114,24 +114,34 @@ def rk4_stage(w, a, stage, h, td, j):
 
 
 @njit
-def rk4_end(w, a4, h6):
+def rk4_end(w, a4, h6, alive, all_alive):
     """The RK4 step, in place: ``q += h/6 (q̇ + 2 (v2 + v3) + v4)``,
-    ``q̇ += h/6 (a1 + 2 (a2 + a3) + a4)``."""
+    ``q̇ += h/6 (a1 + 2 (a2 + a3) + a4)``.
+
+    Returns:
+        Whether every live run's new positions and velocities are finite.
+    """
     for b in range(w.shape[1]):
         for i in range(w.shape[2]):
             dq = w[DQ, b, i]
             w[Q, b, i] = w[Q, b, i] + h6 * (dq + 2.0 * (w[V2, b, i] + w[V3, b, i]) + w[V4, b, i])
             w[DQ, b, i] = dq + h6 * (w[A1, b, i] + 2.0 * (w[A2, b, i] + w[A3, b, i]) + a4[b, i])
+    return state_finite(w, alive, all_alive)
 
 
 @njit
-def euler_end(w, a, h):
-    """Semi-implicit Euler, in place: ``q̇ += h a``, then ``q += h q̇``."""
+def euler_end(w, a, h, alive, all_alive):
+    """Semi-implicit Euler, in place: ``q̇ += h a``, then ``q += h q̇``.
+
+    Returns:
+        Whether every live run's new positions and velocities are finite.
+    """
     for b in range(w.shape[1]):
         for i in range(w.shape[2]):
             v = w[DQ, b, i] + h * a[b, i]
             w[DQ, b, i] = v
             w[Q, b, i] = w[Q, b, i] + h * v
+    return state_finite(w, alive, all_alive)
 
 
 @njit
