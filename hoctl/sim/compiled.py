@@ -176,6 +176,19 @@ def _single_loop(s, plan, law, w, ref, logs, log, kn, B, n) -> None:
     stage, rk4_end, euler_end = kn.rk4_stage, kn.rk4_end, kn.euler_end
     record_step, stage_torque = kn.record_step, kn.stage_torque
     h6 = h / 6.0
+    if acc is not None:  # every argument keeps its type: the kernels, called without dispatch
+        from hoctl._jit import bound
+
+        t0, i0 = t_all[0], 0
+        fn = bound(fn, 0, t0, w, ref, *args)
+        pre = pre and bound(pre, 0, t0, w, ref, *pre_args)
+        stage = bound(stage, w, acc, 1, h, td, i0)
+        rk4_end = bound(rk4_end, w, acc, h6, alive, True)
+        euler_end = bound(euler_end, w, acc, h, alive, True)
+        if tau_view is not None:
+            record_step = bound(
+                record_step, 0, w, tau_view, ref, logs, saturate, td, i0, alive, True
+            )
     for k in range(K):
         t = t_all[k]
         if pre is not None:
