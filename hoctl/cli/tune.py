@@ -46,7 +46,12 @@ def register(sub) -> None:
         default=1e-3,
         help="plant and control step [s] (default 0.001)",
     )
-    p.add_argument("--backend", default="batched", help="serial, batched (default), process or ray")
+    p.add_argument(
+        "--backend",
+        default="auto",
+        help="auto (default: process with a worker per CPU for runs of 100 000 robot-steps an "
+        "iteration or more on 2+ CPUs, else batched), serial, batched, process or ray",
+    )
     p.add_argument(
         "--workers", type=count(1, 1024), default=None, help="processes for --backend process"
     )
@@ -106,9 +111,9 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidParameterError(
             f"unknown optimizer {args.optimizer!r}; choose one of {list(OPTIMIZERS)}."
         )
-    if args.backend not in BACKENDS:
+    if args.backend not in BACKENDS and args.backend != "auto":
         raise InvalidParameterError(
-            f"unknown backend {args.backend!r}; choose one of {', '.join(BACKENDS)}."
+            f"unknown backend {args.backend!r}; choose one of auto, {', '.join(BACKENDS)}."
         )
     if args.disturbance not in (None, "paper", "effort", "none"):
         raise InvalidParameterError(
@@ -152,6 +157,10 @@ def run(args: argparse.Namespace) -> int:
         late_start=late,
     )
     backend_options = {}
+    if args.backend == "auto":
+        from hoctl.tuning.backends import auto_backend
+
+        args.backend, backend_options = auto_backend(problem, args.particles)
     if args.backend == "process" and args.workers:
         backend_options["workers"] = args.workers
     if args.backend == "ray" and args.ray_address:

@@ -249,9 +249,24 @@ def _batch_loop(s, plan, law, w, ref, logs, log, kn, B, n) -> None:
     fn, args, pre, pre_args, calls = _law(law, bool(s.record_signals))
     td, sub, K, t_all = s.tau_d_half, s.sub, s.t.size, s.t
     h, rk4, saturate, alive = integ.h, plan.integrator == "rk4", bool(s.saturate), log.alive
-    q, dq, out, qs, teff = w[Q], w[DQ], w[OUT], w[kn.QS], w[kn.TEFF]
-    v2, v3, v4 = w[kn.V2], w[kn.V3], w[kn.V4]
-    aba = robot.aba_unchecked
+    q, out = w[Q], w[OUT]
+    # Pinocchio's batched calls made directly, on (n, B) column-major views of the work rows and
+    # of preallocated results (what Robot's batched calls do, without their copies and frames)
+    import pinocchio as pin
+
+    qT, dqT, outT, qsT, teffT = (w[r].T for r in (Q, DQ, OUT, kn.QS, kn.TEFF))
+    v2T, v3T, v4T = w[kn.V2].T, w[kn.V3].T, w[kn.V4].T
+    acc, tau_cmd = np.empty((B, n)), np.empty((B, n))
+    accT, tauT = acc.T, tau_cmd.T
+    aba_all, threads, pool = pin.abaInParallel, robot.n_threads, robot._pool_get()
+
+    def aba(qa, va, ta):
+        aba_all(threads, pool, qa, va, ta, accT)
+        return acc
+
+    inertial = knowledge._inertial
+    rnea_all, r_threads, r_pool = pin.rneaInParallel, inertial.n_threads, inertial._pool_get()
+    biasT = dqT if knowledge.knows_bias else np.zeros((n, B), order="F")
     add_gravity = law.output != "accel"
     stage, rk4_end, euler_end = kn.rk4_stage, kn.rk4_end, kn.euler_end
     record_step, stage_torque, freeze = kn.record_step, kn.stage_torque, kn.freeze
@@ -263,7 +278,10 @@ def _batch_loop(s, plan, law, w, ref, logs, log, kn, B, n) -> None:
             for ufunc, ufunc_args in calls:
                 ufunc(*ufunc_args)  # NumPy's own values (see LawKernel.ufuncs)
         fn(k, t, w, ref, *args)
-        tau_cmd = out + knowledge.gravity(q) if add_gravity else knowledge.torque(q, dq, out)
+        if add_gravity:
+            tau_cmd = out + knowledge.gravity(q)
+        else:
+            rnea_all(r_threads, r_pool, qT, biasT, outT, tauT)
         base = 2 * k * sub
         everyone = log.n_alive == B
         if not record_step(k, w, tau_cmd, ref, logs, saturate, td, base, alive, everyone):
@@ -277,12 +295,12 @@ def _batch_loop(s, plan, law, w, ref, logs, log, kn, B, n) -> None:
             if j:  # the first plant step's torque is set by record_step
                 stage_torque(w, td, i0)
             if rk4:
-                stage(w, aba(q, dq, teff), 1, h, td, i0 + 1)
-                stage(w, aba(qs, v2, teff), 2, h, td, i0 + 1)
-                stage(w, aba(qs, v3, teff), 3, h, td, i0 + 2)
-                ok = rk4_end(w, aba(qs, v4, teff), h6, alive, everyone)
+                stage(w, aba(qT, dqT, teffT), 1, h, td, i0 + 1)
+                stage(w, aba(qsT, v2T, teffT), 2, h, td, i0 + 1)
+                stage(w, aba(qsT, v3T, teffT), 3, h, td, i0 + 2)
+                ok = rk4_end(w, aba(qsT, v4T, teffT), h6, alive, everyone)
             else:
-                ok = euler_end(w, aba(q, dq, teff), h, alive, everyone)
+                ok = euler_end(w, aba(qT, dqT, teffT), h, alive, everyone)
         if not ok:
             finite_rows = np.isfinite(w[Q]).all(axis=1) & np.isfinite(w[DQ]).all(axis=1)
             _mark(log, alive & ~finite_rows, float(t_all[k + 1]), None)

@@ -27,6 +27,7 @@ __all__ = [
     "ProcessBackend",
     "RayBackend",
     "SerialBackend",
+    "auto_backend",
     "make_backend",
 ]
 
@@ -164,8 +165,9 @@ class ProcessBackend(Backend):
                 if attempt == 2:
                     raise HoctlError(
                         "the process pool broke twice in one iteration (a worker was killed: "
-                        f"out of memory, or by a signal): {exc}; try fewer --workers or "
-                        "--backend batched."
+                        "out of memory, or by a signal; or, from a script, the script's code "
+                        'is not under `if __name__ == "__main__":`, which spawned workers '
+                        f"need): {exc}; try fewer --workers or --backend batched."
                     ) from exc
         raise AssertionError("unreachable")  # pragma: no cover
 
@@ -327,6 +329,36 @@ BACKENDS: dict[str, type[Backend]] = {
     "process": ProcessBackend,
     "ray": RayBackend,
 }
+
+
+#: Robot-steps per iteration from which ``auto`` uses the process backend: below it (≈ 0.3 s an
+#: iteration batched) the workers' start (≈ 2 s) is not repaid.
+AUTO_PROCESS_STEPS = 100_000
+
+
+def available_cpus() -> int:
+    """The CPUs this process may run on (its affinity mask, else the machine's count)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # not on Linux
+        return os.cpu_count() or 1
+
+
+def auto_backend(problem, n_particles: int) -> tuple[str, dict]:
+    """The backend ``hoctl tune --backend auto`` (its default) uses, with its options.
+
+    ``process`` with one worker per available CPU (at most one per particle) when at least two
+    CPUs are available and an iteration is at least :data:`AUTO_PROCESS_STEPS` robot-steps
+    (particles × steps of the horizon), else ``batched``. Every backend gives the same fitness
+    values, so the choice changes the run's speed only. (The command-line default only: spawned
+    workers re-import the main script, which a script calling :func:`~hoctl.tuning.tune` must
+    guard with ``if __name__ == "__main__":``.)
+    """
+    steps = round(problem.scenario.T / problem.scenario.dt) + 1
+    cpus = available_cpus()
+    if cpus >= 2 and n_particles * steps >= AUTO_PROCESS_STEPS:
+        return "process", {"workers": min(cpus, n_particles)}
+    return "batched", {}
 
 
 def make_backend(name: str, **options) -> Backend:
