@@ -4,6 +4,7 @@ controllers, ``hoctl tune``."""
 from __future__ import annotations
 
 import json
+import os
 import sys
 
 import numpy as np
@@ -477,3 +478,18 @@ def test_tune_bad_input(tmp_path, capsys, argv, match):
         ]
     )
     assert code == 2 and match in capsys.readouterr().err
+
+
+def test_auto_backend_uses_processes_for_large_runs_on_several_cpus(short_problem, monkeypatch):
+    from hoctl.tuning import backends
+
+    assert 1 <= backends.available_cpus() <= (os.cpu_count() or 1)
+    steps = round(short_problem.scenario.T / short_problem.scenario.dt) + 1
+    large = -(-backends.AUTO_PROCESS_STEPS // steps)  # particles for one iteration at the limit
+    monkeypatch.setattr(backends, "available_cpus", lambda: 2)
+    assert backends.auto_backend(short_problem, large) == ("process", {"workers": 2})
+    assert backends.auto_backend(short_problem, large - 1) == ("batched", {})
+    monkeypatch.setattr(backends, "available_cpus", lambda: 1)
+    assert backends.auto_backend(short_problem, 10 * large) == ("batched", {})
+    monkeypatch.setattr(backends, "available_cpus", lambda: 64)
+    assert backends.auto_backend(short_problem, large) == ("process", {"workers": min(64, large)})
