@@ -6,8 +6,8 @@ the controller's M a) alone for the same number of robot-steps. Then the wall ti
 tuning run (20 particles × 20 iterations) and an estimate of the paper-sized run (50 × 200, 5 s
 horizon, 1 kHz) from a measured iteration.
 
-Goals: batched ≥ 50 % of the floor and ≥ 10× serial; paper-sized run ≤ 10 min on 2 cores; quick
-run ≤ 30 s. Run: ``python benchmarks/bench_tuning.py [--horizon 1] [--particles 50] [--skip-ray]``.
+Goals: batched ≥ 50 % of the floor and ≥ 10× serial; paper-sized run ≤ 2 min on 2 cores with
+``hoctl tune``'s default backend; quick run ≤ 30 s. Run: ``python benchmarks/bench_tuning.py [--horizon 1] [--particles 50] [--skip-ray]``.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ import numpy as np
 
 from hoctl.paper import paper_scenario
 from hoctl.tuning import TuningProblem, make_backend, tune
+from hoctl.tuning.backends import auto_backend
 
 
 def floor_steps_per_s(problem: TuningProblem, P: int, steps: int) -> float:
@@ -90,8 +91,21 @@ def main(argv=None) -> int:
     full.evaluate(Xf)
     it = time.perf_counter() - t0
     print(
-        f"\none 50-particle iteration of the paper-sized run (5 s horizon): {it:.2f} s → "
-        f"estimated 50 × 200 run: {201 * it / 60:.1f} min (goal ≤ 10 min)"
+        f"\none 50-particle iteration of the paper-sized run (5 s horizon), batched: {it:.2f} s → "
+        f"estimated 50 × 200 run: {201 * it / 60:.1f} min"
+    )
+    name, options = auto_backend(full, 50)
+    with make_backend(name, **options) as backend:
+        backend.evaluate(full, Xf[:2])  # start the workers outside the timing
+        its = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            backend.evaluate(full, Xf)
+            its.append(time.perf_counter() - t0)
+    it = min(its)
+    print(
+        f"the same with hoctl tune's default backend (auto: {name} {options}): {it:.2f} s → "
+        f"estimated 50 × 200 run: {201 * it / 60:.1f} min (goal ≤ 2 min on 2 cores)"
     )
     if not args.skip_runs:
         t0 = time.perf_counter()
