@@ -127,6 +127,8 @@ def robot_summary(robot) -> dict:
         "locked_joints": list(robot.description.locked_joints),
         "gripper_locked": list(robot.description.gripper_locked),
         "joint_types": list(robot.joint_types),
+        "tool_frame": robot.tool_frame,
+        "frames": list(robot.frames),
         "joints": [
             {
                 "name": name,
@@ -183,4 +185,7 @@ def run_info(args: argparse.Namespace) -> int:
         "body mass [kg]",
     )
     print(format_table(headers, rows))
+    print()
+    print(f"tool     {info['tool_frame']} (the default frame of kinematics and task-space runs)")
+    print(f"frames   {', '.join(info['frames'])}")
     return 0

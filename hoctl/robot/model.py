@@ -17,6 +17,7 @@ import numpy as np
 from hoctl.errors import HoctlError, HoctlWarning, InvalidParameterError, ShapeError
 from hoctl.robot import variants
 from hoctl.robot._checks import ArgumentChecks
+from hoctl.robot.kinematics import Kinematics
 from hoctl.robot.sources import RobotDescription
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -50,7 +51,7 @@ def _default_threads() -> int:
     return 1
 
 
-class Robot(ArgumentChecks):
+class Robot(ArgumentChecks, Kinematics):
     """A fixed-base serial (or tree) arm with ``nq = nv = n`` scalar joints.
 
     Build one with :func:`hoctl.load_robot`; the constructor wraps an existing ``pin.Model``.
