@@ -1,7 +1,10 @@
 """Tracking and chattering metrics: pure functions of a :class:`~hoctl.sim.SimResult`
 (definitions in docs/controllers.md).
 
-Every function returns one value per joint: ``(n,)`` for a single run, ``(B, n)`` for a batch.
+Every joint-space function returns one value per joint: ``(n,)`` for a single run, ``(B, n)`` for
+a batch; the task-space ones (``ee_*``, given the robot) one value per run (a float, or ``(B,)``):
+the tool frame's position error [m] and orientation error [rad] against the pose the reference
+puts it in, ``p(q) − p(q_d)`` and the angle of ``R(q_d)ᵀ R(q)``.
 Integrals use the trapezoidal rule on the control instants. ``start`` restricts a metric to the
 window ``t >= start`` [s]; the chattering metrics default to the late window ``t >= 2 s`` (the
 paper's "smooth after 2 s" claim). The total variation of a discontinuous control law scales with
@@ -19,6 +22,11 @@ from hoctl.errors import InvalidParameterError
 __all__ = [
     "LATE_START",
     "control_effort",
+    "ee_errors",
+    "ee_max_error",
+    "ee_orientation_max_error",
+    "ee_orientation_rmse",
+    "ee_rmse",
     "hf_energy_ratio",
     "iae",
     "ise",
@@ -31,6 +39,7 @@ __all__ = [
     "settling_time",
     "sign_change_rate",
     "summary",
+    "task_summary",
     "tv_rate",
 ]
 
@@ -194,4 +203,78 @@ def summary(result, late_start: float = LATE_START) -> dict[str, Any]:
         "msd_late": mean_squared_derivative(result, late_start),
         "hf_ratio_late": hf_energy_ratio(result, late_start),
         "sign_changes_late": sign_change_rate(result, late_start),
+    }
+
+
+# ---------------------------------------------------------------- task space
+def ee_errors(result, robot, frame: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The tool's pose error at every sample: position ``p(q) − p(q_d)`` ``(K, 3)`` or
+    ``(K, B, 3)`` [m] and orientation angle ``∠ R(q_d)ᵀ R(q)`` ``(K,)`` or ``(K, B)`` [rad]
+    (``frame``: default the robot's tool frame)."""
+    q = np.asarray(result.q)
+    if q.shape[-1] != robot.nv:
+        raise InvalidParameterError(
+            f"the result has {q.shape[-1]} joints but {robot.name} has {robot.nv}: pass the "
+            "robot the result was simulated on."
+        )
+    T = robot.frame_pose(q.reshape(-1, robot.nv), frame).reshape(*q.shape[:-1], 4, 4)
+    Td = robot.frame_pose(np.asarray(result.q_ref), frame)
+    if q.ndim == 3:
+        Td = Td[:, None]
+    M = np.swapaxes(Td[..., :3, :3], -1, -2) @ T[..., :3, :3]
+    skew = np.stack(
+        [M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0], M[..., 1, 0] - M[..., 0, 1]],
+        axis=-1,
+    )
+    cos = 0.5 * (np.trace(M, axis1=-2, axis2=-1) - 1.0)
+    angle = np.arctan2(0.5 * np.linalg.norm(skew, axis=-1), cos)
+    return T[..., :3, 3] - Td[..., :3, 3], angle
+
+
+def _ee(result, robot, frame, start, which: int, reduce) -> np.ndarray | float:
+    mask = _window(result, start)
+    err = ee_errors(result, robot, frame)[which][mask]
+    size = np.linalg.norm(err, axis=-1) if which == 0 else err
+    out = reduce(size)
+    return float(out) if np.ndim(out) == 0 else out
+
+
+def _rms(x):
+    return np.sqrt(np.mean(x * x, axis=0))
+
+
+def ee_rmse(result, robot, frame: str | None = None, start: float | None = None):
+    """Root-mean-square tool position error [m] (over the samples with ``t >= start``)."""
+    return _ee(result, robot, frame, start, 0, _rms)
+
+
+def ee_max_error(result, robot, frame: str | None = None, start: float | None = LATE_START):
+    """Largest tool position error [m] for ``t >= start`` (default: the late window)."""
+    return _ee(result, robot, frame, start, 0, lambda x: np.max(x, axis=0))
+
+
+def ee_orientation_rmse(result, robot, frame: str | None = None, start: float | None = None):
+    """Root-mean-square tool orientation error [rad]."""
+    return _ee(result, robot, frame, start, 1, _rms)
+
+
+def ee_orientation_max_error(
+    result, robot, frame: str | None = None, start: float | None = LATE_START
+):
+    """Largest tool orientation error [rad] for ``t >= start``."""
+    return _ee(result, robot, frame, start, 1, lambda x: np.max(x, axis=0))
+
+
+def task_summary(result, robot, late_start: float = LATE_START, frame: str | None = None):
+    """The task-space metrics of one result: the frame, ``ee_rmse``, ``ee_max_error_late`` [m],
+    ``ee_orientation_rmse``, ``ee_orientation_max_error_late`` [rad]."""
+    pos, ang = ee_errors(result, robot, frame)
+    mask = _window(result, late_start)
+    size = np.linalg.norm(pos, axis=-1)
+    return {
+        "frame": robot.tool_frame if frame is None else frame,
+        "ee_rmse": _rms(size),
+        "ee_max_error_late": np.max(size[mask], axis=0),
+        "ee_orientation_rmse": _rms(ang),
+        "ee_orientation_max_error_late": np.max(ang[mask], axis=0),
     }

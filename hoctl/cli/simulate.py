@@ -7,6 +7,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from hoctl.cli._common import add_command, finite, format_table, print_json
 from hoctl.errors import HoctlError, InvalidParameterError
 
@@ -75,6 +77,21 @@ def register(sub) -> None:
         "each joint's reference amplitude on other robots)",
     )
     p.add_argument(
+        "--reference",
+        default=None,
+        metavar="TYPE",
+        help="the reference: sinusoid, quintic, via_points, or the tool's circle or line (by "
+        "inverse kinematics; docs/trajectories.md)",
+    )
+    p.add_argument(
+        "--reference-param",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a key of the reference as in a scenario file's [reference] table (JSON value), "
+        "e.g. --reference circle --reference-param radius=0.05 --reference-param plane='\"xz\"'",
+    )
+    p.add_argument(
         "--param",
         action="append",
         default=[],
@@ -127,11 +144,56 @@ def scenario_from_args(args: argparse.Namespace):
             f"--disturbance must be 'paper', 'effort' or 'none', got {changes['disturbance']!r}."
         )
     if getattr(args, "scenario", None):
-        return load_scenario(args.scenario).replace(**changes)
-    robot = changes.pop("robot", "three_joint_arm")
-    if robot == "three_joint_arm":
-        return paper_scenario(**changes)
-    return Scenario.for_robot(robot, **changes)
+        scenario = load_scenario(args.scenario).replace(**changes)
+    else:
+        robot = changes.pop("robot", "three_joint_arm")
+        if robot == "three_joint_arm":
+            scenario = paper_scenario(**changes)
+        else:
+            scenario = Scenario.for_robot(robot, **changes)
+    kind, pairs = getattr(args, "reference", None), getattr(args, "reference_param", [])
+    if kind is None and pairs:
+        raise InvalidParameterError("--reference-param needs --reference TYPE.")
+    if kind is not None:
+        from hoctl.scenario.toml import reference_from_dict
+
+        table = {"type": kind, **_pairs(pairs, "--reference-param")}
+        section = reference_from_dict(table, scenario.T, source="--reference")
+        scenario = scenario.replace(reference=section)
+    return scenario
+
+
+def task_space(result, robot, late: float) -> dict:
+    """The tool's tracking errors for the CLI's output: position [mm], orientation [deg]."""
+    from hoctl import metrics
+
+    task = metrics.task_summary(result, robot, late_start=late)
+    scale = {"ee_rmse": 1e3, "ee_max_error_late": 1e3}
+    out = {"frame": task["frame"]}
+    for key in (
+        "ee_rmse",
+        "ee_max_error_late",
+        "ee_orientation_rmse",
+        "ee_orientation_max_error_late",
+    ):
+        out[key] = float(task[key] * scale[key]) if key in scale else float(np.degrees(task[key]))
+    out["units"] = {"ee_rmse": "mm", "ee_max_error_late": "mm", "ee_orientation_rmse": "deg",
+                    "ee_orientation_max_error_late": "deg"}  # fmt: skip
+    return out
+
+
+def _pairs(pairs: list[str], flag: str) -> dict:
+    """``KEY=VALUE`` pairs, each value JSON (a bare word: a string)."""
+    out: dict = {}
+    for pair in pairs:
+        key, sep, text = pair.partition("=")
+        if not sep or not key:
+            raise InvalidParameterError(f"{flag} needs KEY=VALUE, got {pair!r}.")
+        try:
+            out[key] = json.loads(text)
+        except json.JSONDecodeError:
+            out[key] = text
+    return out
 
 
 def parse_params(
@@ -156,14 +218,7 @@ def parse_params(
         if not isinstance(data, dict):
             raise HoctlError(f"parameter file '{path}' must hold a JSON object of parameters.")
         params.update(data)
-    for pair in pairs:
-        key, sep, text = pair.partition("=")
-        if not sep or not key:
-            raise InvalidParameterError(f"--param needs KEY=VALUE, got {pair!r}.")
-        try:
-            params[key] = json.loads(text)
-        except json.JSONDecodeError:
-            params[key] = text
+    params.update(_pairs(pairs, "--param"))
     return params
 
 
@@ -194,6 +249,7 @@ def run(args: argparse.Namespace) -> int:
     late_start = scenario.late_start if args.late_start is None else args.late_start
     late = late_start_for(float(result.t[-1]), late_start)
     summary = metrics.summary(result, late_start=late)
+    task = task_space(result, robot, late)
     files = {}
     if out_dir is not None:
         files["result"] = str(result.save(out_dir / f"{args.controller}.npz"))
@@ -210,6 +266,7 @@ def run(args: argparse.Namespace) -> int:
         "saturated": result.saturated,
         "message": result.message,
         "metrics": {k: summary[k] for k in CLI_METRICS},
+        "task_space": task,
         "files": files,
     }
     if out_dir is not None:
@@ -228,6 +285,12 @@ def run(args: argparse.Namespace) -> int:
         )
         rows = [(k, *[float(x) for x in summary[k]]) for k in CLI_METRICS]
         print(format_table(("metric", *robot.joint_names), rows))
+        print(
+            f"tool {task['frame']}: position error rmse {task['ee_rmse']:.4g} mm, late max "
+            f"{task['ee_max_error_late']:.4g} mm; orientation rmse "
+            f"{task['ee_orientation_rmse']:.4g} deg, late max "
+            f"{task['ee_orientation_max_error_late']:.4g} deg"
+        )
         if result.message:
             print(f"note: {result.message}")
         for kind, f in files.items():

@@ -1,6 +1,7 @@
 """Scenarios: what a closed-loop run is (robot, reference, disturbance, uncertainty, horizon) and
 the TOML files that describe them."""
 
+from hoctl.scenario.cartesian import CartesianSection, CircleSection, LineSection
 from hoctl.scenario.scenario import (
     DEFAULT_CONTROLLERS,
     REFERENCE_SECTIONS,
@@ -15,6 +16,9 @@ from hoctl.scenario.toml import load_scenario, scenario_from_dict
 __all__ = [
     "DEFAULT_CONTROLLERS",
     "REFERENCE_SECTIONS",
+    "CartesianSection",
+    "CircleSection",
+    "LineSection",
     "QuinticSection",
     "ReferenceSection",
     "Scenario",

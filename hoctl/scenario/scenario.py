@@ -257,7 +257,8 @@ class Scenario:
     def __post_init__(self) -> None:
         if not isinstance(self.reference, ReferenceSection):
             raise InvalidParameterError(
-                "reference must be a SinusoidSection, QuinticSection or ViaPointsSection, got "
+                "reference must be a ReferenceSection (SinusoidSection, QuinticSection, "
+                "ViaPointsSection, CircleSection or LineSection), got "
                 f"{type(self.reference).__name__}."
             )
         if self.disturbance not in ("paper", "effort", "none"):

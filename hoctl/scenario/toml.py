@@ -21,7 +21,7 @@ from hoctl.scenario.scenario import (
     ViaPointsSection,
 )
 
-__all__ = ["load_scenario", "scenario_from_dict"]
+__all__ = ["load_scenario", "reference_from_dict", "scenario_from_dict"]
 
 _NUM = (int, float)
 
@@ -83,6 +83,98 @@ class _Reader:
             )
 
 
+def reference_from_dict(data: dict, T: float, source: str = "reference") -> Any:
+    """A reference section from a ``[reference]``-style table (``{"type": "circle", ...}``),
+    checked as in a scenario file; ``T`` [s] sets the defaults that depend on the horizon."""
+    return _reference_section(_Reader(data, "reference", source), T)
+
+
+def _reference_section(ref: _Reader, T: float):
+    """The ``[reference]`` table (docs/scenarios.md)."""
+    kind = ref.get("type", str, "sinusoid")
+    offset = ref.get("offset", (str, list), "home", what="'home', 'zero' or an array of numbers")
+    if isinstance(offset, str) and offset not in ("home", "zero"):
+        raise ref.error("offset", f"must be 'home', 'zero' or an array of numbers, got {offset!r}")
+    if isinstance(offset, list):
+        offset = ref.numbers("offset")
+    if kind == "sinusoid":
+        reference = SinusoidSection(
+            offset=offset, amplitude=ref.number("amplitude", 0.1), omega=ref.number("omega", 1.0)
+        )
+    elif kind == "quintic":
+        reference = QuinticSection(
+            offset=offset,
+            start=ref.numbers("start", 0.0),
+            goal=ref.numbers("goal", 0.5),
+            t_start=ref.number("t_start", 0.0),
+            t_end=ref.number("t_end", 0.5 * T, positive=True),
+        )
+    elif kind == "via_points":
+        times = ref.numbers("times")
+        points = ref.numbers("points")
+        ref.finish()  # a misspelt key is named before the missing one
+        if times is None or points is None:
+            raise ref.error("times", "and reference.points are required for type = 'via_points'")
+        reference = ViaPointsSection(offset=offset, times=times, points=points)
+    elif kind in ("circle", "line"):
+        reference = _cartesian_section(ref, kind, offset)
+    else:
+        raise ref.error(
+            "type",
+            f"must be 'sinusoid', 'quintic', 'via_points', 'circle' or 'line', got {kind!r}",
+        )
+    ref.finish()
+    return reference
+
+
+def _cartesian_section(ref: _Reader, kind: str, offset):
+    """A ``circle`` or ``line`` reference table (docs/scenarios.md)."""
+    from hoctl.scenario.cartesian import ORIENTATIONS, CircleSection, LineSection
+
+    common = {
+        "offset": offset,
+        "frame": ref.get("frame", str, None),
+        "orientation": ref.get("orientation", str, "auto"),
+    }
+    if common["orientation"] not in ORIENTATIONS:
+        raise ref.error(
+            "orientation",
+            f"must be one of {', '.join(ORIENTATIONS)}, got {common['orientation']!r}",
+        )
+    if kind == "line":
+        disp = ref.numbers("displacement", [0.1, 0.0, 0.0])
+        if np.shape(disp) != (3,):
+            raise ref.error("displacement", "must be 3 numbers (x, y, z) [m]")
+        return LineSection(
+            displacement=disp,
+            duration=ref.number("duration", 2.0, positive=True),
+            t_start=ref.number("t_start", 0.0),
+            **common,
+        )
+    centre = ref.numbers("centre", None)
+    if centre is not None and np.shape(centre) != (3,):
+        raise ref.error("centre", "must be 3 numbers (x, y, z) [m]")
+    plane = ref.get("plane", (str, list), "xy", what="'xy', 'xz', 'yz' or a normal vector")
+    if isinstance(plane, list):
+        plane = ref.numbers("plane")
+        if np.shape(plane) != (3,):
+            raise ref.error("plane", "must be 'xy', 'xz', 'yz' or 3 numbers (a normal vector)")
+    elif plane not in ("xy", "xz", "yz"):
+        raise ref.error("plane", f"must be 'xy', 'xz', 'yz' or a normal vector, got {plane!r}")
+    ramp = ref.number("ramp", 0.5)
+    if ramp < 0:
+        raise ref.error("ramp", f"must be >= 0 [s], got {ramp}")
+    return CircleSection(
+        radius=ref.number("radius", 0.1, positive=True),
+        centre=centre,
+        plane=plane,
+        period=ref.number("period", 4.0, positive=True),
+        ramp=ramp,
+        start_angle=ref.number("start_angle", 0.0),
+        **common,
+    )
+
+
 def _kinds_text(kinds) -> str:
     if kinds == _NUM:
         return "a number"
@@ -123,35 +215,7 @@ def scenario_from_dict(data: dict, source: str = "scenario") -> Scenario:
         raise rob.error("joints", "must be an array of joint names (strings)")
     rob.finish()
 
-    ref = top.table_of("reference")
-    kind = ref.get("type", str, "sinusoid")
-    offset = ref.get("offset", (str, list), "home", what="'home', 'zero' or an array of numbers")
-    if isinstance(offset, str) and offset not in ("home", "zero"):
-        raise ref.error("offset", f"must be 'home', 'zero' or an array of numbers, got {offset!r}")
-    if isinstance(offset, list):
-        offset = ref.numbers("offset")
-    if kind == "sinusoid":
-        reference = SinusoidSection(
-            offset=offset, amplitude=ref.number("amplitude", 0.1), omega=ref.number("omega", 1.0)
-        )
-    elif kind == "quintic":
-        reference = QuinticSection(
-            offset=offset,
-            start=ref.numbers("start", 0.0),
-            goal=ref.numbers("goal", 0.5),
-            t_start=ref.number("t_start", 0.0),
-            t_end=ref.number("t_end", 0.5 * T, positive=True),
-        )
-    elif kind == "via_points":
-        times = ref.numbers("times")
-        points = ref.numbers("points")
-        ref.finish()  # a misspelt key is named before the missing one
-        if times is None or points is None:
-            raise ref.error("times", "and reference.points are required for type = 'via_points'")
-        reference = ViaPointsSection(offset=offset, times=times, points=points)
-    else:
-        raise ref.error("type", f"must be 'sinusoid', 'quintic' or 'via_points', got {kind!r}")
-    ref.finish()
+    reference = _reference_section(top.table_of("reference"), T)
 
     init = top.table_of("initial")
     initial_error = init.number("error", 0.09)

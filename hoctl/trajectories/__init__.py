@@ -2,7 +2,13 @@
 from a task-space path of the tool by inverse kinematics."""
 
 from hoctl.trajectories.base import Constant, FunctionReference, Reference
-from hoctl.trajectories.cartesian import CartesianReference, IKError, IKOptions, solve_pose
+from hoctl.trajectories.cartesian import (
+    CartesianReference,
+    IKError,
+    IKOptions,
+    ready_posture,
+    solve_pose,
+)
 from hoctl.trajectories.quintic import Quintic
 from hoctl.trajectories.sinusoid import Sinusoid, paper_reference
 from hoctl.trajectories.task_paths import Circle, Line, TaskPath, TaskSample, ViaPoses
@@ -24,5 +30,6 @@ __all__ = [
     "ViaPoints",
     "ViaPoses",
     "paper_reference",
+    "ready_posture",
     "solve_pose",
 ]

@@ -33,7 +33,7 @@ from hoctl.errors import HoctlError, InvalidParameterError
 from hoctl.trajectories.base import Reference
 from hoctl.trajectories.task_paths import TaskPath
 
-__all__ = ["CartesianReference", "IKError", "IKOptions", "solve_pose"]
+__all__ = ["CartesianReference", "IKError", "IKOptions", "ready_posture", "solve_pose"]
 
 
 class IKError(HoctlError):
@@ -128,6 +128,44 @@ def solve_pose(robot, p, R=None, q_start=None, *, frame=None, posture=None, opti
     return q, err, sigma
 
 
+def _sigma(robot, q, frame, rows) -> float:
+    return float(np.linalg.svd(robot.jacobian(q, frame)[:rows], compute_uv=False)[-1])
+
+
+def ready_posture(robot, q, *, frame=None, rows: int = 6, sigma_min: float = 0.05) -> np.ndarray:
+    """``q`` itself if the tool's Jacobian there is well conditioned (its smallest singular
+    value, over the task's ``rows``, at least ``sigma_min``), else a nearby posture that is: from
+    ``q`` bent by 0.3 rad per joint (inside the limits), steps of gradient ascent on the
+    smallest singular value. The default start of a Cartesian reference in a scenario: a
+    robot's zero posture is often singular (UR arms stretched out, an elbow straight).
+
+    Raises:
+        IKError: No well-conditioned posture found near ``q``.
+    """
+    lo, hi = robot.position_limits
+    lo_m, hi_m = lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo)
+    q = np.asarray(q, dtype=float)
+    if _sigma(robot, q, frame, rows) >= sigma_min:
+        return q
+    x = np.clip(q + 0.3, lo_m, hi_m)
+    h = 1e-4
+    for _ in range(200):
+        f = _sigma(robot, x, frame, rows)
+        if f >= sigma_min:
+            return x
+        g = np.empty_like(x)
+        for i in range(x.size):
+            e = np.zeros_like(x)
+            e[i] = h
+            g[i] = (_sigma(robot, x + e, frame, rows) - f) / h
+        x = np.clip(x + 0.05 * g / max(float(np.linalg.norm(g)), 1e-12), lo_m, hi_m)
+    raise IKError(
+        f"no well-conditioned posture for the tool frame found near {_fmt(q)}: give a start "
+        "posture (q_start, or the scenario's reference offset).",
+        0.0, robot.frame_position(q, frame),
+    )  # fmt: skip
+
+
 class CartesianReference(Reference):
     """A joint reference whose tool follows a task-space ``path`` over ``[0, T]``.
 
@@ -169,7 +207,7 @@ class CartesianReference(Reference):
         T0 = robot.frame_pose(q0, self.frame)
         self.path = path.anchored(T0[:3, 3], T0[:3, :3], self.n)
         rows = 6 if self.path.orientation is not None else 3
-        sigma = np.linalg.svd(robot.jacobian(q0, self.frame)[:rows], compute_uv=False)[-1]
+        sigma = _sigma(robot, q0, self.frame, rows)
         if sigma < 1e-3:
             raise IKError(
                 f"the start posture {_fmt(q0)} is singular for the tool frame {self.frame!r} "
