@@ -175,7 +175,8 @@ class CartesianReference(Reference):
             ``q_start`` where it leaves its start undetermined).
         T: Horizon [s]: the reference is defined on ``[0, T]``.
         q_start: Start posture ``(n,)`` [rad or m] (the IK's first guess and the posture task's
-            target); default: the zero posture clipped to the limits.
+            target); default: the zero posture clipped to the limits, or the well-conditioned
+            posture :func:`ready_posture` finds near it when it is singular.
         frame: The tool frame (default ``robot.tool_frame``).
         options: :class:`IKOptions`.
 
@@ -201,7 +202,12 @@ class CartesianReference(Reference):
         self.n, self.T = robot.nv, float(T)
         self.frame = robot.tool_frame if frame is None else frame
         lo, hi = robot.position_limits
-        q0 = np.clip(np.zeros(self.n), lo, hi) if q_start is None else np.asarray(q_start, float)
+        if q_start is None:  # the zero posture (clipped), or a well-conditioned one near it
+            held = path.anchored(np.zeros(3), np.eye(3), self.n).orientation is not None
+            rows = 6 if held else 3
+            q0 = ready_posture(robot, np.clip(np.zeros(self.n), lo, hi), frame=frame, rows=rows)
+        else:
+            q0 = np.asarray(q_start, dtype=float)
         if q0.shape != (self.n,) or not np.all(np.isfinite(q0)):
             raise InvalidParameterError(f"q_start must be {self.n} finite joint positions.")
         T0 = robot.frame_pose(q0, self.frame)
@@ -235,12 +241,12 @@ class CartesianReference(Reference):
         where = f"at t = {t:.4g} s (tool target {_fmt(target)} m, frame {self.frame!r})"
         err, sigma = err_sigma
         if not err < 1e3 * opts.tol:
-            what = (
-                f"passes through a singularity {where} (smallest singular value of the tool's "
-                f"Jacobian {sigma:.2g}" + ")"
-                if sigma < 1e-3
-                else f"leaves the reachable workspace {where}"
-            )
+            what = f"leaves the reachable workspace {where}"
+            if sigma < 1e-3:  # the edge of the workspace is a singularity too
+                what = (
+                    f"leaves the reachable workspace or passes through a singularity {where} "
+                    f"(smallest singular value of the tool's Jacobian {sigma:.2g})"
+                )
             raise IKError(
                 f"the path {what}; the closest pose found is {err:.3g} m/rad away. Move or "
                 "shrink the path, or start from another posture (q_start, or the scenario's "
@@ -260,8 +266,9 @@ class CartesianReference(Reference):
         if k and float(np.max(np.abs(q - q_prev))) > opts.max_jump:
             raise IKError(
                 f"the joint solution jumps by {np.max(np.abs(q - q_prev)):.3g} rad between two "
-                f"knots {where} (a singularity or a change of branch). Move the path away from "
-                "it, or start from another posture.",
+                f"knots {where}: a singularity or the edge of the workspace (smallest singular "
+                f"value of the tool's Jacobian {sigma:.2g}), or a change of branch. Move the path "
+                "away from it, or start from another posture.",
                 t, target,
             )  # fmt: skip
 
