@@ -186,7 +186,10 @@ def test_several_results_side_by_side_and_overlaid(paper_runs, tmp_path):
     assert [a["label"] for a in info["arms"]] == [*CONTROLLERS, "reference q_ref (ghost)"]
     assert info["arms"][-1]["keys"] == ["ref0", "ref1", "ref2", "ref3"]
     swatches = [a["swatch"] for a in info["arms"][:4]]
-    assert swatches == list(playback.PALETTE[:4])  # distinct colours
+    from hoctl.viz.colors import CONTROLLER_COLORS
+
+    assert swatches == [CONTROLLER_COLORS[c] for c in CONTROLLERS]  # as in the plots
+    assert len(set(swatches)) == 4
     obj = _object(cmds)
     arms = {n["name"]: n for n in obj["object"]["children"]}
     y = [arms[f"arm{i}"]["matrix"][13] for i in range(4)]

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from hoctl.errors import HoctlError, InvalidParameterError, ShapeError
-from hoctl.viz.meshcat.colors import BACKGROUND, GHOST_COLOR, GHOST_OPACITY, PALETTE, parse_color
+from hoctl.viz.colors import BACKGROUND, GHOST_COLOR, GHOST_OPACITY, assign_colors, parse_color
 from hoctl.viz.meshcat.geometry import Visual, load_visual, translation
 
 __all__ = ["LAYOUTS", "Arm", "Scene", "extent", "prepare_scene", "scene_view"]
@@ -233,7 +233,7 @@ def prepare_scene(
     elif n == 1:
         tints = [None]
     else:
-        tints = [parse_color(PALETTE[i % len(PALETTE)]) for i in range(n)]
+        tints = [parse_color(c) for c in assign_colors(labels)]  # as in the plots
 
     motions = []
     for i, ((res, stem), label) in enumerate(zip(items, labels, strict=True)):
