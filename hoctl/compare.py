@@ -79,10 +79,13 @@ def compare(
     playback: bool = True,
     robot=None,
     progress=None,
+    paper_figures: bool = False,
 ) -> Comparison:
     """Run ``controllers`` (default: the scenario's) on ``scenario``; with ``out``, write the
-    results (``results/NAME.npz``), Figures 4–7, ``metrics.md``/``.csv``/``.json`` and
-    ``playback.html``.
+    results (``results/NAME.npz``), the figures — ``figure4``–``figure7`` (positions, errors,
+    velocities, torques; titled as the paper's Figures 4–7 with ``paper_figures``, else by quantity
+    and robot), ``tool_error`` and ``tool_path`` (the tool frame's position error and path) —,
+    ``metrics.md``/``.csv``/``.json`` and ``playback.html``.
 
     Everything is computed first and written last, each file atomically: a failure leaves no
     partial output files.
@@ -116,18 +119,24 @@ def compare(
 
     # build every artefact in memory (or in temporary files) before writing any
     if progress is not None:
-        progress("plotting Figures 4-7")
+        progress("plotting the figures")
     from hoctl.viz import plots
 
     plt = plots._pyplot()
     figures = []
     labels = list(results)
     runs = [results[k] for k in labels]
+    late = scenario.late_window(float(runs[0].t[-1]))
     for number in sorted(plots.FIGURES):
-        fig, _ = plots.plot_paper_figure(
-            runs, number, labels=labels, late_start=scenario.late_start
-        )
-        figures.append((number, fig))
+        if paper_figures:
+            fig, _ = plots.plot_paper_figure(runs, number, labels=labels, late_start=late)
+        else:
+            kind = plots.FIGURES[number][0]
+            fig, _ = plots.plot_results(runs, kind, labels=labels, late_start=late)
+        figures.append((f"figure{number}", fig))
+    for name, kind in (("tool_error", "ee"), ("tool_path", "ee_path")):
+        fig, _ = plots.plot_results(runs, kind, labels=labels, late_start=late, robot=robot)
+        figures.append((name, fig))
     html_bytes = None
     if playback:
         if progress is not None:
@@ -141,11 +150,9 @@ def compare(
     files = comp.files
     for name, r in results.items():
         files[f"result:{name}"] = str(r.save(out_dir / "results" / f"{name}.npz"))
-    for number, fig in figures:
+    for stem, fig in figures:
         for fmt in formats:
-            files[f"figure{number}.{fmt}"] = str(
-                plots.save_figure(fig, out_dir / f"figure{number}.{fmt}")
-            )
+            files[f"{stem}.{fmt}"] = str(plots.save_figure(fig, out_dir / f"{stem}.{fmt}"))
         plt.close(fig)
     for fname, text in (("metrics.md", md), ("metrics.csv", csv_text), ("metrics.json", js)):
         files[fname] = str(write_text(out_dir / fname, text))

@@ -23,12 +23,17 @@ def runs():
 
 @pytest.mark.parametrize("number", [4, 5, 6, 7])
 def test_paper_figures(runs, number):
-    _, axes = plots.plot_paper_figure(runs, number)
+    fig, axes = plots.plot_paper_figure(runs, number)
     assert len(axes) == 3
     lines = axes[0].get_lines()
     assert len(lines) >= 2  # one per controller (+ reference)
     assert np.allclose(lines[0].get_xdata(), runs[0].t)
-    assert len(axes[0].child_axes) == 1  # the late-window inset
+    assert fig._suptitle.get_text().startswith(f"Figure {number}.")
+    if number == 5:  # errors falling from 1e-1 to 1e-10: a log scale, no zoom needed
+        assert axes[0].get_yscale() == "log" and len(fig.axes) == 3
+    else:  # a late-window panel beside each panel, not over the data
+        assert len(fig.axes) == 6 and fig.axes[1].get_xlim()[0] == pytest.approx(2.0)
+        assert not axes[0].child_axes
 
 
 def test_save_paper_figures_png_svg(runs, tmp_path):
@@ -55,6 +60,8 @@ def test_compare_writes_every_artefact(tmp_path):
         "figure5.png",
         "figure6.png",
         "figure7.png",
+        "tool_error.png",
+        "tool_path.png",
         "metrics.md",
         "metrics.csv",
         "metrics.json",

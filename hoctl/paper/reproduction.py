@@ -104,7 +104,7 @@ def _comparison(report: Report, out: Path, params_files: dict, progress) -> None
     scenario = paper_scenario()
     params = {name: {"params_file": path} for name, path in params_files.items()}
     scenario = scenario.replace(controller_params={**scenario.controller_params, **params})
-    comp = compare(scenario, out=out / "comparison", progress=progress)
+    comp = compare(scenario, out=out / "comparison", progress=progress, paper_figures=True)
     report.files.update({k: v for k, v in comp.files.items() if not k.startswith("result:")})
     for number, caption in _FIGURES:
         p = comp.files.get(f"figure{number}.png")

@@ -413,6 +413,8 @@ class Scenario:
         ref = self.build_reference(robot)
         q0, dq0 = self.initial_state(robot, ref)
         meta = {"scenario": self.describe()}
+        if getattr(ref, "frame", None) is not None:  # a Cartesian reference: its tool frame
+            meta["tool_frame"] = ref.frame
         designed = getattr(controller, "design", None)
         if designed is not None:
             meta["design"] = designed.describe()

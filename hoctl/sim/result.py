@@ -128,16 +128,18 @@ class SimResult:
 
     # ------------------------------------------------------------------ plots
     def plot(self, kind: str = "error", **kwargs):
-        """Plot one signal per joint: ``kind`` is ``"position"``, ``"error"`` (default),
-        ``"velocity"`` or ``"torque"``; keywords as :func:`hoctl.viz.plots.plot_result`
-        (needs matplotlib: ``pip install 'hoctl[viz]'``).
+        """Plot ``kind``: ``"position"``, ``"error"`` (default), ``"velocity"``, ``"torque"``
+        (one panel per joint), ``"ee"`` (the tool's position error), ``"ee_path"`` (its path) or
+        a logged signal's name; keywords (``log``, ``joints``, ``zoom``, ``robot``, ``axes``,
+        ...) as :func:`hoctl.viz.plots.plot_results` (needs matplotlib: ``pip install
+        'hoctl[viz]'``). A batch is drawn as its runs.
 
         Returns:
             ``(figure, axes)``.
         """
-        from hoctl.viz.plots import plot_result
+        from hoctl.viz.plots import plot_results
 
-        return plot_result(self, kind, **kwargs)
+        return plot_results([self], kind, **kwargs)
 
     # ------------------------------------------------------------------ I/O
     def save(self, path: str | os.PathLike) -> Path:
