@@ -11,6 +11,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = sorted(p.name for p in (ROOT / "examples").glob("*.py"))
 FAST = {
+    "cartesian_circle.py": ["--T", "2", "--out", "figures"],
     "custom_controller.py": ["--T", "3"],
     "paper_reproduction.py": ["--quick"],
     "ur5_panda_tracking.py": ["--T", "3"],

@@ -118,7 +118,8 @@ class CircleSection(CartesianSection):
         plane = self.plane if isinstance(self.plane, str) else f"normal {self.plane}"
         return (
             f"tool circle r = {self.radius:g} m in {plane}, {where}, one turn per "
-            f"{self.period:g} s (IK from {self.offset} posture)"
+            f"{self.period:g} s (IK from the {self.offset} posture or a well-conditioned one "
+            "near it)"
         )
 
 
@@ -153,7 +154,8 @@ class LineSection(CartesianSection):
     def describe(self):
         return (
             f"tool line by {list(np.asarray(self.displacement, float))} m in "
-            f"{self.duration:g} s (IK from {self.offset} posture)"
+            f"{self.duration:g} s (IK from the {self.offset} posture or a well-conditioned one "
+            "near it)"
         )
 
 

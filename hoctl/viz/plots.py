@@ -272,7 +272,7 @@ def _layout(plt, rows: int, zoom: bool, axes, n_labels: int):
             raise InvalidParameterError(f"need {rows} axes, got {len(main)}.")
         return main[0].figure, main, [None] * rows
     legend_rows = -(-n_labels // 5)
-    height = 2.1 * rows + 0.45 + 0.25 * legend_rows
+    height = max(2.1 * rows, 2.9) + 0.45 + 0.25 * legend_rows
     fig = plt.figure(figsize=(9.0 if zoom else 7.5, height))
     grid = fig.add_gridspec(rows, 2 if zoom else 1, width_ratios=[3.2, 1.0] if zoom else [1.0])
     main, side = [], []
