@@ -70,7 +70,7 @@ def test_render_html_and_the_scene_share_their_defaults():
     page = inspect.signature(render_html).parameters
     scene = inspect.signature(prepare_scene).parameters
     shared = [name for name in scene if name != "results"]
-    assert len(shared) == 8 and set(shared) <= set(page)
+    assert len(shared) == 9 and set(shared) <= set(page)
     assert [page[n].default for n in shared] == [scene[n].default for n in shared]
 
 

@@ -118,6 +118,12 @@ def test_html_is_self_contained_and_cannot_reach_the_network(paper_runs, tmp_pat
     assert _no_temp_files(tmp_path)
 
 
+def _meshes(obj):
+    """The scene's mesh geometries (not the tool paths' lines)."""
+    lines = {n["geometry"] for n in _walk(obj["object"]) if n["type"] == "Line"}
+    return [g for g in obj["geometries"] if g["uuid"] not in lines]
+
+
 def test_scene_holds_the_geometry_once_and_the_motion_as_one_animation(paper_runs, tmp_path):
     info, cmds = read_scene(export_html(paper_runs["hosmc"], tmp_path / "a.html"))
     types = [c["type"] for c in cmds]
@@ -125,8 +131,14 @@ def test_scene_holds_the_geometry_once_and_the_motion_as_one_animation(paper_run
     assert info["commands"] == len(cmds) and info["compressed"] is True
     obj = _object(cmds)
     # the URDF's 6 primitives, each sent once for the arm and its ghost
-    kinds = sorted(g["type"] for g in obj["geometries"])
+    kinds = sorted(g["type"] for g in _meshes(obj))
     assert kinds == ["BoxGeometry"] * 2 + ["CylinderGeometry"] * 4
+    # the tool's path and the reference's, as two lines of one point per frame in the arm
+    lines = {n["name"]: n for n in _walk(obj["object"]) if n["type"] == "Line"}
+    assert set(lines) == {"arm0_tool", "arm0_tool_desired"} and info["tool_paths"] == ["arm0_tool"]
+    geos = {g["uuid"]: g for g in obj["geometries"]}
+    points = geos[lines["arm0_tool"]["geometry"]]["data"]["attributes"]["position"]["array"]
+    assert len(points.data) == 4 * 3 * info["frames"]  # float32 x, y, z per frame
     names = [n["name"] for n in _walk(obj["object"]) if n["type"] == "Group"]
     assert {"hoctl", "arm0", "ref0"} <= set(names)
     # URDF colours for a single result (orange and blue links), a translucent grey ghost
@@ -195,14 +207,18 @@ def test_several_results_side_by_side_and_overlaid(paper_runs, tmp_path):
     y = [arms[f"arm{i}"]["matrix"][13] for i in range(4)]
     assert np.all(np.diff(y) > 0.3)  # the arm spans about 0.4 m laterally
     assert [arms[f"ref{i}"]["matrix"][13] for i in range(4)] == y  # each ghost on its arm
-    assert len(obj["geometries"]) == 6  # shared by the 8 arms
+    assert len(_meshes(obj)) == 6  # shared by the 8 arms
     # overlaid: one place, one ghost for the common reference, coincident surfaces ordered
     info, cmds = read_scene(export_html(paths, tmp_path / "overlay.html", layout="overlay"))
     obj = _object(cmds)
     groups = obj["object"]["children"]
     assert [g["name"] for g in groups] == ["arm0", "arm1", "arm2", "arm3", "ref0"]
     assert all(g["matrix"][12:15] == groups[0]["matrix"][12:15] for g in groups)
-    offsets = sorted(m.get("polygonOffsetFactor", 0) for m in obj["materials"])
+    offsets = sorted(
+        m.get("polygonOffsetFactor", 0)
+        for m in obj["materials"]
+        if m["type"] != "LineBasicMaterial"
+    )
     assert offsets == [0, 1, 2, 3, 4]
 
 

@@ -88,12 +88,38 @@ def register(sub) -> None:
         help="live: seconds to wait for a browser to connect (default 60)",
     )
     p.add_argument("--open", action="store_true", help="live: open the viewer in a web browser")
+    p.add_argument(
+        "--magnify",
+        type=finite(1.0, 1e9),
+        default=None,
+        metavar="K",
+        help="draw the arms at q_d + K (q - q_d), so that small errors show (stated on screen)",
+    )
+    p.add_argument(
+        "--camera",
+        choices=("fit", "front", "side", "top"),
+        default="fit",
+        help="the opening view (default fit: every arm framed); buttons switch views",
+    )
+    p.add_argument("--no-strip", action="store_true", help="no error strip under the view")
+    p.add_argument("--no-tool-path", action="store_true", help="do not draw the tool's paths")
+    p.add_argument("--gif", metavar="FILE", help="write an animated GIF (rendered in Chromium)")
+    p.add_argument("--mp4", metavar="FILE", help="write an MP4 video (rendered in Chromium)")
+    p.add_argument(
+        "--video-fps",
+        type=finite(1.0, 60.0),
+        default=None,
+        help="frames per second of --gif (default 10) or --mp4 (default 30)",
+    )
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    if not args.html and not args.live:
-        raise HoctlError("say where to play: --html FILE (a self-contained page) or --live.")
+    if not (args.html or args.live or args.gif or args.mp4):
+        raise HoctlError(
+            "say where to play: --html FILE (a self-contained page), --live, --gif FILE or "
+            "--mp4 FILE."
+        )
     from pathlib import Path
 
     from hoctl.viz import meshcat
@@ -107,7 +133,19 @@ def run(args: argparse.Namespace) -> int:
         "robot": args.robot,
         "spacing": args.spacing,
         "opacity": args.opacity,
+        "magnify": args.magnify,
     }
+    page = {"tool_paths": not args.no_tool_path, "strip": not args.no_strip, "camera": args.camera}
+    for flag, name in ((args.gif, "gif"), (args.mp4, "mp4")):
+        if flag:
+            from hoctl.viz.meshcat import video
+
+            video.find_renderer()  # one clear line before any work when there is none
+            export = video.export_gif if name == "gif" else video.export_mp4
+            fps = args.video_fps or (10.0 if name == "gif" else 30.0)
+            scene = {k: v for k, v in common.items() if k != "fps"}  # the page's own rate
+            out = export(args.results, Path(flag), fps=fps, title=args.title, **scene, **page)
+            print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB, {fps:g} fps)")
     if args.html:
         path = meshcat.export_html(
             args.results,
@@ -118,6 +156,7 @@ def run(args: argparse.Namespace) -> int:
             autoplay=not args.paused,
             speed=args.speed,
             **common,
+            **page,
         )
         info, _ = meshcat.read_scene(path, commands=False)
         size = path.stat().st_size

@@ -47,11 +47,11 @@ PALETTE: tuple[str, ...] = (
 CONTROLLER_COLORS: MappingProxyType[str, str] = MappingProxyType(
     {
         "smc": "#d55e00",  # vermillion
-        "hosmc": "#56b4e9",  # sky blue
-        "hosmc-nna": "#e69f00",  # orange
+        "hosmc": "#e69f00",  # orange
+        "hosmc-nna": "#cc79a7",  # reddish purple
         "hosmc-nn-pso": "#009e73",  # bluish green
         "hosmc-nn-ipso": "#0072b2",  # blue
-        "computed-torque": "#cc79a7",  # reddish purple
+        "computed-torque": "#56b4e9",  # sky blue
         "pd": "#000000",  # black
     }
 )

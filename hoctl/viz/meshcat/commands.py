@@ -160,12 +160,56 @@ def _f32(x: np.ndarray):
     return umsgpack.Ext(EXT_FLOAT32, np.ascontiguousarray(x, dtype="<f4").tobytes())
 
 
-def scene_commands(scene: Scene, *, autoplay: bool) -> tuple[list[dict], dict]:
+def _line(name: str, points: np.ndarray, color: str, materials: dict, geometries: dict) -> dict:
+    """A three.js Line through ``points`` ``(F, 3)`` [m] (geometry and material registered)."""
+    rgb = tuple(int(color[i : i + 2], 16) / 255.0 for i in (1, 3, 5))
+    mat = {
+        "uuid": stable_uuid("line-material", color),
+        "type": "LineBasicMaterial",
+        "color": hex_color(rgb),
+        "linewidth": 2,
+    }
+    geo = {
+        "uuid": stable_uuid("line", name),
+        "type": "BufferGeometry",
+        "data": {
+            "attributes": {
+                "position": {
+                    "itemSize": 3,
+                    "type": "Float32Array",
+                    "array": _f32(points.ravel()),
+                    "normalized": False,
+                }
+            }
+        },
+    }
+    materials.setdefault(mat["uuid"], mat)
+    geometries[geo["uuid"]] = geo
+    return {
+        "uuid": stable_uuid("line-object", name),
+        "type": "Line",
+        "name": name,
+        "geometry": geo["uuid"],
+        "material": mat["uuid"],
+        "matrix": _colmajor(np.eye(4)),
+    }
+
+
+#: Colour of the desired tool path.
+DESIRED_PATH_COLOR = "#333333"
+
+
+def scene_commands(
+    scene: Scene, *, autoplay: bool, paths: Sequence[dict] = (), path_colors: Sequence[str] = ()
+) -> tuple[list[dict], dict]:
     """The MeshCat commands of the scene, and the player's description of it.
 
     Args:
         scene: The scene.
         autoplay: Whether the page starts playing when opened (recorded in the description).
+        paths: Tool paths to draw as lines (:func:`hoctl.viz.meshcat.overlays.tool_paths`):
+            each arm's ``<key>_tool`` (in ``path_colors``) and ``<key>_tool_desired``.
+        path_colors: One ``"#rrggbb"`` per path.
 
     Returns:
         ``(commands, info)``: the commands as dicts (keyframe times [s] and values as
@@ -212,6 +256,15 @@ def scene_commands(scene: Scene, *, autoplay: bool) -> tuple[list[dict], dict]:
                     }
                 )
             n_keyframes += len(times)
+        for path, color in zip(paths, path_colors, strict=True):
+            if path["key"] == arm.key:
+                links.append(_line(f"{arm.key}_tool", path["actual"], color, materials, geometries))
+                links.append(
+                    _line(
+                        f"{arm.key}_tool_desired", path["desired"], DESIRED_PATH_COLOR,
+                        materials, geometries,
+                    )
+                )  # fmt: skip
         arm_objects.append(
             {
                 "uuid": stable_uuid("arm", arm.key),

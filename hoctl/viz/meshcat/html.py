@@ -66,13 +66,31 @@ def _meshcat_viewer_js() -> str:
 
 
 def _page(
-    scene: Scene, *, title: str | None, compress: bool, loop: bool, autoplay: bool, speed: float
+    scene: Scene,
+    *,
+    title: str | None,
+    compress: bool,
+    loop: bool,
+    autoplay: bool,
+    speed: float,
+    tool_paths: bool = True,
+    strip: bool = True,
+    camera: str = "fit",
 ) -> str:
     from importlib.metadata import PackageNotFoundError, version
 
     import hoctl
+    from hoctl.viz.meshcat import overlays
 
-    cmds, info = scene_commands(scene, autoplay=autoplay)
+    if camera not in overlays.CAMERAS:
+        raise InvalidParameterError(
+            f"camera must be one of {', '.join(overlays.CAMERAS)}, got {camera!r}."
+        )
+    colors = overlays.arm_colors(scene)
+    paths = overlays.tool_paths(scene) if tool_paths else []
+    cmds, info = scene_commands(
+        scene, autoplay=autoplay, paths=paths, path_colors=colors[: len(paths)]
+    )
     raw = encode_commands(cmds)
     payload = gzip.compress(raw, compresslevel=5, mtime=0) if compress else raw
     b64 = base64.b64encode(payload).decode("ascii")
@@ -80,7 +98,15 @@ def _page(
     if title is None:
         results = [a for a in scene.arms if a.kind == "result"]
         title = f"{', '.join(a.label for a in results)} on {', '.join(scene.robots)}"
+    if scene.magnify is not None:
+        title += f" — errors ×{scene.magnify:g}"
     info.update(
+        strip=overlays.error_strip(scene, colors) if strip else None,
+        labels3d=overlays.label_anchors(scene),
+        cameras=overlays.camera_presets(scene),
+        camera=camera,
+        magnify=scene.magnify,
+        tool_paths=[p["key"] + "_tool" for p in paths],
         title=title,
         compressed=bool(compress),
         commands=len(cmds),
@@ -124,6 +150,10 @@ def render_html(
     loop: bool = False,
     autoplay: bool = True,
     speed: float = 1.0,
+    magnify: float | None = None,
+    tool_paths: bool = True,
+    strip: bool = True,
+    camera: str = "fit",
 ) -> str:
     """A self-contained HTML page that replays results in the MeshCat viewer.
 
@@ -148,7 +178,8 @@ def render_html(
             per result side by side; one per distinct reference overlaid).
         colors: Arm colours, one per result (cycled): ``"#rrggbb"``, a name, ``0xRRGGBB``,
             ``(r, g, b)`` in [0, 1] or ``"own"`` for the robot's URDF colours. Default: the
-            robot's own colours for a single result, :data:`PALETTE` for several.
+            robot's own colours for a single result; for several, each controller's own colour,
+            as in the plots (:func:`hoctl.viz.colors.assign_colors`).
         title: Page title (default: "<labels> on <robots>").
         robot: The robot of every result (:class:`~hoctl.Robot`, name or URDF path); default:
             loaded from each result's ``meta["robot"]`` and ``meta["joint_names"]``.
@@ -162,6 +193,14 @@ def render_html(
         loop: Repeat the motion forever instead of stopping on the last pose.
         autoplay: Start playing when the page opens.
         speed: Initial playback speed factor (1 = real time), > 0.
+        magnify: Draw each result arm at ``q_d + k (q − q_d)`` (``k`` = ``magnify`` ≥ 1, stated
+            in the title and the legend), so that a 1e-4 rad difference becomes visible.
+        tool_paths: Draw each result's tool path (its colour) and the reference's (dark grey)
+            as lines (the tool frame: the result's, else the robot's).
+        strip: Show the strip of the tool's position error [mm] per result under the view (log
+            scale; its cursor follows the time, a click seeks).
+        camera: The opening view: ``"fit"`` (every arm framed), ``"front"``, ``"side"`` or
+            ``"top"``; buttons switch between them.
 
     Returns:
         The page (about 0.9 MB for the paper arm, 6 MB for the Panda's meshes; the MeshCat
@@ -183,8 +222,12 @@ def render_html(
         robot=robot,
         spacing=spacing,
         opacity=opacity,
+        magnify=magnify,
     )
-    return _page(scene, title=title, compress=compress, loop=loop, autoplay=autoplay, speed=speed)
+    return _page(
+        scene, title=title, compress=compress, loop=loop, autoplay=autoplay, speed=speed,
+        tool_paths=tool_paths, strip=strip, camera=camera,
+    )  # fmt: skip
 
 
 def _check_output(path: Path) -> None:
@@ -212,7 +255,8 @@ def export_html(results: Any, path: str | os.PathLike, **options: Any) -> Path:
             its folders created if needed.
         **options: The keyword arguments of :func:`render_html` (``labels``, ``layout``,
             ``fps``, ``ghost_reference``, ``colors``, ``title``, ``robot``, ``spacing``,
-            ``opacity``, ``compress``, ``loop``, ``autoplay``, ``speed``).
+            ``opacity``, ``compress``, ``loop``, ``autoplay``, ``speed``, ``magnify``,
+            ``tool_paths``, ``strip``, ``camera``).
 
     Returns:
         The path written; the file holds exactly ``render_html(results, **options)`` in UTF-8.

@@ -42,15 +42,19 @@
     return value;
   }
 
+  const mark = (name) => performance.mark("hoctl:" + name);
   async function load() {
+    mark("start");
     let bytes = fromBase64(document.getElementById("hoctl-scene").textContent);
     if (info.compressed) bytes = await gunzip(bytes);
     const cmds = decode(bytes);
+    mark("decoded");
     const count = Array.isArray(cmds) ? cmds.length : 0;
     if (count !== info.commands) {
       throw new Error("the scene holds " + count + " commands, expected " + info.commands);
     }
     for (const cmd of cmds) viewer.handle_command(cmd);
+    mark("commands");
     const root = viewer.scene_tree.find(info.root.split("/").filter(s => s.length > 0)).object;
     const byName = {};
     root.traverse(o => { if (o.name) byName[o.name] = o; });
@@ -68,7 +72,9 @@
         o.geometry.computeVertexNormals();
       }
     });
+    mark("geometry");
     setup(root);
+    mark("ready");
   }
 
   function setup(root) {
@@ -152,20 +158,159 @@
       });
       items.appendChild(row);
     }
+    if (info.magnify) {
+      const m = document.getElementById("hoctl-magnify");
+      m.textContent = "errors drawn \u00d7" + info.magnify + ": q_d + " + info.magnify +
+        " (q \u2212 q_d)";
+      m.hidden = false;
+    }
+    // camera presets
+    let camera = "fit";
+    function setCamera(name) {
+      const pos = (info.cameras || {})[name];
+      if (!pos) return;
+      viewer.handle_command({ type: "set_property", path: "/Cameras/default/rotated/<object>",
+        property: "position", value: pos });
+      camera = name;
+      viewer.set_dirty();
+    }
+    for (const b of document.querySelectorAll(".hoctl-cam")) {
+      b.addEventListener("click", () => setCamera(b.dataset.camera));
+    }
+    // a label over each arm, following the camera
+    const pane = document.getElementById("meshcat-pane");
+    const V3 = viewer.camera.position.constructor;
+    const tags = (info.labels3d || []).map((l) => {
+      const el = document.createElement("div");
+      el.className = "hoctl-tag";
+      el.textContent = l.label;
+      const arm = info.arms.find((a) => a.keys[0] === l.key);
+      if (arm) el.style.borderColor = arm.swatch.startsWith("#") ? arm.swatch : "#888";
+      document.getElementById("hoctl-labels").appendChild(el);
+      return { el, key: l.key, p: new V3(l.anchor[0], l.anchor[1], l.anchor[2]) };
+    });
+    function placeTags() {
+      const w = pane.clientWidth, h = pane.clientHeight;
+      viewer.camera.updateMatrixWorld();
+      for (const t of tags) {
+        const v = t.p.clone().project(viewer.camera);
+        const node = root.getObjectByName(t.key);
+        const shown = v.z < 1 && Math.abs(v.x) < 1.2 && Math.abs(v.y) < 1.2 &&
+          !(node && node.visible === false);
+        t.el.style.display = shown ? "block" : "none";
+        t.el.style.left = ((v.x + 1) / 2 * w).toFixed(1) + "px";
+        t.el.style.top = ((1 - v.y) / 2 * h).toFixed(1) + "px";
+      }
+    }
+    const strip = makeStrip(info.strip, dur, seek);
     setSpeed(info.speed);
     const params = new URLSearchParams(location.hash.slice(1));
     if (params.has("speed")) setSpeed(params.get("speed"));
-    if (!info.animated || !info.autoplay || params.has("t") || params.get("paused") === "1") {
-      pause();
-      seek(params.has("t") ? params.get("t") : 0);
-    }
-    (function tick() { refresh(); requestAnimationFrame(tick); })();
+    if (params.has("camera")) setCamera(params.get("camera"));
+    else if (info.camera && info.camera !== "fit") setCamera(info.camera);
+    // hold the first pose until the scene has been drawn, then start (autoplay)
+    pause();
+    seek(params.has("t") ? params.get("t") : 0);
+    const start = info.animated && info.autoplay && !params.has("t") &&
+      params.get("paused") !== "1";
+    (function tick() {
+      refresh();
+      placeTags();
+      if (strip) strip.cursor(now());
+      requestAnimationFrame(tick);
+    })();
     status.style.display = "none";
     Object.assign(window.hoctlPlayer, {
       ready: true, duration: dur, frames: info.frames, time: now, playing,
-      play, pause, seek, setSpeed,
+      play, pause, seek, setSpeed, setCamera, camera: () => camera,
+      strip: strip ? strip.api : null,
+      tags: () => tags.map((t) => ({ key: t.key, shown: t.el.style.display !== "none",
+        x: parseFloat(t.el.style.left), y: parseFloat(t.el.style.top) })),
       render: () => viewer.render(),
     });
+    requestAnimationFrame(() => requestAnimationFrame(() => {
+      window.hoctlPlayer.drawn = true;
+      if (start) play();
+    }));
+  }
+
+  // The strip: each result's tool error on a log scale, a cursor at the current time.
+  function makeStrip(data, dur, seek) {
+    if (!data || !data.series || !data.series.length) return null;
+    const box = document.getElementById("hoctl-strip-box");
+    box.hidden = false;
+    document.getElementById("hoctl-bar").style.zIndex = 2;
+    const base = document.getElementById("hoctl-strip-base");
+    const over = document.getElementById("hoctl-strip-over");
+    const L = 62, R = 12, T = 16, B = 14;
+    let lo = Infinity, hi = -Infinity;
+    for (const s of data.series) {
+      for (const v of s.values) {
+        if (v > 0 && isFinite(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
+      }
+    }
+    if (!(hi > 0)) { lo = 1e-6; hi = 1; }
+    let d0 = Math.floor(Math.log10(lo)), d1 = Math.ceil(Math.log10(hi));
+    if (d1 - d0 < 1) d1 = d0 + 1;
+    let x = () => 0, y = () => 0, cursorX = null;
+    function draw() {
+      const dpr = window.devicePixelRatio || 1;
+      const w = box.clientWidth, h = box.clientHeight;
+      for (const c of [base, over]) { c.width = Math.round(w * dpr); c.height = Math.round(h * dpr); }
+      const g = base.getContext("2d");
+      g.setTransform(dpr, 0, 0, dpr, 0, 0);
+      x = (t) => L + (w - L - R) * (dur > 0 ? t / dur : 0);
+      y = (v) => {
+        const lv = Math.log10(Math.max(v, Math.pow(10, d0)));
+        return T + (h - T - B) * (1 - (lv - d0) / (d1 - d0));
+      };
+      g.font = "11px system-ui, sans-serif";
+      g.fillStyle = "#333";
+      g.fillText(data.label + " (log scale)", L, 11);
+      const step = Math.max(1, Math.ceil((d1 - d0) / 4));
+      for (let d = d0; d <= d1; d += step) {
+        g.strokeStyle = "#ddd";
+        g.beginPath(); g.moveTo(L, y(Math.pow(10, d))); g.lineTo(w - R, y(Math.pow(10, d)));
+        g.stroke();
+        g.fillStyle = "#555";
+        g.fillText("1e" + d, 6, y(Math.pow(10, d)) + 4);
+      }
+      for (const s of data.series) {
+        g.strokeStyle = s.color;
+        g.lineWidth = 1.5;
+        g.beginPath();
+        s.values.forEach((v, i) => {
+          const px = x(data.times[i]), py = y(v);
+          if (i) g.lineTo(px, py); else g.moveTo(px, py);
+        });
+        g.stroke();
+      }
+      cursorX = null;
+    }
+    function cursor(t) {
+      const px = x(t);
+      if (cursorX !== null && Math.abs(px - cursorX) < 0.25) return;
+      const dpr = window.devicePixelRatio || 1;
+      const g = over.getContext("2d");
+      g.setTransform(dpr, 0, 0, dpr, 0, 0);
+      g.clearRect(0, 0, over.width, over.height);
+      g.strokeStyle = "#000";
+      g.lineWidth = 1.5;
+      g.beginPath(); g.moveTo(px, T - 4); g.lineTo(px, box.clientHeight - B + 2); g.stroke();
+      cursorX = px;
+    }
+    over.addEventListener("click", (ev) => {
+      const r = over.getBoundingClientRect();
+      const w = r.width - L - R;
+      seek(Math.min(Math.max((ev.clientX - r.left - L) / w, 0), 1) * dur);
+    });
+    window.addEventListener("resize", draw);
+    draw();
+    return {
+      cursor,
+      api: { cursorX: () => cursorX, series: data.series.length, left: L, right: R,
+        timeAt: (px) => (px - L) / (box.clientWidth - L - R) * dur },
+    };
   }
   load().catch(fail);
 })();

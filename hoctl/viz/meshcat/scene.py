@@ -46,6 +46,8 @@ class Arm:
         layer: Polygon offset: coincident surfaces of later layers stay behind.
         poses: Geometry placements in the arm frame, shape ``(F, G, 4, 4)`` [m] (set by
             :func:`prepare_scene`).
+        motion: A result arm's recorded ``(t, q, q_ref)`` at the simulation's rate.
+        tool_frame: The result's tool frame, if it names one (a Cartesian reference).
     """
 
     key: str
@@ -58,6 +60,8 @@ class Arm:
     offset: np.ndarray = field(default_factory=lambda: np.zeros(3))
     layer: int = 0
     poses: np.ndarray | None = None
+    motion: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+    tool_frame: str | None = None
 
 
 @dataclass
@@ -72,6 +76,8 @@ class Scene:
         layout: One of :data:`LAYOUTS`.
         labels: The results' legend labels (unique).
         robots: The results' robot names, sorted, each once.
+        magnify: The error magnification ``k`` of the result arms (they show
+            ``q_d + k (q − q_d)``), or ``None``.
     """
 
     arms: list[Arm]
@@ -81,6 +87,7 @@ class Scene:
     layout: str
     labels: list[str]
     robots: list[str]
+    magnify: float | None = None
 
 
 def _as_results(results: Any) -> list[tuple[Any, str | None]]:
@@ -187,12 +194,13 @@ def prepare_scene(
     robot: Any = None,
     spacing: float | None = None,
     opacity: float = 1.0,
+    magnify: float | None = None,
 ) -> Scene:
     """The scene of ``results``: options checked, motions resampled, robots loaded, arms placed.
 
     Args:
-        results, labels, layout, fps, ghost_reference, colors, robot, spacing, opacity: As for
-            :func:`hoctl.viz.meshcat.render_html`.
+        results, labels, layout, fps, ghost_reference, colors, robot, spacing, opacity,
+            magnify: As for :func:`hoctl.viz.meshcat.render_html`.
 
     Returns:
         The scene, every arm's ``poses`` and ``offset`` set.
@@ -207,6 +215,10 @@ def prepare_scene(
         raise InvalidParameterError(f"fps must be in (0, 1000] frames per second, got {fps!r}.")
     if not (isinstance(opacity, (int, float)) and 0 < opacity <= 1):
         raise InvalidParameterError(f"opacity must be in (0, 1], got {opacity!r}.")
+    if magnify is not None and not (
+        isinstance(magnify, (int, float)) and math.isfinite(magnify) and 1 <= magnify <= 1e9
+    ):
+        raise InvalidParameterError(f"magnify must be a factor in [1, 1e9], got {magnify!r}.")
     if spacing is not None and not (math.isfinite(spacing) and spacing >= 0):
         raise InvalidParameterError(f"spacing must be a distance >= 0 [m], got {spacing!r}.")
     items = _as_results(results)
@@ -273,7 +285,12 @@ def prepare_scene(
             )
         _check_same_robot(res.meta, visual, where)
         qf = _resample(t, q, times)
-        arms.append(Arm(f"arm{i}", label, "result", visual, qf, tints[i], float(opacity)))
+        if magnify is not None:  # q_d + k (q − q_d): the error k times larger
+            qr_f = _resample(t, q_ref, times)
+            qf = qr_f + float(magnify) * (qf - qr_f)
+        arm = Arm(f"arm{i}", label, "result", visual, qf, tints[i], float(opacity))
+        arm.motion, arm.tool_frame = (t, q, q_ref), res.meta.get("tool_frame")
+        arms.append(arm)
         if ghost_reference:
             qr = _resample(t, q_ref, times)
             if layout == "overlay":
@@ -317,6 +334,7 @@ def prepare_scene(
         layout=layout,
         labels=labels,
         robots=sorted({a.visual.name for a in arms}),
+        magnify=None if magnify is None else float(magnify),
     )
 
 
