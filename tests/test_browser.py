@@ -112,8 +112,8 @@ def _at(driver, t: float) -> np.ndarray:
 
 
 def _scene(img: np.ndarray) -> np.ndarray:
-    """The 3-D view without the page's legend (top left) and control bar (bottom)."""
-    view = img[: img.shape[0] - 50].copy()
+    """The 3-D view without the page's legend (top left), error strip and control bar (bottom)."""
+    view = img[: img.shape[0] - 150].copy()  # the error strip and the bar
     view[:170, :300] = 128  # the legend's area, in a grey that no arm check counts
     return view
 
@@ -286,3 +286,113 @@ def test_live_viewer_streams_to_a_connected_browser(browser, paper_result):
     assert orange > 800 and blue > 150, (orange, blue)
     with socket.socket() as s:  # the server is gone
         assert s.connect_ex(("127.0.0.1", port)) != 0
+
+
+# ------------------------------------------------------------------ what differs, views, load time
+@pytest.fixture(scope="module")
+def two_controllers():
+    from hoctl.paper import paper_scenario
+
+    sc = paper_scenario(T=2.0)
+    robot = sc.load_robot()
+    return [sc.run(c, robot) for c in ("smc", "hosmc-nna")]
+
+
+def test_strip_labels_tool_paths_and_cameras(browser, two_controllers, tmp_path):
+    from hoctl.viz.colors import CONTROLLER_COLORS
+    from hoctl.viz.meshcat import export_html
+
+    page = export_html(two_controllers, tmp_path / "two.html", magnify=50)
+    _only_local(_open(browser, page.as_uri() + "#paused=1"))
+    # the strip: two series, its cursor follows the time (slider input included)
+    strip = browser.execute_script("return hoctlPlayer.strip && hoctlPlayer.strip.series")
+    assert strip == 2
+    _at(browser, 0.2)
+    x0 = browser.execute_script("return hoctlPlayer.strip.cursorX()")
+    browser.execute_script(
+        "const s = document.getElementById('hoctl-slider'); s.value = '1.6';"
+        "s.dispatchEvent(new Event('input'));"
+    )
+    _frame(browser)
+    x1 = browser.execute_script("return hoctlPlayer.strip.cursorX()")
+    assert browser.execute_script("return hoctlPlayer.time()") == pytest.approx(1.6, abs=1e-3)
+    assert x1 > x0 + 100, (x0, x1)
+    t_at = browser.execute_script("return hoctlPlayer.strip.timeAt(arguments[0])", x1)
+    assert t_at == pytest.approx(1.6, abs=0.01)
+    # the strip is drawn in the controllers' colours
+    img = _frame(browser)
+    band = img[img.shape[0] - 140 : img.shape[0] - 40].astype(int)
+    for name in ("smc", "hosmc-nna"):
+        c = CONTROLLER_COLORS[name]
+        rgb = np.array([int(c[i : i + 2], 16) for i in (1, 3, 5)])
+        assert (np.abs(band - rgb).max(axis=2) < 40).sum() > 50, name
+    # a label over each arm, on screen
+    tags = browser.execute_script("return hoctlPlayer.tags()")
+    assert [t["key"] for t in tags] == ["arm0", "arm1"] and all(t["shown"] for t in tags)
+    texts = browser.execute_script(
+        "return [...document.querySelectorAll('.hoctl-tag')].map(e => e.textContent)"
+    )
+    assert texts == ["smc", "hosmc-nna"]
+    # the tool paths are lines of the scene; the magnification is stated
+    lines = browser.execute_script(
+        "const out = []; viewer.scene.traverse(o => {"
+        "  if (o.isLine && o.name.startsWith('arm')) out.push(o.name); });"
+        "return out.sort();"
+    )
+    assert lines == ["arm0_tool", "arm0_tool_desired", "arm1_tool", "arm1_tool_desired"]
+    assert "×50" in browser.find_element("id", "hoctl-magnify").text
+    # a camera preset changes the view
+    before = _scene(_frame(browser))
+    browser.execute_script("hoctlPlayer.setCamera('top')")
+    after = _scene(_frame(browser))
+    assert browser.execute_script("return hoctlPlayer.camera()") == "top"
+    changed = (np.abs(before.astype(int) - after.astype(int)).sum(axis=2) > 40).sum()
+    assert changed > 5000, changed
+    browser.find_element("css selector", ".hoctl-cam[data-camera='fit']").click()
+    assert browser.execute_script("return hoctlPlayer.camera()") == "fit"
+    # a click on the strip seeks
+    browser.execute_script(
+        "const c = document.getElementById('hoctl-strip-over'); const r = c.getBoundingClientRect();"
+        "const x = r.left + hoctlPlayer.strip.left + 0.25 * (r.width - hoctlPlayer.strip.left"
+        " - hoctlPlayer.strip.right);"
+        "c.dispatchEvent(new MouseEvent('click', {clientX: x, clientY: r.top + 30}));"
+    )
+    assert browser.execute_script("return hoctlPlayer.time()") == pytest.approx(0.5, abs=0.02)
+    _no_errors(browser)
+
+
+def test_autoplay_starts_once_the_scene_is_drawn(browser, two_controllers, tmp_path):
+    from hoctl.viz.meshcat import export_html
+
+    page = export_html(two_controllers, tmp_path / "auto.html", speed=0.1)
+    _open(browser, page.as_uri())
+    deadline = time.monotonic() + 30
+    while not browser.execute_script("return hoctlPlayer.drawn === true"):
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    time.sleep(0.3)
+    assert browser.execute_script("return hoctlPlayer.playing()")
+    assert 0.0 < browser.execute_script("return hoctlPlayer.time()") < 0.5  # from the start
+
+
+def test_ur5_page_becomes_interactive(browser, tmp_path):
+    """Four UR5 arms (and their ghosts) load, draw and answer scripts; how fast is measured by
+    benchmarks/bench_playback.py (docs/performance.md), not asserted here."""
+    import hoctl
+    from hoctl.scenario import Scenario
+    from hoctl.viz.meshcat import export_html
+
+    robot = hoctl.load_robot("ur5")
+    run = Scenario.for_robot(robot, T=2.0).run("pd", robot)
+    page = export_html([run] * 4, tmp_path / "ur5x4.html", labels=list("abcd"))
+    browser.get("about:blank")
+    t0 = time.monotonic()
+    browser.get(page.as_uri())
+    while not browser.execute_script("return !!(window.hoctlPlayer && hoctlPlayer.drawn)"):
+        assert time.monotonic() - t0 < 90, "the page never drew"
+        time.sleep(0.05)
+    assert browser.execute_script("hoctlPlayer.seek(1.0); return hoctlPlayer.time()") == (
+        pytest.approx(1.0, abs=1e-6)
+    )
+    assert browser.execute_script("return hoctlPlayer.strip.series") == 4
+    _no_errors(browser)
