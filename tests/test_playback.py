@@ -223,6 +223,8 @@ def test_several_results_side_by_side_and_overlaid(paper_runs, tmp_path):
 
 
 def test_mesh_robots_embed_each_mesh_file_once(panda_run, ur5_run, tmp_path):
+    from hoctl.viz.meshcat.geometry import SIMPLIFY_TRIANGLES
+
     for name, run, n_files, moving in (("ur5", ur5_run, 7, 6), ("panda", panda_run, 10, 10)):
         one = export_html(run, tmp_path / f"{name}.html")
         info, cmds = read_scene(one)
@@ -230,27 +232,55 @@ def test_mesh_robots_embed_each_mesh_file_once(panda_run, ur5_run, tmp_path):
         nodes = list(_walk(obj["object"]))
         # a single untinted arm keeps the Collada materials: the file is in the arm's mesh
         embedded = [n for n in nodes if n["type"] == "_meshfile_object"]
-        embedded += [g for g in obj["geometries"] if g["type"] == "_meshfile_geometry"]
         assert len(embedded) == n_files and all(e["format"] == "dae" for e in embedded)
         # the ghost's meshes take those geometries in the page
         names = {n["name"] for n in nodes if "name" in n}
         shared = [n for n in nodes if "userData" in n]
         assert shared and all(n["userData"]["hoctl_geometry"] in names for n in shared)
+        assert not _light_uuids(obj)
+        # tinted arms take the meshes' light form: Pinocchio's triangles, decimated
+        tinted = export_html(run, tmp_path / f"{name}t.html", colors=["orange"])
+        obj_t = _object(read_scene(tinted)[1])
+        light = [g for g in obj_t["geometries"] if g["uuid"] in _light_uuids(obj_t)]
+        assert len(light) == n_files
+        kept = [len(g["data"]["index"]["array"].data) // 12 for g in light]  # uint32 × 3
+        shipped = [o.geometry.num_tris for o in run_robot(name).visual_model()[1].geometryObjects]
+        assert all(k > 0 for k in kept) and max(kept) <= 3 * SIMPLIFY_TRIANGLES
+        assert sum(kept) < 0.4 * sum(shipped)  # UR5: 27 700 of 95 700 triangles
         assert info["animated_links"] == 2 * moving  # arm and ghost; the base link is static
         four = export_html([run] * 4, tmp_path / f"{name}4.html", labels=list("abcd"))
         _, cmds4 = read_scene(four)
-        tinted = [g for g in _object(cmds4)["geometries"] if g["type"] == "_meshfile_geometry"]
-        assert len(tinted) == n_files  # four arms and four ghosts share one copy
-        assert four.stat().st_size < 1.05 * one.stat().st_size
+        obj4 = _object(cmds4)
+        files = [g for g in obj4["geometries"] if g["type"] == "_meshfile_geometry"]
+        assert not files  # four tinted arms and four ghosts: no Collada file to parse
+        assert len([g for g in obj4["geometries"] if g["uuid"] in _light_uuids(obj4)]) == n_files
+        assert four.stat().st_size < one.stat().st_size  # and one shared light copy of each
         assert one.stat().st_size < 8_000_000  # measured: UR5 3.7 MB, Panda 6.0 MB
+
+
+def run_robot(name):
+    import hoctl
+
+    return hoctl.load_robot(name)
+
+
+def _light_uuids(obj) -> set:
+    """The uuids of the meshes' light forms (indexed BufferGeometry of a mesh object)."""
+    used = {n["geometry"] for n in _walk(obj["object"]) if n["type"] == "Mesh" and "geometry" in n}
+    return {
+        g["uuid"]
+        for g in obj["geometries"]
+        if g["uuid"] in used and g["type"] == "BufferGeometry" and "index" in g.get("data", {})
+    }
 
 
 def test_results_of_different_robots_in_one_scene(paper_runs, ur5_run, tmp_path):
     info, cmds = read_scene(export_html([ur5_run, paper_runs["pd"]], tmp_path / "mix.html"))
     assert info["robots"] == ["three_joint_arm", "ur5"]
     assert [a["robot"] for a in info["arms"][:2]] == ["ur5", "three_joint_arm"]
-    formats = sorted(g["type"] for g in _object(cmds)["geometries"])
-    assert formats.count("_meshfile_geometry") == 7 and formats.count("BoxGeometry") == 2
+    obj = _object(cmds)
+    formats = sorted(g["type"] for g in obj["geometries"])
+    assert len(_light_uuids(obj)) == 7 and formats.count("BoxGeometry") == 2
 
 
 def test_failed_write_leaves_the_previous_file(paper_runs, tmp_path, monkeypatch):

@@ -17,7 +17,7 @@ import numpy as np
 
 from hoctl.errors import HoctlError
 from hoctl.viz.meshcat.colors import GHOST_COLOR, GHOST_OPACITY, css_color, hex_color
-from hoctl.viz.meshcat.geometry import EXT_FLOAT32, stable_uuid, translation
+from hoctl.viz.meshcat.geometry import EXT_FLOAT32, simplified, stable_uuid, translation
 from hoctl.viz.meshcat.scene import Arm, Scene, scene_view
 
 __all__ = ["ROOT", "decode_commands", "encode_commands", "mesh_objects", "scene_commands"]
@@ -86,6 +86,7 @@ def mesh_objects(
     materials: dict,
     geometries: dict,
     owners: Mapping[str, str] | None = None,
+    light: bool = True,
 ) -> list[dict]:
     """three.js Mesh objects of geometry ``g`` of ``arm`` (geometry and material registered).
 
@@ -103,6 +104,8 @@ def mesh_objects(
         geometries: three.js geometries by uuid (filled in).
         owners: Per shared mesh file, the name of the mesh that embeds it (see
             :func:`scene_commands`); ``None``: every mesh file as a shared geometry.
+        light: A tinted arm takes the meshes' light form (:func:`~hoctl.viz.meshcat.geometry.
+            simplified`) where there is one, unless an untinted arm embeds the file anyway.
 
     Returns:
         The three.js Mesh JSON objects, one per part of the geometry.
@@ -122,7 +125,13 @@ def mesh_objects(
             "matrix": _colmajor(scale @ part.intrinsic),
         }
         owner = owners.get(part.key) if owners is not None else None
-        if owner == name:
+        lite = None
+        if light and scaled and not _native(arm, g) and part.key not in (owners or {}):
+            lite = simplified(part, arm.visual.scales[g])  # (a file parsed anyway is shared)
+        if lite is not None:  # a tinted arm: the mesh's light form, no file to parse
+            geometries.setdefault(lite["uuid"], lite)
+            obj["geometry"] = lite["uuid"]
+        elif owner == name:
             obj.update(
                 type="_meshfile_object",
                 format=part.geometry["format"],
@@ -200,7 +209,12 @@ DESIRED_PATH_COLOR = "#333333"
 
 
 def scene_commands(
-    scene: Scene, *, autoplay: bool, paths: Sequence[dict] = (), path_colors: Sequence[str] = ()
+    scene: Scene,
+    *,
+    autoplay: bool,
+    paths: Sequence[dict] = (),
+    path_colors: Sequence[str] = (),
+    light_meshes: bool = True,
 ) -> tuple[list[dict], dict]:
     """The MeshCat commands of the scene, and the player's description of it.
 
@@ -210,6 +224,7 @@ def scene_commands(
         paths: Tool paths to draw as lines (:func:`hoctl.viz.meshcat.overlays.tool_paths`):
             each arm's ``<key>_tool`` (in ``path_colors``) and ``<key>_tool_desired``.
         path_colors: One ``"#rrggbb"`` per path.
+        light_meshes: Tinted arms show the meshes' light form (see :func:`mesh_objects`).
 
     Returns:
         ``(commands, info)``: the commands as dicts (keyframe times [s] and values as
@@ -238,7 +253,9 @@ def scene_commands(
                     "type": "Group",
                     "name": node,
                     "matrix": _colmajor(poses[0]),
-                    "children": mesh_objects(arm, g, node, True, materials, geometries, owners),
+                    "children": mesh_objects(
+                        arm, g, node, True, materials, geometries, owners, light_meshes
+                    ),
                 }
             )
             if np.ptp(poses, axis=0).max() <= 1e-9:

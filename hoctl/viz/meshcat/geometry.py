@@ -1,8 +1,12 @@
 """A robot's Pinocchio visual model as three.js geometries, each converted once per robot.
 
 URDF primitives (box, cylinder, cone, sphere, capsule, ellipsoid) become three.js geometries, mesh
-files (``.dae``, ``.obj``, ``.stl``) are embedded byte for byte. Pinocchio is imported inside the
-functions.
+files (``.dae``, ``.obj``, ``.stl``) are embedded byte for byte. A tinted arm (several results,
+the ghosts) does not show a mesh file's own materials, so it takes a lighter form of the mesh
+instead (:func:`simplified`): the triangles Pinocchio loaded, reduced to at most
+:data:`SIMPLIFY_TRIANGLES` by quadric decimation (fast-simplification), as typed arrays — which the
+browser decodes without parsing Collada XML and draws with a few times fewer triangles. Pinocchio
+is imported inside the functions.
 """
 
 from __future__ import annotations
@@ -23,9 +27,12 @@ from hoctl.errors import HoctlError, HoctlWarning
 __all__ = [
     "EXT_FLOAT32",
     "EXT_UINT8",
+    "EXT_UINT32",
+    "SIMPLIFY_TRIANGLES",
     "Part",
     "Visual",
     "load_visual",
+    "simplified",
     "stable_uuid",
     "translation",
 ]
@@ -33,7 +40,9 @@ __all__ = [
 #: msgpack extension codes of MeshCat's typed arrays (Uint8Array, Float32Array), as in
 #: ``meshcat.geometry.threejs_type``; not imported from there because importing the meshcat
 #: package takes 0.2-0.4 s and loads zmq, tornado, IPython and PIL, none of which the page needs.
-EXT_UINT8, EXT_FLOAT32 = 0x12, 0x17
+EXT_UINT8, EXT_UINT32, EXT_FLOAT32 = 0x12, 0x16, 0x17
+#: Most triangles of a simplified mesh (a link of UR5 has 2 000-30 000 as shipped).
+SIMPLIFY_TRIANGLES = 3000
 
 _MESH_FORMATS = {".dae": "dae", ".obj": "obj", ".stl": "stl"}
 _UUID_NS = uuid.UUID("8d7f6c2e-3b1a-4f5e-9c0d-2a6b4e8f1c37")
@@ -55,11 +64,15 @@ class Part:
         key: Geometry sharing key (the mesh file, or the primitive and its dimensions).
         geometry: three.js geometry JSON, its ``uuid`` included.
         intrinsic: ``(4, 4)`` transform of the mesh in the geometry frame (no mesh scale).
+        mesh: For a mesh file, Pinocchio's loaded mesh (vertices scaled), for :func:`simplified`.
+        light: The simplified geometry, once made (:func:`simplified`).
     """
 
     key: str
     geometry: dict
     intrinsic: np.ndarray
+    mesh: Any = None
+    light: dict | None = None
 
 
 @dataclass
@@ -269,7 +282,9 @@ def _geometry_parts(gobj: Any, robot_name: str) -> list[Part]:
         else:
             payload = raw.decode("utf-8", errors="replace")
         key = f"mesh:{path.resolve()}"
-        return [part(key, {"type": "_meshfile_geometry", "format": fmt, "data": payload})]
+        p = part(key, {"type": "_meshfile_geometry", "format": fmt, "data": payload})
+        p.mesh = geo if hasattr(geo, "num_tris") else None
+        return [p]
     warnings.warn(
         f"robot '{robot_name}': geometry '{gobj.name}' ({kind}, mesh '{gobj.meshPath}') cannot be "
         "shown (supported: boxes, cylinders, cones, spheres, capsules, ellipsoids and .dae, "
@@ -278,3 +293,60 @@ def _geometry_parts(gobj: Any, robot_name: str) -> list[Part]:
         stacklevel=3,
     )
     return []
+
+
+def simplified(part: Part, scale: np.ndarray) -> dict | None:
+    """The light form of a mesh part (its triangles reduced to :data:`SIMPLIFY_TRIANGLES` by
+    quadric decimation), or ``None`` when there is none: not a mesh, fast-simplification missing,
+    or the mesh empty. Made once per part.
+
+    Args:
+        part: A part of :func:`load_visual`.
+        scale: The geometry's mesh scale ``(3,)`` (Pinocchio's vertices carry it already; the
+            geometry is returned in unscaled units, as the mesh file is).
+
+    Returns:
+        three.js ``BufferGeometry`` JSON (positions Float32Array, index Uint32Array).
+    """
+    if part.light is not None or part.mesh is None:
+        return part.light
+    try:
+        import fast_simplification
+    except ImportError:
+        return None
+    import umsgpack
+
+    mesh = part.mesh
+    n_tris = int(mesh.num_tris)
+    if n_tris == 0:
+        return None
+    v = np.asarray(mesh.vertices(), dtype=float)
+    t = np.empty((n_tris, 3), dtype=np.int64)
+    for i in range(n_tris):
+        tri = mesh.tri_indices(i)
+        t[i] = (tri[0], tri[1], tri[2])
+    if n_tris > SIMPLIFY_TRIANGLES:
+        v, t = fast_simplification.simplify(
+            v, t, target_reduction=1.0 - SIMPLIFY_TRIANGLES / n_tris
+        )
+    s = np.where(np.abs(scale) > 0, scale, 1.0)
+    v = v / s  # the page applies the mesh scale, as for the file
+    part.light = {
+        "uuid": stable_uuid("light", part.key),
+        "type": "BufferGeometry",
+        "data": {
+            "attributes": {
+                "position": {
+                    "itemSize": 3,
+                    "type": "Float32Array",
+                    "array": umsgpack.Ext(EXT_FLOAT32, np.ascontiguousarray(v, "<f4").tobytes()),
+                    "normalized": False,
+                }
+            },
+            "index": {
+                "type": "Uint32Array",
+                "array": umsgpack.Ext(EXT_UINT32, np.ascontiguousarray(t, "<u4").tobytes()),
+            },
+        },
+    }
+    return part.light

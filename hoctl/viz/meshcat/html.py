@@ -76,6 +76,7 @@ def _page(
     tool_paths: bool = True,
     strip: bool = True,
     camera: str = "fit",
+    light_meshes: bool = True,
 ) -> str:
     from importlib.metadata import PackageNotFoundError, version
 
@@ -89,8 +90,9 @@ def _page(
     colors = overlays.arm_colors(scene)
     paths = overlays.tool_paths(scene) if tool_paths else []
     cmds, info = scene_commands(
-        scene, autoplay=autoplay, paths=paths, path_colors=colors[: len(paths)]
-    )
+        scene, autoplay=autoplay, paths=paths, path_colors=colors[: len(paths)],
+        light_meshes=light_meshes,
+    )  # fmt: skip
     raw = encode_commands(cmds)
     payload = gzip.compress(raw, compresslevel=5, mtime=0) if compress else raw
     b64 = base64.b64encode(payload).decode("ascii")
@@ -154,6 +156,7 @@ def render_html(
     tool_paths: bool = True,
     strip: bool = True,
     camera: str = "fit",
+    light_meshes: bool = True,
 ) -> str:
     """A self-contained HTML page that replays results in the MeshCat viewer.
 
@@ -201,6 +204,10 @@ def render_html(
             scale; its cursor follows the time, a click seeks).
         camera: The opening view: ``"fit"`` (every arm framed), ``"front"``, ``"side"`` or
             ``"top"``; buttons switch between them.
+        light_meshes: Tinted arms (several results, the ghosts), which do not show a mesh
+            file's own materials, take the mesh's light form: Pinocchio's triangles decimated
+            to at most 3 000 per mesh (fast-simplification), as typed arrays — a UR5 page of
+            four arms opens about 4 times faster. ``False`` embeds the mesh files for them too.
 
     Returns:
         The page (about 0.9 MB for the paper arm, 6 MB for the Panda's meshes; the MeshCat
@@ -226,7 +233,7 @@ def render_html(
     )
     return _page(
         scene, title=title, compress=compress, loop=loop, autoplay=autoplay, speed=speed,
-        tool_paths=tool_paths, strip=strip, camera=camera,
+        tool_paths=tool_paths, strip=strip, camera=camera, light_meshes=light_meshes,
     )  # fmt: skip
 
 
@@ -256,7 +263,7 @@ def export_html(results: Any, path: str | os.PathLike, **options: Any) -> Path:
         **options: The keyword arguments of :func:`render_html` (``labels``, ``layout``,
             ``fps``, ``ghost_reference``, ``colors``, ``title``, ``robot``, ``spacing``,
             ``opacity``, ``compress``, ``loop``, ``autoplay``, ``speed``, ``magnify``,
-            ``tool_paths``, ``strip``, ``camera``).
+            ``tool_paths``, ``strip``, ``camera``, ``light_meshes``).
 
     Returns:
         The path written; the file holds exactly ``render_html(results, **options)`` in UTF-8.
