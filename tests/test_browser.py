@@ -396,3 +396,48 @@ def test_ur5_page_becomes_interactive(browser, tmp_path):
     )
     assert browser.execute_script("return hoctlPlayer.strip.series") == 4
     _no_errors(browser)
+
+
+_LINK_BOXES = """
+const res = {};
+viewer.scene.updateMatrixWorld(true);
+const V = viewer.camera.position.constructor;
+for (let g = 0; g < 64; g++) {
+  const o = viewer.scene.getObjectByName('arm0_g' + g);
+  if (!o) continue;
+  let lo = [1e9, 1e9, 1e9], hi = [-1e9, -1e9, -1e9];
+  o.traverse((m) => {
+    if (!(m.isMesh && m.geometry && m.geometry.attributes.position)) return;
+    const a = m.geometry.attributes.position, v = new V();
+    for (let i = 0; i < a.count; i++) {
+      v.fromBufferAttribute(a, i).applyMatrix4(m.matrixWorld);
+      lo = [Math.min(lo[0], v.x), Math.min(lo[1], v.y), Math.min(lo[2], v.z)];
+      hi = [Math.max(hi[0], v.x), Math.max(hi[1], v.y), Math.max(hi[2], v.z)];
+    }
+  });
+  res[g] = [lo, hi];
+}
+return res;"""
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_light_meshes_match_the_mesh_files(browser, name, tmp_path):
+    """Every link's light form (Pinocchio's triangles, decimated) fills the box the mesh file
+    fills in the viewer, to 1 cm, at the same pose."""
+    import hoctl
+    from hoctl.scenario import Scenario
+    from hoctl.viz.meshcat import export_html
+
+    robot = hoctl.load_robot(name)
+    run = Scenario.for_robot(robot, T=1.0).run("pd", robot)
+    boxes = []
+    for colors in (None, ["orange"]):  # the file with its materials; the light form
+        page = export_html(
+            run, tmp_path / f"{name}.html", colors=colors, ghost_reference=False,
+            tool_paths=False, strip=False,
+        )  # fmt: skip
+        _open(browser, page.as_uri() + "#t=0.5")
+        boxes.append(browser.execute_script(_LINK_BOXES))
+    assert boxes[0].keys() == boxes[1].keys() and len(boxes[0]) >= 7
+    for g in boxes[0]:
+        np.testing.assert_allclose(boxes[1][g], boxes[0][g], atol=0.01, err_msg=f"link {g}")

@@ -326,9 +326,10 @@ def simplified(part: Part, scale: np.ndarray) -> dict | None:
         tri = mesh.tri_indices(i)
         t[i] = (tri[0], tri[1], tri[2])
     if n_tris > SIMPLIFY_TRIANGLES:
-        v, t = fast_simplification.simplify(
-            v, t, target_reduction=1.0 - SIMPLIFY_TRIANGLES / n_tris
-        )
+        # agg = 3, less aggressive than the default 7, keeps thin parts: at 7 the UR5 forearm
+        # lost 12 cm of its end at the same triangle count
+        reduction = 1.0 - SIMPLIFY_TRIANGLES / n_tris
+        v, t = fast_simplification.simplify(v, t, target_reduction=reduction, agg=3)
     s = np.where(np.abs(scale) > 0, scale, 1.0)
     v = v / s  # the page applies the mesh scale, as for the file
     part.light = {
