@@ -36,7 +36,7 @@ def test_registry_lists_the_paper_controllers():
 
 
 def test_unknown_name_lists_the_names(arm):
-    with pytest.raises(hoctl.InvalidParameterError, match=r"available: .*hosmc-nna"):
+    with pytest.raises(hoctl.InvalidParameterError, match=r"Available: .*hosmc-nna"):
         make_controller("hosmc-nn", arm)
 
 

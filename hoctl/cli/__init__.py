@@ -102,6 +102,11 @@ def _main(argv: Sequence[str] | None) -> int:
             parser.print_help()
             return EXIT_USAGE
         _allow_mesh_dirs(getattr(args, "allow_mesh_dir", None))
+        if getattr(args, "imports", None):
+            from hoctl.controllers.plugins import import_controllers
+
+            for spec in args.imports:
+                import_controllers(spec)
         code = int(args.run(args) or EXIT_OK)
         raise_pending()
         ok = code == EXIT_OK

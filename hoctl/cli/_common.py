@@ -87,6 +87,20 @@ def add_command(sub, name: str, help: str, example: str) -> argparse.ArgumentPar
     return p
 
 
+def add_import_option(p: argparse.ArgumentParser) -> None:
+    """``--import MODULE_OR_FILE.py`` (repeatable): controllers of one's own, registered before
+    the command runs."""
+    p.add_argument(
+        "--import",
+        dest="imports",
+        action="append",
+        default=[],
+        metavar="MODULE_OR_FILE",
+        help="import your own controllers from a .py file or a module (repeatable); "
+        "docs/controllers.md",
+    )
+
+
 def print_json(obj: Any, stream=None) -> None:
     """Print one JSON object on ``stream`` (default stdout; non-finite floats as
     "inf"/"-inf"/null)."""

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from hoctl.cli._common import add_command, finite, print_json
+from hoctl.cli._common import add_command, add_import_option, finite, print_json
 from hoctl.errors import InvalidParameterError
 
 __all__ = ["register"]
@@ -32,6 +32,7 @@ def register(sub) -> None:
     p.add_argument("--svg", action="store_true", help="also write the figures as SVG")
     p.add_argument("--no-playback", action="store_true", help="skip the playback HTML")
     p.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
+    add_import_option(p)
     p.set_defaults(run=run)
 
 

@@ -7,7 +7,7 @@ import argparse
 
 import numpy as np
 
-from hoctl.cli._common import add_command, finite, format_table, print_json
+from hoctl.cli._common import add_command, add_import_option, finite, format_table, print_json
 
 __all__ = ["register"]
 
@@ -39,6 +39,7 @@ def register(sub) -> None:
         "--disturbance", default=None, help="paper, effort or none (default: the scenario's)"
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_import_option(p)
     p.set_defaults(run=run)
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hoctl.cli._common import add_command, finite, format_table, print_json
+from hoctl.cli._common import add_command, add_import_option, finite, format_table, print_json
 from hoctl.errors import HoctlError, InvalidParameterError
 
 __all__ = ["register"]
@@ -111,6 +111,7 @@ def register(sub) -> None:
     )
     p.add_argument("--out", metavar="DIR", help="write RESULT.npz and metrics JSON into DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_import_option(p)
     p.set_defaults(run=run)
 
 
@@ -228,7 +229,12 @@ def run(args: argparse.Namespace) -> int:
     from hoctl.metrics import late_start_for
 
     if args.list:
-        print("\n".join(available_controllers()))
+        from hoctl.controllers.registry import controller_summary
+
+        names = available_controllers()
+        width = max(len(n) for n in names)
+        for name in names:
+            print(f"{name:{width}s}  {controller_summary(name)}".rstrip())
         return 0
     scenario = scenario_from_args(args)
     out_dir = Path(args.out) if args.out else None

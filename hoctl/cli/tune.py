@@ -8,7 +8,7 @@ import os
 import shlex
 import sys
 
-from hoctl.cli._common import add_command, count, finite, print_json
+from hoctl.cli._common import add_command, add_import_option, count, finite, print_json
 from hoctl.errors import HoctlError, InvalidParameterError
 
 __all__ = ["register"]
@@ -100,6 +100,7 @@ def register(sub) -> None:
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_import_option(p)
     p.set_defaults(run=run)
 
 

@@ -14,15 +14,21 @@ from hoctl.controllers.tuned import HOSMCNNIPSO, HOSMCNNPSO
 from hoctl.errors import InvalidParameterError, listed
 
 __all__ = [
+    "ENTRY_POINT_GROUP",
     "REGISTRY",
     "accepted_parameters",
     "available_controllers",
+    "controller_summary",
+    "load_entry_points",
     "make_controller",
     "register",
 ]
 
 #: Controller classes by name.
 REGISTRY: dict[str, type[Controller]] = {}
+#: The entry point group of installed packages' controllers (:func:`load_entry_points`).
+ENTRY_POINT_GROUP = "hoctl.controllers"
+_ENTRY_POINTS_LOADED = False
 
 
 def register(cls: type[Controller]) -> type[Controller]:
@@ -38,8 +44,37 @@ for _cls in (PD, ComputedTorque, SMC, HOSMC, HOSMCNNA, HOSMCNNPSO, HOSMCNNIPSO):
 
 
 def available_controllers() -> list[str]:
-    """The registered controller names."""
+    """The registered controller names (the built-in ones, those imported, and those of
+    installed packages' ``hoctl.controllers`` entry points)."""
+    load_entry_points()
     return sorted(REGISTRY)
+
+
+def controller_summary(name: str) -> str:
+    """A registered controller's one-line description: the first sentence of its docstring, as
+    plain text (``""`` without one)."""
+    import re
+
+    doc = (REGISTRY[name].__doc__ or "").strip()
+    text = " ".join(doc.split("\n\n")[0].split())
+    text = re.sub(r":\w+:`~?([\w.]+)`", lambda m: m.group(1).rsplit(".", 1)[-1], text)
+    text = text.replace("``", "")
+    end = text.find(". ")
+    return text[: end + 1] if end >= 0 else text
+
+
+def unknown_controller(name: str) -> InvalidParameterError:
+    """The error for an unknown controller name: the close names, the known ones, and how to
+    bring one's own."""
+    import difflib
+
+    known = available_controllers()
+    close = difflib.get_close_matches(str(name), known, n=3, cutoff=0.6)
+    hint = f" Did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
+    return InvalidParameterError(
+        f"unknown controller {name!r}.{hint} Available: {', '.join(known)}; your own: "
+        "--import FILE.py (or import = [...] in a scenario file)."
+    )
 
 
 def accepted_parameters(cls: type[Controller]) -> set[str]:
@@ -81,9 +116,10 @@ def make_controller(name: str, model, params: Any = None, **kwargs: Any) -> Cont
     """
     cls = REGISTRY.get(name)
     if cls is None:
-        raise InvalidParameterError(
-            f"unknown controller {name!r}; available: {', '.join(available_controllers())}."
-        )
+        available_controllers()  # an installed package's entry point may provide it
+        cls = REGISTRY.get(name)
+    if cls is None:
+        raise unknown_controller(name)
     unknown = sorted(set(kwargs) - accepted_parameters(cls))
     if unknown:
         raise InvalidParameterError(
@@ -91,3 +127,35 @@ def make_controller(name: str, model, params: Any = None, **kwargs: Any) -> Cont
             f"{sorted(accepted_parameters(cls) - {'uncertainty'})}."
         )
     return cls(model, **kwargs) if params is None else cls(model, params, **kwargs)
+
+
+def load_entry_points() -> list[str]:
+    """Register the controllers installed packages declare in the ``hoctl.controllers`` entry
+    point group (once per process). A broken entry point is a warning naming it.
+
+    Returns:
+        The names registered.
+    """
+    global _ENTRY_POINTS_LOADED
+    if _ENTRY_POINTS_LOADED:
+        return []
+    _ENTRY_POINTS_LOADED = True
+    import warnings
+    from importlib.metadata import entry_points
+
+    from hoctl.errors import HoctlWarning
+
+    before = dict(REGISTRY)
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
+        try:
+            obj = ep.load()
+            if isinstance(obj, type) and issubclass(obj, Controller):
+                register(obj)
+        except Exception as exc:  # an installed package's fault: warn, go on
+            warnings.warn(
+                f"controller entry point '{ep.name} = {ep.value}' could not be loaded "
+                f"({type(exc).__name__}: {exc}); its controllers are not available.",
+                HoctlWarning,
+                stacklevel=2,
+            )
+    return sorted(n for n in REGISTRY if before.get(n) is not REGISTRY[n])

@@ -234,6 +234,8 @@ class Scenario:
         controllers: Controllers compared on this scenario (``hoctl compare``).
         late_start: Start of the late window of the metrics [s].
         name: A label.
+        imports: Modules or ``.py`` files (absolute paths) of one's own controllers, imported
+            when the scenario is built — also in a tuner's worker processes, which rebuild it.
     """
 
     robot: str = "three_joint_arm"
@@ -253,8 +255,10 @@ class Scenario:
     controllers: tuple[str, ...] = DEFAULT_CONTROLLERS
     late_start: float = 2.0
     name: str = "scenario"
+    imports: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        self._import_controllers()
         if not isinstance(self.reference, ReferenceSection):
             raise InvalidParameterError(
                 "reference must be a ReferenceSection (SinusoidSection, QuinticSection, "
@@ -339,6 +343,18 @@ class Scenario:
                 f"initial_error must be a number or {robot.nv} values, got {err.size}."
             )
         return q_d0 + err, np.zeros(robot.nv)
+
+    def _import_controllers(self) -> None:
+        """Import the scenario's own controllers (before any controller name is used)."""
+        if self.imports:
+            from hoctl.controllers.plugins import import_controllers
+
+            for spec in self.imports:
+                import_controllers(spec)
+
+    def __setstate__(self, state) -> None:  # unpickled in a worker process: import them there
+        self.__dict__.update(state)
+        self._import_controllers()
 
     def disturbance_for(self, robot):
         """The scenario's disturbance for ``robot`` (``None`` for none)."""

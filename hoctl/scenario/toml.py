@@ -8,11 +8,12 @@ docs/scenarios.md; ``scenarios/paper.toml`` is the paper's scenario.
 from __future__ import annotations
 
 import re
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from hoctl.errors import InvalidParameterError
+from hoctl.errors import HoctlError, InvalidParameterError
 from hoctl.scenario.scenario import (
     DEFAULT_CONTROLLERS,
     QuinticSection,
@@ -191,8 +192,24 @@ def scenario_from_dict(data: dict, source: str = "scenario") -> Scenario:
     """
     from hoctl.controllers import available_controllers
     from hoctl.controllers.knowledge import UNCERTAINTY_MODES
+    from hoctl.controllers.plugins import import_controllers
 
     top = _Reader(data, "", source)
+    imports = top.get("import", list, [], what="an array of .py files or module names")
+    if not all(isinstance(x, str) for x in imports):
+        raise top.error("import", "must be an array of .py files or module names (strings)")
+    folder = Path(source).parent if Path(source).is_file() else None
+    resolved = []
+    for spec in imports:
+        try:
+            import_controllers(spec, base=folder)
+        except HoctlError as exc:
+            raise top.error("import", f"entry {spec!r}: {exc}") from None
+        as_path = Path(spec).expanduser()
+        if spec.endswith(".py") or "/" in spec:
+            as_path = as_path if as_path.is_absolute() or folder is None else folder / as_path
+            spec = str(as_path.resolve())
+        resolved.append(spec)
     name = top.get("name", str, "scenario")
     T = top.number("T", 10.0, positive=True)
     dt = top.number("dt", 1e-3, positive=True)
@@ -261,6 +278,7 @@ def scenario_from_dict(data: dict, source: str = "scenario") -> Scenario:
         late_start=late_start,
         design=design,
         name=name,
+        imports=tuple(resolved),
     )
 
 
