@@ -104,3 +104,26 @@ def test_bad_references(build):
 def test_reference_size_mismatch_is_refused(arm):
     with pytest.raises(hoctl.ShapeError, match="reference has 2 joints"):
         REFS["sinusoid"].check_size(arm.nv)
+
+
+def test_via_points_end_at_rest_without_an_error_spike():
+    """q̇_d and q̈_d go to zero continuously at the last via point: HOSMC-NNA's error after the
+    end stays at its level before it (a clamped cubic spline, whose q̈_d steps to zero there,
+    made it jump 3 900 times, to 1.8e-6 rad)."""
+    from hoctl.paper import paper_scenario
+    from hoctl.scenario import ViaPointsSection
+    from hoctl.trajectories import ViaPoints
+
+    points = [[0, 0, 0], [0.2, -0.1, 0.15], [0.1, 0.05, -0.1]]
+    ref = ViaPoints([0.0, 1.5, 3.0], points)
+    _, dq, ddq = ref(np.array([3.0 - 1e-4, 3.0, 3.0 + 1e-4]))
+    np.testing.assert_allclose(dq, 0.0, atol=1e-6)
+    np.testing.assert_allclose(ddq, 0.0, atol=2e-3)  # continuous: O(1e-4) from the end
+    sc = paper_scenario(T=4.5).replace(
+        reference=ViaPointsSection(times=[0, 1.5, 3.0], points=points)
+    )
+    r = sc.run("hosmc-nna")
+    e = np.abs(r.e).max(axis=1)
+    before = e[(r.t >= 2.0) & (r.t < 3.0)].max()
+    after = e[(r.t >= 3.0) & (r.t <= 4.0)].max()
+    assert after <= 10 * before and after < 1e-8, (before, after)

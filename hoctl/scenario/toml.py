@@ -77,9 +77,13 @@ class _Reader:
     def finish(self) -> None:
         unknown = sorted(set(self.table) - self.used)
         if unknown:
+            import difflib
+
             known = ", ".join(sorted(self.used))
+            close = difflib.get_close_matches(unknown[0], sorted(self.used), n=1, cutoff=0.6)
+            hint = f"; did you mean {self._key(close[0])!r}?" if close else ""
             raise InvalidParameterError(
-                f"{self.source}: unknown key {self._key(unknown[0])!r}"
+                f"{self.source}: unknown key {self._key(unknown[0])!r}{hint}"
                 f"{f' (this table knows: {known})' if known else ''}"
             )
 

@@ -1,4 +1,4 @@
-"""Smooth trajectories through via points (C² cubic spline, rest at both ends)."""
+"""Smooth trajectories through via points (a quintic spline, at rest at both ends)."""
 
 from __future__ import annotations
 
@@ -11,9 +11,11 @@ __all__ = ["ViaPoints"]
 
 
 class ViaPoints(Reference):
-    """Pass through ``points[k]`` at ``times[k]`` with continuous position, velocity and
-    acceleration (scipy's clamped cubic spline: zero velocity at the first and last point); hold the
-    end points outside ``[times[0], times[-1]]``.
+    """Pass through ``points[k]`` at ``times[k]`` with continuous position, velocity,
+    acceleration, jerk and snap (scipy's quintic interpolating B-spline with zero velocity and
+    zero acceleration at the first and last point); hold the end points outside ``[times[0],
+    times[-1]]`` — so velocity and acceleration are continuous there too, and a controller sees no
+    step of q̈_d when the motion ends.
 
     Args:
         times: ``(K,)`` strictly increasing times [s], K ≥ 2.
@@ -21,7 +23,7 @@ class ViaPoints(Reference):
     """
 
     def __init__(self, times, points) -> None:
-        from scipy.interpolate import CubicSpline
+        from scipy.interpolate import make_interp_spline
 
         self.times = np.asarray(times, dtype=float)
         pts = np.asarray(points, dtype=float)
@@ -41,7 +43,8 @@ class ViaPoints(Reference):
             raise InvalidParameterError("times must be strictly increasing.")
         self.points = pts
         self.n = pts.shape[1]
-        self._spline = CubicSpline(self.times, pts, bc_type="clamped", axis=0)
+        rest = [(1, np.zeros(self.n)), (2, np.zeros(self.n))]  # q̇ = q̈ = 0 at both ends
+        self._spline = make_interp_spline(self.times, pts, k=5, bc_type=(rest, rest), axis=0)
 
     def evaluate(self, t):
         tc = np.clip(t, self.times[0], self.times[-1])
