@@ -83,3 +83,83 @@ def test_quintic_end_points_of_the_wrong_length(arm):
     s = scenario_from_dict({"reference": {"type": "quintic", "goal": [0.2, 0.2]}, "T": 2.0})
     with pytest.raises(hoctl.InvalidParameterError, match=r"reference.goal must be a number or 3"):
         s.build_reference(arm)
+
+
+# ---------------------------------------------------------------- every documented key
+_TOP_SAMPLES = {
+    "name": "all keys", "T": 1.0, "dt": 0.001, "control_dt": 0.002, "integrator": "euler",
+    "uncertainty": "exact", "late_start": 0.5, "design": False, "controllers": ["pd"],
+    "import": [], "robot.name": "three_joint_arm", "robot.joints": ["joint1", "joint2", "joint3"],
+    "reference.type": "sinusoid", "reference.offset": "zero", "initial.error": 0.05,
+    "disturbance.type": "none", "params.NAME": {"kp": 100.0},
+}  # fmt: skip
+_REFERENCE_SAMPLES = {
+    "sinusoid": {"amplitude": 0.05, "omega": 2.0, "offset": "home"},
+    "quintic": {"start": 0.0, "goal": [0.1, 0.2, 0.3], "t_start": 0.1, "t_end": 0.8},
+    "via_points": {"times": [0.0, 0.5], "points": [[0, 0, 0], [0.1, 0.1, 0.1]], "offset": "zero"},
+    "circle": {
+        "radius": 0.05, "centre": [0.3, 0.0, 0.35], "plane": "xz", "period": 2.0, "ramp": 0.2,
+        "start_angle": 0.5, "frame": "tool", "orientation": "free",
+    },
+    "line": {
+        "displacement": [0.0, 0.02, 0.0], "duration": 0.5, "t_start": 0.1, "frame": "tool",
+        "orientation": "free",
+    },
+}  # fmt: skip
+
+
+def _documented_keys():
+    """The keys of docs/scenarios.md's two tables: top-level ones as key paths, and the
+    reference keys of each type."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "scenarios.md").read_text()
+    top, per_type = [], {}
+    for line in text.splitlines():
+        m = re.match(r"\| `(\[[\w.]+\] )?([\w.]+)`", line)
+        cells = line.replace("\\|", "/").split("|")
+        if m and len(cells) == 6:  # the key table: key | type | default | meaning
+            table = (m.group(1) or "").strip("[] ")
+            top.append(f"{table}.{m.group(2)}" if table else m.group(2))
+        elif m and len(cells) == 4 and m.group(2) in _REFERENCE_SAMPLES:  # type | keys
+            words = set(re.findall(r"`(\w+)`", cells[2])) - set(_REFERENCE_SAMPLES)
+            per_type[m.group(2)] = words
+    return top, per_type
+
+
+def test_every_documented_key_is_read():
+    from hoctl.scenario import scenario_from_dict
+
+    top, per_type = _documented_keys()
+    assert len(top) >= 15 and set(per_type) == set(_REFERENCE_SAMPLES)
+    for key in top:
+        assert key in _TOP_SAMPLES, f"docs/scenarios.md documents {key!r}: add a sample here"
+        table, _, name = key.rpartition(".")
+        data = {"T": 1.0}
+        if table == "params":
+            data["params"] = {"pd": _TOP_SAMPLES[key]}
+        elif table:
+            data[table] = {name: _TOP_SAMPLES[key]}
+        else:
+            data[name] = _TOP_SAMPLES[key]
+        scenario_from_dict(data, source=f"{key}.toml")
+    for kind, keys in per_type.items():
+        sample = _REFERENCE_SAMPLES[kind]
+        assert keys <= set(sample), f"{kind}: documented keys {keys - set(sample)} have no sample"
+        sc = scenario_from_dict({"T": 1.0, "reference": {"type": kind, **sample}}, source="r.toml")
+        assert sc.reference.kind == kind
+        robot = sc.load_robot()
+        q, _, _ = sc.build_reference(robot)(np.array([0.0, 0.5]))
+        assert np.all(np.isfinite(q))
+
+
+def test_a_typo_names_the_key_path_and_a_suggestion():
+    from hoctl.scenario import scenario_from_dict
+
+    data = {"reference": {"type": "via_points", "time": [0, 1], "points": [[0, 0, 0]] * 2}}
+    with pytest.raises(hoctl.InvalidParameterError) as info:
+        scenario_from_dict(data, source="s.toml")
+    assert "unknown key 'reference.time'; did you mean 'reference.times'?" in str(info.value)
+    with pytest.raises(hoctl.InvalidParameterError, match="did you mean 'late_start'"):
+        scenario_from_dict({"late_strat": 1.0}, source="s.toml")
