@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from hoctl.cli._common import add_command, add_import_option, finite, print_json
+from hoctl.cli._common import add_command, add_import_option, print_json
+from hoctl.cli._scenario import add_scenario_options, scenario_from_args
 from hoctl.errors import InvalidParameterError
 
 __all__ = ["register"]
@@ -19,13 +20,10 @@ def register(sub) -> None:
         "Figures 4-7, a metrics table (Markdown, CSV, JSON) and the Meshcat playback HTML.",
         "hoctl compare --scenario scenarios/paper.toml --out paper-out",
     )
-    p.add_argument("--scenario", metavar="FILE", help="TOML scenario file (default: the paper's)")
     p.add_argument(
         "--controllers", nargs="+", metavar="NAME", help="controllers (default: the scenario's)"
     )
-    p.add_argument(
-        "--T", type=finite(0.0, open_min=True), default=None, help="override the duration [s]"
-    )
+    add_scenario_options(p)
     p.add_argument(
         "--out", default="compare-out", metavar="DIR", help="output folder (default compare-out)"
     )
@@ -38,16 +36,12 @@ def register(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from hoctl.compare import compare, metrics_table
-    from hoctl.paper import paper_scenario
-    from hoctl.scenario import load_scenario
 
     names = args.controllers or []
     twice = sorted({c for c in names if names.count(c) > 1})
     if twice:
         raise InvalidParameterError(f"--controllers lists {twice} more than once.")
-    scenario = load_scenario(args.scenario) if args.scenario else paper_scenario()
-    if args.T is not None:
-        scenario = scenario.replace(T=args.T)
+    scenario = scenario_from_args(args)
 
     def progress(msg: str) -> None:
         if not args.json:

@@ -44,8 +44,8 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from hoctl.cli._scenario import scenario_from_args
     from hoctl.cli.robots import gripper_note
-    from hoctl.cli.simulate import scenario_from_args
 
     scenario = scenario_from_args(args)
     robot = scenario.load_robot()

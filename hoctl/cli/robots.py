@@ -57,18 +57,28 @@ def add_robot_options(p: argparse.ArgumentParser, *, robot: bool = True) -> None
         action="store_true",
         help="weld a floating base to the world (so100, so101, ...) and control the other joints",
     )
+    p.add_argument(
+        "--armature",
+        action="append",
+        default=[],
+        metavar="[JOINT=]VALUE",
+        help="rotor inertia [kg m^2] of JOINT, or of every joint (repeatable)",
+    )
 
 
 def load_from_args(args: argparse.Namespace, source: str):
+    from hoctl.cli._scenario import armature_values
     from hoctl.robot import load_robot
 
-    return load_robot(
+    robot = load_robot(
         source,
         joints=args.joints,
         package_dirs=args.package_dir,
         gravity=args.gravity,
         fixed_base=args.fixed_base,
     )
+    armature = armature_values(getattr(args, "armature", []))
+    return robot if armature is None else robot.with_armature(armature)
 
 
 def gripper_note(robot) -> str | None:

@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from hoctl.cli._common import add_command, add_import_option, finite, format_table, print_json
-from hoctl.errors import HoctlError, InvalidParameterError
+from hoctl.cli._scenario import _pairs, add_scenario_options, scenario_from_args
+from hoctl.errors import HoctlError
 
 __all__ = ["register"]
 
@@ -28,69 +29,11 @@ def register(sub) -> None:
         "  hoctl simulate --robot panda --uncertainty exact --controller hosmc\n"
         "  hoctl simulate --robot so100 --fixed-base --controller computed-torque",
     )
-    p.add_argument("--scenario", metavar="FILE", help="TOML scenario file (default: the paper's)")
-    p.add_argument(
-        "--robot", default=None, help="robot name or URDF path (default: three_joint_arm)"
-    )
-    p.add_argument("--joints", nargs="+", metavar="JOINT", help="joints to control (others locked)")
-    p.add_argument(
-        "--fixed-base",
-        action="store_true",
-        help="weld a floating base to the world (so100, so101, ...)",
-    )
     p.add_argument(
         "--controller", default="hosmc-nna", help="controller name (default: hosmc-nna); see --list"
     )
     p.add_argument("--list", action="store_true", help="list the controller names and exit")
-    p.add_argument(
-        "--T", type=finite(0.0, open_min=True), default=None, help="duration [s] (default 10)"
-    )
-    p.add_argument(
-        "--dt",
-        type=finite(0.0, 0.1, open_min=True),
-        default=None,
-        help="plant step [s] (default 0.001)",
-    )
-    p.add_argument(
-        "--control-dt",
-        type=finite(0.0, 1.0, open_min=True),
-        default=None,
-        help="controller period [s] (default: dt)",
-    )
-    p.add_argument("--integrator", default=None, help="rk4 (default) or euler")
-    p.add_argument(
-        "--uncertainty",
-        default=None,
-        help="what the controller knows: paper (M known, f unknown; default), exact, nominal",
-    )
-    p.add_argument(
-        "--disturbance",
-        default=None,
-        help="paper (0.5 sin t N·m; the paper's arm's default), effort (1 %% of each joint's "
-        "effort limit × sin t; other robots' default) or none",
-    )
-    p.add_argument(
-        "--initial-error",
-        type=finite(-10.0, 10.0),
-        default=None,
-        help="q(0) - q_d(0) [rad or m] on every joint (default: 0.09 on the paper's arm, 0.9 × "
-        "each joint's reference amplitude on other robots)",
-    )
-    p.add_argument(
-        "--reference",
-        default=None,
-        metavar="TYPE",
-        help="the reference: sinusoid, quintic, via_points, or the tool's circle or line (by "
-        "inverse kinematics; docs/trajectories.md)",
-    )
-    p.add_argument(
-        "--reference-param",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="a key of the reference as in a scenario file's [reference] table (JSON value), "
-        "e.g. --reference circle --reference-param radius=0.05 --reference-param plane='\"xz\"'",
-    )
+    add_scenario_options(p)
     p.add_argument(
         "--param",
         action="append",
@@ -115,55 +58,6 @@ def register(sub) -> None:
     p.set_defaults(run=run)
 
 
-def scenario_from_args(args: argparse.Namespace):
-    """The scenario of ``--scenario FILE``; else the paper's on the paper's arm and the
-    robot-aware one (:meth:`hoctl.Scenario.for_robot`) on any other robot; with the explicit
-    flags applied."""
-    from hoctl.paper import paper_scenario
-    from hoctl.scenario import Scenario, load_scenario
-
-    changes = {}
-    for name in (
-        "robot",
-        "T",
-        "dt",
-        "control_dt",
-        "integrator",
-        "uncertainty",
-        "disturbance",
-        "initial_error",
-    ):
-        value = getattr(args, name, None)
-        if value is not None:
-            changes[name] = value
-    if getattr(args, "joints", None):
-        changes["joints"] = tuple(args.joints)
-    if getattr(args, "fixed_base", False):
-        changes["fixed_base"] = True
-    if changes.get("disturbance") not in (None, "paper", "effort", "none"):
-        raise InvalidParameterError(
-            f"--disturbance must be 'paper', 'effort' or 'none', got {changes['disturbance']!r}."
-        )
-    if getattr(args, "scenario", None):
-        scenario = load_scenario(args.scenario).replace(**changes)
-    else:
-        robot = changes.pop("robot", "three_joint_arm")
-        if robot == "three_joint_arm":
-            scenario = paper_scenario(**changes)
-        else:
-            scenario = Scenario.for_robot(robot, **changes)
-    kind, pairs = getattr(args, "reference", None), getattr(args, "reference_param", [])
-    if kind is None and pairs:
-        raise InvalidParameterError("--reference-param needs --reference TYPE.")
-    if kind is not None:
-        from hoctl.scenario.toml import reference_from_dict
-
-        table = {"type": kind, **_pairs(pairs, "--reference-param")}
-        section = reference_from_dict(table, scenario.T, source="--reference")
-        scenario = scenario.replace(reference=section)
-    return scenario
-
-
 def task_space(result, robot, late: float) -> dict:
     """The tool's tracking errors for the CLI's output: position [mm], orientation [deg]."""
     from hoctl import metrics
@@ -180,20 +74,6 @@ def task_space(result, robot, late: float) -> dict:
         out[key] = float(task[key] * scale[key]) if key in scale else float(np.degrees(task[key]))
     out["units"] = {"ee_rmse": "mm", "ee_max_error_late": "mm", "ee_orientation_rmse": "deg",
                     "ee_orientation_max_error_late": "deg"}  # fmt: skip
-    return out
-
-
-def _pairs(pairs: list[str], flag: str) -> dict:
-    """``KEY=VALUE`` pairs, each value JSON (a bare word: a string)."""
-    out: dict = {}
-    for pair in pairs:
-        key, sep, text = pair.partition("=")
-        if not sep or not key:
-            raise InvalidParameterError(f"{flag} needs KEY=VALUE, got {pair!r}.")
-        try:
-            out[key] = json.loads(text)
-        except json.JSONDecodeError:
-            out[key] = text
     return out
 
 

@@ -119,15 +119,16 @@ def _select_joints(model, doc, joints, floating_base: bool, where: str, weld: bo
     if joints is None:
         if floating_base and not weld:
             raise InvalidParameterError(
-                f"{where} is a floating-base robot; hoctl controls fixed-base chains. Pass "
-                "fixed_base=True (CLI: --fixed-base) to weld its base to the world, or "
-                f"joints=[...] to choose the chain to control. Its joints: {movable}."
+                f"{where} is a floating-base robot; hoctl controls fixed-base chains. Weld its "
+                "base to the world with --fixed-base (Python: fixed_base=True), or choose the "
+                f"chain to control with --joints J1 J2 ... (joints=[...]). Its joints: {movable}."
             )
         free = [n for n in movable if spec[n].type in ("floating", "planar")]
         if free and not weld:
             raise InvalidParameterError(
-                f"{where} has floating/planar joints {free}; lock them by passing joints=[...] "
-                "with the joints to control, or fixed_base=True (CLI: --fixed-base)."
+                f"{where} has floating/planar joints {free}; name the joints to control with "
+                "--joints J1 J2 ... (Python: joints=[...]), or weld the base with --fixed-base "
+                "(fixed_base=True)."
             )
         selected = [n for n in movable if spec[n].mimic is None and n not in free]
         if grippers:
@@ -373,8 +374,9 @@ def _check_invertible(robot: Robot, where: str) -> None:
     if massless:
         raise InvalidParameterError(
             f"joints {massless} of {where} move no mass or inertia, so M(q) is singular and the "
-            "dynamics are undefined. Leave them out with joints=[...] (they are then locked) or "
-            "give them rotor inertia with armature={...}."
+            "dynamics are undefined. Leave them out with --joints (Python: joints=[...]; they are "
+            "then locked) or give them rotor inertia with --armature JOINT=VALUE (Python: "
+            "armature={joint: value})."
         )
 
 

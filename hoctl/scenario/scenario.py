@@ -236,6 +236,8 @@ class Scenario:
         name: A label.
         imports: Modules or ``.py`` files (absolute paths) of one's own controllers, imported
             when the scenario is built — also in a tuner's worker processes, which rebuild it.
+        armature: Rotor inertias of the plant [kg·m²]: one value, ``(n,)`` or ``{joint:
+            value}`` (:meth:`~hoctl.Robot.with_armature`); ``None``: the URDF's.
     """
 
     robot: str = "three_joint_arm"
@@ -256,6 +258,7 @@ class Scenario:
     late_start: float = 2.0
     name: str = "scenario"
     imports: tuple[str, ...] = ()
+    armature: Any = None
 
     def __post_init__(self) -> None:
         self._import_controllers()
@@ -319,12 +322,13 @@ class Scenario:
         """The plant of the scenario (``n_threads``: threads of its batched dynamics)."""
         from hoctl.robot import load_robot
 
-        return load_robot(
+        robot = load_robot(
             self.robot,
             joints=list(self.joints) if self.joints else None,
             n_threads=n_threads,
             fixed_base=self.fixed_base,
         )
+        return robot if self.armature is None else robot.with_armature(self.armature)
 
     def home(self, robot) -> np.ndarray:
         """The reference offset ``(n,)`` [rad] for ``robot``."""

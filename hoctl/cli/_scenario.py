@@ -1,0 +1,230 @@
+"""The scenario options shared by ``hoctl simulate`` and ``hoctl compare``: a scenario file or
+the built-in scenario of a robot, its horizon, steps, knowledge, disturbance, initial error, the
+reference (``--reference`` and its keys) and rotor inertias."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from hoctl.cli._common import finite
+from hoctl.errors import InvalidParameterError
+
+__all__ = ["add_scenario_options", "armature_values", "scenario_from_args"]
+
+
+def add_scenario_options(p: argparse.ArgumentParser) -> None:
+    """Add the scenario options to a subcommand."""
+    p.add_argument("--scenario", metavar="FILE", help="TOML scenario file (default: the paper's)")
+    p.add_argument(
+        "--robot", default=None, help="robot name or URDF path (default: three_joint_arm)"
+    )
+    p.add_argument("--joints", nargs="+", metavar="JOINT", help="joints to control (others locked)")
+    p.add_argument(
+        "--fixed-base",
+        action="store_true",
+        help="weld a floating base to the world (so100, so101, ...)",
+    )
+    p.add_argument(
+        "--T", type=finite(0.0, open_min=True), default=None, help="duration [s] (default 10)"
+    )
+    p.add_argument(
+        "--dt",
+        type=finite(0.0, 0.1, open_min=True),
+        default=None,
+        help="plant step [s] (default 0.001)",
+    )
+    p.add_argument(
+        "--control-dt",
+        type=finite(0.0, 1.0, open_min=True),
+        default=None,
+        help="controller period [s] (default: dt)",
+    )
+    p.add_argument("--integrator", default=None, help="rk4 (default) or euler")
+    p.add_argument(
+        "--uncertainty",
+        default=None,
+        help="what the controller knows: paper (M known, f unknown; default), exact, nominal",
+    )
+    p.add_argument(
+        "--disturbance",
+        default=None,
+        help="paper (0.5 sin t N·m; the paper's arm's default), effort (1 %% of each joint's "
+        "effort limit × sin t; other robots' default) or none",
+    )
+    p.add_argument(
+        "--initial-error",
+        type=finite(-10.0, 10.0),
+        default=None,
+        help="q(0) - q_d(0) [rad or m] on every joint (default: 0.09 on the paper's arm, 0.9 × "
+        "each joint's reference amplitude on other robots)",
+    )
+    p.add_argument(
+        "--reference",
+        default=None,
+        metavar="TYPE",
+        help="the reference: sinusoid, quintic, via_points, or the tool's circle or line (by "
+        "inverse kinematics; docs/trajectories.md)",
+    )
+    p.add_argument(
+        "--reference-param",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a key of the reference as in a scenario file's [reference] table (JSON value), "
+        "e.g. --reference circle --reference-param radius=0.05 --reference-param plane='\"xz\"'",
+    )
+    p.add_argument(
+        "--amplitude",
+        type=finite(),
+        default=None,
+        help="sinusoid: amplitude [rad or m] (default 0.1)",
+    )
+    p.add_argument(
+        "--omega", type=finite(), default=None, help="sinusoid: angular frequency [rad/s]"
+    )
+    p.add_argument(
+        "--offset",
+        default=None,
+        help="the reference's offset posture: home, zero or n comma-separated values [rad or m]",
+    )
+    p.add_argument(
+        "--goal",
+        default=None,
+        help="quintic: goal, relative to the offset: one value or n comma-separated [rad or m]",
+    )
+    p.add_argument(
+        "--duration",
+        type=finite(0.0, open_min=True),
+        default=None,
+        help="quintic and line: motion time [s]",
+    )
+    p.add_argument(
+        "--armature", action="append", default=[], metavar="[JOINT=]VALUE",
+        help="rotor inertia [kg m^2] of JOINT, or of every joint (repeatable)",
+    )  # fmt: skip
+
+
+def armature_values(items: list[str]):
+    """``--armature`` values: ``{joint: value}``, or one value for every joint (``None``: none
+    given)."""
+    if not items:
+        return None
+    out: dict = {}
+    every = None
+    for item in items:
+        joint, sep, text = item.rpartition("=")
+        try:
+            value = float(text)
+        except ValueError:
+            raise InvalidParameterError(
+                f"--armature needs JOINT=VALUE or VALUE [kg m^2], got {item!r}."
+            ) from None
+        if not value >= 0 or value == float("inf"):
+            raise InvalidParameterError(f"--armature {item!r}: a rotor inertia is a number >= 0.")
+        if sep:
+            out[joint] = value
+        else:
+            every = value
+    if every is not None and out:
+        raise InvalidParameterError("--armature: give either one VALUE or JOINT=VALUE pairs.")
+    return every if every is not None else out
+
+
+def _numbers_or_word(text: str | None, flag: str):
+    if text is None:
+        return None
+    if text.strip() in ("home", "zero"):
+        return text.strip()
+    try:
+        values = [float(x) for x in text.split(",")]
+    except ValueError:
+        raise InvalidParameterError(
+            f"{flag} needs a number or comma-separated numbers, got {text!r}."
+        ) from None
+    return values[0] if len(values) == 1 else values
+
+
+def scenario_from_args(args: argparse.Namespace):
+    """The scenario of ``--scenario FILE``; else the paper's on the paper's arm and the
+    robot-aware one (:meth:`hoctl.Scenario.for_robot`) on any other robot; with the explicit
+    flags applied."""
+    from hoctl.paper import paper_scenario
+    from hoctl.scenario import Scenario, load_scenario
+
+    changes = {}
+    for name in (
+        "robot",
+        "T",
+        "dt",
+        "control_dt",
+        "integrator",
+        "uncertainty",
+        "disturbance",
+        "initial_error",
+    ):
+        value = getattr(args, name, None)
+        if value is not None:
+            changes[name] = value
+    if getattr(args, "joints", None):
+        changes["joints"] = tuple(args.joints)
+    if getattr(args, "fixed_base", False):
+        changes["fixed_base"] = True
+    if changes.get("disturbance") not in (None, "paper", "effort", "none"):
+        raise InvalidParameterError(
+            f"--disturbance must be 'paper', 'effort' or 'none', got {changes['disturbance']!r}."
+        )
+    if getattr(args, "scenario", None):
+        scenario = load_scenario(args.scenario).replace(**changes)
+    else:
+        robot = changes.pop("robot", "three_joint_arm")
+        if robot == "three_joint_arm":
+            scenario = paper_scenario(**changes)
+        else:
+            scenario = Scenario.for_robot(robot, **changes)
+    kind, pairs = getattr(args, "reference", None), getattr(args, "reference_param", [])
+    keys = _reference_flags(args)
+    if kind is None and (pairs or keys):
+        given = "--reference-param" if pairs else "--" + next(iter(keys)).replace("_", "-")
+        raise InvalidParameterError(f"{given} needs --reference TYPE (sinusoid, quintic, ...).")
+    if kind is not None:
+        from hoctl.scenario.toml import reference_from_dict
+
+        kind = kind.replace("-", "_")  # via-points as via_points
+        if kind == "quintic" and "duration" in keys:  # the motion's time: t_end = t_start + it
+            keys["t_end"] = float(keys.pop("duration"))
+        table = {"type": kind, **keys, **_pairs(pairs, "--reference-param")}
+        section = reference_from_dict(table, scenario.T, source="--reference")
+        scenario = scenario.replace(reference=section)
+    armature = armature_values(getattr(args, "armature", []))
+    if armature is not None:
+        scenario = scenario.replace(armature=armature)
+    return scenario
+
+
+def _reference_flags(args: argparse.Namespace) -> dict:
+    """The reference keys given as their own flags (``--amplitude``, ``--goal``, ...)."""
+    keys = {}
+    for flag in ("amplitude", "omega", "duration"):
+        value = getattr(args, flag, None)
+        if value is not None:
+            keys[flag] = float(value)
+    for flag in ("offset", "goal"):
+        value = _numbers_or_word(getattr(args, flag, None), f"--{flag}")
+        if value is not None:
+            keys[flag] = value
+    return keys
+
+
+def _pairs(pairs: list[str], flag: str) -> dict:
+    """``KEY=VALUE`` pairs, each value JSON (a bare word: a string)."""
+    out: dict = {}
+    for pair in pairs:
+        key, sep, text = pair.partition("=")
+        if not sep or not key:
+            raise InvalidParameterError(f"{flag} needs KEY=VALUE, got {pair!r}.")
+        try:
+            out[key] = json.loads(text)
+        except json.JSONDecodeError:
+            out[key] = text
+    return out
