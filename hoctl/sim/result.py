@@ -127,6 +127,12 @@ class SimResult:
         )
 
     # ------------------------------------------------------------------ plots
+    def _repr_html_(self) -> str:
+        """The summary Jupyter shows: what ran, and per joint the tracking metrics with units."""
+        from hoctl.viz.notebook import result_html
+
+        return result_html(self)
+
     def plot(self, kind: str = "error", **kwargs):
         """Plot ``kind``: ``"position"``, ``"error"`` (default), ``"velocity"``, ``"torque"``
         (one panel per joint), ``"ee"`` (the tool's position error), ``"ee_path"`` (its path) or

@@ -61,8 +61,10 @@ def _pyplot():
         raise HoctlError("plotting needs matplotlib: pip install 'hoctl[viz]'.") from exc
 
     headless = not os.environ.get("DISPLAY")
-    if headless and matplotlib.get_backend().lower() not in ("agg", "pdf", "svg"):
-        matplotlib.use("Agg")
+    backend = matplotlib.get_backend().lower()
+    notebook = "inline" in backend or "ipympl" in backend or "widget" in backend
+    if headless and not notebook and backend not in ("agg", "pdf", "svg"):
+        matplotlib.use("Agg")  # a terminal without a display (Jupyter keeps its own backend)
     import matplotlib.pyplot as plt
 
     return plt
