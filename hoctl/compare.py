@@ -46,28 +46,38 @@ class Comparison:
 
 
 def metrics_table(comparison: Comparison, fmt: str = "md") -> str:
-    """The metrics as Markdown (``fmt="md"``) or CSV, one row per controller and metric."""
+    """The metrics with their units: Markdown (``fmt="md"``) one row per controller and one
+    column per metric, the largest value over the joints (the per-joint values are in the CSV and
+    the JSON); CSV one row per controller and metric, with its unit and a column per joint."""
+    from hoctl.metrics import UNITS
+
     names = list(comparison.results)
-    n = next(iter(comparison.results.values())).n
-    joints = next(iter(comparison.results.values())).meta.get("joint_names") or [
-        f"joint{j + 1}" for j in range(n)
-    ]
-    rows = []
-    for name in names:
-        m = comparison.metrics[name]
-        for key in TABLE_METRICS:
-            rows.append([name, key, *[float(v) for v in np.asarray(m[key]).ravel()]])
+    first = next(iter(comparison.results.values()))
+    joints = first.meta.get("joint_names") or [f"joint{j + 1}" for j in range(first.n)]
     if fmt == "csv":
         buf = io.StringIO()
         w = csv.writer(buf)
-        w.writerow(["controller", "metric", *joints])
-        w.writerows(rows)
+        w.writerow(["controller", "metric", "unit", *joints])
+        for name in names:
+            m = comparison.metrics[name]
+            for key in TABLE_METRICS:
+                values = [float(v) for v in np.asarray(m[key]).ravel()]
+                w.writerow([name, key, UNITS.get(key, ""), *values])
         return buf.getvalue()
-    head = "| controller | metric | " + " | ".join(joints) + " |\n"
-    head += "|---|---|" + "---|" * len(joints) + "\n"
-    return head + "".join(
-        f"| {r[0]} | {r[1]} | " + " | ".join(f"{v:.4g}" for v in r[2:]) + " |\n" for r in rows
+    cols = [f"{key} [{UNITS.get(key, '')}]" for key in TABLE_METRICS]
+    head = "| controller | " + " | ".join(cols) + " |\n"
+    head += "|---|" + "---:|" * len(cols) + "\n"
+    rows = "".join(
+        f"| {name} | "
+        + " | ".join(
+            f"{float(np.max(np.asarray(comparison.metrics[name][key]))):.4g}"
+            for key in TABLE_METRICS
+        )
+        + " |\n"
+        for name in names
     )
+    note = f"\nlargest over the joints ({', '.join(joints)}); per joint: metrics.csv\n"
+    return head + rows + note
 
 
 def compare(

@@ -21,6 +21,7 @@ from hoctl.errors import InvalidParameterError
 
 __all__ = [
     "LATE_START",
+    "UNITS",
     "control_effort",
     "ee_errors",
     "ee_max_error",
@@ -45,6 +46,15 @@ __all__ = [
 
 #: Start of the late window [s].
 LATE_START = 2.0
+#: The unit of each metric of :func:`summary` and :func:`task_summary` (joint errors in rad; m
+#: for a prismatic joint).
+UNITS = {
+    "rmse": "rad", "iae": "rad·s", "ise": "rad²·s", "itae": "rad·s²", "max_error_late": "rad",
+    "settling_time": "s", "overshoot": "rad", "effort": "N²·m²·s", "tv_rate_late": "N·m/s",
+    "msd_late": "N²·m²/s²", "hf_ratio_late": "1", "sign_changes_late": "1/s",
+    "ee_rmse": "m", "ee_max_error_late": "m", "ee_orientation_rmse": "rad",
+    "ee_orientation_max_error_late": "rad",
+}  # fmt: skip
 
 
 def late_start_for(T: float, late_start: float = LATE_START) -> float:

@@ -70,7 +70,12 @@ def test_compare_writes_every_artefact(tmp_path):
     ):
         assert (tmp_path / name).is_file(), name
     table = (tmp_path / "metrics.md").read_text()
-    assert "| smc | rmse |" in table and "| hosmc-nna | tv_rate_late |" in table
+    assert "| controller | rmse [rad] | max_error_late [rad] |" in table
+    assert "tv_rate_late [N·m/s]" in table and table.count("\n| smc |") == 1  # a row each
+    assert "| hosmc-nna |" in table
+    csv_text = (tmp_path / "metrics.csv").read_text()
+    assert csv_text.splitlines()[0] == "controller,metric,unit,joint1,joint2,joint3"
+    assert "smc,rmse,rad," in csv_text
     data = json.loads((tmp_path / "metrics.json").read_text())
     assert set(data["metrics"]) == {"smc", "hosmc-nna"}
     assert comp.metrics["smc"]["tv_rate_late"].shape == (3,)

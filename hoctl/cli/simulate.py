@@ -152,6 +152,7 @@ def run(args: argparse.Namespace) -> int:
         "saturated": result.saturated,
         "message": result.message,
         "metrics": {k: summary[k] for k in CLI_METRICS},
+        "units": {k: metrics.UNITS[k] for k in CLI_METRICS},
         "task_space": task,
         "files": files,
     }
@@ -169,7 +170,7 @@ def run(args: argparse.Namespace) -> int:
             f"{args.controller} on {robot.name}: T = {payload['T']:g} s, dt = {payload['dt']:g} s, "
             f"uncertainty = {payload['uncertainty']}, late window t >= {late:g} s"
         )
-        rows = [(k, *[float(x) for x in summary[k]]) for k in CLI_METRICS]
+        rows = [(f"{k} [{metrics.UNITS[k]}]", *[float(x) for x in summary[k]]) for k in CLI_METRICS]
         print(format_table(("metric", *robot.joint_names), rows))
         print(
             f"tool {task['frame']}: position error rmse {task['ee_rmse']:.4g} mm, late max "

@@ -47,9 +47,7 @@ def result_html(result) -> str:
         f"<tr><td>{html.escape(name)}</td>{''.join(f'<td>{_fmt(v)}</td>' for v in values)}</tr>"
         for name, values in rows
     )
-    return (
-        f"<div>{head}; {status}<table><tr><th>metric</th>{cells}</tr>{body}</table></div>"
-    )
+    return f"<div>{head}; {status}<table><tr><th>metric</th>{cells}</tr>{body}</table></div>"
 
 
 class Playback:
