@@ -89,6 +89,9 @@ def register(sub) -> None:
     )
     p.add_argument("--open", action="store_true", help="live: open the viewer in a web browser")
     p.add_argument(
+        "--verbose", action="store_true", help="live: also show the MeshCat server's own messages"
+    )
+    p.add_argument(
         "--magnify",
         type=finite(1.0, 1e9),
         default=None,
@@ -165,6 +168,10 @@ def run(args: argparse.Namespace) -> int:
             f"{info['duration']:g} s at {info['fps']:g} fps ({info['frames']} frames)"
         )
     if args.live:
+        if args.verbose:
+            import os
+
+            os.environ["HOCTL_VERBOSE"] = "1"
         try:
             meshcat.play_live(
                 args.results,

@@ -54,6 +54,9 @@ def register(sub) -> None:
     )
     p.add_argument("--out", metavar="DIR", help="write RESULT.npz and metrics JSON into DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "--quiet", action="store_true", help="no progress bar (shown on a terminal after 2 s)"
+    )
     add_import_option(p)
     p.set_defaults(run=run)
 
@@ -131,7 +134,12 @@ def run(args: argparse.Namespace) -> int:
     controller = scenario.controller(
         args.controller, robot, **parse_params(args.param, args.params, robot, args.controller)
     )
-    result = scenario.run(controller, robot=robot, saturate=not args.no_saturation)
+    result = scenario.run(
+        controller,
+        robot=robot,
+        saturate=not args.no_saturation,
+        progress=not (args.quiet or args.json),
+    )
     late_start = scenario.late_start if args.late_start is None else args.late_start
     late = late_start_for(float(result.t[-1]), late_start)
     summary = metrics.summary(result, late_start=late)

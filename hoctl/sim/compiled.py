@@ -189,7 +189,10 @@ def _single_loop(s, plan, law, w, ref, logs, log, kn, B, n) -> None:
             record_step = bound(
                 record_step, 0, w, tau_view, ref, logs, saturate, td, i0, alive, True
             )
+    prog = getattr(s, "progress", None)
     for k in range(K):
+        if prog is not None:
+            prog(k)
         t = t_all[k]
         if pre is not None:
             pre(k, t, w, ref, *pre_args)
@@ -271,7 +274,10 @@ def _batch_loop(s, plan, law, w, ref, logs, log, kn, B, n) -> None:
     stage, rk4_end, euler_end = kn.rk4_stage, kn.rk4_end, kn.euler_end
     record_step, stage_torque, freeze = kn.record_step, kn.stage_torque, kn.freeze
     h6 = h / 6.0
+    prog = getattr(s, "progress", None)
     for k in range(K):
+        if prog is not None:
+            prog(k)
         t = t_all[k]
         if pre is not None:
             pre(k, t, w, ref, *pre_args)

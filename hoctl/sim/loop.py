@@ -122,8 +122,11 @@ def run_loop(s: Any) -> _Log:
     uniform = np.ndim(bound) == 0  # one bound for every joint: the max is the cheaper test
 
     # a diverging run may overflow before it is detected and stopped: no floating-point warnings
+    prog = getattr(s, "progress", None)
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         for k in range(K):
+            if prog is not None:
+                prog(k)
             t = s.t[k]
             log.Q[k] = q
             log.DQ[k] = dq

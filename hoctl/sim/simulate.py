@@ -155,6 +155,7 @@ class _Setup:
     noise: tuple[Any, float, float]  # (generator or None, q_std, dq_std)
     check_limits: bool = True
     info: dict[str, Any] = field(default_factory=dict)
+    progress: Any = None  # called with the step index (hoctl.sim.progress.StepProgress)
 
 
 def _setup(
@@ -322,6 +323,7 @@ def simulate(
     meta: dict[str, Any] | None = None,
     check_limits: bool = True,
     compiled: bool | None = None,
+    progress: bool = False,
 ) -> SimResult:
     """Simulate ``controller`` on the plant ``robot`` tracking ``reference``.
 
@@ -363,6 +365,7 @@ def simulate(
             (:meth:`~hoctl.controllers.Controller.kernel`) and the run allows it (a single run
             without sensor noise). ``None`` (default): yes unless ``HOCTL_COMPILED=0``;
             ``False``: always the NumPy loop.
+        progress: Show a progress bar on stderr (a terminal only) once the run has taken 2 s.
 
     Returns:
         The :class:`~hoctl.sim.SimResult`. Its ``meta["controller"]`` and ``meta["params"]``
@@ -394,7 +397,16 @@ def simulate(
         meta=meta,
         check_limits=check_limits,
     )
-    result = _result(setup, _loop(setup, compiled))
+    if progress:
+        from hoctl.sim.progress import StepProgress
+
+        setup.progress = StepProgress(setup.t.size, desc=f"simulating {controller.name}")
+    try:
+        log = _loop(setup, compiled)
+    finally:
+        if setup.progress is not None:
+            setup.progress.close()
+    result = _result(setup, log)
     if on_divergence == "raise" and np.any(result.diverged):
         raise DivergenceError(
             f"simulation of {controller.name} on {robot.name}: {result.message}", result

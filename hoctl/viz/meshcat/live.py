@@ -346,8 +346,11 @@ def play_live(
             "the live viewer needs meshcat: `pip install meshcat` (or `pip install hoctl[viz]`)."
         ) from exc
     import logging
+    import os
 
     logging.getLogger("tornado.access").setLevel(logging.ERROR)  # no log line per HTTP request
+    if not os.environ.get("HOCTL_VERBOSE"):  # meshcat's "opened: <...WebSocketHandler...>" lines
+        meshcat.servers.zmqserver.print = lambda *a, **k: None
     server = _LiveServer(port)
     vis = None
     try:
