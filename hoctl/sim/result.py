@@ -129,7 +129,7 @@ class SimResult:
     # ------------------------------------------------------------------ plots
     def _repr_html_(self) -> str:
         """The summary Jupyter shows: what ran, and per joint the tracking metrics with units."""
-        from hoctl.viz.notebook import result_html
+        from hoctl.sim.summary import result_html
 
         return result_html(self)
 
