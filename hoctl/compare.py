@@ -123,6 +123,7 @@ def compare(
         results[name] = r
         late = scenario.late_window(float(r.t[-1]))
         summaries[name] = metrics.summary(r, late_start=late)
+        summaries[name].update(metrics.task_summary(r, robot, late_start=late))  # the tool [m, rad]
     comp = Comparison(scenario=scenario.describe(), results=results, metrics=summaries)
     if out_dir is None:
         return comp

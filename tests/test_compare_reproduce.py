@@ -79,6 +79,8 @@ def test_compare_writes_every_artefact(tmp_path):
     data = json.loads((tmp_path / "metrics.json").read_text())
     assert set(data["metrics"]) == {"smc", "hosmc-nna"}
     assert comp.metrics["smc"]["tv_rate_late"].shape == (3,)
+    assert data["metrics"]["smc"]["frame"] == "tool"  # the tool's errors too [m, rad]
+    assert 0 < data["metrics"]["hosmc-nna"]["ee_max_error_late"] < data["metrics"]["smc"]["ee_rmse"]
     assert not [p for p in tmp_path.rglob(".*")]
 
 
