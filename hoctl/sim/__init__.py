@@ -9,6 +9,7 @@ from hoctl.sim.disturbance import (
     as_disturbance,
     paper_disturbance,
 )
+from hoctl.sim.effects import Actuator, Sensor
 from hoctl.sim.integrators import RK4, Integrator, SemiImplicitEuler
 from hoctl.sim.result import SimResult
 from hoctl.sim.simulate import INTEGRATORS, DivergenceError, simulate
@@ -16,6 +17,7 @@ from hoctl.sim.simulate import INTEGRATORS, DivergenceError, simulate
 __all__ = [
     "INTEGRATORS",
     "RK4",
+    "Actuator",
     "ConstantDisturbance",
     "Disturbance",
     "DivergenceError",
@@ -23,6 +25,7 @@ __all__ = [
     "Integrator",
     "NoDisturbance",
     "SemiImplicitEuler",
+    "Sensor",
     "SimResult",
     "SinusoidDisturbance",
     "as_disturbance",

@@ -45,7 +45,7 @@ def has_own_kernel(controller: Controller) -> bool:
 
 def compiled_plan(s: Any) -> CompiledPlan | None:
     """The plan for the setup ``s``, or ``None`` when the compiled loop does not serve it."""
-    if s.noise[0] is not None:
+    if s.noise[0] is not None or getattr(s, "sensor", None) or getattr(s, "actuator", None):
         return None
     if not isinstance(s.integrator, (RK4, SemiImplicitEuler)):
         return None

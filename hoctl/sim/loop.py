@@ -118,6 +118,10 @@ def run_loop(s: Any) -> _Log:
     else:
         dot0 = np.zeros(n).dot
     gen, q_std, dq_std = s.noise
+    sensor = getattr(s, "sensor", None)
+    sens = None if sensor is None else sensor.start(q, dq, s.control_dt)
+    actuator = getattr(s, "actuator", None)
+    act = None if actuator is None else actuator.start(shape, s.control_dt)
     alive = log.alive
     uniform = np.ndim(bound) == 0  # one bound for every joint: the max is the cheaper test
 
@@ -135,12 +139,16 @@ def run_loop(s: Any) -> _Log:
                 dqm = dq + gen.normal(0.0, dq_std, shape)
             else:
                 qm, dqm = q, dq
+            if sens is not None:
+                qm, dqm = sens(qm, dqm)
             tau_cmd = _command(controller, t, qm, dqm, RefSample(qr[k], dqr[k], ddqr[k]), shape)
             if s.saturate:
                 tau = np.minimum(np.maximum(tau_cmd, neg_limits), limits)
                 log.sat_count += tau != tau_cmd
             else:
                 tau = tau_cmd
+            if act is not None:  # the actuators' delay and lag: the torque applied
+                tau = act(tau)
             if s.record_signals:
                 for name, value in controller.signals().items():
                     buf = log.signals.get(name)

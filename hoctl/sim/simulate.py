@@ -156,6 +156,8 @@ class _Setup:
     check_limits: bool = True
     info: dict[str, Any] = field(default_factory=dict)
     progress: Any = None  # called with the step index (hoctl.sim.progress.StepProgress)
+    sensor: Any = None  # hoctl.sim.effects.Sensor
+    actuator: Any = None  # hoctl.sim.effects.Actuator
 
 
 def _setup(
@@ -324,6 +326,8 @@ def simulate(
     check_limits: bool = True,
     compiled: bool | None = None,
     progress: bool = False,
+    sensor: Any = None,
+    actuator: Any = None,
 ) -> SimResult:
     """Simulate ``controller`` on the plant ``robot`` tracking ``reference``.
 
@@ -366,6 +370,10 @@ def simulate(
             without sensor noise). ``None`` (default): yes unless ``HOCTL_COMPILED=0``;
             ``False``: always the NumPy loop.
         progress: Show a progress bar on stderr (a terminal only) once the run has taken 2 s.
+        sensor: A :class:`~hoctl.sim.effects.Sensor` (encoder quantisation, a measurement delay,
+            velocity from positions), applied after ``noise``; ``None``: the true state.
+        actuator: A :class:`~hoctl.sim.effects.Actuator` (an actuation delay, a first-order
+            lag) after the saturation; ``None``: the torque is applied as commanded.
 
     Returns:
         The :class:`~hoctl.sim.SimResult`. Its ``meta["controller"]`` and ``meta["params"]``
@@ -397,6 +405,20 @@ def simulate(
         meta=meta,
         check_limits=check_limits,
     )
+    if sensor is not None or actuator is not None:
+        import dataclasses
+
+        from hoctl.sim.effects import Actuator, Sensor
+
+        for value, cls, what in ((sensor, Sensor, "sensor"), (actuator, Actuator, "actuator")):
+            if value is not None and not isinstance(value, cls):
+                raise InvalidParameterError(
+                    f"{what} must be a hoctl.sim.{cls.__name__} or None, got "
+                    f"{type(value).__name__}."
+                )
+            if value is not None:
+                setup.info[what] = dataclasses.asdict(value)
+        setup.sensor, setup.actuator = sensor, actuator
     if progress:
         from hoctl.sim.progress import StepProgress
 

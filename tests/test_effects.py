@@ -1,0 +1,119 @@
+"""Sensors and actuators between the controller and the plant: a delay shifts by exactly k
+periods, quantisation rounds to its step, velocity from positions, the actuators' delay and lag;
+nothing changes without them."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+import hoctl
+from hoctl.controllers import Controller, ControllerParams, gain_field
+from hoctl.paper import paper_scenario
+from hoctl.sim import Actuator, Sensor
+
+
+@dataclass(frozen=True, eq=False)
+class _Gains(ControllerParams):
+    kp: float = gain_field(100.0)
+    kd: float = gain_field(20.0)
+
+
+class Recorder(Controller):
+    """A PD with gravity that keeps what it measured."""
+
+    name = "recorder"
+    Params = _Gains
+
+    def _reset(self, t, q, dq, ref):
+        self.seen_q, self.seen_dq = [], []
+
+    def compute(self, t, q, dq, ref):
+        self.seen_q.append(np.array(q))
+        self.seen_dq.append(np.array(dq))
+        p = self.params
+        return -p.kp * (q - ref.q) - p.kd * (dq - ref.dq) + self.knowledge.gravity(q)
+
+
+def _run(arm, **kwargs):
+    sc = paper_scenario(T=0.5)
+    ctrl = Recorder(arm, uncertainty="exact")
+    r = sc.run(ctrl, arm, **kwargs)
+    return r, np.array(ctrl.seen_q), np.array(ctrl.seen_dq)
+
+
+def test_a_measurement_delay_shifts_by_exactly_k_periods(arm):
+    r, seen, seen_dq = _run(arm, sensor=Sensor(delay=3))
+    np.testing.assert_array_equal(seen[3:], r.q[:-3])
+    np.testing.assert_array_equal(seen_dq[3:], r.dq[:-3])
+    np.testing.assert_array_equal(seen[:3], np.broadcast_to(r.q[0], (3, 3)))  # the first, held
+    assert r.meta["sensor"]["delay"] == 3
+
+
+def test_quantisation_rounds_to_its_step(arm):
+    step = 2 * math.pi / 4096
+    r, seen, _ = _run(arm, sensor=Sensor.encoder(4096))
+    counts = seen / step
+    np.testing.assert_allclose(counts, np.round(counts), atol=1e-9)
+    assert np.abs(seen - r.q).max() <= step / 2 + 1e-12
+    assert np.abs(seen - r.q).max() > 0.1 * step  # it did round
+
+
+def test_velocity_from_filtered_differences(arm):
+    cutoff = 30.0
+    r, seen, seen_dq = _run(arm, sensor=Sensor(velocity="difference", cutoff=cutoff))
+    dt = r.dt
+    a = 1 - math.exp(-2 * math.pi * cutoff * dt)
+    v = r.dq[0].copy()
+    expected = [v.copy()]
+    for k in range(1, len(seen)):
+        v = v + a * ((seen[k] - seen[k - 1]) / dt - v)
+        expected.append(v.copy())
+    np.testing.assert_allclose(seen_dq, np.array(expected), rtol=0, atol=1e-12)
+    late = r.t >= 0.25  # a filtered estimate: close to the true velocity, lagging it
+    assert np.abs(seen_dq[late] - r.dq[late]).max() < 0.05
+
+
+def test_actuator_delay_and_lag(arm):
+    r, _, _ = _run(arm, actuator=Actuator(delay=2), saturate=False)
+    np.testing.assert_array_equal(r.tau[2:], r.tau_cmd[:-2])
+    np.testing.assert_array_equal(r.tau[:2], 0.0)
+    lag = 0.01
+    r, _, _ = _run(arm, actuator=Actuator(lag=lag), saturate=False)
+    alpha = 1 - math.exp(-r.dt / lag)
+    tau = np.zeros(3)
+    for k in range(r.t.size):
+        tau = tau + alpha * (r.tau_cmd[k] - tau)
+        np.testing.assert_allclose(r.tau[k], tau, rtol=1e-12, atol=1e-12)
+
+
+def test_without_effects_nothing_changes(arm):
+    sc = paper_scenario(T=0.5)
+    a = sc.run("smc", arm)
+    b = sc.run("smc", arm, sensor=Sensor(), actuator=Actuator())  # identity effects, NumPy loop
+    np.testing.assert_array_equal(a.q, b.q)
+    np.testing.assert_array_equal(a.tau, b.tau)
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda: Sensor(delay=-1), "Sensor.delay must be a whole number"),
+        (lambda: Sensor(velocity="kalman"), "Sensor.velocity must be one of"),
+        (lambda: Sensor(quantization=0.0), "quantization must be > 0"),
+        (lambda: Sensor.encoder(0), "counts must be a whole number >= 1"),
+        (lambda: Actuator(lag=-0.1), "Actuator.lag must be >= 0"),
+        (lambda: Actuator(delay=1.5), "Actuator.delay must be a whole number"),
+    ],
+)
+def test_bad_effects(make, message):
+    with pytest.raises(hoctl.InvalidParameterError, match=message):
+        make()
+
+
+def test_effects_must_be_effects(arm):
+    with pytest.raises(hoctl.InvalidParameterError, match=r"sensor must be a hoctl\.sim\.Sensor"):
+        paper_scenario(T=0.1).run("smc", arm, sensor={"delay": 1})
