@@ -117,3 +117,38 @@ def test_bad_effects(make, message):
 def test_effects_must_be_effects(arm):
     with pytest.raises(hoctl.InvalidParameterError, match=r"sensor must be a hoctl\.sim\.Sensor"):
         paper_scenario(T=0.1).run("smc", arm, sensor={"delay": 1})
+
+
+class Hold(Controller):
+    """τ = Ĝ(q): gravity compensation with the controller's model, nothing else."""
+
+    name = "hold"
+    Params = _Gains
+
+    def compute(self, t, q, dq, ref):
+        return self.knowledge.gravity(q)
+
+
+def test_a_payload_change_takes_effect_at_its_time(arm):
+    from hoctl.sim import PayloadChange
+    from hoctl.trajectories import Constant
+
+    q0 = np.array([0.3, 0.4, -0.6])
+    change = PayloadChange(t=0.5, mass=1.0)
+    r = hoctl.simulate(
+        arm, Hold(arm, uncertainty="exact"), Constant(q0), T=1.0, q0=q0, dq0=np.zeros(3),
+        payload_change=change,
+    )  # fmt: skip
+    k = int(np.searchsorted(r.t, 0.5))
+    np.testing.assert_allclose(r.q[: k + 1], np.broadcast_to(q0, (k + 1, 3)), atol=1e-12)
+    heavier = change.plant(arm)
+    jump = heavier.gravity(q0) - arm.gravity(q0)  # the payload's gravity torque [N·m]
+    assert np.abs(jump).max() > 1.0
+    # from t = 0.5 s the compensation is short by exactly that: q̈ = M_new⁻¹ (−jump)
+    expected = heavier.forward_dynamics(q0, np.zeros(3), arm.gravity(q0))
+    np.testing.assert_allclose(expected, -np.linalg.solve(heavier.mass_matrix(q0), jump))
+    measured = (r.dq[k + 1] - r.dq[k]) / r.dt
+    np.testing.assert_allclose(measured, expected, rtol=2e-2, atol=1e-3)
+    assert r.meta["payload_change"]["mass"] == 1.0
+    with pytest.raises(hoctl.InvalidParameterError, match=r"PayloadChange\.mass must be > 0"):
+        PayloadChange(t=0.1, mass=0.0)

@@ -9,7 +9,7 @@ from hoctl.sim.disturbance import (
     as_disturbance,
     paper_disturbance,
 )
-from hoctl.sim.effects import Actuator, Sensor
+from hoctl.sim.effects import Actuator, PayloadChange, Sensor
 from hoctl.sim.integrators import RK4, Integrator, SemiImplicitEuler
 from hoctl.sim.result import SimResult
 from hoctl.sim.simulate import INTEGRATORS, DivergenceError, simulate
@@ -24,6 +24,7 @@ __all__ = [
     "FunctionDisturbance",
     "Integrator",
     "NoDisturbance",
+    "PayloadChange",
     "SemiImplicitEuler",
     "Sensor",
     "SimResult",

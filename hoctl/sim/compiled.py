@@ -45,7 +45,8 @@ def has_own_kernel(controller: Controller) -> bool:
 
 def compiled_plan(s: Any) -> CompiledPlan | None:
     """The plan for the setup ``s``, or ``None`` when the compiled loop does not serve it."""
-    if s.noise[0] is not None or getattr(s, "sensor", None) or getattr(s, "actuator", None):
+    effects = ("sensor", "actuator", "payload_change")
+    if s.noise[0] is not None or any(getattr(s, e, None) is not None for e in effects):
         return None
     if not isinstance(s.integrator, (RK4, SemiImplicitEuler)):
         return None

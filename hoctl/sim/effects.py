@@ -14,7 +14,11 @@ An :class:`Actuator` turns the (saturated) commanded torque into the applied one
 constant ``lag`` [s], exact for a torque held over the period: ``τ_k = τ_{k−1} + (1 − exp(−T_c /
 lag)) (u_k − τ_{k−1})`` (``τ_{−1} = 0``).
 
-Both run in the NumPy loop (the compiled loop serves runs without them).
+A :class:`PayloadChange` adds a point mass to the plant's last body from a given time on (the
+tool picks up a load): from the first control instant at or after ``t`` the plant is
+``robot.perturbed(payload=mass, payload_offset=offset)``, while the controller keeps its model.
+
+All three run in the NumPy loop (the compiled loop serves runs without them).
 """
 
 from __future__ import annotations
@@ -28,7 +32,7 @@ import numpy as np
 
 from hoctl.errors import InvalidParameterError
 
-__all__ = ["VELOCITIES", "Actuator", "Sensor"]
+__all__ = ["VELOCITIES", "Actuator", "PayloadChange", "Sensor"]
 
 #: How a :class:`Sensor` measures the velocity.
 VELOCITIES = ("true", "difference")
@@ -148,3 +152,29 @@ class _ActuatorState:
         else:
             self.tau = self.tau + self.alpha * (u - self.tau)
         return self.tau
+
+
+@dataclass(frozen=True)
+class PayloadChange:
+    """A payload the plant's last body picks up during the run.
+
+    Attributes:
+        t: When [s] (from the first control instant at or after it).
+        mass: The payload [kg], > 0.
+        offset: ``(3,)`` its position in the last joint's frame [m]; default: the origin of the
+            last frame attached to that joint (the tool link), as :meth:`hoctl.Robot.perturbed`.
+    """
+
+    t: float
+    mass: float
+    offset: Any = None
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.t) and self.t >= 0):
+            raise InvalidParameterError(f"PayloadChange.t must be >= 0 [s], got {self.t!r}.")
+        if not (math.isfinite(self.mass) and self.mass > 0):
+            raise InvalidParameterError(f"PayloadChange.mass must be > 0 [kg], got {self.mass!r}.")
+
+    def plant(self, robot):
+        """The plant after the change."""
+        return robot.perturbed(payload=float(self.mass), payload_offset=self.offset)

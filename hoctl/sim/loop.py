@@ -122,6 +122,8 @@ def run_loop(s: Any) -> _Log:
     sens = None if sensor is None else sensor.start(q, dq, s.control_dt)
     actuator = getattr(s, "actuator", None)
     act = None if actuator is None else actuator.start(shape, s.control_dt)
+    change = getattr(s, "payload_change", None)
+    aba_after = None if change is None else _aba_kernel(change.plant(robot), batched)
     alive = log.alive
     uniform = np.ndim(bound) == 0  # one bound for every joint: the max is the cheaper test
 
@@ -179,6 +181,8 @@ def run_loop(s: Any) -> _Log:
             if k == K - 1:
                 break
             # integrate the plant over one control period with tau held
+            if aba_after is not None and t >= change.t - 1e-12:  # the payload is picked up
+                aba, aba_after = aba_after, None
             q_prev = q
             base = 2 * k * sub
             for j in range(sub):

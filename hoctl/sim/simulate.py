@@ -158,6 +158,7 @@ class _Setup:
     progress: Any = None  # called with the step index (hoctl.sim.progress.StepProgress)
     sensor: Any = None  # hoctl.sim.effects.Sensor
     actuator: Any = None  # hoctl.sim.effects.Actuator
+    payload_change: Any = None  # hoctl.sim.effects.PayloadChange
 
 
 def _setup(
@@ -328,6 +329,7 @@ def simulate(
     progress: bool = False,
     sensor: Any = None,
     actuator: Any = None,
+    payload_change: Any = None,
 ) -> SimResult:
     """Simulate ``controller`` on the plant ``robot`` tracking ``reference``.
 
@@ -374,6 +376,8 @@ def simulate(
             velocity from positions), applied after ``noise``; ``None``: the true state.
         actuator: A :class:`~hoctl.sim.effects.Actuator` (an actuation delay, a first-order
             lag) after the saturation; ``None``: the torque is applied as commanded.
+        payload_change: A :class:`~hoctl.sim.effects.PayloadChange`: the plant's last body picks
+            up a point mass at a given time (the controller keeps its model).
 
     Returns:
         The :class:`~hoctl.sim.SimResult`. Its ``meta["controller"]`` and ``meta["params"]``
@@ -405,12 +409,16 @@ def simulate(
         meta=meta,
         check_limits=check_limits,
     )
-    if sensor is not None or actuator is not None:
+    if sensor is not None or actuator is not None or payload_change is not None:
         import dataclasses
 
-        from hoctl.sim.effects import Actuator, Sensor
+        from hoctl.sim.effects import Actuator, PayloadChange, Sensor
 
-        for value, cls, what in ((sensor, Sensor, "sensor"), (actuator, Actuator, "actuator")):
+        for value, cls, what in (
+            (sensor, Sensor, "sensor"),
+            (actuator, Actuator, "actuator"),
+            (payload_change, PayloadChange, "payload_change"),
+        ):
             if value is not None and not isinstance(value, cls):
                 raise InvalidParameterError(
                     f"{what} must be a hoctl.sim.{cls.__name__} or None, got "
@@ -419,6 +427,7 @@ def simulate(
             if value is not None:
                 setup.info[what] = dataclasses.asdict(value)
         setup.sensor, setup.actuator = sensor, actuator
+        setup.payload_change = payload_change
     if progress:
         from hoctl.sim.progress import StepProgress
 
