@@ -57,6 +57,11 @@ def register(sub) -> None:
     p.add_argument(
         "--quiet", action="store_true", help="no progress bar (shown on a terminal after 2 s)"
     )
+    p.add_argument(
+        "--plant-sample",
+        metavar="STUDY.json:K",
+        help="run on plant K of a robustness study (with the study's scenario flags)",
+    )
     add_import_option(p)
     p.set_defaults(run=run)
 
@@ -134,12 +139,13 @@ def run(args: argparse.Namespace) -> int:
     controller = scenario.controller(
         args.controller, robot, **parse_params(args.param, args.params, robot, args.controller)
     )
-    result = scenario.run(
-        controller,
-        robot=robot,
-        saturate=not args.no_saturation,
-        progress=not (args.quiet or args.json),
-    )
+    options = {"saturate": not args.no_saturation, "progress": not (args.quiet or args.json)}
+    if args.plant_sample:
+        from hoctl.robustness import plant_sample, run_sample
+
+        result = run_sample(scenario, controller, plant_sample(args.plant_sample), robot, **options)
+    else:
+        result = scenario.run(controller, robot=robot, **options)
     late_start = scenario.late_start if args.late_start is None else args.late_start
     late = late_start_for(float(result.t[-1]), late_start)
     summary = metrics.summary(result, late_start=late)

@@ -1,0 +1,113 @@
+"""``hoctl robustness``: each controller on N sampled plants; success rates, medians, the worst
+sample with the command that re-runs it."""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+
+from hoctl.cli._common import add_command, add_import_option, count, finite, print_json
+from hoctl.cli._scenario import add_scenario_options, scenario_from_args
+
+__all__ = ["register"]
+
+#: The scenario flags a study passes on to the command that re-runs one of its samples.
+_SCENARIO_FLAGS = (
+    "scenario", "robot", "joints", "fixed_base", "T", "dt", "control_dt", "integrator",
+    "uncertainty", "disturbance", "initial_error", "reference", "reference_param", "amplitude",
+    "omega", "offset", "goal", "duration", "armature", "imports",
+)  # fmt: skip
+
+
+def register(sub) -> None:
+    p = add_command(
+        sub,
+        "robustness",
+        "Run each controller of a scenario on N plants that differ from the model it believes "
+        "(masses, payload, disturbance, initial error) and report how often, and by how much, "
+        "it holds up.",
+        "hoctl robustness --samples 200 --seed 0 --out study",
+    )
+    p.add_argument(
+        "--controllers", nargs="+", metavar="NAME", help="controllers (default: the scenario's)"
+    )
+    add_scenario_options(p)
+    p.add_argument("--samples", type=count(1, 100_000), default=200, help="plants (default 200)")
+    p.add_argument("--seed", type=count(0, 2**63 - 1), default=0, help="sampling seed (default 0)")
+    p.add_argument(
+        "--mass-spread",
+        type=finite(0.0, 0.99),
+        default=0.2,
+        help="relative spread of each body's mass and inertia (default 0.2: ±20 %%)",
+    )
+    p.add_argument(
+        "--payload",
+        type=finite(0.0),
+        nargs=2,
+        default=(0.0, 2.0),
+        metavar=("LO", "HI"),
+        help="payload range at the tool [kg] (default 0 2)",
+    )
+    p.add_argument(
+        "--success-bound",
+        type=finite(0.0, open_min=True),
+        default=1e-2,
+        help="late max |e| of a success [rad] (default 0.01)",
+    )
+    p.add_argument("--out", default="robustness-out", metavar="DIR", help="output folder")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    add_import_option(p)
+    p.set_defaults(run=run)
+
+
+def _scenario_argv(args: argparse.Namespace) -> list[str]:
+    """The command-line flags that rebuild the study's scenario."""
+    out: list[str] = []
+    for name in _SCENARIO_FLAGS:
+        value = getattr(args, name, None)
+        flag = "--" + ("import" if name == "imports" else name.replace("_", "-"))
+        if value in (None, False, [], ()):
+            continue
+        if value is True:
+            out.append(flag)
+        elif isinstance(value, (list, tuple)):
+            if name in ("joints",):
+                out += [flag, *map(str, value)]
+            else:
+                for v in value:
+                    out += [flag, str(v)]
+        else:
+            out += [flag, str(value)]
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from hoctl._io import output_folder, write_text
+    from hoctl.robustness import PlantDistribution, study
+
+    scenario = scenario_from_args(args)
+    out = output_folder(Path(args.out))
+    dist = PlantDistribution(mass=args.mass_spread, payload=tuple(args.payload))
+
+    def progress(msg: str) -> None:
+        if not args.json:
+            print(f"hoctl robustness: {msg}", file=sys.stderr)
+
+    res = study(
+        scenario, controllers=args.controllers, n=args.samples, seed=args.seed,
+        distribution=dist, success_bound=args.success_bound, progress=progress,
+    )  # fmt: skip
+    res.scenario_args = _scenario_argv(args)
+    path = res.save(out / "study.json")
+    prefix = " ".join(shlex.quote(a) for a in res.scenario_args)
+    report = res.report(str(path), prefix)
+    md = write_text(out / "report.md", report)
+    if args.json:
+        print_json({"summary": res.summary(), "files": {"study": str(path), "report": str(md)}})
+    else:
+        print(report)
+        print(f"wrote {path}\nwrote {md}")
+    return 0

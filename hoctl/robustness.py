@@ -1,0 +1,297 @@
+"""Robustness studies: each controller of a scenario on N sampled plants that differ from the
+model the controller believes, and how often, and by how much, it holds up.
+
+A :class:`PlantDistribution` draws N plant variations reproducibly from a seed (a Latin hypercube
+over the unit cube, mapped to each parameter's range): the bodies' masses and inertias (one
+relative factor per body), a payload at the tool, the disturbance's amplitude, the initial error.
+The controller is built on the scenario's robot (what it believes) and runs on each sampled plant
+(``robot.perturbed(...)``), as a single run on the compiled loop. Per sample and controller the
+study keeps the RMS and late errors, the torque's variation and peak, the saturated share and a
+success flag (no divergence, no limit violation, late error below ``success_bound``); any sample
+re-runs alone with :func:`run_sample` (CLI: ``hoctl simulate --plant-sample STUDY.json:K``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hoctl.errors import HoctlError, InvalidParameterError
+
+__all__ = [
+    "OUTCOMES",
+    "PlantDistribution",
+    "StudyResult",
+    "load_study",
+    "plant_sample",
+    "run_sample",
+    "study",
+]
+
+#: The per-sample values a study keeps, with their units.
+OUTCOMES = {
+    "rmse": "rad", "max_error_late": "rad", "tv_rate_late": "N·m/s", "peak_torque": "N·m",
+    "saturated": "1",
+}  # fmt: skip
+
+
+def _range(value, what: str) -> tuple[float, float]:
+    lo, hi = (float(value), float(value)) if np.ndim(value) == 0 else map(float, value)
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+        raise InvalidParameterError(f"{what} must be a number or a range (lo, hi), got {value!r}.")
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class PlantDistribution:
+    """How the sampled plants differ from the scenario's robot (uniform in each range).
+
+    Attributes:
+        mass: Relative spread of each body's mass and inertia: a factor in ``[1 − mass, 1 +
+            mass]`` per body (one per joint).
+        payload: Range of the payload at the tool [kg].
+        disturbance: Range of a factor on the scenario's disturbance amplitude.
+        initial_error: Range of ``q(0) − q_d(0)`` [rad or m], the same on every joint.
+    """
+
+    mass: float = 0.2
+    payload: Any = (0.0, 2.0)
+    disturbance: Any = (0.5, 1.5)
+    initial_error: Any = (0.03, 0.15)
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.mass) and 0 <= self.mass < 1):
+            raise InvalidParameterError(f"mass spread must be in [0, 1), got {self.mass!r}.")
+        if _range(self.payload, "payload")[0] < 0:
+            raise InvalidParameterError("payload must be >= 0 [kg].")
+        _range(self.disturbance, "disturbance")
+        _range(self.initial_error, "initial_error")
+
+    def sample(self, n_joints: int, n: int, seed: int) -> list[dict]:
+        """``n`` plant variations, the same for the same seed (Latin hypercube sampling)."""
+        from scipy.stats import qmc
+
+        u = qmc.LatinHypercube(d=n_joints + 3, seed=np.random.default_rng(seed)).random(n)
+        pl, dl, el = (
+            _range(self.payload, "payload"),
+            _range(self.disturbance, "disturbance"),
+            _range(self.initial_error, "initial_error"),
+        )
+        out = []
+        for k, row in enumerate(u):
+            out.append(
+                {
+                    "index": k,
+                    "mass_scale": [float(1 + self.mass * (2 * x - 1)) for x in row[:n_joints]],
+                    "payload": float(pl[0] + (pl[1] - pl[0]) * row[n_joints]),
+                    "disturbance_scale": float(dl[0] + (dl[1] - dl[0]) * row[n_joints + 1]),
+                    "initial_error": float(el[0] + (el[1] - el[0]) * row[n_joints + 2]),
+                }
+            )
+        return out
+
+
+def _disturbance(scenario, robot, scale: float):
+    from hoctl.sim import SinusoidDisturbance, paper_disturbance
+
+    d = scenario.disturbance_for(robot)
+    if d is None:
+        return None
+    if isinstance(d, str) and d == "paper":
+        d = paper_disturbance(robot.nv)
+    if not isinstance(d, SinusoidDisturbance):
+        raise HoctlError(f"a robustness study scales sinusoidal disturbances, not {d!r}.")
+    return SinusoidDisturbance(d.amplitude * scale, d.omega, d.phase, n=robot.nv)
+
+
+def run_sample(scenario, controller, sample: dict, robot=None, **simulate_options):
+    """One sample of a study, alone: ``controller`` (a name, built on the scenario's robot, or a
+    controller) on the sampled plant. Returns the :class:`~hoctl.sim.SimResult`."""
+    robot = scenario.load_robot() if robot is None else robot
+    plant = robot.perturbed(mass_scale=sample["mass_scale"], payload=sample["payload"])
+    ctrl = scenario.controller(controller, robot) if isinstance(controller, str) else controller
+    sc = scenario.replace(initial_error=sample["initial_error"])
+    return sc.run(
+        ctrl, plant, disturbance=_disturbance(scenario, plant, sample["disturbance_scale"]),
+        meta={"scenario": sc.describe(), "plant_sample": sample}, **simulate_options,
+    )  # fmt: skip
+
+
+def _outcome(result, late: float, bound: float) -> dict:
+    from hoctl import metrics
+
+    ok = not (bool(np.any(result.diverged)) or bool(np.any(result.limits_violated)))
+    late_max = float(np.max(metrics.max_abs_error(result, late))) if ok else math.inf
+    return {
+        "rmse": float(np.max(metrics.rmse(result))),
+        "max_error_late": late_max,
+        "tv_rate_late": float(np.max(metrics.tv_rate(result, late))) if ok else math.inf,
+        "peak_torque": float(np.max(np.abs(result.tau))),
+        "saturated": float(np.max(result.saturated_fraction)),
+        "success": bool(ok and late_max <= bound),
+    }
+
+
+@dataclass
+class StudyResult:
+    """A robustness study.
+
+    Attributes:
+        scenario: The scenario's description. controllers: Their names. samples: The plant
+        variations. outcomes: Per controller, per sample, the values of :data:`OUTCOMES` and
+        ``success``. seed, success_bound [rad], late_start [s]: The study's settings.
+    """
+
+    scenario: dict
+    controllers: list[str]
+    samples: list[dict]
+    outcomes: dict[str, list[dict]]
+    seed: int
+    success_bound: float
+    late_start: float
+    distribution: dict = field(default_factory=dict)
+    scenario_args: list = field(default_factory=list)
+
+    def summary(self) -> dict[str, dict]:
+        """Per controller: success rate, medians and 95th percentiles, the worst sample."""
+        out = {}
+        for name in self.controllers:
+            rows = self.outcomes[name]
+            success = sum(r["success"] for r in rows)
+            late = np.array([r["max_error_late"] for r in rows])
+            worst = int(np.argmax(np.where(np.isfinite(late), late, np.inf)))
+            out[name] = {
+                "success": success,
+                "n": len(rows),
+                **{
+                    f"median_{k}": float(np.median([r[k] for r in rows]))
+                    for k in ("rmse", "max_error_late", "tv_rate_late", "peak_torque")
+                },
+                "p95_max_error_late": float(np.percentile(late, 95)),
+                "worst": worst,
+            }
+        return out
+
+    def report(self, path: str = "STUDY.json", scenario_flags: str = "") -> str:
+        """A Markdown report ranking the controllers by success rate, then median late error;
+        ``scenario_flags``: the command-line flags that rebuild the scenario (for the commands
+        that re-run a sample)."""
+        summ = self.summary()
+        order = sorted(
+            self.controllers,
+            key=lambda c: (-summ[c]["success"], summ[c]["median_max_error_late"]),
+        )
+        lines = [
+            f"# Robustness study: {len(self.samples)} plants, seed {self.seed}",
+            "",
+            f"Plants: {self.distribution}; success: no divergence, no limit violation and "
+            f"max |e| ≤ {self.success_bound:g} rad for t ≥ {self.late_start:g} s.",
+            "",
+            "| controller | success | median RMSE [rad] | median late max [rad] | 95th pct late "
+            "max [rad] | median TV [N·m/s] | median peak τ [N·m] | worst sample |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|",
+        ]
+        for c in order:
+            s = summ[c]
+            lines.append(
+                f"| {c} | {s['success']}/{s['n']} | {s['median_rmse']:.3g} | "
+                f"{s['median_max_error_late']:.3g} | {s['p95_max_error_late']:.3g} | "
+                f"{s['median_tv_rate_late']:.3g} | {s['median_peak_torque']:.3g} | "
+                f"{s['worst']} |"
+            )
+        lines += ["", "Worst samples, each re-run alone by its command:", ""]
+        for c in order:
+            w = summ[c]["worst"]
+            smp = self.samples[w]
+            lines.append(
+                f"- {c}, sample {w} (payload {smp['payload']:.3g} kg, disturbance "
+                f"×{smp['disturbance_scale']:.3g}, initial error {smp['initial_error']:.3g} rad, "
+                f"masses ×{', '.join(f'{m:.3g}' for m in smp['mass_scale'])}): late max "
+                f"{self.outcomes[c][w]['max_error_late']:.3g} rad — `hoctl simulate "
+                f"{scenario_flags + ' ' if scenario_flags else ''}--plant-sample {path}:{w} "
+                f"--controller {c}`"
+            )
+        return "\n".join(lines) + "\n"
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """The study as JSON (written atomically); :func:`load_study` reads it back."""
+        from hoctl._io import jsonable, write_text
+
+        return write_text(Path(path), json.dumps(jsonable(asdict(self)), indent=1))
+
+
+def load_study(path: str | os.PathLike) -> StudyResult:
+    """A study saved by :meth:`StudyResult.save`."""
+    from hoctl._io import read_json
+
+    data = read_json(Path(path), "robustness study")
+    try:
+        return StudyResult(**data)
+    except TypeError as exc:
+        raise HoctlError(f"'{path}' is not a hoctl robustness study ({exc}).") from None
+
+
+def plant_sample(spec: str) -> dict:
+    """The sample ``K`` of ``STUDY.json:K``."""
+    path, sep, index = str(spec).rpartition(":")
+    if not sep or not index.isdigit():
+        raise InvalidParameterError(f"--plant-sample needs STUDY.json:INDEX, got {spec!r}.")
+    st = load_study(path)
+    k = int(index)
+    if not k < len(st.samples):
+        raise InvalidParameterError(
+            f"'{path}' has {len(st.samples)} samples (0 to {len(st.samples) - 1}), not {k}."
+        )
+    return st.samples[k]
+
+
+def study(
+    scenario,
+    *,
+    controllers=None,
+    n: int = 200,
+    seed: int = 0,
+    distribution: PlantDistribution | None = None,
+    success_bound: float = 1e-2,
+    progress=None,
+) -> StudyResult:
+    """Run each controller on ``n`` sampled plants.
+
+    Args:
+        scenario: A :class:`~hoctl.Scenario` (its robot is what the controllers believe).
+        controllers: Names (default: the scenario's).
+        n: Number of plants.
+        seed: Seed of the sampling (the same seed, the same plants and results).
+        distribution: The :class:`PlantDistribution` (default: ±20 % masses, 0–2 kg payload,
+            0.5–1.5× disturbance, 0.03–0.15 rad initial error).
+        success_bound: Late error bound of a success [rad].
+        progress: Optional ``progress(message)``.
+
+    Returns:
+        The :class:`StudyResult`.
+    """
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise InvalidParameterError(f"n must be a whole number >= 1, got {n!r}.")
+    names = list(controllers or scenario.controllers)
+    dist = distribution or PlantDistribution()
+    robot = scenario.load_robot()
+    samples = dist.sample(robot.nv, n, seed)
+    late = scenario.late_window()
+    outcomes: dict[str, list[dict]] = {}
+    for name in names:
+        if progress is not None:
+            progress(f"{name}: {n} plants")
+        outcomes[name] = [
+            _outcome(run_sample(scenario, name, smp, robot), late, success_bound) for smp in samples
+        ]
+    return StudyResult(
+        scenario=scenario.describe(), controllers=names, samples=samples, outcomes=outcomes,
+        seed=int(seed), success_bound=float(success_bound), late_start=late,
+        distribution=asdict(dist),
+    )  # fmt: skip
