@@ -190,8 +190,8 @@ class StudyResult:
         lines = [
             f"# Robustness study: {len(self.samples)} plants, seed {self.seed}",
             "",
-            f"Plants: {self.distribution}; success: no divergence, no limit violation and "
-            f"max |e| ≤ {self.success_bound:g} rad for t ≥ {self.late_start:g} s.",
+            f"Plants: {_describe(self.distribution)}. Success: no divergence, no limit "
+            f"violation and max |e| ≤ {self.success_bound:g} rad for t ≥ {self.late_start:g} s.",
             "",
             "| controller | success | median RMSE [rad] | median late max [rad] | 95th pct late "
             "max [rad] | median TV [N·m/s] | median peak τ [N·m] | worst sample |",
@@ -224,6 +224,21 @@ class StudyResult:
         from hoctl._io import jsonable, write_text
 
         return write_text(Path(path), json.dumps(jsonable(asdict(self)), indent=1))
+
+
+def _describe(d: dict) -> str:
+    if not d:
+        return "as sampled"
+
+    def rng(v, unit=""):
+        lo, hi = (v, v) if np.ndim(v) == 0 else v
+        return f"{lo:g}{unit}" if lo == hi else f"{lo:g}–{hi:g}{unit}"
+
+    return (
+        f"masses and inertias ±{100 * d['mass']:g} % per body, payload {rng(d['payload'], ' kg')}"
+        f", disturbance ×{rng(d['disturbance'])}, initial error "
+        f"{rng(d['initial_error'], ' rad')} (Latin hypercube)"
+    )
 
 
 def load_study(path: str | os.PathLike) -> StudyResult:
