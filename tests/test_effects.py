@@ -152,3 +152,29 @@ def test_a_payload_change_takes_effect_at_its_time(arm):
     assert r.meta["payload_change"]["mass"] == 1.0
     with pytest.raises(hoctl.InvalidParameterError, match=r"PayloadChange\.mass must be > 0"):
         PayloadChange(t=0.1, mass=0.0)
+
+
+def test_sensors_and_actuators_from_scenario_files_and_flags(tmp_path, capsys):
+    import json
+
+    from hoctl.cli import main
+    from hoctl.scenario import scenario_from_dict
+
+    sc = scenario_from_dict(
+        {"T": 0.5, "sensor": {"encoder_counts": 4096, "delay": 2}, "actuator": {"lag": 0.01}},
+        source="s.toml",
+    )
+    assert sc.sensor == Sensor.encoder(4096, delay=2) and sc.actuator == Actuator(lag=0.01)
+    r = sc.run("smc")
+    assert r.meta["sensor"]["delay"] == 2 and r.meta["actuator"]["lag"] == 0.01
+    with pytest.raises(hoctl.InvalidParameterError, match=r"\[sensor\] Sensor\.delay"):
+        scenario_from_dict({"sensor": {"delay": -1}}, source="s.toml")
+    with pytest.raises(hoctl.InvalidParameterError, match="give one of them"):
+        scenario_from_dict({"sensor": {"encoder_counts": 10, "quantization": 0.1}})
+    args = ["simulate", "--T", "0.5", "--controller", "smc", "--encoder", "1024",
+            "--sensor-delay", "1", "--actuator-lag", "0.005", "--out", str(tmp_path), "--json"]  # fmt: skip
+    assert main(args) == 0
+    json.loads(capsys.readouterr().out)
+    r = hoctl.SimResult.load(tmp_path / "smc.npz")
+    assert r.meta["sensor"]["quantization"] == pytest.approx(2 * math.pi / 1024)
+    assert r.meta["sensor"]["delay"] == 1 and r.meta["actuator"]["lag"] == 0.005

@@ -92,6 +92,9 @@ _TOP_SAMPLES = {
     "import": [], "robot.name": "three_joint_arm", "robot.joints": ["joint1", "joint2", "joint3"],
     "reference.type": "sinusoid", "reference.offset": "zero", "initial.error": 0.05,
     "disturbance.type": "none", "params.NAME": {"kp": 100.0},
+    "sensor.encoder_counts": 4096, "sensor.quantization": 0.001, "sensor.delay": 2,
+    "sensor.velocity": "difference", "sensor.cutoff": 30.0, "actuator.delay": 1,
+    "actuator.lag": 0.005,
 }  # fmt: skip
 _REFERENCE_SAMPLES = {
     "sinusoid": {"amplitude": 0.05, "omega": 2.0, "offset": "home"},

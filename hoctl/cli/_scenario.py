@@ -100,8 +100,42 @@ def add_scenario_options(p: argparse.ArgumentParser) -> None:
         help="quintic and line: motion time [s]",
     )
     p.add_argument(
-        "--armature", action="append", default=[], metavar="[JOINT=]VALUE",
+        "--armature",
+        action="append",
+        default=[],
+        metavar="[JOINT=]VALUE",
         help="rotor inertia [kg m^2] of JOINT, or of every joint (repeatable)",
+    )
+    p.add_argument(
+        "--encoder",
+        type=int,
+        default=None,
+        metavar="COUNTS",
+        help="sensor: encoders of COUNTS per revolution (position quantisation 2 pi / COUNTS)",
+    )
+    p.add_argument(
+        "--sensor-delay",
+        type=int,
+        default=None,
+        metavar="K",
+        help="sensor: measurement delay [control periods]",
+    )
+    p.add_argument(
+        "--velocity",
+        choices=("true", "difference"),
+        default=None,
+        help="sensor: the measured velocity: true, or filtered differences of the positions",
+    )
+    p.add_argument(
+        "--actuator-delay",
+        type=int,
+        default=None,
+        metavar="K",
+        help="actuator: delay [control periods]",
+    )
+    p.add_argument(
+        "--actuator-lag", type=finite(0.0), default=None, metavar="S",
+        help="actuator: first-order time constant [s]",
     )  # fmt: skip
 
 
@@ -199,6 +233,34 @@ def scenario_from_args(args: argparse.Namespace):
     armature = armature_values(getattr(args, "armature", []))
     if armature is not None:
         scenario = scenario.replace(armature=armature)
+    return _with_effects(scenario, args)
+
+
+def _with_effects(scenario, args: argparse.Namespace):
+    """The sensor and actuator flags on top of the scenario's own."""
+    from dataclasses import replace
+
+    from hoctl.sim import Actuator, Sensor
+
+    counts, delay = getattr(args, "encoder", None), getattr(args, "sensor_delay", None)
+    velocity = getattr(args, "velocity", None)
+    if (counts, delay, velocity) != (None, None, None):
+        sensor = scenario.sensor or Sensor()
+        if counts is not None:
+            sensor = replace(sensor, quantization=Sensor.encoder(counts).quantization)
+        if delay is not None:
+            sensor = replace(sensor, delay=delay)
+        if velocity is not None:
+            sensor = replace(sensor, velocity=velocity)
+        scenario = scenario.replace(sensor=sensor)
+    a_delay, lag = getattr(args, "actuator_delay", None), getattr(args, "actuator_lag", None)
+    if (a_delay, lag) != (None, None):
+        actuator = scenario.actuator or Actuator()
+        if a_delay is not None:
+            actuator = replace(actuator, delay=a_delay)
+        if lag is not None:
+            actuator = replace(actuator, lag=lag)
+        scenario = scenario.replace(actuator=actuator)
     return scenario
 
 

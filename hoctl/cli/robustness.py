@@ -16,7 +16,8 @@ __all__ = ["register"]
 _SCENARIO_FLAGS = (
     "scenario", "robot", "joints", "fixed_base", "T", "dt", "control_dt", "integrator",
     "uncertainty", "disturbance", "initial_error", "reference", "reference_param", "amplitude",
-    "omega", "offset", "goal", "duration", "armature", "imports",
+    "omega", "offset", "goal", "duration", "armature", "imports", "encoder", "sensor_delay",
+    "velocity", "actuator_delay", "actuator_lag",
 )  # fmt: skip
 
 

@@ -238,6 +238,8 @@ class Scenario:
             when the scenario is built — also in a tuner's worker processes, which rebuild it.
         armature: Rotor inertias of the plant [kg·m²]: one value, ``(n,)`` or ``{joint:
             value}`` (:meth:`~hoctl.Robot.with_armature`); ``None``: the URDF's.
+        sensor, actuator: A :class:`~hoctl.sim.Sensor` and an :class:`~hoctl.sim.Actuator` of
+            every run (``None``: the true state, the torque as commanded).
     """
 
     robot: str = "three_joint_arm"
@@ -259,6 +261,8 @@ class Scenario:
     name: str = "scenario"
     imports: tuple[str, ...] = ()
     armature: Any = None
+    sensor: Any = None
+    actuator: Any = None
 
     def __post_init__(self) -> None:
         self._import_controllers()
@@ -448,6 +452,10 @@ class Scenario:
             "dq0": dq0,
             "meta": meta,
         }
+        if self.sensor is not None:
+            kwargs["sensor"] = self.sensor
+        if self.actuator is not None:
+            kwargs["actuator"] = self.actuator
         kwargs.update(simulate_kwargs)
         return simulate(robot, controller, ref, **kwargs)
 

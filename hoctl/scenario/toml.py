@@ -132,6 +132,40 @@ def _reference_section(ref: _Reader, T: float):
     return reference
 
 
+def _effects(top: _Reader):
+    """The ``[sensor]`` and ``[actuator]`` tables (docs/scenarios.md), or ``None`` each."""
+    from hoctl.sim import Actuator, Sensor
+
+    sensor = actuator = None
+    if "sensor" in top.table:
+        t = top.table_of("sensor")
+        counts = t.get("encoder_counts", int, None, what="a whole number")
+        quant = t.numbers("quantization", None)
+        if counts is not None and quant is not None:
+            raise t.error("encoder_counts", "and sensor.quantization: give one of them")
+        delay = t.get("delay", int, 0, what="a whole number of control periods")
+        velocity = t.get("velocity", str, "true")
+        cutoff = t.number("cutoff", 50.0, positive=True)
+        t.finish()
+        try:
+            if counts is not None:
+                sensor = Sensor.encoder(counts, delay=delay, velocity=velocity, cutoff=cutoff)
+            else:
+                sensor = Sensor(quantization=quant, delay=delay, velocity=velocity, cutoff=cutoff)
+        except InvalidParameterError as exc:
+            raise InvalidParameterError(f"{top.source}: [sensor] {exc}") from None
+    if "actuator" in top.table:
+        t = top.table_of("actuator")
+        delay = t.get("delay", int, 0, what="a whole number of control periods")
+        lag = t.number("lag", 0.0)
+        t.finish()
+        try:
+            actuator = Actuator(delay=delay, lag=lag)
+        except InvalidParameterError as exc:
+            raise InvalidParameterError(f"{top.source}: [actuator] {exc}") from None
+    return sensor, actuator
+
+
 def _cartesian_section(ref: _Reader, kind: str, offset):
     """A ``circle`` or ``line`` reference table (docs/scenarios.md)."""
     from hoctl.scenario.cartesian import ORIENTATIONS, CircleSection, LineSection
@@ -242,6 +276,8 @@ def scenario_from_dict(data: dict, source: str = "scenario") -> Scenario:
     initial_error = init.number("error", 0.09)
     init.finish()
 
+    sensor, actuator = _effects(top)
+
     dist = top.table_of("disturbance")
     disturbance = dist.get("type", str, "paper")
     if disturbance not in ("paper", "none"):
@@ -283,6 +319,8 @@ def scenario_from_dict(data: dict, source: str = "scenario") -> Scenario:
         design=design,
         name=name,
         imports=tuple(resolved),
+        sensor=sensor,
+        actuator=actuator,
     )
 
 
