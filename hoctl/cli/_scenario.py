@@ -10,7 +10,7 @@ import json
 from hoctl.cli._common import finite
 from hoctl.errors import InvalidParameterError
 
-__all__ = ["add_scenario_options", "armature_values", "scenario_from_args"]
+__all__ = ["add_armature_option", "add_scenario_options", "armature_values", "scenario_from_args"]
 
 
 def add_scenario_options(p: argparse.ArgumentParser) -> None:
@@ -99,13 +99,7 @@ def add_scenario_options(p: argparse.ArgumentParser) -> None:
         default=None,
         help="quintic and line: motion time [s]",
     )
-    p.add_argument(
-        "--armature",
-        action="append",
-        default=[],
-        metavar="[JOINT=]VALUE",
-        help="rotor inertia [kg m^2] of JOINT, or of every joint (repeatable)",
-    )
+    add_armature_option(p)
     p.add_argument(
         "--encoder",
         type=int,
@@ -137,6 +131,17 @@ def add_scenario_options(p: argparse.ArgumentParser) -> None:
         "--actuator-lag", type=finite(0.0), default=None, metavar="S",
         help="actuator: first-order time constant [s]",
     )  # fmt: skip
+
+
+def add_armature_option(p: argparse.ArgumentParser) -> None:
+    """``--armature [JOINT=]VALUE`` (repeatable): rotor inertias of the plant [kg·m²]."""
+    p.add_argument(
+        "--armature",
+        action="append",
+        default=[],
+        metavar="[JOINT=]VALUE",
+        help="rotor inertia [kg m^2] of JOINT, or of every joint (repeatable)",
+    )
 
 
 def armature_values(items: list[str]):

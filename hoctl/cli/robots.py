@@ -57,13 +57,9 @@ def add_robot_options(p: argparse.ArgumentParser, *, robot: bool = True) -> None
         action="store_true",
         help="weld a floating base to the world (so100, so101, ...) and control the other joints",
     )
-    p.add_argument(
-        "--armature",
-        action="append",
-        default=[],
-        metavar="[JOINT=]VALUE",
-        help="rotor inertia [kg m^2] of JOINT, or of every joint (repeatable)",
-    )
+    from hoctl.cli._scenario import add_armature_option
+
+    add_armature_option(p)
 
 
 def load_from_args(args: argparse.Namespace, source: str):

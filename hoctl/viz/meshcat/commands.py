@@ -17,7 +17,13 @@ import numpy as np
 
 from hoctl.errors import HoctlError
 from hoctl.viz.meshcat.colors import GHOST_COLOR, GHOST_OPACITY, css_color, hex_color
-from hoctl.viz.meshcat.geometry import EXT_FLOAT32, simplified, stable_uuid, translation
+from hoctl.viz.meshcat.geometry import (
+    EXT_FLOAT32,
+    positions_attribute,
+    simplified,
+    stable_uuid,
+    translation,
+)
 from hoctl.viz.meshcat.scene import Arm, Scene, scene_view
 
 __all__ = ["ROOT", "decode_commands", "encode_commands", "mesh_objects", "scene_commands"]
@@ -181,16 +187,7 @@ def _line(name: str, points: np.ndarray, color: str, materials: dict, geometries
     geo = {
         "uuid": stable_uuid("line", name),
         "type": "BufferGeometry",
-        "data": {
-            "attributes": {
-                "position": {
-                    "itemSize": 3,
-                    "type": "Float32Array",
-                    "array": _f32(points.ravel()),
-                    "normalized": False,
-                }
-            }
-        },
+        "data": {"attributes": {"position": positions_attribute(points)}},
     }
     materials.setdefault(mat["uuid"], mat)
     geometries[geo["uuid"]] = geo

@@ -32,6 +32,7 @@ __all__ = [
     "Part",
     "Visual",
     "load_visual",
+    "positions_attribute",
     "simplified",
     "stable_uuid",
     "translation",
@@ -295,6 +296,20 @@ def _geometry_parts(gobj: Any, robot_name: str) -> list[Part]:
     return []
 
 
+def positions_attribute(points: np.ndarray) -> dict:
+    """A three.js BufferGeometry ``position`` attribute of ``points`` ``(F, 3)`` [m]
+    (Float32Array, as a MeshCat msgpack typed array)."""
+    import umsgpack
+
+    data = np.ascontiguousarray(np.asarray(points).reshape(-1), "<f4").tobytes()
+    return {
+        "itemSize": 3,
+        "type": "Float32Array",
+        "array": umsgpack.Ext(EXT_FLOAT32, data),
+        "normalized": False,
+    }
+
+
 def simplified(part: Part, scale: np.ndarray) -> dict | None:
     """The light form of a mesh part (its triangles reduced to :data:`SIMPLIFY_TRIANGLES` by
     quadric decimation), or ``None`` when there is none: not a mesh, fast-simplification missing,
@@ -336,14 +351,7 @@ def simplified(part: Part, scale: np.ndarray) -> dict | None:
         "uuid": stable_uuid("light", part.key),
         "type": "BufferGeometry",
         "data": {
-            "attributes": {
-                "position": {
-                    "itemSize": 3,
-                    "type": "Float32Array",
-                    "array": umsgpack.Ext(EXT_FLOAT32, np.ascontiguousarray(v, "<f4").tobytes()),
-                    "normalized": False,
-                }
-            },
+            "attributes": {"position": positions_attribute(v)},
             "index": {
                 "type": "Uint32Array",
                 "array": umsgpack.Ext(EXT_UINT32, np.ascontiguousarray(t, "<u4").tobytes()),
