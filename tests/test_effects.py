@@ -178,3 +178,25 @@ def test_sensors_and_actuators_from_scenario_files_and_flags(tmp_path, capsys):
     r = hoctl.SimResult.load(tmp_path / "smc.npz")
     assert r.meta["sensor"]["quantization"] == pytest.approx(2 * math.pi / 1024)
     assert r.meta["sensor"]["delay"] == 1 and r.meta["actuator"]["lag"] == 0.005
+
+
+def test_a_payload_change_from_a_scenario_file_and_the_cli(tmp_path, capsys):
+    import json
+
+    from hoctl.cli import main
+    from hoctl.scenario import scenario_from_dict
+    from hoctl.sim import PayloadChange
+
+    sc = scenario_from_dict({"T": 0.5, "payload": {"t": 0.2, "mass": 0.5}}, source="s.toml")
+    assert sc.payload_change == PayloadChange(t=0.2, mass=0.5)
+    assert sc.run("pd").meta["payload_change"]["t"] == 0.2
+    with pytest.raises(hoctl.InvalidParameterError, match=r"payload\.mass are required"):
+        scenario_from_dict({"payload": {"t": 0.2}}, source="s.toml")
+    args = ["simulate", "--T", "0.5", "--controller", "pd", "--payload-change", "0.25:1.0",
+            "--out", str(tmp_path), "--json"]  # fmt: skip
+    assert main(args) == 0
+    json.loads(capsys.readouterr().out)
+    r = hoctl.SimResult.load(tmp_path / "pd.npz")
+    assert r.meta["payload_change"] == {"t": 0.25, "mass": 1.0, "offset": None}
+    assert main(["simulate", "--payload-change", "soon"]) == 2
+    assert "--payload-change needs T:MASS" in capsys.readouterr().err

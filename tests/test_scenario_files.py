@@ -94,7 +94,7 @@ _TOP_SAMPLES = {
     "disturbance.type": "none", "params.NAME": {"kp": 100.0},
     "sensor.encoder_counts": 4096, "sensor.quantization": 0.001, "sensor.delay": 2,
     "sensor.velocity": "difference", "sensor.cutoff": 30.0, "actuator.delay": 1,
-    "actuator.lag": 0.005,
+    "actuator.lag": 0.005, "payload.t": 0.5, "payload.mass": 0.3, "payload.offset": [0, 0, 0.01],
 }  # fmt: skip
 _REFERENCE_SAMPLES = {
     "sinusoid": {"amplitude": 0.05, "omega": 2.0, "offset": "home"},
@@ -142,6 +142,8 @@ def test_every_documented_key_is_read():
         data = {"T": 1.0}
         if table == "params":
             data["params"] = {"pd": _TOP_SAMPLES[key]}
+        elif table == "payload":  # a payload change needs both its time and its mass
+            data[table] = {"t": 0.5, "mass": 0.3, name: _TOP_SAMPLES[key]}
         elif table:
             data[table] = {name: _TOP_SAMPLES[key]}
         else:

@@ -128,8 +128,15 @@ def add_scenario_options(p: argparse.ArgumentParser) -> None:
         help="actuator: delay [control periods]",
     )
     p.add_argument(
-        "--actuator-lag", type=finite(0.0), default=None, metavar="S",
+        "--actuator-lag",
+        type=finite(0.0),
+        default=None,
+        metavar="S",
         help="actuator: first-order time constant [s]",
+    )
+    p.add_argument(
+        "--payload-change", default=None, metavar="T:MASS",
+        help="the plant's tool picks up MASS [kg] at T [s] (the controller keeps its model)",
     )  # fmt: skip
 
 
@@ -258,6 +265,18 @@ def _with_effects(scenario, args: argparse.Namespace):
         if velocity is not None:
             sensor = replace(sensor, velocity=velocity)
         scenario = scenario.replace(sensor=sensor)
+    spec = getattr(args, "payload_change", None)
+    if spec is not None:
+        from hoctl.sim import PayloadChange
+
+        when, _, mass = str(spec).partition(":")
+        try:
+            change = PayloadChange(t=float(when), mass=float(mass))
+        except ValueError:
+            raise InvalidParameterError(
+                f"--payload-change needs T:MASS ([s]:[kg], e.g. 1.5:0.5), got {spec!r}."
+            ) from None
+        scenario = scenario.replace(payload_change=change)
     a_delay, lag = getattr(args, "actuator_delay", None), getattr(args, "actuator_lag", None)
     if (a_delay, lag) != (None, None):
         actuator = scenario.actuator or Actuator()

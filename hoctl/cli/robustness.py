@@ -17,7 +17,7 @@ _SCENARIO_FLAGS = (
     "scenario", "robot", "joints", "fixed_base", "T", "dt", "control_dt", "integrator",
     "uncertainty", "disturbance", "initial_error", "reference", "reference_param", "amplitude",
     "omega", "offset", "goal", "duration", "armature", "imports", "encoder", "sensor_delay",
-    "velocity", "actuator_delay", "actuator_lag",
+    "velocity", "actuator_delay", "actuator_lag", "payload_change",
 )  # fmt: skip
 
 

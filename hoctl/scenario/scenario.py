@@ -240,6 +240,7 @@ class Scenario:
             value}`` (:meth:`~hoctl.Robot.with_armature`); ``None``: the URDF's.
         sensor, actuator: A :class:`~hoctl.sim.Sensor` and an :class:`~hoctl.sim.Actuator` of
             every run (``None``: the true state, the torque as commanded).
+        payload_change: A :class:`~hoctl.sim.PayloadChange` of every run (``None``: none).
     """
 
     robot: str = "three_joint_arm"
@@ -263,6 +264,7 @@ class Scenario:
     armature: Any = None
     sensor: Any = None
     actuator: Any = None
+    payload_change: Any = None
 
     def __post_init__(self) -> None:
         self._import_controllers()
@@ -456,6 +458,8 @@ class Scenario:
             kwargs["sensor"] = self.sensor
         if self.actuator is not None:
             kwargs["actuator"] = self.actuator
+        if self.payload_change is not None:
+            kwargs["payload_change"] = self.payload_change
         kwargs.update(simulate_kwargs)
         return simulate(robot, controller, ref, **kwargs)
 

@@ -277,6 +277,22 @@ def scenario_from_dict(data: dict, source: str = "scenario") -> Scenario:
     init.finish()
 
     sensor, actuator = _effects(top)
+    payload_change = None
+    if "payload" in top.table:
+        from hoctl.sim import PayloadChange
+
+        t = top.table_of("payload")
+        when, mass = t.number("t", None), t.number("mass", None)
+        offset = t.numbers("offset", None)
+        t.finish()
+        if when is None or mass is None:
+            raise t.error("t", "and payload.mass are required for a payload change")
+        if offset is not None and np.shape(offset) != (3,):
+            raise t.error("offset", "must be 3 numbers (x, y, z) [m]")
+        try:
+            payload_change = PayloadChange(t=when, mass=mass, offset=offset)
+        except InvalidParameterError as exc:
+            raise InvalidParameterError(f"{top.source}: [payload] {exc}") from None
 
     dist = top.table_of("disturbance")
     disturbance = dist.get("type", str, "paper")
@@ -321,6 +337,7 @@ def scenario_from_dict(data: dict, source: str = "scenario") -> Scenario:
         imports=tuple(resolved),
         sensor=sensor,
         actuator=actuator,
+        payload_change=payload_change,
     )
 
 
