@@ -118,7 +118,8 @@ def run_sample(scenario, controller, sample: dict, robot=None, **simulate_option
     ctrl = scenario.controller(controller, robot) if isinstance(controller, str) else controller
     sc = scenario.replace(initial_error=sample["initial_error"])
     return sc.run(
-        ctrl, plant, disturbance=_disturbance(scenario, plant, sample["disturbance_scale"]),
+        ctrl, plant, reference=scenario.build_reference(robot),  # built once per robot (IK)
+        disturbance=_disturbance(scenario, plant, sample["disturbance_scale"]),
         meta={"scenario": sc.describe(), "plant_sample": sample}, **simulate_options,
     )  # fmt: skip
 

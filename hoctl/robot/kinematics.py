@@ -40,14 +40,17 @@ class Kinematics:
 
     _kin_data = None
     _tool_frame: str | None = None
+    _frames: tuple[str, ...] | None = None
 
     # ------------------------------------------------------------------ frames
     @property
     def frames(self) -> tuple[str, ...]:
         """Names of the frames a kinematic call accepts: links and operational frames."""
-        pin = self._pin
-        kinds = (pin.FrameType.BODY, pin.FrameType.OP_FRAME)
-        return tuple(f.name for f in self._model.frames if f.type in kinds)
+        if self._frames is None:
+            pin = self._pin
+            kinds = (pin.FrameType.BODY, pin.FrameType.OP_FRAME)
+            self._frames = tuple(f.name for f in self._model.frames if f.type in kinds)
+        return self._frames
 
     @property
     def tool_frame(self) -> str:

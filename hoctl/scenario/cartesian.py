@@ -12,6 +12,7 @@ IK runs once, not once per controller).
 from __future__ import annotations
 
 import weakref
+from abc import abstractmethod
 from dataclasses import dataclass
 from typing import Any
 
@@ -54,9 +55,9 @@ class CartesianSection(ReferenceSection):
         self.__dict__.update(state)
         object.__setattr__(self, "_built", weakref.WeakKeyDictionary())
 
+    @abstractmethod
     def _path(self, p0: np.ndarray):
         """The task path, given the tool's start position ``p0`` [m]."""
-        raise NotImplementedError
 
     def start_posture(self, robot) -> np.ndarray:
         """Where the IK starts: the offset posture, or a well-conditioned one near it."""

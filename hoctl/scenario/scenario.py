@@ -429,14 +429,16 @@ class Scenario:
 
         return design(name, self.design_problem(robot, uncertainty))
 
-    def run(self, controller, robot=None, **simulate_kwargs):
-        """Simulate ``controller`` (a name or a :class:`~hoctl.controllers.Controller`)."""
+    def run(self, controller, robot=None, *, reference=None, **simulate_kwargs):
+        """Simulate ``controller`` (a name or a :class:`~hoctl.controllers.Controller`) on
+        ``robot`` (default: the scenario's); ``reference``: the scenario's reference already
+        built (default: built for ``robot``)."""
         from hoctl.sim import simulate
 
         robot = self.load_robot() if robot is None else robot
         if isinstance(controller, str):
             controller = self.controller(controller, robot)
-        ref = self.build_reference(robot)
+        ref = self.build_reference(robot) if reference is None else reference
         q0, dq0 = self.initial_state(robot, ref)
         meta = {"scenario": self.describe()}
         if getattr(ref, "frame", None) is not None:  # a Cartesian reference: its tool frame

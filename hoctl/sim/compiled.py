@@ -183,9 +183,11 @@ def _single_loop(s, plan, law, w, ref, logs, log, kn, B, n) -> None:
         t0, i0 = t_all[0], 0
         fn = bound(fn, 0, t0, w, ref, *args)
         pre = pre and bound(pre, 0, t0, w, ref, *pre_args)
-        stage = bound(stage, w, acc, 1, h, td, i0)
-        rk4_end = bound(rk4_end, w, acc, h6, alive, True)
-        euler_end = bound(euler_end, w, acc, h, alive, True)
+        if rk4:
+            stage = bound(stage, w, acc, 1, h, td, i0)
+            rk4_end = bound(rk4_end, w, acc, h6, alive, True)
+        else:
+            euler_end = bound(euler_end, w, acc, h, alive, True)
         if tau_view is not None:
             record_step = bound(
                 record_step, 0, w, tau_view, ref, logs, saturate, td, i0, alive, True

@@ -125,7 +125,7 @@ def _series(runs, kind: str, robot, frame) -> tuple[list[list[np.ndarray]], list
         raise InvalidParameterError(f"unknown plot kind {kind!r}; choose one of {known}.")
     data = []
     for r in runs:
-        x = np.asarray(r.signals[kind], dtype=float).reshape(r.t.size, -1 if r.n else 1)
+        x = np.asarray(r.signals[kind], dtype=float).reshape(r.t.size, -1)
         if x.ndim == 2 and x.shape[1] > r0.n:  # e.g. the weights (K, n, m): a norm per joint
             x = np.linalg.norm(x.reshape(r.t.size, r0.n, -1), axis=-1)
         data.append(x)

@@ -212,6 +212,7 @@ def scene_commands(
     paths: Sequence[dict] = (),
     path_colors: Sequence[str] = (),
     light_meshes: bool = True,
+    view: dict | None = None,
 ) -> tuple[list[dict], dict]:
     """The MeshCat commands of the scene, and the player's description of it.
 
@@ -222,6 +223,7 @@ def scene_commands(
             each arm's ``<key>_tool`` (in ``path_colors``) and ``<key>_tool_desired``.
         path_colors: One ``"#rrggbb"`` per path.
         light_meshes: Tinted arms show the meshes' light form (see :func:`mesh_objects`).
+        view: :func:`~hoctl.viz.meshcat.scene.scene_view` of the scene, if known.
 
     Returns:
         ``(commands, info)``: the commands as dicts (keyframe times [s] and values as
@@ -235,7 +237,7 @@ def scene_commands(
     times = scene.times
     n_keyframes = 0
     owners = _native_owners(scene.arms)
-    view = scene_view(scene)
+    view = view or scene_view(scene)
     for arm in scene.arms:
         assert arm.poses is not None
         links = []

@@ -87,11 +87,14 @@ def _page(
         raise InvalidParameterError(
             f"camera must be one of {', '.join(overlays.CAMERAS)}, got {camera!r}."
         )
+    from hoctl.viz.meshcat.scene import scene_view
+
+    view = scene_view(scene)  # the camera framing, once for the page's parts that need it
     colors = overlays.arm_colors(scene)
     paths = overlays.tool_paths(scene) if tool_paths else []
     cmds, info = scene_commands(
         scene, autoplay=autoplay, paths=paths, path_colors=colors[: len(paths)],
-        light_meshes=light_meshes,
+        light_meshes=light_meshes, view=view,
     )  # fmt: skip
     raw = encode_commands(cmds)
     payload = gzip.compress(raw, compresslevel=5, mtime=0) if compress else raw
@@ -104,8 +107,8 @@ def _page(
         title += f" — errors ×{scene.magnify:g}"
     info.update(
         strip=overlays.error_strip(scene, colors) if strip else None,
-        labels3d=overlays.label_anchors(scene),
-        cameras=overlays.camera_presets(scene),
+        labels3d=overlays.label_anchors(scene, view),
+        cameras=overlays.camera_presets(scene, view),
         camera=camera,
         magnify=scene.magnify,
         tool_paths=[p["key"] + "_tool" for p in paths],

@@ -109,10 +109,10 @@ def arm_colors(scene: Scene) -> list[str]:
     ]
 
 
-def label_anchors(scene: Scene) -> list[dict]:
+def label_anchors(scene: Scene, view: dict | None = None) -> list[dict]:
     """Where each result arm's label floats: above the top of its bounding box over the motion,
-    in three.js coordinates of the moved scene."""
-    centre = scene_view(scene)["centre"]
+    in three.js coordinates of the moved scene (``view``: :func:`scene_view`'s, if known)."""
+    centre = (view or scene_view(scene))["centre"]
     out = []
     for arm in scene.arms:
         if arm.kind != "result":
@@ -125,10 +125,10 @@ def label_anchors(scene: Scene) -> list[dict]:
     return out
 
 
-def camera_presets(scene: Scene) -> dict[str, list[float]]:
+def camera_presets(scene: Scene, view: dict | None = None) -> dict[str, list[float]]:
     """The camera position of each of :data:`CAMERAS` (three.js coordinates; the orbit controls
-    look at the scene's centre, which the scene is moved to)."""
-    view = scene_view(scene)
+    look at the scene's centre, which the scene is moved to; ``view``: :func:`scene_view`'s)."""
+    view = view or scene_view(scene)
     fit = next(v for path, key, v in view["properties"] if key == "position" and "Cameras" in path)
     d = math.dist(fit, (0.0, 0.0, 0.0))
     up = 1e-3 * d  # "top" looks almost straight down (the controls need a direction off the axis)
