@@ -9,7 +9,9 @@ sizes each controller's gains from those bounds:
    ``q = q_d(t) + e(t)``, ``e(t) = s ∘ e₀ (1 + ω t) e^{−ωt}`` (the critically damped convergence of
    the error from its initial value at the design bandwidth ω, with sign patterns ``s``), sampled
    at ``K`` instants over the horizon.
-2. **The bounds**, per joint, over the tube and the worst sign of the disturbance:
+2. **The bounds**, per joint, over the tube and the worst sign of the disturbance (the plant's
+   joint friction, when it has any, included: its viscous torque ``−b q̇`` along the tube, its
+   Coulomb friction ``f_c`` added to the disturbance bound d̄):
    the unknown acceleration ``Δ`` (what the controller's torque leaves unexplained:
    ``−M⁻¹(C q̇ + G + τ_d)`` in the ``"paper"`` mode; for the ``"nominal"`` mode the plant may be the
    model with masses and inertias × ``1 ± model_error``, evaluated at both ends), its rate
@@ -87,6 +89,9 @@ class DesignProblem:
         initial_error: ``(n,)`` or a number: ``|q(0) − q_d(0)|`` [rad or m].
         disturbance: ``(n,)`` or a number: bound of ``|τ_d|`` [N·m or N].
         disturbance_omega: Angular frequency of the disturbance [rad/s] (its rate bound).
+        friction: The plant's joint friction, as a :class:`~hoctl.sim.friction.JointFriction`
+            (``None``: frictionless): its viscous torque is evaluated along the tube, its
+            Coulomb friction is added to the disturbance bound.
         control_dt: Control period [s].
         bandwidth: Design bandwidth ω of the error dynamics [rad/s].
         tolerance: Steady tracking error aimed at by PD and computed torque [rad or m] (the
@@ -102,6 +107,7 @@ class DesignProblem:
     initial_error: Any = 0.09
     disturbance: Any = 0.0
     disturbance_omega: float = 1.0
+    friction: Any = None
     control_dt: float = 1e-3
     bandwidth: float = 10.0
     tolerance: float = 2e-3
@@ -235,6 +241,10 @@ def design_bounds(problem: DesignProblem) -> DesignBounds:
     tau_ctrl = kn.torque(Q, DQ, A) if Q.shape[0] else zeros
     g_known = kn.gravity(Q)
     d = problem.disturbance
+    fr = problem.friction
+    viscous = np.zeros_like(Q) if fr is None else -fr.damping * DQ  # the plant's, on the tube
+    coulomb = 0.0 if fr is None else fr.coulomb
+    d_all = d + coulomb  # the Coulomb friction's sign is the worst one, as the disturbance's
     unknown = np.zeros(n)
     rate = np.zeros(n)
     needed = np.zeros(n)
@@ -245,13 +255,13 @@ def design_bounds(problem: DesignProblem) -> DesignBounds:
     h_t = t[1] - t[0]
     for plant in _plants(kn):
         for sign in (1.0, -1.0):
-            ddq = plant.forward_dynamics(Q, DQ, tau_ctrl - sign * d)
+            ddq = plant.forward_dynamics(Q, DQ, tau_ctrl + viscous - sign * d_all)
             delta = (ddq - A).reshape(S, K, n)
             unknown = np.maximum(unknown, np.abs(delta).max(axis=(0, 1)))
             rate = np.maximum(rate, (np.abs(np.diff(delta, axis=1)) / h_t).max(axis=(0, 1)))
-        tau_ref = plant.inverse_dynamics(Q, DQ, DDQR)
-        needed = np.maximum(needed, np.abs(tau_ref).max(axis=0) + d)
-        feedback = np.maximum(feedback, np.abs(tau_ref - g_known).max(axis=0) + d)
+        tau_ref = plant.inverse_dynamics(Q, DQ, DDQR) - viscous
+        needed = np.maximum(needed, np.abs(tau_ref).max(axis=0) + d_all)
+        feedback = np.maximum(feedback, np.abs(tau_ref - g_known).max(axis=0) + d_all)
         M = plant.mass_matrix(Q)
         diag = np.diagonal(M, axis1=1, axis2=2)
         free = 1.0 / np.diagonal(np.linalg.inv(M), axis1=1, axis2=2)
@@ -303,6 +313,23 @@ def _effort_warnings(robot, b: DesignBounds, extra: np.ndarray | None, what: str
             )
 
 
+def _friction_warnings(problem: DesignProblem, b: DesignBounds, names, warnings) -> None:
+    """Name the joints whose friction time constant ``m / b`` is shorter than the control
+    period: the friction, not the inertia, sets how they move, which no law sized to the
+    inertia (and blind to the friction) follows."""
+    fr = problem.friction
+    if fr is None:
+        return
+    for j in np.flatnonzero(fr.damping * problem.control_dt > b.inertia_min):
+        warnings.append(
+            f"joint {names[j]}: its friction (b = {fr.damping[j]:.3g}, f_c = {fr.coulomb[j]:.3g}) "
+            f"dominates its inertia ({b.inertia_min[j]:.3g}: time constant "
+            f"{b.inertia_min[j] / fr.damping[j] * 1e3:.2g} ms, below the control period); if the "
+            "URDF leaves out the rotors' inertia, give it (--armature), or run without friction "
+            "(--no-friction)."
+        )
+
+
 def design(name: str, problem: DesignProblem) -> Design:
     """Gains of controller ``name`` for ``problem`` (rules in :mod:`hoctl.controllers.design`).
 
@@ -318,6 +345,7 @@ def design(name: str, problem: DesignProblem) -> Design:
     names = robot.joint_names
     w, tol, dt = problem.bandwidth, problem.tolerance, problem.control_dt
     warnings: list[str] = []
+    _friction_warnings(problem, b, names, warnings)
     params: dict[str, Any]
     if name == "smc":
         eps = 1.2 * b.unknown + 0.05

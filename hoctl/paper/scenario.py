@@ -17,14 +17,17 @@ PAPER_SMC_EPSILON = 5.0
 
 def paper_scenario(**changes) -> Scenario:
     """The paper's scenario (§7): the 3-joint arm, ``q_d = 0.1 sin t``, ``x(0) = (0.09, 0)``,
-    ``τ_d = 0.5 sin t``, M known and f unknown, 10 s at 1 kHz, the four controllers of the paper.
+    ``τ_d = 0.5 sin t``, M known and f unknown, 10 s at 1 kHz, the four controllers of the paper,
+    a frictionless plant (the paper's model has no joint friction).
 
     ``changes`` are :class:`~hoctl.scenario.Scenario` fields. The SMC's ε is sized to the unknown
     f of the paper's arm (:data:`PAPER_SMC_EPSILON`), so it is set only while the scenario stays
     on that arm in the paper's uncertainty mode (and ``controller_params`` is not given): on
     another arm, or with a model known to the controller, the SMC keeps its defaults.
     """
-    scenario = Scenario(controllers=PAPER_CONTROLLERS, name="paper").replace(**changes)
+    scenario = Scenario(controllers=PAPER_CONTROLLERS, name="paper", friction="none").replace(
+        **changes
+    )
     on_paper_arm = scenario.robot == "three_joint_arm" and scenario.uncertainty == "paper"
     if "controller_params" not in changes and on_paper_arm:
         scenario = scenario.replace(controller_params={"smc": {"epsilon": PAPER_SMC_EPSILON}})

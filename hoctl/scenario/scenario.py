@@ -241,6 +241,11 @@ class Scenario:
         sensor, actuator: A :class:`~hoctl.sim.Sensor` and an :class:`~hoctl.sim.Actuator` of
             every run (``None``: the true state, the torque as commanded).
         payload_change: A :class:`~hoctl.sim.PayloadChange` of every run (``None``: none).
+        friction: The plant's joint friction (``simulate(friction=...)``): ``"urdf"`` (default:
+            what the URDF states, smooth law), ``"smooth"``, ``"stick-slip"``, a
+            :class:`~hoctl.sim.Friction`, or ``"none"`` (the paper's frictionless arm). The
+            designed gains account for it (its viscous torque on the tube, its Coulomb friction
+            in the disturbance bound).
     """
 
     robot: str = "three_joint_arm"
@@ -265,6 +270,7 @@ class Scenario:
     sensor: Any = None
     actuator: Any = None
     payload_change: Any = None
+    friction: Any = "urdf"
 
     def __post_init__(self) -> None:
         self._import_controllers()
@@ -277,6 +283,21 @@ class Scenario:
         if self.disturbance not in ("paper", "effort", "none"):
             raise InvalidParameterError(
                 f"disturbance must be 'paper', 'effort' or 'none', got {self.disturbance!r}."
+            )
+        from hoctl.sim.friction import Friction
+
+        f = self.friction
+        if not (isinstance(f, Friction) or f in ("urdf", "none", "smooth", "stick-slip")):
+            raise InvalidParameterError(
+                "friction must be 'urdf', 'none', 'smooth', 'stick-slip' or a hoctl.sim.Friction, "
+                f"got {f!r}."
+            )
+        if self.integrator != "euler" and (
+            f == "stick-slip" or (isinstance(f, Friction) and f.model == "stick-slip")
+        ):
+            raise InvalidParameterError(
+                "the stick-slip friction law is integrated by time-stepping: use "
+                "integrator = 'euler' with it, or the smooth law with rk4."
             )
 
     @classmethod
@@ -420,8 +441,16 @@ class Scenario:
             T=self.T,
             initial_error=self.initial_error,
             disturbance=bound,
+            friction=self.plant_friction(robot),
             control_dt=self.control_dt or self.dt,
         )
+
+    def plant_friction(self, robot):
+        """The plant's friction on ``robot`` (a :class:`~hoctl.sim.friction.JointFriction`),
+        or ``None`` for a frictionless plant."""
+        from hoctl.sim.friction import as_friction
+
+        return as_friction(self.friction, robot, self.integrator)
 
     def design_controller(self, name: str, robot, uncertainty=None):
         """The designed gains of controller ``name`` for this scenario on ``robot``."""
@@ -462,6 +491,7 @@ class Scenario:
             kwargs["actuator"] = self.actuator
         if self.payload_change is not None:
             kwargs["payload_change"] = self.payload_change
+        kwargs["friction"] = self.friction
         kwargs.update(simulate_kwargs)
         return simulate(robot, controller, ref, **kwargs)
 
@@ -480,6 +510,7 @@ class Scenario:
             "dt": self.dt,
             "control_dt": self.control_dt or self.dt,
             "integrator": self.integrator,
+            "friction": self.friction if isinstance(self.friction, str) else repr(self.friction),
             "reference_kind": self.reference.kind,
             "late_start": self.late_start,
             "name": self.name,

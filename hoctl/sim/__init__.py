@@ -10,6 +10,7 @@ from hoctl.sim.disturbance import (
     paper_disturbance,
 )
 from hoctl.sim.effects import Actuator, PayloadChange, Sensor
+from hoctl.sim.friction import Friction
 from hoctl.sim.integrators import RK4, Integrator, SemiImplicitEuler
 from hoctl.sim.result import SimResult
 from hoctl.sim.simulate import INTEGRATORS, DivergenceError, simulate
@@ -21,6 +22,7 @@ __all__ = [
     "ConstantDisturbance",
     "Disturbance",
     "DivergenceError",
+    "Friction",
     "FunctionDisturbance",
     "Integrator",
     "NoDisturbance",

@@ -164,6 +164,10 @@ def _single_loop(s, plan, law, w, ref, logs, log, kn, B, n) -> None:
     v2, v3, v4 = w[kn.V2, 0], w[kn.V3, 0], w[kn.V4, 0]
     model, data, aba = robot.model, robot.data, pin.aba
     acc = _live_view(lambda: aba(model, data, q, dq, teff), data.ddq.reshape(1, n))
+
+    def aba_call(qa, va, ta):
+        return aba(model, data, qa[0], va[0], ta[0])[None, :]
+
     inertial = knowledge._inertial  # Knowledge.torque for one state, without its Python frames
     rnea, r_model, r_data = pin.rnea, inertial.model, inertial.data
     bias_v = dq if knowledge.knows_bias else np.zeros(n)
@@ -192,6 +196,7 @@ def _single_loop(s, plan, law, w, ref, logs, log, kn, B, n) -> None:
             record_step = bound(
                 record_step, 0, w, tau_view, ref, logs, saturate, td, i0, alive, True
             )
+    fr = _friction_step(s, robot, h)
     prog = getattr(s, "progress", None)
     for k in range(K):
         if prog is not None:
@@ -220,7 +225,9 @@ def _single_loop(s, plan, law, w, ref, logs, log, kn, B, n) -> None:
             i0 = base + 2 * j
             if j:  # the first plant step's torque is set by record_step
                 stage_torque(w, td, i0)
-            if acc is None:
+            if fr is not None:
+                ok = _friction_plant_step(fr, kn, w, aba_call, rk4, h, h6, td, i0, alive, True)
+            elif acc is None:
                 if rk4:
                     stage(w, aba(model, data, q, dq, teff)[None, :], 1, h, td, i0 + 1)
                     stage(w, aba(model, data, qs, v2, teff)[None, :], 2, h, td, i0 + 1)
@@ -277,6 +284,11 @@ def _batch_loop(s, plan, law, w, ref, logs, log, kn, B, n) -> None:
     stage, rk4_end, euler_end = kn.rk4_stage, kn.rk4_end, kn.euler_end
     record_step, stage_torque, freeze = kn.record_step, kn.stage_torque, kn.freeze
     h6 = h / 6.0
+    fr = _friction_step(s, robot, h)
+
+    def batch_aba(qa, va, ta):
+        return aba(qa.T, va.T, ta.T)
+
     prog = getattr(s, "progress", None)
     for k in range(K):
         if prog is not None:
@@ -303,7 +315,11 @@ def _batch_loop(s, plan, law, w, ref, logs, log, kn, B, n) -> None:
             i0 = base + 2 * j
             if j:  # the first plant step's torque is set by record_step
                 stage_torque(w, td, i0)
-            if rk4:
+            if fr is not None:
+                ok = _friction_plant_step(
+                    fr, kn, w, batch_aba, rk4, h, h6, td, i0, alive, everyone
+                )
+            elif rk4:
                 stage(w, aba(qT, dqT, teffT), 1, h, td, i0 + 1)
                 stage(w, aba(qsT, v2T, teffT), 2, h, td, i0 + 1)
                 stage(w, aba(qsT, v3T, teffT), 3, h, td, i0 + 2)
@@ -315,3 +331,29 @@ def _batch_loop(s, plan, law, w, ref, logs, log, kn, B, n) -> None:
             _mark(log, alive & ~finite_rows, float(t_all[k + 1]), None)
         if log.n_alive < B:  # frozen runs keep their last finite state
             freeze(w, alive)
+
+
+def _friction_step(s, robot, h):
+    """The plant's :class:`~hoctl.sim.friction.FrictionStep`, or ``None`` (frictionless)."""
+    friction = getattr(s, "friction", None)
+    if friction is None:
+        return None
+    from hoctl.sim.friction import FrictionStep
+
+    return FrictionStep(friction, robot, h, "rk4" if isinstance(s.integrator, RK4) else "euler")
+
+
+def _friction_plant_step(fr, kn, w, aba, rk4, h, h6, td, i0, alive, everyone) -> bool:
+    """One plant step with friction, in place on ``w``: the NumPy loop's own
+    ``FrictionStep.plant_step`` (the same numbers). ``aba(q, v, τ)`` on ``(B, n)`` rows.
+
+    Returns:
+        Whether every live run's new state is finite.
+    """
+    from hoctl.controllers.kernels import DQ, Q
+
+    q, dq = fr.plant_step(
+        aba, w[Q], w[DQ], w[kn.TAU], td[i0], td[i0 + 1], td[i0 + 2], alive, everyone
+    )
+    w[Q], w[DQ] = q, dq
+    return kn.state_finite(w, alive, everyone)

@@ -32,6 +32,8 @@ __all__ = [
     "V3",
     "V4",
     "euler_end",
+    "euler_position",
+    "euler_velocity",
     "freeze",
     "record_step",
     "rk4_end",
@@ -141,6 +143,28 @@ def euler_end(w, a, h, alive, all_alive):
             v = w[DQ, b, i] + h * a[b, i]
             w[DQ, b, i] = v
             w[Q, b, i] = w[Q, b, i] + h * v
+    return state_finite(w, alive, all_alive)
+
+
+@njit
+def euler_velocity(w, a, h):
+    """Semi-implicit Euler's velocity, in place: ``q̇ += h a`` (then the friction step, then
+    :func:`euler_position`)."""
+    for b in range(w.shape[1]):
+        for i in range(w.shape[2]):
+            w[DQ, b, i] = w[DQ, b, i] + h * a[b, i]
+
+
+@njit
+def euler_position(w, h, alive, all_alive):
+    """Semi-implicit Euler's position, in place: ``q += h q̇``.
+
+    Returns:
+        Whether every live run's new positions and velocities are finite.
+    """
+    for b in range(w.shape[1]):
+        for i in range(w.shape[2]):
+            w[Q, b, i] = w[Q, b, i] + h * w[DQ, b, i]
     return state_finite(w, alive, all_alive)
 
 

@@ -123,7 +123,17 @@ def run_loop(s: Any) -> _Log:
     actuator = getattr(s, "actuator", None)
     act = None if actuator is None else actuator.start(shape, s.control_dt)
     change = getattr(s, "payload_change", None)
-    aba_after = None if change is None else _aba_kernel(change.plant(robot), batched)
+    plant_after = None if change is None else change.plant(robot)
+    aba_after = None if change is None else _aba_kernel(plant_after, batched)
+    friction = getattr(s, "friction", None)
+    fstep = None
+    if friction is not None:
+        from hoctl.sim.friction import FrictionStep
+
+        fstep = FrictionStep(friction, robot, integrate.h, integrate.name)
+
+        def aba_rows(qa, va, ta):  # the plant's ABA on (B, n) rows
+            return aba(qa.reshape(shape), va.reshape(shape), ta.reshape(shape)).reshape(B, n)
     alive = log.alive
     uniform = np.ndim(bound) == 0  # one bound for every joint: the max is the cheaper test
 
@@ -183,11 +193,20 @@ def run_loop(s: Any) -> _Log:
             # integrate the plant over one control period with tau held
             if aba_after is not None and t >= change.t - 1e-12:  # the payload is picked up
                 aba, aba_after = aba_after, None
+                if fstep is not None:
+                    fstep.set_plant(plant_after)
             q_prev = q
             base = 2 * k * sub
             for j in range(sub):
                 i0 = base + 2 * j
-                q, dq = integrate(aba, q, dq, tau, td[i0], td[i0 + 1], td[i0 + 2])
+                if fstep is None:
+                    q, dq = integrate(aba, q, dq, tau, td[i0], td[i0 + 1], td[i0 + 2])
+                else:
+                    q, dq = fstep.plant_step(
+                        aba_rows, q.reshape(B, n), dq.reshape(B, n), np.reshape(tau, (B, n)),
+                        td[i0], td[i0 + 1], td[i0 + 2], alive, log.n_alive == B,
+                    )  # fmt: skip
+                    q, dq = q.reshape(shape), dq.reshape(shape)
             if not (dot0(q) == 0.0 and dot0(dq) == 0.0):
                 finite = np.isfinite(q.reshape(B, n)).all(axis=1) & np.isfinite(
                     dq.reshape(B, n)

@@ -159,6 +159,7 @@ class _Setup:
     sensor: Any = None  # hoctl.sim.effects.Sensor
     actuator: Any = None  # hoctl.sim.effects.Actuator
     payload_change: Any = None  # hoctl.sim.effects.PayloadChange
+    friction: Any = None  # hoctl.sim.friction.JointFriction, None: frictionless
 
 
 def _setup(
@@ -330,6 +331,7 @@ def simulate(
     sensor: Any = None,
     actuator: Any = None,
     payload_change: Any = None,
+    friction: Any = "urdf",
 ) -> SimResult:
     """Simulate ``controller`` on the plant ``robot`` tracking ``reference``.
 
@@ -378,6 +380,11 @@ def simulate(
             lag) after the saturation; ``None``: the torque is applied as commanded.
         payload_change: A :class:`~hoctl.sim.effects.PayloadChange`: the plant's last body picks
             up a point mass at a given time (the controller keeps its model).
+        friction: The plant's joint friction (:mod:`hoctl.sim.friction`): ``"urdf"`` (default:
+            the viscous damping and Coulomb friction the URDF states, smooth law),
+            ``"smooth"``/``"stick-slip"`` (the URDF's with that law; stick-slip needs
+            ``integrator="euler"``), a :class:`~hoctl.sim.Friction` (overrides per joint), or
+            ``None``/``False``/``"none"``: frictionless. Stored in ``meta["friction"]``.
 
     Returns:
         The :class:`~hoctl.sim.SimResult`. Its ``meta["controller"]`` and ``meta["params"]``
@@ -428,6 +435,11 @@ def simulate(
                 setup.info[what] = dataclasses.asdict(value)
         setup.sensor, setup.actuator = sensor, actuator
         setup.payload_change = payload_change
+    if friction is not None and friction is not False and friction != "none":
+        from hoctl.sim.friction import as_friction
+
+        setup.friction = as_friction(friction, robot, integrator)
+    setup.info["friction"] = None if setup.friction is None else setup.friction.describe()
     if progress:
         from hoctl.sim.progress import StepProgress
 

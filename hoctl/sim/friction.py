@@ -1,0 +1,242 @@
+"""Joint friction of the plant: viscous damping and Coulomb friction, as the URDF states them.
+
+Pinocchio reads each joint's ``<dynamics damping="b" friction="f_c"/>`` into ``model.damping``
+[N·m·s/rad or N·s/m] and ``model.friction`` [N·m or N]; by default the plant of
+:func:`hoctl.simulate` applies both to every joint ``j``:
+
+    τ_f,j = −b_j q̇_j − φ_j(q̇_j),
+
+with ``φ_j = f_c,j tanh(q̇_j / v_s)`` (``"smooth"``, ``v_s`` = :attr:`Friction.velocity_scale`) or
+``φ_j ∈ f_c,j Sign(q̇_j)`` (``"stick-slip"``: set-valued — a joint at rest stays at rest while the
+other torques on it stay within ``f_c,j``; it slides with ``|φ_j| = f_c,j`` otherwise).
+
+Friction on light links is stiff (xarm7's wrist: ``b / I`` ≈ 1.5·10⁴ s⁻¹, far beyond what an
+explicit 1 ms step can integrate), so it is integrated implicitly, in a step of its own:
+
+- ``integrator="rk4"`` (smooth law only): Strang splitting — half a step of friction, the RK4
+  step of the rigid arm under the applied torque, half a step of friction. Each half solves the
+  friction's flow ``M(q) v̇ = τ_f(v)`` (positions held) by the two-stage SDIRK method
+  (L-stable, order 2), so the plant step is of order 2 in the friction and stable for any
+  damping.
+- ``integrator="euler"`` (either law): time-stepping — ``v* = q̇ + h q̈(q, q̇, τ)``, then the
+  backward-Euler friction step ``M(q) (v⁺ − v*) = h τ_f(v⁺)``, then ``q⁺ = q + h v⁺``: exact sticking
+  (``v⁺ = 0`` while the friction holds), first order.
+
+Each implicit step is a strictly convex minimisation solved to round-off by
+:mod:`hoctl.sim.friction_kernels`; both simulation loops call the same kernels. The
+controller's model never includes the friction (it is what the controller does not know).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from hoctl.errors import InvalidParameterError
+
+__all__ = ["FRICTION_MODELS", "Friction", "FrictionStep", "JointFriction", "as_friction"]
+
+#: The Coulomb laws of :class:`Friction`.
+FRICTION_MODELS = ("smooth", "stick-slip")
+
+
+def _per_joint(value: Any, base: np.ndarray, names: list[str], what: str) -> np.ndarray:
+    """``value`` (``None``: ``base``; a number; ``(n,)``; or a mapping joint → value over
+    ``base``) as ``(n,)``, checked finite and >= 0."""
+    if value is None:
+        out = np.array(base, dtype=float)
+    elif isinstance(value, Mapping):
+        out = np.array(base, dtype=float)
+        for name, v in value.items():
+            if name not in names:
+                raise InvalidParameterError(
+                    f"Friction.{what}: no joint {name!r}; the joints are {', '.join(names)}."
+                )
+            out[names.index(name)] = float(v)
+    else:
+        try:
+            out = np.broadcast_to(np.asarray(value, dtype=float), base.shape).copy()
+        except (TypeError, ValueError) as exc:
+            raise InvalidParameterError(
+                f"Friction.{what} must be one number, {base.size} numbers (one per joint) or a "
+                f"table joint = value, got {value!r}."
+            ) from exc
+    if not (np.all(np.isfinite(out)) and np.all(out >= 0)):
+        raise InvalidParameterError(f"Friction.{what} must be finite and >= 0, got {out.tolist()}.")
+    return out
+
+
+@dataclass(frozen=True)
+class Friction:
+    """The plant's joint friction (see the module's description for the equations).
+
+    Attributes:
+        model: ``"smooth"`` (default) or ``"stick-slip"`` (needs ``integrator="euler"``).
+        damping: Viscous coefficients b [N·m·s/rad or N·s/m]: ``None`` (the URDF's), one value,
+            ``(n,)`` values, or a mapping joint name → value (the others keep the URDF's).
+        coulomb: Coulomb friction f_c [N·m or N], given as ``damping``.
+        velocity_scale: The smooth law's velocity scale v_s [rad/s or m/s], > 0.
+    """
+
+    model: str = "smooth"
+    damping: Any = None
+    coulomb: Any = None
+    velocity_scale: float = 0.01
+
+    def __post_init__(self) -> None:
+        if self.model not in FRICTION_MODELS:
+            raise InvalidParameterError(
+                f"Friction.model must be one of {', '.join(FRICTION_MODELS)}, got {self.model!r}."
+            )
+        vs = self.velocity_scale
+        if isinstance(vs, bool) or not (isinstance(vs, (int, float)) and math.isfinite(vs)):
+            raise InvalidParameterError(f"Friction.velocity_scale must be a number, got {vs!r}.")
+        if vs <= 0:
+            raise InvalidParameterError(f"Friction.velocity_scale must be > 0, got {vs!r}.")
+
+    def resolve(self, robot) -> JointFriction | None:
+        """The coefficients on ``robot`` (its URDF's where not given); ``None`` if all zero."""
+        model = robot.model
+        n, names = robot.nv, list(robot.joint_names)
+        b = _per_joint(self.damping, np.asarray(model.damping)[:n], names, "damping")
+        f = _per_joint(self.coulomb, np.asarray(model.friction)[:n], names, "coulomb")
+        if not (b.any() or f.any()):
+            return None
+        return JointFriction(self.model, b, f, float(self.velocity_scale))
+
+
+@dataclass(frozen=True)
+class JointFriction:
+    """Friction resolved on a robot: the law, ``(n,)`` damping b and Coulomb f_c, and v_s."""
+
+    model: str
+    damping: np.ndarray
+    coulomb: np.ndarray
+    velocity_scale: float
+
+    def describe(self) -> dict[str, Any]:
+        """As plain data (a result's ``meta["friction"]``)."""
+        return {
+            "model": self.model,
+            "damping": self.damping.tolist(),
+            "coulomb": self.coulomb.tolist(),
+            "velocity_scale": self.velocity_scale,
+        }
+
+    def torque(self, dq: Any) -> np.ndarray:
+        """The smooth law's friction torque ``−b q̇ − f_c tanh(q̇ / v_s)`` [N·m] for ``(n,)`` or
+        ``(B, n)`` velocities (for the stick-slip law: its sliding value, ``−f_c sign(q̇)``)."""
+        dq = np.asarray(dq, dtype=float)
+        if self.model == "smooth":
+            return -self.damping * dq - self.coulomb * np.tanh(dq / self.velocity_scale)
+        return -self.damping * dq - self.coulomb * np.sign(dq)
+
+
+def as_friction(value: Any, robot, integrator: str) -> JointFriction | None:
+    """``simulate(friction=...)`` resolved on the plant ``robot``.
+
+    Args:
+        value: ``"urdf"`` (the URDF's coefficients, smooth law), ``"smooth"``/``"stick-slip"``
+            (the URDF's coefficients with that law), a :class:`Friction`, or ``None``/``False``/
+            ``"none"`` (a frictionless plant).
+        robot: The plant.
+        integrator: The plant integrator's name (the stick-slip law needs ``"euler"``).
+    """
+    if value is None or value is False or value == "none":
+        return None
+    if isinstance(value, str):
+        if value != "urdf" and value not in FRICTION_MODELS:
+            raise InvalidParameterError(
+                f"friction must be 'urdf', 'none', one of {', '.join(FRICTION_MODELS)} or a "
+                f"hoctl.sim.Friction, got {value!r}."
+            )
+        value = Friction() if value == "urdf" else Friction(model=value)
+    if not isinstance(value, Friction):
+        raise InvalidParameterError(
+            "friction must be 'urdf', 'none', 'smooth', 'stick-slip', False or a "
+            f"hoctl.sim.Friction, got {type(value).__name__}."
+        )
+    resolved = value.resolve(robot)
+    if resolved is not None and resolved.model == "stick-slip" and integrator != "euler":
+        raise InvalidParameterError(
+            "the stick-slip friction law is integrated by time-stepping: use "
+            "integrator='euler' (--integrator euler), or the smooth law with rk4."
+        )
+    return resolved
+
+
+class FrictionStep:
+    """The plant step with friction on ``(B, n)`` states, for both simulation loops.
+
+    Args:
+        friction: The resolved friction.
+        robot: The plant (its mass matrix M(q), armature included).
+        h: The plant step [s].
+        integrator: ``"rk4"`` (the IMEX step) or ``"euler"`` (time-stepping).
+    """
+
+    def __init__(self, friction: JointFriction, robot, h: float, integrator: str) -> None:
+        from hoctl.sim import friction_kernels
+
+        self.f, self.h = friction, float(h)
+        self.kernels = friction_kernels
+        self.D = np.ascontiguousarray(friction.damping, dtype=float)
+        self.F = np.ascontiguousarray(friction.coulomb, dtype=float)
+        self.stick = friction.model == "stick-slip"
+        self.imex = integrator == "rk4"
+        self.set_plant(robot)
+
+    def set_plant(self, robot) -> None:
+        """Use ``robot``'s mass matrix from now on (a payload change)."""
+        import pinocchio as pin
+
+        self._crba, self._model, self._data = pin.crba, robot.model, robot.model.createData()
+        self._M = None
+
+    def _mass(self, q: np.ndarray) -> np.ndarray:
+        B, n = q.shape
+        if self._M is None or self._M.shape[0] != B:
+            self._M = np.empty((B, n, n))
+        crba, model, data, M = self._crba, self._model, self._data, self._M
+        with np.errstate(all="ignore"):
+            for b in range(B):
+                M[b] = crba(model, data, q[b])
+        return M
+
+    def solve(self, q, v, s: float, alive, all_alive: bool) -> None:
+        """The implicit friction step in place on ``v`` ``(B, n)``: ``M(q) (v⁺ − v) =
+        −s (D v⁺ + φ(v⁺))``, ``s`` [s]."""
+        self.kernels.implicit_step(
+            self._mass(q), v, s, self.D, self.F, self.f.velocity_scale, self.stick,
+            alive, all_alive,
+        )  # fmt: skip
+
+    def plant_step(self, aba, q, v, tau, td0, td_mid, td1, alive, all_alive):
+        """One plant step from ``(q, v)`` ``(B, n)`` under the held torque ``tau`` and the
+        disturbance at the start, middle and end of the step; ``aba(q, v, τ)`` on ``(B, n)``.
+
+        Returns:
+            The new ``(q, v)``, new arrays.
+        """
+        h = self.h
+        if not self.imex:  # semi-implicit Euler's velocity, the friction step, the position
+            v = v + h * aba(q, v, tau - td0)
+            self.solve(q, v, h, alive, all_alive)
+            return q + h * v, v
+        g = self.kernels.GAMMA
+        d = 1.0 - 0.5 / g
+        hg = h * g
+        a1 = np.array(aba(q, v, tau - td0))  # a copy: aba may return its own buffer
+        q2 = q + hg * v
+        r2 = v + hg * a1
+        v2 = r2.copy()
+        self.solve(q2, v2, hg, alive, all_alive)
+        a2 = aba(q2, v2, tau - (td0 + (2.0 * g) * (td_mid - td0)))
+        q3 = q + h * (d * v + (1.0 - d) * v2)
+        v3 = v + h * (d * a1 + (1.0 - d) * a2) + (1.0 - g) / g * (v2 - r2)
+        self.solve(q3, v3, hg, alive, all_alive)
+        return q3, v3
