@@ -73,7 +73,31 @@ EXCEPTIONS = {
         "saturation",
         "the 25 % model error of the heavy links needs a switching torque above the limit",
     ),
+    **{
+        (arm, ctrl, mode): (
+            "error",
+            "the URDF's Coulomb friction (1 N·m per joint) reverses with the velocity: a "
+            "discontinuous disturbance, which the super-twisting term (exact for Lipschitz ones) "
+            "leaves 3-5 mm of late error at each reversal",
+        )
+        for ctrl in ("hosmc", "hosmc-nna")
+        for mode in ("paper", "nominal")
+        for arm in ("talos_arm", "xarm7")
+    },
+    **{
+        ("xarm7", "smc", mode): (
+            "saturation",
+            "ε covers the Coulomb friction (1 N·m on light links): its switching torque "
+            "saturates joints 1 and 3 for 3-11 % of the run",
+        )
+        for mode in ("paper", "nominal")
+    },
 }
+#: Extra flags per arm. xarm7's URDF gives its joints damping (2-10 N·m·s/rad) and friction
+#: (1 N·m) but no rotor inertia, so its wrist's friction time constant is 0.07 ms, below the
+#: control period: the design warns and names the fix, the rotors' inertia (tested below), which
+#: these runs give.
+ARM_FLAGS = {"xarm7": ["--armature", "0.02"]}
 #: Arms where smc is effort-limited in the paper mode: its ε is cut to fit the limits, so its
 #: torque variation is not the chattering baseline the 100× ratio compares with.
 RATIO_EXCEPTIONS = {"ur5", "ur10", "six10"}
@@ -109,6 +133,7 @@ def runs(tmp_path_factory):
                             mode,
                             "--T",
                             "5",
+                            *ARM_FLAGS.get(arm, []),
                             "--json",
                             "--out",
                             str(folder / arm / mode),
@@ -190,3 +215,22 @@ def test_designed_gains_are_in_the_results(runs):
     np.testing.assert_allclose(r.meta["params"]["epsilon"], design["params"]["epsilon"])
     assert design["bounds"]["unknown"][1] > 10  # the shoulder's unknown gravity [rad/s²]
     assert any("shoulder_lift_joint" in w for w in design["warnings"])
+
+
+def test_friction_dominated_joints_are_named_with_the_fix():
+    """xarm7 with its URDF's friction and no rotor inertia: the run says why its wrist cannot
+    follow, and how to fix it."""
+    import contextlib
+    import io
+
+    from hoctl.cli import main
+
+    buf, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(err):
+        main(["simulate", "--robot", "xarm7", "--controller", "pd", "--T", "0.1", "--json"])
+    data = json.loads(buf.getvalue())
+    assert data["friction"]["damping"] == [10.0, 10.0, 5.0, 5.0, 5.0, 2.0, 2.0]
+    assert any(
+        w.startswith("joint joint7: its friction") and "(--armature)" in w
+        for w in data["design_warnings"]
+    )

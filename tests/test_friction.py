@@ -121,8 +121,11 @@ def test_pendulum_stick_slip_law_swings_then_sticks(tmp_path):
     robot = _pendulum(tmp_path, b, fc)
     q_at, segments = _coulomb_reference(b, fc, 1.0, 4.0)
     assert len(segments) == 5 and np.isscalar(segments[-1][2])  # four swings, then at rest
-    for dt, tol in ((1e-3, 3e-3), (1e-4, 3e-4)):  # time-stepping: first order
-        res = _free(robot, 4.0, dt, 1.0, friction="stick-slip", integrator="euler")
+    # time-stepping (euler): first order; the IMEX step (rk4): more accurate, order ~½ at the
+    # instants the velocity reverses
+    for integrator, dt, tol in (("euler", 1e-3, 3e-3), ("euler", 1e-4, 3e-4),
+                                ("rk4", 1e-3, 2e-4), ("rk4", 1e-4, 6e-5)):  # fmt: skip
+        res = _free(robot, 4.0, dt, 1.0, friction="stick-slip", integrator=integrator)
         np.testing.assert_allclose(res.q[:, 0], q_at(res.t), rtol=0, atol=tol)
         tail = res.t > segments[-1][0] + 0.1
         assert np.all(res.dq[tail, 0] == 0.0)  # exactly at rest
@@ -135,15 +138,17 @@ def test_pendulum_stick_slip_law_swings_then_sticks(tmp_path):
 def test_held_below_the_friction_stays_put(tmp_path):
     robot = _pendulum(tmp_path, 0.0, 0.6)  # Coulomb friction only
     q0 = 0.05  # gravity torque 5.886 sin 0.05 = 0.29 N·m < 0.6 N·m
-    res = _free(robot, 1.0, 1e-3, q0, friction="stick-slip", integrator="euler")
-    assert np.all(res.q[:, 0] == q0) and np.all(res.dq[:, 0] == 0.0)
+    for integrator in ("euler", "rk4"):
+        res = _free(robot, 1.0, 1e-3, q0, friction="stick-slip", integrator=integrator)
+        assert np.all(res.q[:, 0] == q0) and np.all(res.dq[:, 0] == 0.0)
     moving = _free(robot, 1.0, 1e-3, 0.3, friction="stick-slip", integrator="euler")
     assert abs(moving.q[-1, 0] - 0.3) > 0.05  # 1.74 N·m > 0.6 N·m: it slides
 
 
 def test_dissipation_never_adds_energy(tmp_path):
     robot = _pendulum(tmp_path, 0.3, 0.2)
-    for kwargs in ({}, {"integrator": "euler"}, {"integrator": "euler", "friction": "stick-slip"}):
+    for kwargs in ({}, {"integrator": "euler"}, {"integrator": "euler", "friction": "stick-slip"},
+                   {"friction": "stick-slip"}):  # fmt: skip
         res = _free(robot, 3.0, 1e-3, 1.2, **kwargs)
         energy = 0.5 * I_BOB * res.dq[:, 0] ** 2 - M_BOB * G * L_ARM * np.cos(res.q[:, 0])
         assert np.all(np.diff(energy) <= 1e-9), kwargs
@@ -184,7 +189,7 @@ def test_stiff_arm_stays_stable_and_converges():
     robot = hoctl.load_robot("xarm7")
     runs = {dt: _free(robot, 0.5, dt, 0.3) for dt in (1e-3, 5e-4, 2.5e-4)}
     assert not any(r.diverged for r in runs.values())
-    q = {dt: r.q[:: int(round(1e-3 / dt))] for dt, r in runs.items()}
+    q = {dt: r.q[:: round(1e-3 / dt)] for dt, r in runs.items()}
     e1, e2 = np.abs(q[1e-3] - q[2.5e-4]).max(), np.abs(q[5e-4] - q[2.5e-4]).max()
     assert e1 < 1e-5
     assert e1 / e2 > 1.5
@@ -195,7 +200,7 @@ def test_stiff_arm_stays_stable_and_converges():
 
 
 @pytest.mark.parametrize("integrator,law", [("rk4", "urdf"), ("euler", "urdf"),
-                                            ("euler", "stick-slip")])  # fmt: skip
+                                            ("euler", "stick-slip"), ("rk4", "stick-slip")])  # fmt: skip
 @pytest.mark.parametrize("name", ["smc", "hosmc-nna"])
 def test_compiled_and_numpy_loops_agree_with_friction(name, integrator, law):
     robot = hoctl.load_robot("z1")
@@ -263,9 +268,7 @@ def test_bad_friction_values_name_the_fix():
         Friction(coulomb=-1.0).resolve(robot)
     with pytest.raises(HoctlError, match="one number, 7 numbers"):
         Friction(damping=[1.0, 2.0]).resolve(robot)
-    with pytest.raises(HoctlError, match="integrator='euler'"):
-        _free(robot, 0.01, 1e-3, 0.0, friction="stick-slip")
     with pytest.raises(HoctlError, match="friction must be 'urdf', 'none'"):
         _free(robot, 0.01, 1e-3, 0.0, friction="coulomb")
-    with pytest.raises(HoctlError, match="integrator = 'euler'"):
-        Scenario.for_robot(robot, friction="stick-slip")
+    with pytest.raises(HoctlError, match="friction must be 'urdf', 'none'"):
+        Scenario.for_robot(robot, friction=0.3)

@@ -95,6 +95,8 @@ _TOP_SAMPLES = {
     "sensor.encoder_counts": 4096, "sensor.quantization": 0.001, "sensor.delay": 2,
     "sensor.velocity": "difference", "sensor.cutoff": 30.0, "actuator.delay": 1,
     "actuator.lag": 0.005, "payload.t": 0.5, "payload.mass": 0.3, "payload.offset": [0, 0, 0.01],
+    "friction.model": "stick-slip", "friction.damping": {"joint2": 0.1},
+    "friction.coulomb": [0.1, 0.2, 0.3], "friction.velocity_scale": 0.02,
 }  # fmt: skip
 _REFERENCE_SAMPLES = {
     "sinusoid": {"amplitude": 0.05, "omega": 2.0, "offset": "home"},
@@ -157,6 +159,26 @@ def test_every_documented_key_is_read():
         robot = sc.load_robot()
         q, _, _ = sc.build_reference(robot)(np.array([0.0, 0.5]))
         assert np.all(np.isfinite(q))
+
+
+def test_friction_table_reaches_the_plant():
+    from hoctl.scenario import scenario_from_dict
+
+    sc = scenario_from_dict(
+        {"T": 0.02, "friction": {"model": "stick-slip", "damping": {"joint2": 0.1},
+                                 "coulomb": [0.1, 0.2, 0.3]}},
+        source="f.toml",
+    )  # fmt: skip
+    fr = sc.run("smc").meta["friction"]
+    assert fr["model"] == "stick-slip"
+    assert fr["damping"] == [0.0, 0.1, 0.0] and fr["coulomb"] == [0.1, 0.2, 0.3]
+    assert scenario_from_dict({"friction": {"model": "none"}}, source="f.toml").friction == "none"
+    with pytest.raises(hoctl.InvalidParameterError, match="takes no damping"):
+        scenario_from_dict({"friction": {"model": "none", "damping": 1.0}}, source="f.toml")
+    with pytest.raises(hoctl.InvalidParameterError, match=r"friction.model must be 'urdf'"):
+        scenario_from_dict({"friction": {"model": "dry"}}, source="f.toml")
+    with pytest.raises(hoctl.InvalidParameterError, match=r"friction.damping.joint2 must be"):
+        scenario_from_dict({"friction": {"damping": {"joint2": "high"}}}, source="f.toml")
 
 
 def test_a_typo_names_the_key_path_and_a_suggestion():

@@ -138,6 +138,22 @@ def add_scenario_options(p: argparse.ArgumentParser) -> None:
         "--payload-change", default=None, metavar="T:MASS",
         help="the plant's tool picks up MASS [kg] at T [s] (the controller keeps its model)",
     )  # fmt: skip
+    p.add_argument(
+        "--no-friction", action="store_true",
+        help="a frictionless plant (default: the joint damping and friction the URDF states)",
+    )  # fmt: skip
+    p.add_argument(
+        "--friction-model", choices=("smooth", "stick-slip"), default=None,
+        help="the Coulomb friction law (default smooth: f_c tanh(v / v_s))",
+    )  # fmt: skip
+    p.add_argument(
+        "--damping", action="append", default=[], metavar="[JOINT=]VALUE",
+        help="viscous damping [N m s/rad] of JOINT, or of every joint, over the URDF's",
+    )  # fmt: skip
+    p.add_argument(
+        "--coulomb", action="append", default=[], metavar="[JOINT=]VALUE",
+        help="Coulomb friction [N m] of JOINT, or of every joint, over the URDF's",
+    )  # fmt: skip
 
 
 def add_armature_option(p: argparse.ArgumentParser) -> None:
@@ -154,6 +170,12 @@ def add_armature_option(p: argparse.ArgumentParser) -> None:
 def armature_values(items: list[str]):
     """``--armature`` values: ``{joint: value}``, or one value for every joint (``None``: none
     given)."""
+    return joint_values(items, "--armature", "kg m^2", "a rotor inertia")
+
+
+def joint_values(items: list[str], flag: str, unit: str, what: str):
+    """A repeatable ``[JOINT=]VALUE`` flag's values: ``{joint: value}``, or one value for every
+    joint (``None``: none given); each a number >= 0."""
     if not items:
         return None
     out: dict = {}
@@ -164,16 +186,16 @@ def armature_values(items: list[str]):
             value = float(text)
         except ValueError:
             raise InvalidParameterError(
-                f"--armature needs JOINT=VALUE or VALUE [kg m^2], got {item!r}."
+                f"{flag} needs JOINT=VALUE or VALUE [{unit}], got {item!r}."
             ) from None
         if not value >= 0 or value == float("inf"):
-            raise InvalidParameterError(f"--armature {item!r}: a rotor inertia is a number >= 0.")
+            raise InvalidParameterError(f"{flag} {item!r}: {what} is a number >= 0.")
         if sep:
             out[joint] = value
         else:
             every = value
     if every is not None and out:
-        raise InvalidParameterError("--armature: give either one VALUE or JOINT=VALUE pairs.")
+        raise InvalidParameterError(f"{flag}: give either one VALUE or JOINT=VALUE pairs.")
     return every if every is not None else out
 
 
@@ -277,6 +299,7 @@ def _with_effects(scenario, args: argparse.Namespace):
                 f"--payload-change needs T:MASS ([s]:[kg], e.g. 1.5:0.5), got {spec!r}."
             ) from None
         scenario = scenario.replace(payload_change=change)
+    scenario = _with_friction(scenario, args)
     a_delay, lag = getattr(args, "actuator_delay", None), getattr(args, "actuator_lag", None)
     if (a_delay, lag) != (None, None):
         actuator = scenario.actuator or Actuator()
@@ -286,6 +309,34 @@ def _with_effects(scenario, args: argparse.Namespace):
             actuator = replace(actuator, lag=lag)
         scenario = scenario.replace(actuator=actuator)
     return scenario
+
+
+def _with_friction(scenario, args: argparse.Namespace):
+    """``--no-friction``, ``--friction-model``, ``--damping`` and ``--coulomb`` on top of the
+    scenario's friction."""
+    from dataclasses import replace
+
+    from hoctl.sim import Friction
+
+    model = getattr(args, "friction_model", None)
+    damping = joint_values(getattr(args, "damping", []), "--damping", "N m s/rad", "a damping")
+    coulomb = joint_values(getattr(args, "coulomb", []), "--coulomb", "N m", "a friction")
+    changed = (model, damping, coulomb) != (None, None, None)
+    if getattr(args, "no_friction", False):
+        if changed:
+            raise InvalidParameterError(
+                "--no-friction and --friction-model/--damping/--coulomb: give one or the other."
+            )
+        return scenario.replace(friction="none")
+    if not changed:
+        return scenario
+    current = scenario.friction
+    if not isinstance(current, Friction):
+        current = Friction() if current in ("urdf", "none") else Friction(model=current)
+    kw = {"model": model, "damping": damping, "coulomb": coulomb}
+    return scenario.replace(
+        friction=replace(current, **{k: v for k, v in kw.items() if v is not None})
+    )
 
 
 def _reference_flags(args: argparse.Namespace) -> dict:

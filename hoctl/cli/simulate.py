@@ -165,6 +165,8 @@ def run(args: argparse.Namespace) -> int:
         "limit_violations": result.meta.get("limit_violations", []),
         "saturated": result.saturated,
         "message": result.message,
+        "friction": result.meta.get("friction"),
+        "design_warnings": list(getattr(controller.design, "warnings", None) or []),
         "metrics": {k: summary[k] for k in CLI_METRICS},
         "units": {k: metrics.UNITS[k] for k in CLI_METRICS},
         "task_space": task,
@@ -184,6 +186,9 @@ def run(args: argparse.Namespace) -> int:
             f"{args.controller} on {robot.name}: T = {payload['T']:g} s, dt = {payload['dt']:g} s, "
             f"uncertainty = {payload['uncertainty']}, late window t >= {late:g} s"
         )
+        print(f"plant friction: {friction_line(result.meta.get('friction'))}")
+        for w in payload["design_warnings"]:
+            print(f"design: {w}", file=sys.stderr)
         rows = [(f"{k} [{metrics.UNITS[k]}]", *[float(x) for x in summary[k]]) for k in CLI_METRICS]
         print(format_table(("metric", *robot.joint_names), rows))
         print(
@@ -197,3 +202,18 @@ def run(args: argparse.Namespace) -> int:
         for kind, f in files.items():
             print(f"wrote {kind}: {f}")
     return 1 if (result.diverged or result.limits_violated) else 0
+
+
+def friction_line(friction: dict | None) -> str:
+    """A result's ``meta["friction"]`` in one line."""
+    if not friction:
+        return "none"
+
+    def values(xs):
+        xs = [float(x) for x in xs]
+        return f"{xs[0]:g}" if len(set(xs)) == 1 else " ".join(f"{x:g}" for x in xs)
+
+    law = friction["model"]
+    if law == "smooth":
+        law += f", v_s = {friction['velocity_scale']:g}"
+    return f"{law}; damping {values(friction['damping'])}; Coulomb {values(friction['coulomb'])}"

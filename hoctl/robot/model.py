@@ -462,6 +462,8 @@ class Robot(ArgumentChecks, Kinematics):
         payload: float = 0.0,
         payload_offset: Sequence[float] | None = None,
         armature_scale: float | Sequence[float] = 1.0,
+        damping_scale: float | Sequence[float] = 1.0,
+        friction_scale: float | Sequence[float] = 1.0,
         mass_std: float = 0.0,
         rng: int | np.random.Generator | None = None,
     ) -> Robot:
@@ -474,6 +476,9 @@ class Robot(ArgumentChecks, Kinematics):
             payload_offset: ``(3,)`` payload position in the last joint's frame [m]; default: the
                 origin of the last frame attached to that joint (for example the tool link).
             armature_scale: Factor on the rotor inertias (one value or ``(n,)``).
+            damping_scale: Factor on the joints' viscous damping (``model.damping``, the URDF's
+                ``<dynamics damping>``).
+            friction_scale: Factor on the joints' Coulomb friction (``model.friction``).
             mass_std: Relative standard deviation of a random mass factor per body
                 (``1 + mass_std·N(0, 1)``, clipped to [0.1, 10]), applied on top of ``mass_scale``.
             rng: Seed or generator for ``mass_std`` (required when ``mass_std > 0``).
@@ -489,6 +494,8 @@ class Robot(ArgumentChecks, Kinematics):
             payload=payload,
             payload_offset=payload_offset,
             armature_scale=armature_scale,
+            damping_scale=damping_scale,
+            friction_scale=friction_scale,
             mass_std=mass_std,
             rng=rng,
         )

@@ -73,6 +73,8 @@ def perturbed(
     payload: float = 0.0,
     payload_offset=None,
     armature_scale=1.0,
+    damping_scale=1.0,
+    friction_scale=1.0,
     mass_std: float = 0.0,
     rng=None,
 ) -> Any:
@@ -84,7 +86,12 @@ def perturbed(
     ms = per_joint(mass_scale, joint_names, "mass_scale")
     isc = ms if inertia_scale is None else per_joint(inertia_scale, joint_names, "inertia_scale")
     asc = per_joint(armature_scale, joint_names, "armature_scale")
-    for what, arr in (("mass_scale", ms), ("inertia_scale", isc), ("armature_scale", asc)):
+    dsc = per_joint(damping_scale, joint_names, "damping_scale")
+    fsc = per_joint(friction_scale, joint_names, "friction_scale")
+    for what, arr in (
+        ("mass_scale", ms), ("inertia_scale", isc), ("armature_scale", asc),
+        ("damping_scale", dsc), ("friction_scale", fsc),
+    ):  # fmt: skip
         if not np.all(np.isfinite(arr)) or np.any(arr < 0):
             raise InvalidParameterError(f"{what} must be finite and >= 0, got {arr.tolist()}.")
     if mass_std < 0 or not math.isfinite(mass_std):
@@ -114,6 +121,8 @@ def perturbed(
             payload, np.array(offset, dtype=float), np.zeros((3, 3))
         )
     out.armature = np.asarray(out.armature) * asc
+    out.damping = np.asarray(out.damping) * dsc
+    out.friction = np.asarray(out.friction) * fsc
     return out
 
 

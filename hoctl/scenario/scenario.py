@@ -292,13 +292,6 @@ class Scenario:
                 "friction must be 'urdf', 'none', 'smooth', 'stick-slip' or a hoctl.sim.Friction, "
                 f"got {f!r}."
             )
-        if self.integrator != "euler" and (
-            f == "stick-slip" or (isinstance(f, Friction) and f.model == "stick-slip")
-        ):
-            raise InvalidParameterError(
-                "the stick-slip friction law is integrated by time-stepping: use "
-                "integrator = 'euler' with it, or the smooth law with rk4."
-            )
 
     @classmethod
     def for_robot(cls, robot, *, omega: float = 1.0, **changes) -> Scenario:

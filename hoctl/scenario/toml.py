@@ -277,6 +277,7 @@ def scenario_from_dict(data: dict, source: str = "scenario") -> Scenario:
     init.finish()
 
     sensor, actuator = _effects(top)
+    friction = _friction(top)
     payload_change = None
     if "payload" in top.table:
         from hoctl.sim import PayloadChange
@@ -338,7 +339,55 @@ def scenario_from_dict(data: dict, source: str = "scenario") -> Scenario:
         sensor=sensor,
         actuator=actuator,
         payload_change=payload_change,
+        friction=friction,
     )
+
+
+def _joint_numbers(t: _Reader, key: str):
+    """A number, an array of numbers or a table ``joint = number`` (``None``: not given)."""
+    value = t.get(
+        key, (dict, list, *_NUM), None, what="a number, an array or a table joint = value"
+    )
+    if isinstance(value, dict):
+        for joint, v in value.items():
+            if not isinstance(v, _NUM) or isinstance(v, bool):
+                raise t.error(f"{key}.{joint}", f"must be a number, got {_type_name(v)}")
+        return {k: float(v) for k, v in value.items()}
+    if isinstance(value, list):
+        if not all(isinstance(v, _NUM) and not isinstance(v, bool) for v in value):
+            raise t.error(key, "must contain numbers only")
+        return [float(v) for v in value]
+    return None if value is None else float(value)
+
+
+def _friction(top: _Reader):
+    """The ``[friction]`` table (docs/scenarios.md): the plant's joint friction."""
+    if "friction" not in top.table:
+        return "urdf"
+    from hoctl.sim import Friction
+
+    t = top.table_of("friction")
+    model = t.get("model", str, "urdf")
+    damping, coulomb = _joint_numbers(t, "damping"), _joint_numbers(t, "coulomb")
+    vs = t.number("velocity_scale", None, positive=True)
+    t.finish()
+    if model not in ("urdf", "none", "smooth", "stick-slip"):
+        raise t.error("model", f"must be 'urdf', 'none', 'smooth' or 'stick-slip', got {model!r}")
+    if model == "none":
+        if (damping, coulomb, vs) != (None, None, None):
+            raise t.error("model", "= 'none' takes no damping, coulomb or velocity_scale")
+        return "none"
+    if (damping, coulomb, vs) == (None, None, None):
+        return model
+    try:
+        return Friction(
+            model="smooth" if model == "urdf" else model,
+            damping=damping,
+            coulomb=coulomb,
+            velocity_scale=0.01 if vs is None else vs,
+        )
+    except InvalidParameterError as exc:
+        raise InvalidParameterError(f"{top.source}: [friction] {exc}") from None
 
 
 #: Largest scenario file read [characters] (real ones are a few hundred).

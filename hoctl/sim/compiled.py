@@ -316,9 +316,7 @@ def _batch_loop(s, plan, law, w, ref, logs, log, kn, B, n) -> None:
             if j:  # the first plant step's torque is set by record_step
                 stage_torque(w, td, i0)
             if fr is not None:
-                ok = _friction_plant_step(
-                    fr, kn, w, batch_aba, rk4, h, h6, td, i0, alive, everyone
-                )
+                ok = _friction_plant_step(fr, kn, w, batch_aba, rk4, h, h6, td, i0, alive, everyone)
             elif rk4:
                 stage(w, aba(qT, dqT, teffT), 1, h, td, i0 + 1)
                 stage(w, aba(qsT, v2T, teffT), 2, h, td, i0 + 1)

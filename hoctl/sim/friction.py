@@ -11,20 +11,32 @@ with ``φ_j = f_c,j tanh(q̇_j / v_s)`` (``"smooth"``, ``v_s`` = :attr:`Friction
 other torques on it stay within ``f_c,j``; it slides with ``|φ_j| = f_c,j`` otherwise).
 
 Friction on light links is stiff (xarm7's wrist: ``b / I`` ≈ 1.5·10⁴ s⁻¹, far beyond what an
-explicit 1 ms step can integrate), so it is integrated implicitly, in a step of its own:
+explicit 1 ms step integrates), so it is integrated implicitly, with the rigid-body dynamics
+``q̈ = ABA(q, q̇, τ − τ_d)`` explicit:
 
-- ``integrator="rk4"`` (smooth law only): Strang splitting — half a step of friction, the RK4
-  step of the rigid arm under the applied torque, half a step of friction. Each half solves the
-  friction's flow ``M(q) v̇ = τ_f(v)`` (positions held) by the two-stage SDIRK method
-  (L-stable, order 2), so the plant step is of order 2 in the friction and stable for any
-  damping.
-- ``integrator="euler"`` (either law): time-stepping — ``v* = q̇ + h q̈(q, q̇, τ)``, then the
-  backward-Euler friction step ``M(q) (v⁺ − v*) = h τ_f(v⁺)``, then ``q⁺ = q + h v⁺``: exact sticking
-  (``v⁺ = 0`` while the friction holds), first order.
+- ``integrator="rk4"``: the IMEX Runge–Kutta step ARS(2,2,2) (Ascher, Ruuth & Spiteri 1997;
+  γ = 1 − 1/√2, δ = 1 − 1/(2γ)), L-stable in the friction, second order:
 
-Each implicit step is a strictly convex minimisation solved to round-off by
-:mod:`hoctl.sim.friction_kernels`; both simulation loops call the same kernels. The
-controller's model never includes the friction (it is what the controller does not know).
+      a₁ = ABA(q, v, τ − τ_d(t)),
+      Q₂ = q + γh v,        V₂: M(Q₂) (V₂ − v − γh a₁) = γh τ_f(V₂),
+      a₂ = ABA(Q₂, V₂, τ − τ_d(t + γh)),
+      Q₃ = q + h (δ v + (1 − δ) V₂),
+      V₃: M(Q₃) (V₃ − v − h (δ a₁ + (1 − δ) a₂) − (1 − γ)/γ (V₂ − v − γh a₁)) = γh τ_f(V₃),
+
+  and ``(q, v) ← (Q₃, V₃)`` (τ_d at t + γh interpolated between the step's start and middle).
+  Frictionless runs keep the classic RK4 step.
+- ``integrator="euler"``: time-stepping — ``v* = q̇ + h ABA(q, q̇, τ − τ_d)``, then the
+  backward-Euler friction step ``M(q) (v⁺ − v*) = h τ_f(v⁺)``, then ``q⁺ = q + h v⁺``: exact
+  sticking (``v⁺ = 0`` while the friction holds), first order.
+
+Both steps hold a stuck joint exactly at rest under the stick-slip law (every stage velocity
+is then 0); at the instants a joint sticks or slips the IMEX step's order drops to about ½ —
+still 15 times more accurate than time-stepping at 1 ms on a swinging pendulum.
+
+Each implicit equation ``M (V − r) = s τ_f(V)`` is a strictly convex minimisation, solved to
+round-off by :mod:`hoctl.sim.friction_kernels`; both simulation loops call the same code, so they
+agree to the last bit. The controller's model never includes the friction (it is what the
+controller does not know); the gain design bounds it (:mod:`hoctl.controllers.design`).
 """
 
 from __future__ import annotations
@@ -75,7 +87,7 @@ class Friction:
     """The plant's joint friction (see the module's description for the equations).
 
     Attributes:
-        model: ``"smooth"`` (default) or ``"stick-slip"`` (needs ``integrator="euler"``).
+        model: ``"smooth"`` (default) or ``"stick-slip"``.
         damping: Viscous coefficients b [N·m·s/rad or N·s/m]: ``None`` (the URDF's), one value,
             ``(n,)`` values, or a mapping joint name → value (the others keep the URDF's).
         coulomb: Coulomb friction f_c [N·m or N], given as ``damping``.
@@ -144,7 +156,8 @@ def as_friction(value: Any, robot, integrator: str) -> JointFriction | None:
             (the URDF's coefficients with that law), a :class:`Friction`, or ``None``/``False``/
             ``"none"`` (a frictionless plant).
         robot: The plant.
-        integrator: The plant integrator's name (the stick-slip law needs ``"euler"``).
+        integrator: The plant integrator's name (checked by the caller; kept for the future
+            laws that need one).
     """
     if value is None or value is False or value == "none":
         return None
@@ -161,11 +174,6 @@ def as_friction(value: Any, robot, integrator: str) -> JointFriction | None:
             f"hoctl.sim.Friction, got {type(value).__name__}."
         )
     resolved = value.resolve(robot)
-    if resolved is not None and resolved.model == "stick-slip" and integrator != "euler":
-        raise InvalidParameterError(
-            "the stick-slip friction law is integrated by time-stepping: use "
-            "integrator='euler' (--integrator euler), or the smooth law with rk4."
-        )
     return resolved
 
 

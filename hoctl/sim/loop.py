@@ -134,6 +134,7 @@ def run_loop(s: Any) -> _Log:
 
         def aba_rows(qa, va, ta):  # the plant's ABA on (B, n) rows
             return aba(qa.reshape(shape), va.reshape(shape), ta.reshape(shape)).reshape(B, n)
+
     alive = log.alive
     uniform = np.ndim(bound) == 0  # one bound for every joint: the max is the cheaper test
 

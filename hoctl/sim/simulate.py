@@ -382,9 +382,8 @@ def simulate(
             up a point mass at a given time (the controller keeps its model).
         friction: The plant's joint friction (:mod:`hoctl.sim.friction`): ``"urdf"`` (default:
             the viscous damping and Coulomb friction the URDF states, smooth law),
-            ``"smooth"``/``"stick-slip"`` (the URDF's with that law; stick-slip needs
-            ``integrator="euler"``), a :class:`~hoctl.sim.Friction` (overrides per joint), or
-            ``None``/``False``/``"none"``: frictionless. Stored in ``meta["friction"]``.
+            ``"smooth"``/``"stick-slip"`` (the URDF's with that law), a
+            :class:`~hoctl.sim.Friction` (overrides per joint), or ``None``/``False``/``"none"``: frictionless. Stored in ``meta["friction"]``.
 
     Returns:
         The :class:`~hoctl.sim.SimResult`. Its ``meta["controller"]`` and ``meta["params"]``

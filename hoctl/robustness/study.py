@@ -1,9 +1,10 @@
-"""Robustness studies: each controller of a scenario on N sampled plants that differ from the
+"""A robustness study: each controller of a scenario on N sampled plants that differ from the
 model the controller believes, and how often, and by how much, it holds up.
 
 A :class:`PlantDistribution` draws N plant variations reproducibly from a seed (a Latin hypercube
 over the unit cube, mapped to each parameter's range): the bodies' masses and inertias (one
-relative factor per body), a payload at the tool, the disturbance's amplitude, the initial error.
+relative factor per body), a payload at the tool, the disturbance's amplitude, the initial error,
+each joint's friction and rotor inertia.
 The controller is built on the scenario's robot (what it believes) and runs on each sampled plant
 (``robot.perturbed(...)``), as a single run on the compiled loop. Per sample and controller the
 study keeps the RMS and late errors, the torque's variation and peak, the saturated share and a
@@ -58,16 +59,24 @@ class PlantDistribution:
         payload: Range of the payload at the tool [kg].
         disturbance: Range of a factor on the scenario's disturbance amplitude.
         initial_error: Range of ``q(0) − q_d(0)`` [rad or m], the same on every joint.
+        friction: Relative spread of each joint's friction (one factor in ``[1 − friction,
+            1 + friction]`` per joint on both its viscous damping and its Coulomb friction; a
+            frictionless plant stays frictionless).
+        armature: Relative spread of each joint's rotor inertia (one factor per joint).
     """
 
     mass: float = 0.2
     payload: Any = (0.0, 2.0)
     disturbance: Any = (0.5, 1.5)
     initial_error: Any = (0.03, 0.15)
+    friction: float = 0.3
+    armature: float = 0.3
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.mass) and 0 <= self.mass < 1):
-            raise InvalidParameterError(f"mass spread must be in [0, 1), got {self.mass!r}.")
+        for what in ("mass", "friction", "armature"):
+            v = getattr(self, what)
+            if isinstance(v, bool) or not (isinstance(v, (int, float)) and 0 <= v < 1):
+                raise InvalidParameterError(f"{what} spread must be in [0, 1), got {v!r}.")
         if _range(self.payload, "payload")[0] < 0:
             raise InvalidParameterError("payload must be >= 0 [kg].")
         _range(self.disturbance, "disturbance")
@@ -77,7 +86,7 @@ class PlantDistribution:
         """``n`` plant variations, the same for the same seed (Latin hypercube sampling)."""
         from scipy.stats import qmc
 
-        u = qmc.LatinHypercube(d=n_joints + 3, seed=np.random.default_rng(seed)).random(n)
+        u = qmc.LatinHypercube(d=3 * n_joints + 3, seed=np.random.default_rng(seed)).random(n)
         pl, dl, el = (
             _range(self.payload, "payload"),
             _range(self.disturbance, "disturbance"),
@@ -92,6 +101,13 @@ class PlantDistribution:
                     "payload": float(pl[0] + (pl[1] - pl[0]) * row[n_joints]),
                     "disturbance_scale": float(dl[0] + (dl[1] - dl[0]) * row[n_joints + 1]),
                     "initial_error": float(el[0] + (el[1] - el[0]) * row[n_joints + 2]),
+                    "friction_scale": [
+                        float(1 + self.friction * (2 * x - 1))
+                        for x in row[n_joints + 3 : 2 * n_joints + 3]
+                    ],
+                    "armature_scale": [
+                        float(1 + self.armature * (2 * x - 1)) for x in row[2 * n_joints + 3 :]
+                    ],
                 }
             )
         return out
@@ -114,13 +130,31 @@ def run_sample(scenario, controller, sample: dict, robot=None, **simulate_option
     """One sample of a study, alone: ``controller`` (a name, built on the scenario's robot, or a
     controller) on the sampled plant. Returns the :class:`~hoctl.sim.SimResult`."""
     robot = scenario.load_robot() if robot is None else robot
-    plant = robot.perturbed(mass_scale=sample["mass_scale"], payload=sample["payload"])
+    plant = robot.perturbed(
+        mass_scale=sample["mass_scale"], payload=sample["payload"],
+        armature_scale=sample.get("armature_scale", 1.0),
+    )  # fmt: skip
     ctrl = scenario.controller(controller, robot) if isinstance(controller, str) else controller
     sc = scenario.replace(initial_error=sample["initial_error"])
     return sc.run(
         ctrl, plant, reference=scenario.build_reference(robot),  # built once per robot (IK)
         disturbance=_disturbance(scenario, plant, sample["disturbance_scale"]),
+        friction=_friction(scenario, robot, sample.get("friction_scale", 1.0)),
         meta={"scenario": sc.describe(), "plant_sample": sample}, **simulate_options,
+    )  # fmt: skip
+
+
+def _friction(scenario, robot, scale):
+    """The scenario's friction on ``robot``, each joint's coefficients × ``scale``."""
+    from hoctl.sim import Friction
+
+    fr = scenario.plant_friction(robot)
+    if fr is None:
+        return "none"
+    scale = np.broadcast_to(np.asarray(scale, dtype=float), fr.damping.shape)
+    return Friction(
+        model=fr.model, damping=fr.damping * scale, coulomb=fr.coulomb * scale,
+        velocity_scale=fr.velocity_scale,
     )  # fmt: skip
 
 
@@ -238,7 +272,8 @@ def _describe(d: dict) -> str:
     return (
         f"masses and inertias ±{100 * d['mass']:g} % per body, payload {rng(d['payload'], ' kg')}"
         f", disturbance ×{rng(d['disturbance'])}, initial error "
-        f"{rng(d['initial_error'], ' rad')} (Latin hypercube)"
+        f"{rng(d['initial_error'], ' rad')}, joint friction ±{100 * d.get('friction', 0):g} %, "
+        f"rotor inertias ±{100 * d.get('armature', 0):g} % (Latin hypercube)"
     )
 
 
@@ -276,6 +311,9 @@ def study(
     distribution: PlantDistribution | None = None,
     success_bound: float = 1e-2,
     progress=None,
+    backend: str = "serial",
+    workers: int | None = None,
+    address: str | None = None,
 ) -> StudyResult:
     """Run each controller on ``n`` sampled plants.
 
@@ -288,6 +326,10 @@ def study(
             0.5–1.5× disturbance, 0.03–0.15 rad initial error).
         success_bound: Late error bound of a success [rad].
         progress: Optional ``progress(message)``.
+        backend: ``"serial"`` (this process), ``"process"`` (a local pool) or ``"ray"``
+            (:mod:`hoctl.robustness.backends`); every backend gives the same numbers.
+        workers: Processes of the ``"process"`` backend (default: one per CPU).
+        address: The Ray cluster to join (default: a local instance for the study).
 
     Returns:
         The :class:`StudyResult`.
@@ -299,13 +341,19 @@ def study(
     robot = scenario.load_robot()
     samples = dist.sample(robot.nv, n, seed)
     late = scenario.late_window()
-    outcomes: dict[str, list[dict]] = {}
+    from hoctl.robustness.backends import CHUNK, run_jobs
+
+    jobs, owners = [], []
     for name in names:
-        if progress is not None:
-            progress(f"{name}: {n} plants")
-        outcomes[name] = [
-            _outcome(run_sample(scenario, name, smp, robot), late, success_bound) for smp in samples
-        ]
+        for k in range(0, n, CHUNK):
+            jobs.append((scenario, name, samples[k : k + CHUNK], late, float(success_bound)))
+            owners.append(name)
+    if progress is not None:
+        progress(f"{len(names)} controllers × {n} plants, {len(jobs)} jobs on {backend}")
+    parts = run_jobs(jobs, backend, workers=workers, address=address, progress=progress)
+    outcomes: dict[str, list[dict]] = {name: [] for name in names}
+    for name, part in zip(owners, parts, strict=False):
+        outcomes[name].extend(part)
     return StudyResult(
         scenario=scenario.describe(), controllers=names, samples=samples, outcomes=outcomes,
         seed=int(seed), success_bound=float(success_bound), late_start=late,
