@@ -383,7 +383,8 @@ def simulate(
         friction: The plant's joint friction (:mod:`hoctl.sim.friction`): ``"urdf"`` (default:
             the viscous damping and Coulomb friction the URDF states, smooth law),
             ``"smooth"``/``"stick-slip"`` (the URDF's with that law), a
-            :class:`~hoctl.sim.Friction` (overrides per joint), or ``None``/``False``/``"none"``: frictionless. Stored in ``meta["friction"]``.
+            :class:`~hoctl.sim.Friction` (overrides per joint), or ``None``/``False``/``"none"``:
+            frictionless. Stored in ``meta["friction"]``.
 
     Returns:
         The :class:`~hoctl.sim.SimResult`. Its ``meta["controller"]`` and ``meta["params"]``
