@@ -79,6 +79,10 @@ def test_cli_study_and_its_worst_sample(tmp_path, capsys):
     assert set(summary) == {"smc", "pd"} and summary["smc"]["n"] == 6
     report = (out / "report.md").read_text()
     assert "--T 0.4 --plant-sample" in report
+    page = (out / "report.html").read_text()
+    assert page.startswith("<!DOCTYPE html>") and "data:image/png;base64," in page
+    assert "<td>smc</td>" in page and "<code>hoctl simulate --T 0.4 --plant-sample" in page
+    assert (out / "study.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     st = load_study(out / "study.json")
     k = summary["pd"]["worst"]
     assert main(["simulate", "--T", "0.4", "--plant-sample", f"{out / 'study.json'}:{k}",
@@ -93,6 +97,10 @@ def test_cli_study_and_its_worst_sample(tmp_path, capsys):
         (lambda sc: study(sc, n=0), "n must be a whole number >= 1"),
         (lambda sc: PlantDistribution(mass=1.5), "mass spread must be in"),
         (lambda sc: PlantDistribution(payload=(-1, 1)), "payload must be >= 0"),
+        (lambda sc: PlantDistribution(friction=1.0), "friction spread must be in"),
+        (lambda sc: PlantDistribution(armature=-0.1), "armature spread must be in"),
+        (lambda sc: study(sc, n=2, backend="gpu"), "unknown study backend 'gpu'"),
+        (lambda sc: study(sc, n=2, backend="process", workers=0), "workers must be"),
     ],
 )
 def test_bad_studies(short, call, message):
@@ -106,3 +114,41 @@ def test_bad_plant_sample(tmp_path, capsys, result):
     assert "has 50 samples (0 to 49), not 99" in capsys.readouterr().err
     assert main(["simulate", "--plant-sample", "nocolon"]) == 2
     assert "needs STUDY.json:INDEX" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def rough():
+    """The paper arm with joint friction (the paper's own is frictionless) and rotor inertias."""
+    from hoctl.sim import Friction
+
+    return paper_scenario(T=0.3, friction=Friction(damping=0.2, coulomb=0.3))
+
+
+def test_friction_and_rotor_inertias_are_sampled(rough):
+    res = study(rough, controllers=["smc"], n=12, seed=5)
+    fs = np.array([s["friction_scale"] for s in res.samples])
+    assert fs.shape == (12, 3) and fs.min() >= 0.7 and fs.max() <= 1.3
+    k = 4
+    r = run_sample(rough, "smc", res.samples[k])
+    assert r.meta["friction"]["damping"] == pytest.approx(0.2 * fs[k], rel=1e-15)
+    assert r.meta["friction"]["coulomb"] == pytest.approx(0.3 * fs[k], rel=1e-15)
+    robot = rough.load_robot()
+    plant = robot.perturbed(armature_scale=res.samples[k]["armature_scale"])
+    assert plant.armature.tolist() == pytest.approx(
+        (robot.armature * np.array(res.samples[k]["armature_scale"])).tolist()
+    )
+    assert res.outcomes["smc"][k]["rmse"] == float(np.max(metrics.rmse(r)))
+
+
+def test_the_process_backend_gives_the_same_numbers(rough):
+    local = study(rough, controllers=["smc", "hosmc-nna"], n=14, seed=2)
+    pool = study(rough, controllers=["smc", "hosmc-nna"], n=14, seed=2, backend="process",
+                 workers=2)  # fmt: skip
+    assert pool.outcomes == local.outcomes and pool.samples == local.samples
+
+
+def test_the_ray_backend_gives_the_same_numbers(short, result):
+    pytest.importorskip("ray")
+    on_ray = study(short, controllers=CONTROLLERS, n=50, seed=3, backend="ray")
+    assert on_ray.samples == result.samples
+    assert on_ray.outcomes == result.outcomes  # bit for bit

@@ -17,7 +17,8 @@ _SCENARIO_FLAGS = (
     "scenario", "robot", "joints", "fixed_base", "T", "dt", "control_dt", "integrator",
     "uncertainty", "disturbance", "initial_error", "reference", "reference_param", "amplitude",
     "omega", "offset", "goal", "duration", "armature", "imports", "encoder", "sensor_delay",
-    "velocity", "actuator_delay", "actuator_lag", "payload_change",
+    "velocity", "actuator_delay", "actuator_lag", "payload_change", "no_friction",
+    "friction_model", "damping", "coulomb",
 )  # fmt: skip
 
 
@@ -26,8 +27,8 @@ def register(sub) -> None:
         sub,
         "robustness",
         "Run each controller of a scenario on N plants that differ from the model it believes "
-        "(masses, payload, disturbance, initial error) and report how often, and by how much, "
-        "it holds up.",
+        "(masses, payload, disturbance, initial error, joint friction, rotor inertias) and report "
+        "how often, and by how much, it holds up.",
         "hoctl robustness --samples 200 --seed 0 --out study",
     )
     p.add_argument(
@@ -50,6 +51,32 @@ def register(sub) -> None:
         metavar=("LO", "HI"),
         help="payload range at the tool [kg] (default 0 2)",
     )
+    p.add_argument(
+        "--friction-spread",
+        type=finite(0.0, 0.99),
+        default=0.3,
+        help="relative spread of each joint's damping and Coulomb friction (default 0.3)",
+    )
+    p.add_argument(
+        "--armature-spread",
+        type=finite(0.0, 0.99),
+        default=0.3,
+        help="relative spread of each joint's rotor inertia (default 0.3)",
+    )
+    p.add_argument(
+        "--backend",
+        choices=("serial", "process", "ray"),
+        default="serial",
+        help="where the runs execute: this process, a local process pool, or Ray (same numbers)",
+    )
+    p.add_argument(
+        "--workers", type=count(1, 1024), default=None,
+        help="processes of --backend process (default: one per CPU)",
+    )  # fmt: skip
+    p.add_argument(
+        "--ray-address", default=None, metavar="ADDRESS",
+        help="Ray cluster to join (default: a local instance for the study)",
+    )  # fmt: skip
     p.add_argument(
         "--success-bound",
         type=finite(0.0, open_min=True),
@@ -91,7 +118,10 @@ def run(args: argparse.Namespace) -> int:
 
     scenario = scenario_from_args(args)
     out = output_folder(Path(args.out))
-    dist = PlantDistribution(mass=args.mass_spread, payload=tuple(args.payload))
+    dist = PlantDistribution(
+        mass=args.mass_spread, payload=tuple(args.payload), friction=args.friction_spread,
+        armature=args.armature_spread,
+    )  # fmt: skip
 
     def progress(msg: str) -> None:
         if not args.json:
@@ -100,15 +130,27 @@ def run(args: argparse.Namespace) -> int:
     res = study(
         scenario, controllers=args.controllers, n=args.samples, seed=args.seed,
         distribution=dist, success_bound=args.success_bound, progress=progress,
+        backend=args.backend, workers=args.workers, address=args.ray_address,
     )  # fmt: skip
     res.scenario_args = _scenario_argv(args)
     path = res.save(out / "study.json")
     prefix = " ".join(shlex.quote(a) for a in res.scenario_args)
     report = res.report(str(path), prefix)
-    md = write_text(out / "report.md", report)
+    files = {"study": str(path), "report": str(write_text(out / "report.md", report))}
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        progress("no figure: matplotlib is missing (pip install hoctl[viz])")
+    else:
+        from hoctl.robustness.report import plot_study, study_html
+
+        files["figure"] = str(plot_study(res, out / "study.png") and out / "study.png")
+        html = study_html(res, report, out / "study.png")
+        files["html"] = str(write_text(out / "report.html", html))
     if args.json:
-        print_json({"summary": res.summary(), "files": {"study": str(path), "report": str(md)}})
+        print_json({"summary": res.summary(), "files": files})
     else:
         print(report)
-        print(f"wrote {path}\nwrote {md}")
+        for f in files.values():
+            print(f"wrote {f}")
     return 0

@@ -20,22 +20,13 @@ from typing import Any
 
 from hoctl.errors import HoctlError, InvalidParameterError
 
-__all__ = ["STUDY_BACKENDS", "run_jobs"]
+__all__ = ["CHUNK", "STUDY_BACKENDS", "run_jobs"]
 
 #: The backends of :func:`hoctl.robustness.study`.
 STUDY_BACKENDS = ("serial", "process", "ray")
 
 #: Plants per job (a worker builds the robot and the controller once per job).
 CHUNK = 10
-
-
-def run_job(scenario, name: str, samples: list[dict], late: float, bound: float) -> list[dict]:
-    """One job: controller ``name`` on each of ``samples``; their outcomes."""
-    from hoctl.robustness.study import _outcome, run_sample
-
-    robot = scenario.load_robot()
-    controller = scenario.controller(name, robot)
-    return [_outcome(run_sample(scenario, controller, smp, robot), late, bound) for smp in samples]
 
 
 def _worker_init() -> None:
@@ -45,9 +36,10 @@ def _worker_init() -> None:
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 
-def run_jobs(jobs: list[tuple], backend: str, *, workers: int | None = None,
-             address: str | None = None, progress=None) -> list[list[dict]]:  # fmt: skip
-    """The outcomes of each job ``(scenario, name, samples, late, bound)``, in order."""
+def run_jobs(job, args: list[tuple], backend: str, *, workers: int | None = None,
+             address: str | None = None, progress=None) -> list:  # fmt: skip
+    """``[job(*a) for a in args]`` on ``backend``, in order (``job``: a module-level function,
+    its first argument the same object for many jobs, sent to Ray once)."""
     if backend not in STUDY_BACKENDS:
         raise InvalidParameterError(
             f"unknown study backend {backend!r}; choose one of {', '.join(STUDY_BACKENDS)}."
@@ -57,17 +49,17 @@ def run_jobs(jobs: list[tuple], backend: str, *, workers: int | None = None,
         raise InvalidParameterError(f"workers must be a whole number >= 1, got {workers!r}.")
     if backend == "serial":
         out = []
-        for k, job in enumerate(jobs):
-            out.append(run_job(*job))
+        for k, a in enumerate(args):
+            out.append(job(*a))
             if progress is not None:
-                progress(f"{k + 1}/{len(jobs)} jobs")
+                progress(f"{k + 1}/{len(args)} jobs")
         return out
     if backend == "process":
-        return _process(jobs, workers or os.cpu_count() or 1)
-    return _ray(jobs, address)
+        return _process(job, args, workers or os.cpu_count() or 1)
+    return _ray(job, args, address)
 
 
-def _process(jobs, workers: int) -> list[list[dict]]:
+def _process(job, args, workers: int) -> list:
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
     from concurrent.futures.process import BrokenProcessPool
@@ -77,7 +69,7 @@ def _process(jobs, workers: int) -> list[list[dict]]:
         max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_worker_init
     ) as pool:
         try:
-            return list(pool.map(_star_job, jobs))
+            return list(pool.map(job, *zip(*args, strict=True)))
         except BrokenProcessPool as exc:
             raise HoctlError(
                 "the study's process pool broke (a worker was killed: out of memory, or by a "
@@ -86,25 +78,20 @@ def _process(jobs, workers: int) -> list[list[dict]]:
             ) from exc
 
 
-def _star_job(job: tuple) -> list[dict]:
-    return run_job(*job)
-
-
-def _ray(jobs, address: str | None) -> list[list[dict]]:
+def _ray(job, args, address: str | None) -> list:
     from hoctl.tuning.backends import RayBackend
 
     connection = RayBackend(address=address)
     connection.connect()
     ray = connection._ray
     try:
-        remote = ray.remote(run_job)  # a top-level ObjectRef argument arrives resolved
-        scenario_refs: dict[int, Any] = {}
+        remote = ray.remote(job)  # a top-level ObjectRef argument arrives resolved
+        refs: dict[int, Any] = {}
         futures = []
-        for job in jobs:
-            sc = job[0]
-            if id(sc) not in scenario_refs:
-                scenario_refs[id(sc)] = ray.put(sc)
-            futures.append(remote.remote(scenario_refs[id(sc)], *job[1:]))
+        for a in args:
+            if id(a[0]) not in refs:
+                refs[id(a[0])] = ray.put(a[0])
+            futures.append(remote.remote(refs[id(a[0])], *a[1:]))
         try:
             return ray.get(futures)
         except ray.exceptions.RayError as exc:

@@ -158,6 +158,14 @@ def _friction(scenario, robot, scale):
     )  # fmt: skip
 
 
+def run_job(scenario, name: str, samples: list[dict], late: float, bound: float) -> list[dict]:
+    """One job of a study: controller ``name`` (built once) on each of ``samples``; their
+    outcomes."""
+    robot = scenario.load_robot()
+    controller = scenario.controller(name, robot)
+    return [_outcome(run_sample(scenario, controller, smp, robot), late, bound) for smp in samples]
+
+
 def _outcome(result, late: float, bound: float) -> dict:
     from hoctl import metrics
 
@@ -247,7 +255,9 @@ class StudyResult:
             lines.append(
                 f"- {c}, sample {w} (payload {smp['payload']:.3g} kg, disturbance "
                 f"×{smp['disturbance_scale']:.3g}, initial error {smp['initial_error']:.3g} rad, "
-                f"masses ×{', '.join(f'{m:.3g}' for m in smp['mass_scale'])}): late max "
+                f"masses ×{', '.join(f'{m:.3g}' for m in smp['mass_scale'])}"
+                f"{_scales(smp, 'friction_scale', 'friction')}"
+                f"{_scales(smp, 'armature_scale', 'rotor inertias')}): late max "
                 f"{self.outcomes[c][w]['max_error_late']:.3g} rad — `hoctl simulate "
                 f"{scenario_flags + ' ' if scenario_flags else ''}--plant-sample {path}:{w} "
                 f"--controller {c}`"
@@ -259,6 +269,14 @@ class StudyResult:
         from hoctl._io import jsonable, write_text
 
         return write_text(Path(path), json.dumps(jsonable(asdict(self)), indent=1))
+
+
+def _scales(sample: dict, key: str, what: str) -> str:
+    """``", friction ×0.8–1.2"`` (the range of a sample's per-joint factors), or nothing."""
+    v = sample.get(key)
+    if not v:
+        return ""
+    return f", {what} ×{min(v):.3g}–{max(v):.3g}"
 
 
 def _describe(d: dict) -> str:
@@ -350,7 +368,7 @@ def study(
             owners.append(name)
     if progress is not None:
         progress(f"{len(names)} controllers × {n} plants, {len(jobs)} jobs on {backend}")
-    parts = run_jobs(jobs, backend, workers=workers, address=address, progress=progress)
+    parts = run_jobs(run_job, jobs, backend, workers=workers, address=address, progress=progress)
     outcomes: dict[str, list[dict]] = {name: [] for name in names}
     for name, part in zip(owners, parts, strict=False):
         outcomes[name].extend(part)
