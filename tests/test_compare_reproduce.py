@@ -110,6 +110,10 @@ def test_reproduce_quick(tmp_path, capsys):
         "comparison/figure4.png",
         "comparison/figure7.png",
         "comparison/metrics.md",
+        "robustness/study.json",
+        "robustness/report.md",
+        "robustness/report.html",
+        "robustness/study.png",
     ):
         assert (out / name).is_file(), name
     report = json.loads((out / "report.json").read_text())
@@ -118,6 +122,9 @@ def test_reproduce_quick(tmp_path, capsys):
     assert all(isinstance(c["reproduced"], bool) for c in claims.values())
     dyn = next(c for t, c in claims.items() if "closed-form" in t)
     assert dyn["reproduced"]
+    rob = next(c for t, c in claims.items() if "better than SMC" in t)
+    assert rob["section"] == "§8" and "12 sampled plants" in rob["measured"]
+    assert "robustness" in " ".join(report["timings"])
     html = (out / "report.html").read_text()
     assert html.count("data:image/png;base64,") >= 5
     assert "reproduced" in (out / "report.md").read_text()

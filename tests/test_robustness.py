@@ -152,3 +152,24 @@ def test_the_ray_backend_gives_the_same_numbers(short, result):
     on_ray = study(short, controllers=CONTROLLERS, n=50, seed=3, backend="ray")
     assert on_ray.samples == result.samples
     assert on_ray.outcomes == result.outcomes  # bit for bit
+
+
+def test_the_robustness_verdict_is_computed(result):
+    """The §8 claim's verdict follows the study's numbers (here: hosmc stands in for IPSO)."""
+    from dataclasses import replace
+
+    from hoctl.paper.claims import robustness_claim
+
+    summ = result.summary()
+    claim = robustness_claim(result, best="hosmc", baseline="smc")
+    expected = (summ["hosmc"]["success"] >= summ["smc"]["success"]
+                and summ["hosmc"]["median_max_error_late"] < summ["smc"]["median_max_error_late"])  # fmt: skip
+    assert claim.reproduced is expected and "50 sampled plants" in claim.measured
+    worse = {k: [dict(r) for r in v] for k, v in result.outcomes.items()}
+    for r in worse["hosmc"]:
+        r["max_error_late"], r["success"] = 1.0, False  # every plant fails
+    assert robustness_claim(replace(result, outcomes=worse), best="hosmc").reproduced is False
+    better = {k: [dict(r) for r in v] for k, v in result.outcomes.items()}
+    for r in better["hosmc"]:
+        r["max_error_late"], r["success"] = 0.0, True
+    assert robustness_claim(replace(result, outcomes=better), best="hosmc").reproduced is True

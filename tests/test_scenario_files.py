@@ -22,6 +22,16 @@ def test_shipped_paper_scenario_equals_the_builtin():
     assert s.controllers == ("smc", "hosmc-nna", "hosmc-nn-pso", "hosmc-nn-ipso")
 
 
+def test_shipped_robustness_scenario_equals_the_builtin():
+    from hoctl.paper import robustness_scenario
+
+    s = load_scenario(ROOT / "scenarios" / "robustness.toml")
+    p = robustness_scenario()
+    assert s.describe() == p.describe()
+    assert s.controller_params == p.controller_params and s.controllers == p.controllers
+    assert s.friction == p.friction and s.sensor == p.sensor
+
+
 def test_reference_kinds(arm):
     q = scenario_from_dict(
         {

@@ -9,7 +9,12 @@ below it imports it.
 
 from hoctl.paper.report import Claim, Report
 from hoctl.paper.reproduction import reproduce
-from hoctl.paper.scenario import PAPER_CONTROLLERS, PAPER_SMC_EPSILON, paper_scenario
+from hoctl.paper.scenario import (
+    PAPER_CONTROLLERS,
+    PAPER_SMC_EPSILON,
+    paper_scenario,
+    robustness_scenario,
+)
 from hoctl.paper.table2 import PAPER_TABLE2, Table2Protocol, Table2Result, run_table2
 
 __all__ = [
@@ -22,5 +27,6 @@ __all__ = [
     "Table2Result",
     "paper_scenario",
     "reproduce",
+    "robustness_scenario",
     "run_table2",
 ]

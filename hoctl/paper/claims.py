@@ -19,6 +19,7 @@ __all__ = [
     "comparison_claims",
     "dynamics_claim",
     "dynamics_errors",
+    "robustness_claim",
     "table2_claims",
     "table2_markdown",
     "tuning_claim",
@@ -182,3 +183,30 @@ def comparison_claims(results: dict[str, Any], late_start: float = 2.0) -> list[
             all(st[k] <= 2.0 for k in order[:3]),
         ),
     ]
+
+
+# ---------------------------------------------------------------- §8 robustness
+def robustness_claim(result, best: str = "hosmc-nn-ipso", baseline: str = "smc") -> Claim:
+    """§8's "the system is more robust than other controllers", read (docs/paper-mapping.md) as
+    the comparison the paper's argument rests on, against SMC, over a study's sampled plants:
+    ``best`` succeeds at least as often as ``baseline`` and its median late error is smaller.
+    The other controllers' values are shown beside it."""
+    summ = result.summary()
+    b, s = summ[best], summ[baseline]
+    n = len(result.samples)
+    rows = "; ".join(
+        f"{c} {summ[c]['success']}/{n}, median {summ[c]['median_max_error_late']:.2g} rad, "
+        f"95th pct {summ[c]['p95_max_error_late']:.2g} rad"
+        for c in result.controllers
+    )
+    return Claim(
+        "§8",
+        "HOSMC-NN-IPSO holds its tracking under model error and disturbance better than SMC "
+        '("the system is more robust than other controllers")',
+        f"{n} sampled plants (seed {result.seed}; masses, payload, disturbance, friction, rotor "
+        f"inertias, initial error): success (no divergence, late max |e| ≤ "
+        f"{result.success_bound:g} rad) and late max |e|: {rows}",
+        bool(
+            b["success"] >= s["success"] and b["median_max_error_late"] < s["median_max_error_late"]
+        ),
+    )

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from hoctl._io import write_text
 from hoctl.paper import claims
 from hoctl.paper.report import Report, write_report
 from hoctl.paper.scenario import paper_scenario
@@ -118,6 +119,40 @@ def _comparison(report: Report, out: Path, params_files: dict, progress) -> None
     report.claims.extend(claims.comparison_claims(comp.results, scenario.late_start))
 
 
+def _robustness(report: Report, out: Path, params_files: dict, plants: int, progress) -> None:
+    """The §8 robustness claim: the four controllers on ``plants`` sampled plants of the
+    robustness scenario (process workers on a multi-core machine, the same numbers)."""
+    from hoctl.errors import HoctlError
+    from hoctl.paper.scenario import robustness_scenario
+    from hoctl.robustness import study
+    from hoctl.robustness.report import plot_study, study_html
+
+    scenario = robustness_scenario()
+    params = {name: {"params_file": path} for name, path in params_files.items()}
+    scenario = scenario.replace(controller_params={**scenario.controller_params, **params})
+    backend = "process" if (os.cpu_count() or 1) > 1 else "serial"
+    try:
+        res = study(scenario, n=plants, seed=0, backend=backend)
+    except HoctlError as exc:  # a pool that cannot start (e.g. called from an unguarded script)
+        progress(f"robustness: {exc}; running on this process")
+        res = study(scenario, n=plants, seed=0)
+    folder = out / "robustness"
+    folder.mkdir(exist_ok=True)
+    path = res.save(folder / "study.json")
+    text = res.report(str(path), "--scenario scenarios/robustness.toml")
+    report.files["robustness study"] = str(path)
+    report.files["robustness report"] = str(write_text(folder / "report.md", text))
+    figure = plot_study(res, folder / "study.png") and folder / "study.png"
+    write_text(folder / "report.html", study_html(res, text, figure))
+    report.figures.append((f"Robustness: the four controllers on {plants} sampled plants", figure))
+    table = text.split("\n\n")[2] if text.count("\n\n") >= 2 else text
+    report.sections.append(
+        (f"Robustness: {plants} plants (masses ±20 %, payload 0–2 kg, disturbance ×0.5–1.5, "
+         "friction, 16-bit encoders)", table),
+    )  # fmt: skip
+    report.claims.append(claims.robustness_claim(res))
+
+
 def reproduce(
     out: str | os.PathLike = "hoctl-paper",
     *,
@@ -126,11 +161,13 @@ def reproduce(
     progress: Callable[[str], Any] | None = None,
 ) -> Report:
     """Reproduce the paper: dynamics check, Table 2, the IPSO tuning (shipped parameters unless
-    ``retune``), the four-controller comparison, figures, playback, and ``report.md``/``.html``.
+    ``retune``), the four-controller comparison, figures, playback, a robustness study over
+    sampled plants, and ``report.md``/``.html``.
 
     Args:
         out: Output folder.
-        quick: Smaller protocols (Table 2 with 10 runs; a 20 × 20 retune) — a few minutes at most.
+        quick: Smaller protocols (Table 2 with 10 runs; a 20 × 20 retune; 12 plants in the
+            robustness study instead of 40) — a few minutes at most.
         retune: Re-run the PSO and IPSO tuning instead of using the shipped parameters.
         progress: Called with a message before each long step.
 
@@ -156,6 +193,10 @@ def reproduce(
             ),
         ),
         ("four-controller comparison", lambda: _comparison(report, out, tuned, progress)),
+        (
+            "robustness study",
+            lambda: _robustness(report, out, tuned, 12 if quick else 40, progress),
+        ),
         ("report", lambda: write_report(report, out, quick=quick)),
     ]
     for i, (name, fn) in enumerate(steps, 1):
