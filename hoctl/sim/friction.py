@@ -196,6 +196,7 @@ class FrictionStep:
         self.F = np.ascontiguousarray(friction.coulomb, dtype=float)
         self.stick = friction.model == "stick-slip"
         self.imex = integrator == "rk4"
+        self._buf = None
         self.set_plant(robot)
 
     def set_plant(self, robot) -> None:
@@ -230,21 +231,23 @@ class FrictionStep:
         Returns:
             The new ``(q, v)``, new arrays.
         """
-        h = self.h
+        h, kn = self.h, self.kernels
+        B, n = q.shape
+        if self._buf is None or self._buf.shape[1] != B:
+            self._buf = np.empty((8, B, n))
+        a1, q2, r2, v2, q3, v3, teff, tmid = self._buf
+        kn.torque_minus(tau, td0, teff)
         if not self.imex:  # semi-implicit Euler's velocity, the friction step, the position
-            v = v + h * aba(q, v, tau - td0)
+            v = v + h * aba(q, v, teff)
             self.solve(q, v, h, alive, all_alive)
             return q + h * v, v
-        g = self.kernels.GAMMA
-        d = 1.0 - 0.5 / g
+        g = kn.GAMMA
         hg = h * g
-        a1 = np.array(aba(q, v, tau - td0))  # a copy: aba may return its own buffer
-        q2 = q + hg * v
-        r2 = v + hg * a1
-        v2 = r2.copy()
+        a1[...] = aba(q, v, teff)  # a copy: aba may return its own buffer
+        kn.imex_stage2(q, v, a1, hg, q2, r2, v2)
         self.solve(q2, v2, hg, alive, all_alive)
-        a2 = aba(q2, v2, tau - (td0 + (2.0 * g) * (td_mid - td0)))
-        q3 = q + h * (d * v + (1.0 - d) * v2)
-        v3 = v + h * (d * a1 + (1.0 - d) * a2) + (1.0 - g) / g * (v2 - r2)
+        kn.torque_minus(tau, td0 + (2.0 * g) * (td_mid - td0), tmid)
+        a2 = aba(q2, v2, tmid)
+        kn.imex_stage3(q, v, a1, a2, v2, r2, h, 1.0 - 0.5 / g, (1.0 - g) / g, q3, v3)
         self.solve(q3, v3, hg, alive, all_alive)
-        return q3, v3
+        return q3.copy(), v3.copy()

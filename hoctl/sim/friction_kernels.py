@@ -25,7 +25,7 @@ import numpy as np
 
 from hoctl._jit import njit
 
-__all__ = ["GAMMA", "implicit_step"]
+__all__ = ["GAMMA", "imex_stage2", "imex_stage3", "implicit_step"]
 
 #: The coefficient γ = 1 − 1/√2 of the IMEX step (:mod:`hoctl.sim.friction`).
 GAMMA = 1.0 - math.sqrt(0.5)
@@ -273,3 +273,34 @@ def implicit_step(M, v, h, D, F, vs, stick, alive, all_alive):
         if ok:
             for i in range(n):
                 v[k, i] = out[i]
+
+
+@njit
+def imex_stage2(q, v, a1, hg, q2, r2, v2):
+    """The IMEX step's second stage before its solve: ``Q₂ = q + γh v``, ``r₂ = v + γh a₁``,
+    and ``V₂`` started at ``r₂`` (all ``(B, n)``)."""
+    for b in range(q.shape[0]):
+        for i in range(q.shape[1]):
+            q2[b, i] = q[b, i] + hg * v[b, i]
+            r = v[b, i] + hg * a1[b, i]
+            r2[b, i] = r
+            v2[b, i] = r
+
+
+@njit
+def imex_stage3(q, v, a1, a2, v2, r2, h, d, c, q3, v3):
+    """The IMEX step's third stage before its solve: ``Q₃ = q + h (δ v + (1 − δ) V₂)``,
+    ``r₃ = v + h (δ a₁ + (1 − δ) a₂) + c (V₂ − r₂)`` (``c = (1 − γ)/γ``) in ``v3``."""
+    e = 1.0 - d
+    for b in range(q.shape[0]):
+        for i in range(q.shape[1]):
+            q3[b, i] = q[b, i] + h * (d * v[b, i] + e * v2[b, i])
+            v3[b, i] = v[b, i] + h * (d * a1[b, i] + e * a2[b, i]) + c * (v2[b, i] - r2[b, i])
+
+
+@njit
+def torque_minus(tau, td, out):
+    """``out = τ − τ_d`` (``tau`` ``(B, n)``, ``td`` ``(n,)``)."""
+    for b in range(tau.shape[0]):
+        for i in range(tau.shape[1]):
+            out[b, i] = tau[b, i] - td[i]
