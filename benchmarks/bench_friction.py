@@ -35,8 +35,10 @@ def main(argv=None) -> int:
             cells = []
             for integrator, law in (("rk4", "smooth"), ("rk4", "stick-slip"),
                                     ("euler", "smooth"), ("euler", "stick-slip")):  # fmt: skip
-                ref = base if integrator == "rk4" else per_step(
-                    sc, name, robot, friction="none", integrator=integrator
+                ref = (
+                    base
+                    if integrator == "rk4"
+                    else per_step(sc, name, robot, friction="none", integrator=integrator)
                 )
                 us = per_step(sc, name, robot, friction=law, integrator=integrator)
                 cells.append(f"{integrator}/{law} {us:.1f} µs ({us / ref:.2f}×)")

@@ -122,7 +122,7 @@ def test_reproduce_quick(tmp_path, capsys):
     assert all(isinstance(c["reproduced"], bool) for c in claims.values())
     dyn = next(c for t, c in claims.items() if "closed-form" in t)
     assert dyn["reproduced"]
-    rob = next(c for t, c in claims.items() if "better than SMC" in t)
+    rob = next(c for t, c in claims.items() if "under model error" in t)
     assert rob["section"] == "§8" and "12 sampled plants" in rob["measured"]
     assert "robustness" in " ".join(report["timings"])
     html = (out / "report.html").read_text()

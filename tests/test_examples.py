@@ -14,6 +14,7 @@ FAST = {
     "cartesian_circle.py": ["--T", "2", "--out", "figures"],
     "custom_controller.py": ["--T", "3"],
     "paper_reproduction.py": ["--quick"],
+    "robustness_study.py": ["--samples", "4", "--T", "1", "--out", "study"],
     "ur5_panda_tracking.py": ["--T", "3"],
     "tuning_on_ray.py": ["--particles", "4", "--iters", "2", "--horizon", "1.5"],
 }
@@ -44,3 +45,5 @@ def test_example_runs(name, tmp_path):
         assert len(errors) == 4 and max(errors) <= 1e-2
     if name == "paper_reproduction.py":
         assert (tmp_path / "paper" / "report.html").is_file()
+    if name == "robustness_study.py":
+        assert "| pd | " in out.stdout and (tmp_path / "study" / "study.png").is_file()

@@ -272,3 +272,24 @@ def test_bad_friction_values_name_the_fix():
         _free(robot, 0.01, 1e-3, 0.0, friction="coulomb")
     with pytest.raises(HoctlError, match="friction must be 'urdf', 'none'"):
         Scenario.for_robot(robot, friction=0.3)
+
+
+def test_friction_flags_on_the_command_line(tmp_path, capsys):
+    import json
+
+    from hoctl.cli import main
+
+    base = ["simulate", "--robot", "xarm7", "--controller", "pd", "--T", "0.05", "--json"]
+    assert main([*base, "--no-friction"]) == 0
+    assert json.loads(capsys.readouterr().out)["friction"] is None
+    assert main([*base, "--friction-model", "stick-slip", "--damping", "joint7=0.5",
+                 "--coulomb", "0.1"]) == 0  # fmt: skip
+    fr = json.loads(capsys.readouterr().out)["friction"]
+    assert fr["model"] == "stick-slip" and fr["coulomb"] == [0.1] * 7
+    assert fr["damping"] == [10.0, 10.0, 5.0, 5.0, 5.0, 2.0, 0.5]
+    assert main([*base, "--no-friction", "--damping", "1"]) == 2
+    assert "--no-friction and --friction-model/--damping/--coulomb" in capsys.readouterr().err
+    assert main([*base, "--coulomb", "joint7=-1"]) == 2
+    assert "a friction is a number >= 0" in capsys.readouterr().err
+    assert main([*base, "--damping", "wrist=1"]) == 2
+    assert "no joint 'wrist'" in capsys.readouterr().err

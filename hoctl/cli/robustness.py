@@ -113,7 +113,7 @@ def _scenario_argv(args: argparse.Namespace) -> list[str]:
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from hoctl._io import output_folder, write_text
+    from hoctl._io import output_folder
     from hoctl.robustness import PlantDistribution, study
 
     scenario = scenario_from_args(args)
@@ -133,20 +133,12 @@ def run(args: argparse.Namespace) -> int:
         backend=args.backend, workers=args.workers, address=args.ray_address,
     )  # fmt: skip
     res.scenario_args = _scenario_argv(args)
-    path = res.save(out / "study.json")
     prefix = " ".join(shlex.quote(a) for a in res.scenario_args)
-    report = res.report(str(path), prefix)
-    files = {"study": str(path), "report": str(write_text(out / "report.md", report))}
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
+    written = res.write(out, prefix)
+    if "figure" not in written:
         progress("no figure: matplotlib is missing (pip install hoctl[viz])")
-    else:
-        from hoctl.robustness.report import plot_study, study_html
-
-        files["figure"] = str(plot_study(res, out / "study.png") and out / "study.png")
-        html = study_html(res, report, out / "study.png")
-        files["html"] = str(write_text(out / "report.html", html))
+    files = {k: str(v) for k, v in written.items()}
+    report = Path(files["report"]).read_text()
     if args.json:
         print_json({"summary": res.summary(), "files": files})
     else:

@@ -11,7 +11,6 @@ from typing import Any
 
 import numpy as np
 
-from hoctl._io import write_text
 from hoctl.paper import claims
 from hoctl.paper.report import Report, write_report
 from hoctl.paper.scenario import paper_scenario
@@ -125,7 +124,6 @@ def _robustness(report: Report, out: Path, params_files: dict, plants: int, prog
     from hoctl.errors import HoctlError
     from hoctl.paper.scenario import robustness_scenario
     from hoctl.robustness import study
-    from hoctl.robustness.report import plot_study, study_html
 
     scenario = robustness_scenario()
     params = {name: {"params_file": path} for name, path in params_files.items()}
@@ -136,15 +134,14 @@ def _robustness(report: Report, out: Path, params_files: dict, plants: int, prog
     except HoctlError as exc:  # a pool that cannot start (e.g. called from an unguarded script)
         progress(f"robustness: {exc}; running on this process")
         res = study(scenario, n=plants, seed=0)
-    folder = out / "robustness"
-    folder.mkdir(exist_ok=True)
-    path = res.save(folder / "study.json")
-    text = res.report(str(path), "--scenario scenarios/robustness.toml")
-    report.files["robustness study"] = str(path)
-    report.files["robustness report"] = str(write_text(folder / "report.md", text))
-    figure = plot_study(res, folder / "study.png") and folder / "study.png"
-    write_text(folder / "report.html", study_html(res, text, figure))
-    report.figures.append((f"Robustness: the four controllers on {plants} sampled plants", figure))
+    files = res.write(out / "robustness", "--scenario scenarios/robustness.toml")
+    text = files["report"].read_text()
+    report.files["robustness study"] = str(files["study"])
+    report.files["robustness report"] = str(files["report"])
+    if "figure" in files:
+        report.figures.append(
+            (f"Robustness: the four controllers on {plants} sampled plants", str(files["figure"]))
+        )
     table = text.split("\n\n")[2] if text.count("\n\n") >= 2 else text
     report.sections.append(
         (f"Robustness: {plants} plants (masses ±20 %, payload 0–2 kg, disturbance ×0.5–1.5, "

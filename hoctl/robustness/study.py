@@ -264,6 +264,35 @@ class StudyResult:
             )
         return "\n".join(lines) + "\n"
 
+    def write(self, folder: str | os.PathLike, scenario_flags: str = "") -> dict[str, Path]:
+        """The study's files in ``folder`` (each written atomically): ``study.json``,
+        ``report.md``, and with matplotlib the box plots ``study.png`` and ``report.html`` (the
+        report with the figure inlined).
+
+        Args:
+            folder: The output folder (created if missing).
+            scenario_flags: As for :meth:`report`.
+
+        Returns:
+            The paths by kind: ``study``, ``report``, and ``figure``, ``html``.
+        """
+        from hoctl._io import make_folder, write_text
+
+        folder = make_folder(folder)
+        path = self.save(folder / "study.json")
+        text = self.report(str(path), scenario_flags)
+        files = {"study": path, "report": write_text(folder / "report.md", text)}
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:  # the figures need hoctl[viz]
+            return files
+        from hoctl.robustness.report import plot_study, study_html
+
+        plot_study(self, folder / "study.png")
+        files["figure"] = folder / "study.png"
+        files["html"] = write_text(folder / "report.html", study_html(self, text, files["figure"]))
+        return files
+
     def save(self, path: str | os.PathLike) -> Path:
         """The study as JSON (written atomically); :func:`load_study` reads it back."""
         from hoctl._io import jsonable, write_text
