@@ -14,11 +14,13 @@ from hoctl.scenario import Scenario
 
 
 def per_step(sc, name: str, robot, **kwargs) -> float:
-    sc.run(name, robot, T=0.05, **kwargs)  # compile and warm up
+    """µs per control step of ``sc.run`` (the controller designed once, outside the timing)."""
+    ctrl = sc.controller(name, robot)
+    sc.run(ctrl, robot, T=0.05, **kwargs)  # compile and warm up
     best = float("inf")
     for _ in range(3):
         t0 = time.perf_counter()
-        r = sc.run(name, robot, **kwargs)
+        r = sc.run(ctrl, robot, **kwargs)
         best = min(best, (time.perf_counter() - t0) / r.t.size)
     return best * 1e6
 

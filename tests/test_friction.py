@@ -237,6 +237,18 @@ def test_overrides_per_joint():
     assert res.meta["friction"]["damping"] == pytest.approx([0.003] * 7)
 
 
+def test_friction_torque_of_each_law():
+    robot = hoctl.load_robot("xarm7")
+    v = np.linspace(-0.05, 0.05, 7)
+    smooth = Friction(velocity_scale=0.02).resolve(robot)
+    np.testing.assert_allclose(
+        smooth.torque(v), -smooth.damping * v - np.tanh(v / 0.02), rtol=1e-15, atol=1e-15
+    )
+    stick = Friction(model="stick-slip").resolve(robot)
+    assert stick.torque(v).tolist() == (-stick.damping * v - np.sign(v)).tolist()
+    assert stick.torque(np.zeros((2, 7))).shape == (2, 7)
+
+
 def test_design_accounts_for_the_friction():
     robot = hoctl.load_robot("z1")
     with_f = Scenario.for_robot(robot).design_controller("smc", robot)

@@ -443,7 +443,7 @@ class Scenario:
         or ``None`` for a frictionless plant."""
         from hoctl.sim.friction import as_friction
 
-        return as_friction(self.friction, robot, self.integrator)
+        return as_friction(self.friction, robot)
 
     def design_controller(self, name: str, robot, uncertainty=None):
         """The designed gains of controller ``name`` for this scenario on ``robot``."""

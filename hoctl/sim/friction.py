@@ -148,7 +148,7 @@ class JointFriction:
         return -self.damping * dq - self.coulomb * np.sign(dq)
 
 
-def as_friction(value: Any, robot, integrator: str) -> JointFriction | None:
+def as_friction(value: Any, robot) -> JointFriction | None:
     """``simulate(friction=...)`` resolved on the plant ``robot``.
 
     Args:
@@ -156,8 +156,6 @@ def as_friction(value: Any, robot, integrator: str) -> JointFriction | None:
             (the URDF's coefficients with that law), a :class:`Friction`, or ``None``/``False``/
             ``"none"`` (a frictionless plant).
         robot: The plant.
-        integrator: The plant integrator's name (checked by the caller; kept for the future
-            laws that need one).
     """
     if value is None or value is False or value == "none":
         return None
@@ -173,8 +171,7 @@ def as_friction(value: Any, robot, integrator: str) -> JointFriction | None:
             "friction must be 'urdf', 'none', 'smooth', 'stick-slip', False or a "
             f"hoctl.sim.Friction, got {type(value).__name__}."
         )
-    resolved = value.resolve(robot)
-    return resolved
+    return value.resolve(robot)
 
 
 class FrictionStep:
@@ -211,9 +208,8 @@ class FrictionStep:
         if self._M is None or self._M.shape[0] != B:
             self._M = np.empty((B, n, n))
         crba, model, data, M = self._crba, self._model, self._data, self._M
-        with np.errstate(all="ignore"):
-            for b in range(B):
-                M[b] = crba(model, data, q[b])
+        for b in range(B):
+            M[b] = crba(model, data, q[b])
         return M
 
     def solve(self, q, v, s: float, alive, all_alive: bool) -> None:
@@ -246,7 +242,7 @@ class FrictionStep:
         a1[...] = aba(q, v, teff)  # a copy: aba may return its own buffer
         kn.imex_stage2(q, v, a1, hg, q2, r2, v2)
         self.solve(q2, v2, hg, alive, all_alive)
-        kn.torque_minus(tau, td0 + (2.0 * g) * (td_mid - td0), tmid)
+        kn.torque_minus_between(tau, td0, td_mid, 2.0 * g, tmid)
         a2 = aba(q2, v2, tmid)
         kn.imex_stage3(q, v, a1, a2, v2, r2, h, 1.0 - 0.5 / g, (1.0 - g) / g, q3, v3)
         self.solve(q3, v3, hg, alive, all_alive)

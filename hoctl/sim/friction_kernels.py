@@ -25,7 +25,14 @@ import numpy as np
 
 from hoctl._jit import njit
 
-__all__ = ["GAMMA", "imex_stage2", "imex_stage3", "implicit_step"]
+__all__ = [
+    "GAMMA",
+    "imex_stage2",
+    "imex_stage3",
+    "implicit_step",
+    "torque_minus",
+    "torque_minus_between",
+]
 
 #: The coefficient γ = 1 − 1/√2 of the IMEX step (:mod:`hoctl.sim.friction`).
 GAMMA = 1.0 - math.sqrt(0.5)
@@ -304,3 +311,11 @@ def torque_minus(tau, td, out):
     for b in range(tau.shape[0]):
         for i in range(tau.shape[1]):
             out[b, i] = tau[b, i] - td[i]
+
+
+@njit
+def torque_minus_between(tau, td0, td1, c, out):
+    """``out = τ − (τ_d0 + c (τ_d1 − τ_d0))``: the disturbance interpolated at ``c``."""
+    for b in range(tau.shape[0]):
+        for i in range(tau.shape[1]):
+            out[b, i] = tau[b, i] - (td0[i] + c * (td1[i] - td0[i]))

@@ -435,10 +435,9 @@ def simulate(
                 setup.info[what] = dataclasses.asdict(value)
         setup.sensor, setup.actuator = sensor, actuator
         setup.payload_change = payload_change
-    if friction is not None and friction is not False and friction != "none":
-        from hoctl.sim.friction import as_friction
+    from hoctl.sim.friction import as_friction
 
-        setup.friction = as_friction(friction, robot, integrator)
+    setup.friction = as_friction(friction, robot)
     setup.info["friction"] = None if setup.friction is None else setup.friction.describe()
     if progress:
         from hoctl.sim.progress import StepProgress
