@@ -23,6 +23,7 @@ __all__ = [
     "LATE_START",
     "UNITS",
     "control_effort",
+    "convergence_time",
     "ee_errors",
     "ee_max_error",
     "ee_orientation_max_error",
@@ -30,12 +31,14 @@ __all__ = [
     "ee_rmse",
     "hf_energy_ratio",
     "iae",
+    "input_convergence_time",
     "ise",
     "itae",
     "late_start_for",
     "max_abs_error",
     "mean_squared_derivative",
     "overshoot",
+    "reference_torque",
     "rmse",
     "settling_time",
     "sign_change_rate",
@@ -115,23 +118,75 @@ def max_abs_error(result, start: float | None = LATE_START) -> np.ndarray:
     return np.max(np.abs(result.e[m]), axis=0)
 
 
+def convergence_time(t, x, band) -> np.ndarray:
+    """First instant after which ``|x| <= band`` for the rest of the signal [s] (``t[0]`` if
+    always, ``inf`` if the last sample is outside). A pure function of arrays.
+
+    Args:
+        t: ``(K,)`` instants [s].
+        x: ``(K, ...)`` the signal (an error, a torque deviation).
+        band: The band, > 0: a number or an array broadcasting against ``x[0]``.
+    """
+    band = np.asarray(band, dtype=float)
+    if not np.all(band > 0):
+        raise InvalidParameterError(f"the band must be > 0, got {band.tolist()}.")
+    outside = ~(np.abs(np.asarray(x)) <= band)  # NaN counts as outside
+    K = outside.shape[0]
+    rev = outside[::-1]
+    any_out = rev.any(axis=0)
+    last_out = K - 1 - np.argmax(rev, axis=0)  # the last sample outside the band
+    idx = np.where(any_out, last_out + 1, 0)
+    return np.append(np.asarray(t, dtype=float), np.inf)[idx]
+
+
 def settling_time(result, tol: float = 1e-3) -> np.ndarray:
     """First time after which ``|e| <= tol`` for the rest of the run [s] (``inf`` if never)."""
     if not tol > 0:
         raise InvalidParameterError(f"tol must be > 0, got {tol}.")
-    outside = np.abs(result.e) > tol  # (K, ...)
-    K = outside.shape[0]
-    # index of the last sample outside the band, per joint
-    rev = outside[::-1]
-    any_out = rev.any(axis=0)
-    last_out = K - 1 - np.argmax(rev, axis=0)
-    idx = np.where(any_out, last_out + 1, 0)
-    t_ext = np.append(result.t, np.inf)
-    return t_ext[idx]
+    return convergence_time(result.t, result.e, tol)
+
+
+def reference_torque(result, robot) -> np.ndarray:
+    """The torque that holds the plant exactly on the reference [N·m]: ``M(q_d) q̈_d + C(q_d,
+    q̇_d) q̇_d + G(q_d) + τ_d`` on ``robot`` (the plant), plus its joint friction at ``q̇_d`` when
+    the run had any (``meta["friction"]``; the stick-slip law taken at its sliding value)."""
+    qd, dqd, ddqd = result.q_ref, result.dq_ref, result.ddq_ref
+    tau = robot.inverse_dynamics(qd.reshape(-1, qd.shape[-1]), dqd.reshape(-1, qd.shape[-1]),
+                                 ddqd.reshape(-1, qd.shape[-1])).reshape(qd.shape)  # fmt: skip
+    tau = tau + result.tau_d
+    fr = result.meta.get("friction") if isinstance(result.meta, dict) else None
+    if fr:
+        b, fc = np.asarray(fr["damping"]), np.asarray(fr["coulomb"])
+        law = np.tanh(dqd / fr["velocity_scale"]) if fr["model"] == "smooth" else np.sign(dqd)
+        tau = tau + b * dqd + fc * law
+    if np.ndim(result.tau) == 3:  # a batch: the same reference for every run
+        tau = np.broadcast_to(tau[:, None, :], result.tau.shape)
+    return tau
+
+
+def input_convergence_time(result, robot, band: float = 0.05) -> np.ndarray:
+    """When the control input settles [s]: the first time after which ``|τ − τ_ref| <= band ·
+    max |τ_ref|`` for the rest of the run, per joint (``inf`` if never). ``τ_ref`` is the
+    :func:`reference_torque` (a tracking controller's torque tends to it; a chattering one never
+    stays near it), and the band one value for every joint: ``band`` times the largest
+    ``|τ_ref|`` of any joint over the run (a light joint needs almost no torque, and a band
+    relative to its own would measure noise).
+
+    Args:
+        result: The run.
+        robot: The plant it ran on.
+        band: The band, relative to the largest ``|τ_ref|`` (default 5 %).
+    """
+    if not band > 0:
+        raise InvalidParameterError(f"band must be > 0, got {band}.")
+    ref = reference_torque(result, robot)
+    scale = max(float(np.max(np.abs(ref))), 1e-9)
+    return convergence_time(result.t, result.tau - ref, band * scale)
 
 
 def overshoot(result) -> np.ndarray:
-    """Largest error of the opposite sign to the initial error [rad] (0 if none)."""
+    """Largest excursion of the error past zero, to the side opposite its initial value [rad]
+    (0 if none): ``max(−sign(e(0)) e)`` — an error that crosses zero and goes on."""
     e = result.e
     s0 = np.sign(e[0])
     s0 = np.where(s0 == 0, 1.0, s0)

@@ -106,3 +106,46 @@ def test_summary_has_every_metric():
         "dt",
     ):
         assert key in s
+
+
+def test_convergence_time_known_answers():
+    x = np.stack([0.1 * np.exp(-2.0 * T), np.full(T.size, 0.01), 0.1 * np.cos(T)], axis=1)
+    ct = metrics.convergence_time(T, x, [0.05, 0.05, 0.07])  # a band per column
+    assert ct[0] == pytest.approx(np.log(2.0) / 2.0, abs=1e-3)  # 0.1 e^{-2t} = 0.05
+    assert ct[1] == 0.0  # always inside: the first instant
+    # |0.1 cos t| <= 0.07 on [acos 0.7, π − acos 0.7] and from π + acos 0.7 to the end (4 s)
+    assert ct[2] == pytest.approx(np.pi + np.arccos(0.7), abs=1e-3)
+    assert np.isinf(metrics.convergence_time(T, x, 0.05)[2])  # |0.1 cos 4| = 0.065: outside
+    assert np.isinf(metrics.convergence_time(T, np.where(T > 3.999, 1.0, 0.0), 0.5))
+    nan = np.where(T > 3.0, np.nan, 0.0)
+    assert np.isinf(metrics.convergence_time(T, nan, 0.5))  # NaN is never inside
+    with pytest.raises(hoctl.InvalidParameterError, match="band must be > 0"):
+        metrics.convergence_time(T, x, 0.0)
+
+
+def test_overshoot_of_an_error_that_swings_through_zero():
+    r = make(T, np.stack([0.09 * np.cos(T), -0.05 * np.cos(2 * T)], axis=1))
+    assert_allclose(metrics.overshoot(r), [0.09, 0.05], rtol=1e-6)  # cos reaches −1 on [0, 4]
+
+
+def test_input_convergence_time_against_the_reference_torque():
+    from dataclasses import replace
+
+    sc = hoctl.paper_scenario(T=2.0)
+    robot = sc.load_robot()
+    res = sc.run("hosmc-nna", robot)
+    ref = metrics.reference_torque(res, robot)
+    # on the reference, at rest on it, the torque is exactly the inverse dynamics plus τ_d
+    k = 700
+    expected = robot.inverse_dynamics(res.q_ref[k], res.dq_ref[k], res.ddq_ref[k]) + res.tau_d[k]
+    assert_allclose(ref[k], expected, rtol=1e-12, atol=1e-12)
+    # a torque that deviates by A e^{−t/τ₀}: it enters the 5 % band at τ₀ ln(A / (0.05 · scale))
+    scale = float(np.max(np.abs(ref)))
+    A, tau0 = 10.0, 0.3
+    fake = replace(res, tau=ref + A * np.exp(-res.t / tau0)[:, None])
+    expected_t = tau0 * np.log(A / (0.05 * scale))
+    assert_allclose(metrics.input_convergence_time(fake, robot), expected_t, atol=1e-3)
+    chattering = replace(res, tau=ref + 5.0 * np.sign(np.sin(500 * res.t))[:, None])
+    assert np.all(np.isinf(metrics.input_convergence_time(chattering, robot)))
+    with pytest.raises(hoctl.InvalidParameterError, match="band must be > 0"):
+        metrics.input_convergence_time(res, robot, band=-1.0)

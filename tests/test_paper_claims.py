@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import hoctl
 from hoctl import metrics
 from hoctl.paper import paper_scenario
 
@@ -73,3 +74,29 @@ def test_other_arms_track_with_default_gains(robot_case, controller, uncertainty
     assert not result.diverged, result.message
     late = metrics.max_abs_error(result, 2.0)
     assert np.all(late <= 1e-2), late
+
+
+def test_convergence_verdicts_are_computed_and_flip_with_the_gains():
+    """§7's convergence claims follow the runs: slowing HOSMC-NN-IPSO's homogeneous law
+    (a1 = 40 → 10) flips "converges to zero faster" to not reproduced (with the controller
+    that is faster named), and "reduces the overshoot" to reproduced (a slow law does not
+    overshoot)."""
+    from hoctl.paper import claims
+    from hoctl.paper.claims import TUNED_ORDER
+
+    sc = hoctl.paper_scenario(T=3.0)
+    robot = sc.load_robot()
+    base = {k: sc.run(k, robot) for k in TUNED_ORDER}
+    before = {c.text: c for c in claims.convergence_claims(base, robot)}
+    slow = sc.replace(controller_params={**sc.controller_params, "hosmc-nn-ipso": {"a1": 10.0}})
+    changed = {**base, "hosmc-nn-ipso": slow.run("hosmc-nn-ipso", robot)}
+    after = {c.text: c for c in claims.convergence_claims(changed, robot)}
+    faster = next(t for t in before if "converges to zero faster" in t)
+    overshoot = next(t for t in before if "overshoot" in t)
+    assert before[faster].reproduced and not after[faster].reproduced
+    assert after[faster].why.startswith("hosmc-nn-pso settles joint 1 first")
+    assert not before[overshoot].reproduced and after[overshoot].reproduced
+    assert before[overshoot].why.startswith("smc overshoots least")
+    pso = next(t for t in before if "by 0.45" in t)
+    assert not after[pso].reproduced
+    assert after[pso].why.startswith("HOSMC-NN-PSO's error is the smaller one")

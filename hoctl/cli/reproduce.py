@@ -40,6 +40,8 @@ def run(args: argparse.Namespace) -> int:
     for c in report.claims:
         mark = "reproduced    " if c.reproduced else "NOT reproduced"
         print(f"{mark}  {c.section:12s} {c.text}\n                {c.measured}")
+        if c.why and not c.reproduced:
+            print(f"                why: {c.why}")
     print(f"\n{report.n_reproduced} of {len(report.claims)} claims reproduced")
     print(f"report: {report.files['report.md']} and {report.files['report.html']}")
     return 0

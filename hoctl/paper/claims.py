@@ -17,6 +17,7 @@ from hoctl.paper.report import Claim
 __all__ = [
     "TUNED_ORDER",
     "comparison_claims",
+    "convergence_claims",
     "dynamics_claim",
     "dynamics_errors",
     "robustness_claim",
@@ -183,6 +184,86 @@ def comparison_claims(results: dict[str, Any], late_start: float = 2.0) -> list[
             all(st[k] <= 2.0 for k in order[:3]),
         ),
     ]
+
+
+def convergence_claims(results: dict[str, Any], robot, band: float = 0.05) -> list[Claim]:
+    """§7's claims on how fast each controller converges, on the four controllers' results
+    (keys: :data:`TUNED_ORDER`) and the plant ``robot``: joint 1's settling time and overshoot
+    (Figs. 4a, 5a), the PSO-vs-IPSO error on joint 2 (Fig. 5b), the control input's
+    convergence (Fig. 7). One run each; the readings are in docs/paper-mapping.md."""
+    from hoctl import metrics
+
+    order = list(TUNED_ORDER)
+    best = order[0]
+    settle = {k: metrics.settling_time(results[k], 1e-3) for k in order}
+    over = {k: metrics.overshoot(results[k]) for k in order}
+    rmse = {k: metrics.rmse(results[k]) for k in order}
+    conv = {k: float(np.max(metrics.input_convergence_time(results[k], robot, band)))
+            for k in order}  # fmt: skip
+    s1 = {k: float(settle[k][0]) for k in order}
+    o1 = {k: float(over[k][0]) for k in order}
+    first = min(order, key=lambda k: s1[k])
+    least = min(order, key=lambda k: o1[k])
+    ratio = float(rmse["hosmc-nn-pso"][1] / rmse[best][1])
+    quickest = min(order, key=lambda k: conv[k])
+
+    def listing(values, unit, fmt=".3g"):
+        return ", ".join(f"{k} {values[k]:{fmt}}{unit}" for k in order)
+
+    return [
+        Claim(
+            "§7, Fig. 5a",
+            "HOSMC-NN-IPSO's error of q1 converges to zero faster than the other controllers'",
+            "joint 1's settling time (|e1| ≤ 1e-3 rad for good): " + listing(s1, " s", ".3f"),
+            first == best,
+            f"{first} settles joint 1 first ({s1[first]:.3f} s against {s1[best]:.3f} s)",
+        ),
+        Claim(
+            "§7, Figs. 4a, 5a",
+            "HOSMC-NN-IPSO reduces the maximum overshoot (joint 1)",
+            "joint 1's overshoot (largest excursion of e1 past zero) [rad]: " + listing(o1, ""),
+            least == best,
+            f"{least} overshoots least ({o1[least]:.2g} rad against {o1[best]:.2g} rad): "
+            + (
+                "its switching term brings e1 to the surface without crossing zero"
+                if least == "smc"
+                else "a smaller overshoot than the tuned network's"
+            ),
+        ),
+        Claim(
+            "§7, Fig. 5b",
+            'HOSMC-NN-PSO\'s tracking error is significantly larger ("by 0.45") than '
+            "HOSMC-NN-IPSO's (joint 2)",
+            f"joint 2's RMSE: hosmc-nn-pso {rmse['hosmc-nn-pso'][1]:.4g} rad, hosmc-nn-ipso "
+            f"{rmse[best][1]:.4g} rad: ratio {ratio:.4f} (read as 45 % larger: ≥ 1.45)",
+            ratio >= 1.45,
+            _pso_why(ratio),
+        ),
+        Claim(
+            "§7, Fig. 7",
+            "HOSMC-NN-IPSO's control input converges faster than the others' and settles within "
+            "2 s",
+            f"the time after which |τ − τ_ref| stays within {100 * band:g} % of max |τ_ref| "
+            "(τ_ref: the torque that holds the arm on the reference; max over joints): "
+            + listing(conv, " s", ".3f"),
+            quickest == best and conv[best] <= 2.0,
+            f"{quickest} settles first ({conv[quickest]:.3f} s against {conv[best]:.3f} s)"
+            if quickest != best
+            else f"it settles only after {conv[best]:.3f} s",
+        ),
+    ]
+
+
+def _pso_why(ratio: float) -> str:
+    """Why HOSMC-NN-PSO's error is not 45 % above HOSMC-NN-IPSO's (``ratio``: PSO / IPSO)."""
+    if abs(ratio - 1.0) < 0.02:
+        return (
+            f"the two tuned initial weights give errors within {abs(ratio - 1) * 100:.2g} % of "
+            "each other: the online weight law, the same for both, soon forgets where it started"
+        )
+    if ratio < 1.0:
+        return f"HOSMC-NN-PSO's error is the smaller one ({ratio:.3g} × HOSMC-NN-IPSO's)"
+    return f"HOSMC-NN-PSO's error is larger by {100 * (ratio - 1):.2g} % only"
 
 
 # ---------------------------------------------------------------- §8 robustness

@@ -24,12 +24,14 @@ class Claim:
         text: The claim, in a sentence.
         measured: What hoctl measured, with the numbers.
         reproduced: The verdict.
+        why: For a claim not reproduced, the measured reason (empty otherwise).
     """
 
     section: str
     text: str
     measured: str
     reproduced: bool
+    why: str = ""
 
 
 @dataclass
@@ -125,7 +127,8 @@ def _markdown(report: Report, out: Path, quick: bool) -> str:
     ]
     for c in report.claims:
         mark = "reproduced" if c.reproduced else "**not reproduced**"
-        md.append(f"| {mark} | {c.section} | {c.text} | {c.measured} |")
+        why = f" — **why:** {c.why}" if c.why and not c.reproduced else ""
+        md.append(f"| {mark} | {c.section} | {c.text} | {c.measured}{why} |")
     for title, body in report.sections:
         md += ["", f"## {title}", "", body]
     md += ["", "## Figures", ""]
@@ -143,7 +146,8 @@ def _html(report: Report, out: Path, quick: bool) -> str:
     rows = "".join(
         f"<tr class='{'ok' if c.reproduced else 'no'}'><td>{_verdict(c)}</td>"
         f"<td>{html.escape(c.section)}</td><td>{html.escape(c.text)}</td>"
-        f"<td>{html.escape(c.measured)}</td></tr>"
+        f"<td>{html.escape(c.measured)}"
+        f"{'<br><b>why:</b> ' + html.escape(c.why) if c.why and not c.reproduced else ''}</td></tr>"
         for c in report.claims
     )
     figs = ""

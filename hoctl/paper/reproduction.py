@@ -116,6 +116,7 @@ def _comparison(report: Report, out: Path, params_files: dict, progress) -> None
         ("Four controllers on the paper scenario (T = 10 s, dt = 1 ms)", metrics_table(comp, "md"))
     )
     report.claims.extend(claims.comparison_claims(comp.results, scenario.late_start))
+    report.claims.extend(claims.convergence_claims(comp.results, scenario.load_robot()))
 
 
 def _robustness(report: Report, out: Path, params_files: dict, plants: int, progress) -> None:
