@@ -122,6 +122,11 @@ def test_reproduce_quick(tmp_path, capsys):
     assert all(isinstance(c["reproduced"], bool) for c in claims.values())
     dyn = next(c for t, c in claims.items() if "closed-form" in t)
     assert dyn["reproduced"]
+    for text, c in claims.items():  # every comparative row of §7 rests on the quick study
+        if c["section"].startswith("§7"):
+            assert "of 9 cases (3 tuning seeds × 3 initial errors" in c["measured"], text
+            assert c["reproduced"] == ("holds in 9 of 9" in c["measured"]), text
+    assert "Quick mode: a reduced study." in (out / "report.md").read_text()
     rob = next(c for t, c in claims.items() if "under model error" in t)
     assert rob["section"] == "§8" and "12 sampled plants" in rob["measured"]
     assert "robustness" in " ".join(report["timings"])

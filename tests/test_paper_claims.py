@@ -100,3 +100,35 @@ def test_convergence_verdicts_are_computed_and_flip_with_the_gains():
     pso = next(t for t in before if "by 0.45" in t)
     assert not after[pso].reproduced
     assert after[pso].why.startswith("HOSMC-NN-PSO's error is the smaller one")
+
+
+def test_verdicts_over_a_study_count_the_cases():
+    """A comparative verdict over a study: k of n cases, reproduced only when k = n, the
+    spread over the cases, the first failing case named."""
+    from hoctl.paper import claims, verdicts
+
+    study = verdicts.VerdictStudy(seeds=(0, 1), initial_errors=(0.04, 0.14), T=3.0)
+    for seed in study.seeds:
+        for name in verdicts.TUNED:
+            assert verdicts.seed_params_file(name, seed).is_file()
+    cases = verdicts.run_cases(study)
+    assert [(c.seed, c.initial_error) for c in cases] == [(0, 0.04), (1, 0.04), (0, 0.14),
+                                                          (1, 0.14)]  # fmt: skip
+    sc = hoctl.paper_scenario(T=3.0)
+    robot = sc.load_robot()
+    figures = verdicts.case_claims(cases[0], robot, sc.late_start)
+    rows = verdicts.study_claims(cases, robot, figures, study, sc.late_start)
+    assert len(rows) == len(figures) == 9
+    per_case = [verdicts.case_claims(c, robot, sc.late_start) for c in cases]
+    for i, row in enumerate(rows):
+        k = sum(pc[i].reproduced for pc in per_case)
+        assert f"holds in {k} of 4 cases" in row.measured
+        assert row.reproduced is (k == 4)
+        if k < 4:
+            assert row.why.startswith(f"fails in {4 - k} of 4 cases; e.g. tuning seed")
+    # the initial error changes the runs; SMC and HOSMC-NNA are run once per initial error
+    assert cases[0].results["smc"] is cases[1].results["smc"]
+    assert not np.array_equal(cases[0].results["smc"].q, cases[2].results["smc"].q)
+    smooth = next(r for r in rows if "smooth after 2 s" in r.text)
+    assert "smc " in smooth.measured and "N·m/s" in smooth.measured  # the spread, with its unit
+    assert claims.TUNED_ORDER == ("hosmc-nn-ipso", "hosmc-nn-pso", "hosmc-nna", "smc")

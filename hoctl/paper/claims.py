@@ -23,6 +23,7 @@ __all__ = [
     "robustness_claim",
     "table2_claims",
     "table2_markdown",
+    "tuner_claim",
     "tuning_claim",
 ]
 
@@ -95,29 +96,39 @@ def table2_markdown(res, paper_values, reliable) -> str:
 
 
 def table2_claims(res) -> list[Claim]:
-    """IPSO beats PSO on every function's mean; it reaches the paper's order on f1 and f3."""
-    funcs = res.protocol.functions
-    beats = [res.stats(f, "ipso").mean < res.stats(f, "pso").mean for f in funcs]
-    paper_beats = [res.stats(f, "ipso-paper").mean < res.stats(f, "pso").mean for f in funcs]
+    """One row per benchmark function: IPSO's mean below standard PSO's (with the paired
+    runs — the same seed for both — counted); and the paper's order of magnitude on f1 and f3."""
+    out = []
+    runs = res.protocol.runs
+    for f in res.protocol.functions:
+        ip, ps, pp = (res.stats(f, m) for m in ("ipso", "pso", "ipso-paper"))
+        paired = int(np.sum(res.finals[f]["ipso"] < res.finals[f]["pso"]))
+        ties = int(np.sum(res.finals[f]["ipso"] == res.finals[f]["pso"]))
+        out.append(
+            Claim(
+                "§6, Table 2",
+                f"IPSO's mean is better than standard PSO's on {f}",
+                f"{runs} runs: IPSO mean {ip.mean:.3g} (std {ip.std:.2g}), PSO {ps.mean:.3g} "
+                f"(std {ps.std:.2g}); IPSO better in {paired} of {runs} paired runs (same seed)"
+                + (f", {ties} ties" if ties else "")
+                + f"; the paper preset (IPSOOptions.paper()): mean {pp.mean:.3g}",
+                bool(ip.mean < ps.mean),
+                f"PSO's mean is lower by {100 * (1 - ps.mean / ip.mean):.2g} %"
+                if ip.mean > 0 and ps.mean < ip.mean
+                else "the two means are equal",
+                {"ipso": ip.mean, "pso": ps.mean, "ipso-paper": pp.mean},
+            )
+        )
     f1, f3 = res.stats("f1", "ipso").mean, res.stats("f3", "ipso").mean
-    return [
-        Claim(
-            "§6, Table 2",
-            "IPSO's mean is better than standard PSO's on all five benchmark functions",
-            "IPSO better on "
-            + ", ".join(f for f, b in zip(funcs, beats, strict=True) if b)
-            + f" ({sum(beats)}/{len(funcs)}) with hoctl's default IPSO; the paper preset "
-            f"(IPSOOptions.paper()) is better on {sum(paper_beats)}/{len(funcs)} "
-            "(see docs/optim.md)",
-            all(beats),
-        ),
+    out.append(
         Claim(
             "§6, Table 2",
             "IPSO reaches the paper's order of magnitude on f1 (mean 1.1e-17) and f3 (1.5e-9)",
             f"f1 mean {f1:.2g} (target ≤ 1e-12), f3 mean {f3:.2g} (target ≤ 1e-6)",
             bool(f1 <= 1e-12 and f3 <= 1e-6),
-        ),
-    ]
+        )
+    )
+    return out
 
 
 # ---------------------------------------------------------------- §6 tuning
@@ -129,6 +140,29 @@ def tuning_claim(optimizer: str, name: str, best: float, base: float) -> Claim:
         f"{optimizer.upper()}-tuned initial weights improve on the untuned network (fitness)",
         f"{name}: J = {best:.4f} {rel} J⁰ = {base:.4f}",
         bool(best < base),
+    )
+
+
+def tuner_claim(ipso: dict[int, float], pso: dict[int, float]) -> Claim:
+    """§6's argument for IPSO over PSO in the tuning: at the same budget, IPSO's tuned initial
+    weights score a lower fitness, on every tuning seed (``{seed: fitness}`` of each)."""
+    seeds = sorted(ipso)
+    wins = [s for s in seeds if ipso[s] < pso[s]]
+    mi, mp = float(np.mean([ipso[s] for s in seeds])), float(np.mean([pso[s] for s in seeds]))
+    si, sp = float(np.std([ipso[s] for s in seeds])), float(np.std([pso[s] for s in seeds]))
+    return Claim(
+        "§6",
+        "IPSO tunes the network's initial weights better than PSO (lower fitness, same budget)",
+        f"{len(seeds)} tuning seeds, 50 particles × 200 iterations each: IPSO better on "
+        f"{len(wins)} of {len(seeds)}; fitness IPSO {mi:.4f} ± {si:.4f}, PSO {mp:.4f} ± {sp:.4f} "
+        "(mean ± std over the seeds)",
+        len(wins) == len(seeds),
+        f"PSO is better on seeds {', '.join(str(s) for s in seeds if s not in wins)}; the "
+        f"difference of the means ({abs(mi - mp):.4f}) is below the spread between seeds "
+        f"({max(si, sp):.4f})"
+        if abs(mi - mp) < max(si, sp)
+        else f"PSO is better on seeds {', '.join(str(s) for s in seeds if s not in wins)}",
+        {"ipso": mi, "pso": mp},
     )
 
 
@@ -153,6 +187,9 @@ def comparison_claims(results: dict[str, Any], late_start: float = 2.0) -> list[
             f"max |e| for t ≥ {late_start:g} s (max over joints): "
             + ", ".join(f"{k} {v:.2g}" for k, v in zip(order, mx, strict=True)),
             bool(mx[0] <= mx[1] <= mx[2] <= mx[3]),
+            _order_why(dict(zip(order, mx, strict=True)), "late max |e|"),
+            dict(zip(order, mx, strict=True)),
+            "rad",
         ),
         Claim(
             "§7, Fig. 5",
@@ -160,6 +197,9 @@ def comparison_claims(results: dict[str, Any], late_start: float = 2.0) -> list[
             "HOSMC-NN-IPSO ≤ HOSMC-NN-PSO ≤ HOSMC-NNA ≤ SMC",
             "ITAE [rad·s²]: " + ", ".join(f"{k} {_fmt(itae[k])}" for k in order),
             all(bool(np.all(itae[a] <= itae[b])) for a, b in pairwise(order)),
+            _joint_order_why(itae, "ITAE"),
+            {k: float(np.sum(itae[k])) for k in order},
+            "rad·s²",
         ),
         Claim(
             "§7, Fig. 7",
@@ -169,12 +209,27 @@ def comparison_claims(results: dict[str, Any], late_start: float = 2.0) -> list[
             f"HOSMC-NN-IPSO {_fmt(tv['hosmc-nn-ipso'])}: at least {worst:.0f}× smoother "
             "(criterion ≥ 100×)",
             bool(worst >= 100),
+            f"the least smooth HOSMC variant is only {worst:.0f}× smoother than SMC",
+            {k: float(np.max(tv[k])) for k in order},
+            "N·m/s",
         ),
         Claim(
             "§7, Fig. 5",
             "HOSMC-NNA and the tuned variants track better than SMC (smaller error)",
             "RMSE: " + ", ".join(f"{k} {_fmt(rmse[k])}" for k in order),
             all(bool(np.all(rmse[k] <= rmse["smc"])) for k in order[:3]),
+            next(
+                (
+                    f"{k}'s RMSE on joint {j + 1} ({float(np.max(rmse[k][..., j])):.3g} rad) "
+                    f"exceeds SMC's ({float(np.max(rmse['smc'][..., j])):.3g} rad)"
+                    for k in order[:3]
+                    for j in range(np.shape(rmse[k])[-1])
+                    if np.any(rmse[k][..., j] > rmse["smc"][..., j])
+                ),
+                "",
+            ),
+            {k: float(np.max(rmse[k])) for k in order},
+            "rad",
         ),
         Claim(
             "§7, Fig. 4",
@@ -182,6 +237,9 @@ def comparison_claims(results: dict[str, Any], late_start: float = 2.0) -> list[
             "settling time (|e| ≤ 1e-3 rad for good, max over joints): "
             + ", ".join(f"{k} {v:.2f} s" for k, v in st.items()),
             all(st[k] <= 2.0 for k in order[:3]),
+            "a HOSMC variant settles after 2 s",
+            dict(st),
+            "s",
         ),
     ]
 
@@ -217,6 +275,8 @@ def convergence_claims(results: dict[str, Any], robot, band: float = 0.05) -> li
             "joint 1's settling time (|e1| ≤ 1e-3 rad for good): " + listing(s1, " s", ".3f"),
             first == best,
             f"{first} settles joint 1 first ({s1[first]:.3f} s against {s1[best]:.3f} s)",
+            s1,
+            "s",
         ),
         Claim(
             "§7, Figs. 4a, 5a",
@@ -229,6 +289,8 @@ def convergence_claims(results: dict[str, Any], robot, band: float = 0.05) -> li
                 if least == "smc"
                 else "a smaller overshoot than the tuned network's"
             ),
+            o1,
+            "rad",
         ),
         Claim(
             "§7, Fig. 5b",
@@ -238,6 +300,8 @@ def convergence_claims(results: dict[str, Any], robot, band: float = 0.05) -> li
             f"{rmse[best][1]:.4g} rad: ratio {ratio:.4f} (read as 45 % larger: ≥ 1.45)",
             ratio >= 1.45,
             _pso_why(ratio),
+            {k: float(rmse[k][1]) for k in order},
+            "rad",
         ),
         Claim(
             "§7, Fig. 7",
@@ -250,8 +314,28 @@ def convergence_claims(results: dict[str, Any], robot, band: float = 0.05) -> li
             f"{quickest} settles first ({conv[quickest]:.3f} s against {conv[best]:.3f} s)"
             if quickest != best
             else f"it settles only after {conv[best]:.3f} s",
+            conv,
+            "s",
         ),
     ]
+
+
+def _order_why(values: dict[str, float], what: str) -> str:
+    """Where the paper's order (:data:`TUNED_ORDER`, smallest first) breaks."""
+    for a, b in pairwise(TUNED_ORDER):
+        if not values[a] <= values[b]:
+            return f"{b}'s {what} ({values[b]:.3g}) is below {a}'s ({values[a]:.3g})"
+    return ""
+
+
+def _joint_order_why(per_joint: dict[str, np.ndarray], what: str) -> str:
+    """Where the paper's order breaks on the first joint that breaks it."""
+    for j in range(np.shape(per_joint[TUNED_ORDER[0]])[-1]):
+        why = _order_why({k: float(np.max(per_joint[k][..., j])) for k in TUNED_ORDER},
+                         f"joint {j + 1} {what}")  # fmt: skip
+        if why:
+            return why
+    return ""
 
 
 def _pso_why(ratio: float) -> str:

@@ -25,6 +25,8 @@ class Claim:
         measured: What hoctl measured, with the numbers.
         reproduced: The verdict.
         why: For a claim not reproduced, the measured reason (empty otherwise).
+        values: The number per controller the verdict rests on (a study prints their spread).
+        unit: Their unit.
     """
 
     section: str
@@ -32,6 +34,8 @@ class Claim:
     measured: str
     reproduced: bool
     why: str = ""
+    values: dict = field(default_factory=dict)
+    unit: str = ""
 
 
 @dataclass

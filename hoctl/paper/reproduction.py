@@ -88,6 +88,14 @@ def _tuning(report: Report, out: Path, retune: bool, budget: tuple[int, int], pr
         files[name] = str(path)
         lines.append(f"- **{name}**: fitness {best:.4f} vs untuned {base:.4f} — {how}")
         report.claims.append(claims.tuning_claim(opt, name, best, base))
+    from hoctl.paper.verdicts import FULL_STUDY, seed_params_file
+
+    fitness = {
+        opt: {k: float(load_params(seed_params_file(f"hosmc-nn-{opt}", k))["best_fitness"])
+              for k in FULL_STUDY.seeds}
+        for opt in ("ipso", "pso")
+    }  # fmt: skip
+    report.claims.append(claims.tuner_claim(fitness["ipso"], fitness["pso"]))
     report.sections.append(
         (
             "Tuning the network's initial weights",
@@ -98,7 +106,7 @@ def _tuning(report: Report, out: Path, retune: bool, budget: tuple[int, int], pr
     return files
 
 
-def _comparison(report: Report, out: Path, params_files: dict, progress) -> None:
+def _comparison(report: Report, out: Path, params_files: dict, progress, study) -> None:
     from hoctl.compare import compare, metrics_table
 
     scenario = paper_scenario()
@@ -115,8 +123,26 @@ def _comparison(report: Report, out: Path, params_files: dict, progress) -> None
     report.sections.append(
         ("Four controllers on the paper scenario (T = 10 s, dt = 1 ms)", metrics_table(comp, "md"))
     )
-    report.claims.extend(claims.comparison_claims(comp.results, scenario.late_start))
-    report.claims.extend(claims.convergence_claims(comp.results, scenario.load_robot()))
+    from hoctl.paper import verdicts
+
+    robot = scenario.load_robot()
+    figures_run = claims.comparison_claims(comp.results, scenario.late_start)
+    figures_run += claims.convergence_claims(comp.results, robot)
+    cases = verdicts.run_cases(study, progress)
+    report.claims.extend(
+        verdicts.study_claims(cases, robot, figures_run, study, scenario.late_start)
+    )
+    report.sections.append(
+        (
+            "How the comparative verdicts are reached",
+            f"Each comparative claim of §7 is checked in {study.n_cases} cases "
+            f"({study.describe()}; the tuned controllers' initial weights from the shipped "
+            "per-seed files, tuned at the paper's budget) and is reproduced only when it holds "
+            "in every case; the row shows k of n, the spread of its numbers over the cases and "
+            "the values of the run the figures show."
+            + (" Quick mode: a reduced study." if study is not verdicts.FULL_STUDY else ""),
+        )
+    )
 
 
 def _robustness(report: Report, out: Path, params_files: dict, plants: int, progress) -> None:
@@ -164,7 +190,8 @@ def reproduce(
 
     Args:
         out: Output folder.
-        quick: Smaller protocols (Table 2 with 10 runs; a 20 × 20 retune; 12 plants in the
+        quick: Smaller protocols (Table 2 with 10 runs; a 20 × 20 retune; 3 tuning seeds × 3
+            initial errors for the comparative verdicts instead of 5 × 5; 12 plants in the
             robustness study instead of 40) — a few minutes at most.
         retune: Re-run the PSO and IPSO tuning instead of using the shipped parameters.
         progress: Called with a message before each long step.
@@ -176,8 +203,10 @@ def reproduce(
         HoctlError: An unwritable output folder.
     """
     from hoctl._io import output_folder
+    from hoctl.paper.verdicts import FULL_STUDY, QUICK_STUDY
 
     progress = progress or (lambda msg: None)
+    study = QUICK_STUDY if quick else FULL_STUDY
     out = output_folder(out)
     report = Report()
     tuned: dict = {}
@@ -190,7 +219,10 @@ def reproduce(
                 _tuning(report, out, retune, (20, 20) if quick else (50, 200), progress)
             ),
         ),
-        ("four-controller comparison", lambda: _comparison(report, out, tuned, progress)),
+        (
+            "four-controller comparison and verdict study",
+            lambda: _comparison(report, out, tuned, progress, study),
+        ),
         (
             "robustness study",
             lambda: _robustness(report, out, tuned, 12 if quick else 40, progress),
