@@ -76,7 +76,7 @@ def test_other_arms_track_with_default_gains(robot_case, controller, uncertainty
     assert np.all(late <= 1e-2), late
 
 
-def test_convergence_verdicts_are_computed_and_flip_with_the_gains():
+def test_convergence_verdicts_are_computed_and_flip_with_the_gains(tmp_path):
     """§7's convergence claims follow the runs: slowing HOSMC-NN-IPSO's homogeneous law
     (a1 = 40 → 10) flips "converges to zero faster" to not reproduced (with the controller
     that is faster named), and "reduces the overshoot" to reproduced (a slow law does not
@@ -100,6 +100,23 @@ def test_convergence_verdicts_are_computed_and_flip_with_the_gains():
     pso = next(t for t in before if "by 0.45" in t)
     assert not after[pso].reproduced
     assert after[pso].why.startswith("HOSMC-NN-PSO's error is the smaller one")
+    # the report shows the flip
+    from hoctl.paper.report import Report, write_report
+
+    for label, rows in (("before", before), ("after", after)):
+        write_report(Report(claims=list(rows.values())), tmp_path / label)
+    md_before = (tmp_path / "before" / "report.md").read_text()
+    md_after = (tmp_path / "after" / "report.md").read_text()
+    assert f"| reproduced | §7, Fig. 5a | {faster} |" in md_before
+    assert f"| **not reproduced** | §7, Fig. 5a | {faster} |" in md_after
+    assert "**why:** hosmc-nn-pso settles joint 1 first" in md_after
+    assert (
+        "<b>why:</b> hosmc-nn-pso settles joint 1 first"
+        in (tmp_path / "after" / "report.html").read_text()
+    )
+    # the documented change beside the overshoot verdict: more damping (a2) makes it hold
+    alt = claims.overshoot_alternative(sc, robot, base["smc"])
+    assert "a2 = 25" in alt and "the claim holds" in alt and "settles in" in alt
 
 
 def test_verdicts_over_a_study_count_the_cases():

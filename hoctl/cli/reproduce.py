@@ -42,6 +42,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"{mark}  {c.section:12s} {c.text}\n                {c.measured}")
         if c.why and not c.reproduced:
             print(f"                why: {c.why}")
+        if c.alternative and not c.reproduced:
+            print(f"                with a documented change: {c.alternative}")
     print(f"\n{report.n_reproduced} of {len(report.claims)} claims reproduced")
     print(f"report: {report.files['report.md']} and {report.files['report.html']}")
     return 0

@@ -15,11 +15,14 @@ import numpy as np
 from hoctl.paper.report import Claim
 
 __all__ = [
+    "OVERSHOOT_A2",
+    "OVERSHOOT_TOL",
     "TUNED_ORDER",
     "comparison_claims",
     "convergence_claims",
     "dynamics_claim",
     "dynamics_errors",
+    "overshoot_alternative",
     "robustness_claim",
     "table2_claims",
     "table2_markdown",
@@ -281,8 +284,9 @@ def convergence_claims(results: dict[str, Any], robot, band: float = 0.05) -> li
         Claim(
             "§7, Figs. 4a, 5a",
             "HOSMC-NN-IPSO reduces the maximum overshoot (joint 1)",
-            "joint 1's overshoot (largest excursion of e1 past zero) [rad]: " + listing(o1, ""),
-            least == best,
+            "joint 1's overshoot (largest excursion of e1 past zero; equal within "
+            f"{OVERSHOOT_TOL:g} rad) [rad]: " + listing(o1, ""),
+            o1[best] <= o1[least] + OVERSHOOT_TOL,
             f"{least} overshoots least ({o1[least]:.2g} rad against {o1[best]:.2g} rad): "
             + (
                 "its switching term brings e1 to the surface without crossing zero"
@@ -318,6 +322,37 @@ def convergence_claims(results: dict[str, Any], robot, band: float = 0.05) -> li
             "s",
         ),
     ]
+
+
+#: Overshoots closer than this are equal [rad] (a run that does not cross zero leaves round-off).
+OVERSHOOT_TOL = 1e-6
+#: The homogeneous law's damping gain a2 of the documented change for the overshoot claim (the
+#: paper scenario's: 15): more damping of the error's approach, at the cost of a slower approach.
+OVERSHOOT_A2 = 25.0
+
+
+def overshoot_alternative(scenario, robot, smc_result) -> str:
+    """The paper scenario with the HOSMC controllers' ``a2`` raised to :data:`OVERSHOOT_A2`:
+    their joint 1's overshoot and settling time beside SMC's (the run that makes "reduces the
+    maximum overshoot" hold, and what it costs)."""
+    from hoctl import metrics
+
+    params = {k: {**scenario.controller_params.get(k, {}), "a2": OVERSHOOT_A2}
+              for k in TUNED_ORDER[:3]}  # fmt: skip
+    sc = scenario.replace(controller_params={**scenario.controller_params, **params})
+    runs = {k: sc.run(k, robot) for k in TUNED_ORDER[:3]}
+    runs["smc"] = smc_result
+    over = {k: float(metrics.overshoot(v)[0]) for k, v in runs.items()}
+    settle = {k: float(metrics.settling_time(v, 1e-3)[0]) for k, v in runs.items()}
+    holds = over[TUNED_ORDER[0]] <= min(over.values()) + OVERSHOOT_TOL
+    return (
+        f"with a2 = {OVERSHOOT_A2:g} (paper: 15) for the three HOSMC controllers, joint 1's "
+        "overshoot is "
+        + ", ".join(f"{k} {over[k]:.2g} rad" for k in TUNED_ORDER)
+        + (" — the claim holds" if holds else " — it still does not hold")
+        + "; joint 1 then settles in "
+        + ", ".join(f"{k} {settle[k]:.3f} s" for k in TUNED_ORDER)
+    )
 
 
 def _order_why(values: dict[str, float], what: str) -> str:

@@ -27,6 +27,8 @@ class Claim:
         why: For a claim not reproduced, the measured reason (empty otherwise).
         values: The number per controller the verdict rests on (a study prints their spread).
         unit: Their unit.
+        alternative: For a claim not reproduced, the run with a documented change that makes it
+            hold, shown beside the verdict (never replacing it); empty if none is known.
     """
 
     section: str
@@ -36,6 +38,7 @@ class Claim:
     why: str = ""
     values: dict = field(default_factory=dict)
     unit: str = ""
+    alternative: str = ""
 
 
 @dataclass
@@ -73,6 +76,16 @@ _STYLE = (
     "tr.ok td:first-child{color:#080}tr.no td:first-child{color:#b00;font-weight:bold}"
     "img{max-width:100%}pre{white-space:pre-wrap}"
 )
+
+
+def _notes_html(c: Claim) -> str:
+    """A claim not reproduced: its reason and the documented change that would make it hold."""
+    if c.reproduced:
+        return ""
+    out = f"<br><b>why:</b> {html.escape(c.why)}" if c.why else ""
+    if c.alternative:
+        out += f"<br><b>with a documented change:</b> {html.escape(c.alternative)}"
+    return out
 
 
 def _verdict(c: Claim) -> str:
@@ -132,6 +145,8 @@ def _markdown(report: Report, out: Path, quick: bool) -> str:
     for c in report.claims:
         mark = "reproduced" if c.reproduced else "**not reproduced**"
         why = f" — **why:** {c.why}" if c.why and not c.reproduced else ""
+        if c.alternative and not c.reproduced:
+            why += f" — **with a documented change:** {c.alternative}"
         md.append(f"| {mark} | {c.section} | {c.text} | {c.measured}{why} |")
     for title, body in report.sections:
         md += ["", f"## {title}", "", body]
@@ -150,8 +165,7 @@ def _html(report: Report, out: Path, quick: bool) -> str:
     rows = "".join(
         f"<tr class='{'ok' if c.reproduced else 'no'}'><td>{_verdict(c)}</td>"
         f"<td>{html.escape(c.section)}</td><td>{html.escape(c.text)}</td>"
-        f"<td>{html.escape(c.measured)}"
-        f"{'<br><b>why:</b> ' + html.escape(c.why) if c.why and not c.reproduced else ''}</td></tr>"
+        f"<td>{html.escape(c.measured)}{_notes_html(c)}</td></tr>"
         for c in report.claims
     )
     figs = ""

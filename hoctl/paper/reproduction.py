@@ -129,9 +129,11 @@ def _comparison(report: Report, out: Path, params_files: dict, progress, study) 
     figures_run = claims.comparison_claims(comp.results, scenario.late_start)
     figures_run += claims.convergence_claims(comp.results, robot)
     cases = verdicts.run_cases(study, progress)
-    report.claims.extend(
-        verdicts.study_claims(cases, robot, figures_run, study, scenario.late_start)
-    )
+    rows = verdicts.study_claims(cases, robot, figures_run, study, scenario.late_start)
+    for row in rows:  # the documented change beside the verdict it would change
+        if "overshoot" in row.text and not row.reproduced:
+            row.alternative = claims.overshoot_alternative(scenario, robot, comp.results["smc"])
+    report.claims.extend(rows)
     report.sections.append(
         (
             "How the comparative verdicts are reached",
