@@ -149,3 +149,16 @@ def test_verdicts_over_a_study_count_the_cases():
     smooth = next(r for r in rows if "smooth after 2 s" in r.text)
     assert "smc " in smooth.measured and "N·m/s" in smooth.measured  # the spread, with its unit
     assert claims.TUNED_ORDER == ("hosmc-nn-ipso", "hosmc-nn-pso", "hosmc-nna", "smc")
+
+
+def test_tuning_claims_count_the_seeds():
+    from hoctl.paper.claims import tuner_claim, tuning_claim
+
+    seeds = {0: 3.33, 1: 3.32, 2: 3.61}
+    c = tuning_claim("pso", "hosmc-nn-pso", 3.35, 3.6, seeds)
+    assert not c.reproduced and "below J⁰ in 2 of 3" in c.measured
+    assert tuning_claim("pso", "hosmc-nn-pso", 3.35, 3.6, {0: 3.3, 1: 3.4}).reproduced
+    t = tuner_claim({0: 3.30, 1: 3.35}, {0: 3.31, 1: 3.32})
+    assert not t.reproduced and "IPSO better on 1 of 2" in t.measured
+    assert t.why.startswith("PSO is better on seeds 1")
+    assert tuner_claim({0: 3.30, 1: 3.31}, {0: 3.31, 1: 3.32}).reproduced

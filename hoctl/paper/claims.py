@@ -135,14 +135,27 @@ def table2_claims(res) -> list[Claim]:
 
 
 # ---------------------------------------------------------------- §6 tuning
-def tuning_claim(optimizer: str, name: str, best: float, base: float) -> Claim:
-    """The tuned initial weights score better than the untuned network."""
+def tuning_claim(
+    optimizer: str, name: str, best: float, base: float, seeds: dict[int, float] | None = None
+) -> Claim:
+    """The tuned initial weights score better than the untuned network: the run used for the
+    figures (``best``) and, given, every tuning seed's (``{seed: fitness}``)."""
     rel = "<" if best < base else "≥"
+    measured = f"{name}: J = {best:.4f} {rel} J⁰ = {base:.4f}"
+    ok = best < base
+    if seeds:
+        wins = sum(v < base for v in seeds.values())
+        measured += (
+            f"; the {len(seeds)} tuning seeds' weights: J {min(seeds.values()):.4f}–"
+            f"{max(seeds.values()):.4f}, below J⁰ in {wins} of {len(seeds)}"
+        )
+        ok = ok and wins == len(seeds)
     return Claim(
         "§6",
         f"{optimizer.upper()}-tuned initial weights improve on the untuned network (fitness)",
-        f"{name}: J = {best:.4f} {rel} J⁰ = {base:.4f}",
-        bool(best < base),
+        measured,
+        bool(ok),
+        "" if ok else f"{name}'s tuned fitness is not below the untuned network's {base:.4f}",
     )
 
 

@@ -54,6 +54,17 @@ def _table2(report: Report, out: Path, runs: int) -> None:
     report.files["table2_convergence.png"] = str(path)
 
 
+def _seed_fitness(optimizer: str) -> dict[int, float]:
+    """The tuner's best fitness recorded in each shipped per-seed file of ``optimizer``."""
+    from hoctl.controllers import load_params
+    from hoctl.paper.verdicts import FULL_STUDY, seed_params_file
+
+    name = f"hosmc-nn-{optimizer}"
+    return {
+        k: float(load_params(seed_params_file(name, k))["best_fitness"]) for k in FULL_STUDY.seeds
+    }
+
+
 def _tuning(report: Report, out: Path, retune: bool, budget: tuple[int, int], progress) -> dict:
     from hoctl.controllers import load_params, shipped_params_file
     from hoctl.tuning import TuningProblem, tune
@@ -87,15 +98,8 @@ def _tuning(report: Report, out: Path, retune: bool, budget: tuple[int, int], pr
             )
         files[name] = str(path)
         lines.append(f"- **{name}**: fitness {best:.4f} vs untuned {base:.4f} — {how}")
-        report.claims.append(claims.tuning_claim(opt, name, best, base))
-    from hoctl.paper.verdicts import FULL_STUDY, seed_params_file
-
-    fitness = {
-        opt: {k: float(load_params(seed_params_file(f"hosmc-nn-{opt}", k))["best_fitness"])
-              for k in FULL_STUDY.seeds}
-        for opt in ("ipso", "pso")
-    }  # fmt: skip
-    report.claims.append(claims.tuner_claim(fitness["ipso"], fitness["pso"]))
+        report.claims.append(claims.tuning_claim(opt, name, best, base, _seed_fitness(opt)))
+    report.claims.append(claims.tuner_claim(_seed_fitness("ipso"), _seed_fitness("pso")))
     report.sections.append(
         (
             "Tuning the network's initial weights",
