@@ -305,3 +305,19 @@ def test_friction_flags_on_the_command_line(tmp_path, capsys):
     assert "a friction is a number >= 0" in capsys.readouterr().err
     assert main([*base, "--damping", "wrist=1"]) == 2
     assert "no joint 'wrist'" in capsys.readouterr().err
+
+
+def test_info_shows_the_urdf_friction(capsys):
+    import json
+
+    from hoctl.cli import main
+
+    assert main(["info", "xarm7", "--json"]) == 0
+    joints = json.loads(capsys.readouterr().out)["joints"]
+    assert [j["damping"] for j in joints] == [10.0, 10.0, 5.0, 5.0, 5.0, 2.0, 2.0]
+    assert [j["friction"] for j in joints] == [1.0] * 7
+    assert main(["info", "xarm7"]) == 0
+    text = capsys.readouterr().out
+    assert "damping [N m s/rad]" in text and "the plant of every run applies them" in text
+    assert main(["info", "ur5"]) == 0
+    assert "the plant of every run applies them" not in capsys.readouterr().out

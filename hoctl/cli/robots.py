@@ -144,6 +144,8 @@ def robot_summary(robot) -> dict:
                 "velocity_limit": robot.velocity_limits[i],
                 "effort_limit": robot.effort_limits[i],
                 "armature": robot.armature[i],
+                "damping": float(robot.model.damping[i]),
+                "friction": float(robot.model.friction[i]),
                 "body_mass": robot.body_masses[i],
             }
             for i, name in enumerate(robot.joint_names)
@@ -177,6 +179,8 @@ def run_info(args: argparse.Namespace) -> int:
             float(j["velocity_limit"]),
             float(j["effort_limit"]),
             float(j["armature"]),
+            float(j["damping"]),
+            float(j["friction"]),
             float(j["body_mass"]),
         )
         for j in info["joints"]
@@ -188,9 +192,16 @@ def run_info(args: argparse.Namespace) -> int:
         "vel. limit",
         "effort limit",
         "armature [kg m^2]",
+        "damping [N m s/rad]",
+        "Coulomb [N m]",
         "body mass [kg]",
     )
     print(format_table(headers, rows))
+    if any(j["damping"] or j["friction"] for j in info["joints"]):
+        print(
+            "\nfriction the URDF's joint damping and Coulomb friction: the plant of every run "
+            "applies them (--no-friction: a frictionless plant; docs/simulator.md)"
+        )
     print()
     print(f"tool     {info['tool_frame']} (the default frame of kinematics and task-space runs)")
     print(f"frames   {', '.join(info['frames'])}")
