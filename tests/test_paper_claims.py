@@ -146,6 +146,11 @@ def test_verdicts_over_a_study_count_the_cases():
     # the initial error changes the runs; SMC and HOSMC-NNA are run once per initial error
     assert cases[0].results["smc"] is cases[1].results["smc"]
     assert not np.array_equal(cases[0].results["smc"].q, cases[2].results["smc"].q)
+    table = verdicts.case_table(cases, per_case).splitlines()
+    assert table[0] == "| claim | s0 e0.04 | s1 e0.04 | s0 e0.14 | s1 e0.14 |"
+    assert len(table) == 2 + 9
+    for i, line in enumerate(table[2:]):
+        assert line.count("✓") == sum(pc[i].reproduced for pc in per_case)
     smooth = next(r for r in rows if "smooth after 2 s" in r.text)
     assert "smc " in smooth.measured and "N·m/s" in smooth.measured  # the spread, with its unit
     assert claims.TUNED_ORDER == ("hosmc-nn-ipso", "hosmc-nn-pso", "hosmc-nna", "smc")

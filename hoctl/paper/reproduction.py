@@ -133,7 +133,10 @@ def _comparison(report: Report, out: Path, params_files: dict, progress, study) 
     figures_run = claims.comparison_claims(comp.results, scenario.late_start)
     figures_run += claims.convergence_claims(comp.results, robot)
     cases = verdicts.run_cases(study, progress)
-    rows = verdicts.study_claims(cases, robot, figures_run, study, scenario.late_start)
+    per_case = [verdicts.case_claims(c, robot, scenario.late_start) for c in cases]
+    rows = verdicts.study_claims(
+        cases, robot, figures_run, study, scenario.late_start, per_case=per_case
+    )
     for row in rows:  # the documented change beside the verdict it would change
         if "overshoot" in row.text and not row.reproduced:
             row.alternative = claims.overshoot_alternative(scenario, robot, comp.results["smc"])
@@ -146,7 +149,9 @@ def _comparison(report: Report, out: Path, params_files: dict, progress, study) 
             "per-seed files, tuned at the paper's budget) and is reproduced only when it holds "
             "in every case; the row shows k of n, the spread of its numbers over the cases and "
             "the values of the run the figures show."
-            + (" Quick mode: a reduced study." if study is not verdicts.FULL_STUDY else ""),
+            + (" Quick mode: a reduced study." if study is not verdicts.FULL_STUDY else "")
+            + "\n\nEvery case's verdicts (s: tuning seed, e: initial error [rad]):\n\n"
+            + verdicts.case_table(cases, per_case),
         )
     )
 

@@ -117,13 +117,32 @@ def _spread(rows: list[Claim]) -> str:
     return ", ".join(parts) + (f" {unit}" if unit else "")
 
 
+def case_table(cases: list[Case], per_case: list[list[Claim]]) -> str:
+    """A Markdown table of every case's verdicts: a row per claim, a column per case
+    (``s0 e.03``: tuning seed 0, initial error 0.03 rad), ✓ where the claim holds."""
+    head = "| claim | " + " | ".join(f"s{c.seed} e{c.initial_error:g}" for c in cases) + " |"
+    rule = "|---|" + "---|" * len(cases)
+    rows = []
+    for i, ref in enumerate(per_case[0]):
+        marks = " | ".join("✓" if pc[i].reproduced else "✗" for pc in per_case)
+        rows.append(f"| {ref.section}: {ref.text} | {marks} |")
+    return "\n".join([head, rule, *rows])
+
+
 def study_claims(
-    cases: list[Case], robot, figures_run: list[Claim], study: VerdictStudy, late_start: float
+    cases: list[Case],
+    robot,
+    figures_run: list[Claim],
+    study: VerdictStudy,
+    late_start: float,
+    per_case: list[list[Claim]] | None = None,
 ) -> list[Claim]:
     """The comparative claims with verdicts over the study: each reproduced only when it holds
     in every case; ``figures_run``: the same claims on the run the figures show (their values
-    are quoted beside the study's)."""
-    per_case = [case_claims(c, robot, late_start) for c in cases]
+    are quoted beside the study's); ``per_case``: each case's :func:`case_claims`, if already
+    computed."""
+    if per_case is None:
+        per_case = [case_claims(c, robot, late_start) for c in cases]
     out = []
     for i, ref in enumerate(figures_run):
         rows = [pc[i] for pc in per_case]
