@@ -164,7 +164,7 @@ def reference_torque(result, robot) -> np.ndarray:
     return tau
 
 
-def input_convergence_time(result, robot, band: float = 0.05) -> np.ndarray:
+def input_convergence_time(result, robot, band: float = 0.05, reference=None) -> np.ndarray:
     """When the control input settles [s]: the first time after which ``|τ − τ_ref| <= band ·
     max |τ_ref|`` for the rest of the run, per joint (``inf`` if never). ``τ_ref`` is the
     :func:`reference_torque` (a tracking controller's torque tends to it; a chattering one never
@@ -176,10 +176,12 @@ def input_convergence_time(result, robot, band: float = 0.05) -> np.ndarray:
         result: The run.
         robot: The plant it ran on.
         band: The band, relative to the largest ``|τ_ref|`` (default 5 %).
+        reference: ``reference_torque(result, robot)`` if already computed (runs of one
+            scenario share it).
     """
     if not band > 0:
         raise InvalidParameterError(f"band must be > 0, got {band}.")
-    ref = reference_torque(result, robot)
+    ref = reference_torque(result, robot) if reference is None else reference
     scale = max(float(np.max(np.abs(ref))), 1e-9)
     return convergence_time(result.t, result.tau - ref, band * scale)
 

@@ -272,8 +272,17 @@ def convergence_claims(results: dict[str, Any], robot, band: float = 0.05) -> li
     settle = {k: metrics.settling_time(results[k], 1e-3) for k in order}
     over = {k: metrics.overshoot(results[k]) for k in order}
     rmse = {k: metrics.rmse(results[k]) for k in order}
-    conv = {k: float(np.max(metrics.input_convergence_time(results[k], robot, band)))
-            for k in order}  # fmt: skip
+    # the four runs share the reference torque (same reference, disturbance and plant), unless
+    # one stopped early (a divergence)
+    tau_ref = metrics.reference_torque(results[best], robot)
+
+    def shared(k):
+        return tau_ref if results[k].tau.shape == tau_ref.shape else None
+
+    conv = {
+        k: float(np.max(metrics.input_convergence_time(results[k], robot, band, shared(k))))
+        for k in order
+    }
     s1 = {k: float(settle[k][0]) for k in order}
     o1 = {k: float(over[k][0]) for k in order}
     first = min(order, key=lambda k: s1[k])

@@ -173,14 +173,13 @@ def _robustness(report: Report, out: Path, params_files: dict, plants: int, prog
         progress(f"robustness: {exc}; running on this process")
         res = study(scenario, n=plants, seed=0)
     files = res.write(out / "robustness", "--scenario scenarios/robustness.toml")
-    text = files["report"].read_text()
     report.files["robustness study"] = str(files["study"])
     report.files["robustness report"] = str(files["report"])
     if "figure" in files:
         report.figures.append(
             (f"Robustness: the four controllers on {plants} sampled plants", str(files["figure"]))
         )
-    table = text.split("\n\n")[2] if text.count("\n\n") >= 2 else text
+    table = res.ranking_table()
     report.sections.append(
         (f"Robustness: {plants} plants (masses ±20 %, payload 0–2 kg, disturbance ×0.5–1.5, "
          "friction, 16-bit encoders)", table),

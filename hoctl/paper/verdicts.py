@@ -85,9 +85,9 @@ class Case:
 def run_cases(study: VerdictStudy, progress: Callable[[str], Any] | None = None) -> list[Case]:
     """Run the study's cases (SMC and HOSMC-NNA once per initial error)."""
     cases = []
+    robot = paper_scenario().load_robot()
     for e0 in study.initial_errors:
         scenario = paper_scenario(T=study.T, initial_error=e0)
-        robot = scenario.load_robot()
         if progress is not None:
             progress(f"verdict study: initial error {e0:g} rad")
         shared = {name: scenario.run(name, robot) for name in ("smc", "hosmc-nna")}

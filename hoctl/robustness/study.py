@@ -221,26 +221,24 @@ class StudyResult:
             }
         return out
 
-    def report(self, path: str = "STUDY.json", scenario_flags: str = "") -> str:
-        """A Markdown report ranking the controllers by success rate, then median late error;
-        ``scenario_flags``: the command-line flags that rebuild the scenario (for the commands
-        that re-run a sample)."""
-        summ = self.summary()
-        order = sorted(
+    def ranking(self, summary: dict | None = None) -> list[str]:
+        """The controllers by success count, then median late error (best first)."""
+        summ = self.summary() if summary is None else summary
+        return sorted(
             self.controllers,
             key=lambda c: (-summ[c]["success"], summ[c]["median_max_error_late"]),
         )
+
+    def ranking_table(self, summary: dict | None = None) -> str:
+        """The Markdown table of the controllers, ranked: success, medians, 95th percentile of
+        the late error, the worst sample."""
+        summ = self.summary() if summary is None else summary
         lines = [
-            f"# Robustness study: {len(self.samples)} plants, seed {self.seed}",
-            "",
-            f"Plants: {_describe(self.distribution)}. Success: no divergence, no limit "
-            f"violation and max |e| ≤ {self.success_bound:g} rad for t ≥ {self.late_start:g} s.",
-            "",
             "| controller | success | median RMSE [rad] | median late max [rad] | 95th pct late "
             "max [rad] | median TV [N·m/s] | median peak τ [N·m] | worst sample |",
             "|---|---:|---:|---:|---:|---:|---:|---:|",
         ]
-        for c in order:
+        for c in self.ranking(summ):
             s = summ[c]
             lines.append(
                 f"| {c} | {s['success']}/{s['n']} | {s['median_rmse']:.3g} | "
@@ -248,6 +246,22 @@ class StudyResult:
                 f"{s['median_tv_rate_late']:.3g} | {s['median_peak_torque']:.3g} | "
                 f"{s['worst']} |"
             )
+        return "\n".join(lines)
+
+    def report(self, path: str = "STUDY.json", scenario_flags: str = "") -> str:
+        """A Markdown report ranking the controllers by success rate, then median late error;
+        ``scenario_flags``: the command-line flags that rebuild the scenario (for the commands
+        that re-run a sample)."""
+        summ = self.summary()
+        order = self.ranking(summ)
+        lines = [
+            f"# Robustness study: {len(self.samples)} plants, seed {self.seed}",
+            "",
+            f"Plants: {_describe(self.distribution)}. Success: no divergence, no limit "
+            f"violation and max |e| ≤ {self.success_bound:g} rad for t ≥ {self.late_start:g} s.",
+            "",
+            self.ranking_table(summ),
+        ]
         lines += ["", "Worst samples, each re-run alone by its command:", ""]
         for c in order:
             w = summ[c]["worst"]
