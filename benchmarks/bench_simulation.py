@@ -34,6 +34,18 @@ def wall(fn, repeat: int = 3) -> float:
     return best
 
 
+def interleaved(fns, repeat: int) -> list[float]:
+    """The fastest wall time [s] of each of ``fns``, run in turn ``repeat`` times (so a slow
+    phase of a shared machine hits every one of them alike)."""
+    best = [np.inf] * len(fns)
+    for _ in range(repeat):
+        for i, fn in enumerate(fns):
+            t0 = time.perf_counter()
+            fn()
+            best[i] = min(best[i], time.perf_counter() - t0)
+    return best
+
+
 def hand_written_hosmc_nna(robot, T: float, dt: float) -> np.ndarray:
     """The HOSMC-NNA paper loop written directly with NumPy and Pinocchio (no hoctl machinery)."""
     import pinocchio as pin
@@ -155,35 +167,43 @@ def main(argv=None) -> int:
     parser.add_argument("--T", type=float, default=10.0, help="simulated time [s]")
     parser.add_argument("--batch", type=int, default=50, help="batch size for the batch comparison")
     parser.add_argument("--skip-start", action="store_true", help="skip the cold/warm start")
+    parser.add_argument("--repeat", type=int, default=7, help="interleaved repeats per timing")
     args = parser.parse_args(argv)
     scenario = paper_scenario(T=args.T)
     robot = scenario.load_robot()
     T, dt = args.T, scenario.dt
     steps = round(T / dt)
     scenario.run("hosmc-nna", robot=robot, compiled=True)  # compile (or load) the kernels once
-    base = wall(lambda: floor(robot, T, dt), 3)
     hand = wall(lambda: hand_written_hosmc_nna(robot, T, dt), 2)
-    print(f"paper scenario, T = {T:g} s, dt = {dt:g} s, RK4, {steps} steps")
-    print(f"floor (4 aba + 1 rnea per step): {base / steps * 1e6:.1f} µs/step; hand-written "
-          f"NumPy hosmc-nna loop: {hand / steps * 1e6:.1f} µs/step\n")  # fmt: skip
-    print(f"{'controller':16s} {'compiled':>9s} {'NumPy':>8s} {'speed-up':>9s} "
+    print(f"paper scenario, T = {T:g} s, dt = {dt:g} s, RK4, {steps} steps; hand-written NumPy "
+          f"hosmc-nna loop: {hand / steps * 1e6:.1f} µs/step")  # fmt: skip
+    print("each compiled run is timed interleaved with the floor (4 aba + 1 rnea per step, "
+          f"nothing else), fastest of {args.repeat}\n")  # fmt: skip
+    print(f"{'controller':16s} {'compiled':>9s} {'floor':>7s} {'NumPy':>8s} {'speed-up':>9s} "
           f"{'compiled/floor':>15s} {'real time':>10s}   [µs/step]")  # fmt: skip
     for name in ("pd", "computed-torque", "smc", "hosmc", "hosmc-nna"):
-        fast = wall(lambda name=name: scenario.run(name, robot=robot, compiled=True), 3)
+        base, fast = interleaved(
+            [lambda: floor(robot, T, dt),
+             lambda name=name: scenario.run(name, robot=robot, compiled=True)], args.repeat,
+        )  # fmt: skip
         slow = wall(lambda name=name: scenario.run(name, robot=robot, compiled=False), 2)
-        print(f"{name:16s} {fast / steps * 1e6:9.1f} {slow / steps * 1e6:8.1f} "
-              f"{slow / fast:8.1f}× {base / fast:14.0%} {T / fast:9.0f}×")  # fmt: skip
+        print(f"{name:16s} {fast / steps * 1e6:9.1f} {base / steps * 1e6:7.1f} "
+              f"{slow / steps * 1e6:8.1f} {slow / fast:8.1f}× {base / fast:14.0%} "
+              f"{T / fast:9.0f}×")  # fmt: skip
 
     B = args.batch
     short = scenario.replace(T=min(T, 2.0))
     bsteps = round(short.T / dt)
     q0 = short.initial_state(robot, short.build_reference(robot))[0]
     Q0 = np.tile(q0, (B, 1))
-    w_batch = wall(lambda: short.run("hosmc-nna", robot=robot, batch=B, q0=Q0, compiled=True), 3)
+    w_floor, w_batch = interleaved(
+        [lambda: batch_floor(robot, B, bsteps),
+         lambda: short.run("hosmc-nna", robot=robot, batch=B, q0=Q0, compiled=True)],
+        args.repeat,
+    )  # fmt: skip
     w_nbatch = wall(lambda: short.run("hosmc-nna", robot=robot, batch=B, q0=Q0, compiled=False), 2)
     w_fast = wall(lambda: short.run("hosmc-nna", robot=robot, compiled=True), 3) * B
     w_slow = wall(lambda: short.run("hosmc-nna", robot=robot, compiled=False), 2) * B
-    w_floor = wall(lambda: batch_floor(robot, B, bsteps), 3)
     print(f"\nbatch of {B} closed loops, T = {short.T:g} s, hosmc-nna [robot-steps/s]:")
     for label, w in (
         ("one batched simulation, compiled", w_batch),

@@ -33,6 +33,8 @@ LAWS = [
     ("hosmc", {"variant": "sigma", "sigma_nominal": True}),
     ("hosmc", {"variant": "literal", "adapt": "moreno"}),
     ("hosmc", {"adapt": "none"}),
+    ("hosmc", {"k1": 0.6}),
+    ("hosmc", {"k1": [0.4, 0.5, 0.7]}),
     ("hosmc-nna", {}),
     ("hosmc-nna", {"variant": "sigma"}),
     ("hosmc-nna", {"variant": "literal"}),
@@ -41,6 +43,7 @@ LAWS = [
     ("hosmc-nna", {"weight_bound": 0.5, "width_factor": "2b2"}),
     ("hosmc-nna", {"centers": "liu", "leakage": 0.0}),
     ("hosmc-nna", {"input_scale": [0.05, 0.2]}),
+    ("hosmc-nna", {"k1": [0.7, 0.6, 0.5]}),
     ("hosmc-nn-ipso", {}),
     ("hosmc-nn-pso", {}),
 ]
@@ -84,7 +87,7 @@ def panda_scenario(panda7):
 
 def _fit(params, n):
     return {
-        k: (v + [v[-1]] * (n - len(v)))[:n] if k == "boundary_layer" and isinstance(v, list) else v
+        k: (v + [v[-1]] * (n - len(v)))[:n] if isinstance(v, list) and k != "input_scale" else v
         for k, v in params.items()
     }
 
@@ -204,6 +207,37 @@ def _setup_for(robot, scenario, controller, batch=None):
     )  # fmt: skip
 
 
+@pytest.mark.parametrize("batch", [None, 4])
+@pytest.mark.parametrize("params", [{}, {"k1": [0.4, 0.5, 0.7]}], ids=["default", "k1-per-joint"])
+def test_the_law_calls_numpys_loops_from_its_kernel_or_numpy_itself_alike(
+    arm, paper, monkeypatch, batch, params
+):
+    """HOSMC-NNA's power and exp: NumPy's loops called from the fused kernel, or the ufuncs
+    called from the loop between two kernels (when the loops cannot be planned) — the NumPy
+    law's numbers either way."""
+    import hoctl._numpy_loops as nl
+    import hoctl.sim.compiled as compiled_mod
+
+    used = []
+    law_of = compiled_mod._law
+
+    def spy(law, record):
+        parts = law_of(law, record)
+        used.append(parts[0].__name__)
+        return parts
+
+    monkeypatch.setattr(compiled_mod, "_law", spy)
+    runs = (
+        _batch(paper, arm, "hosmc-nna", params) if batch else _both(paper, arm, "hosmc-nna", params)
+    )
+    monkeypatch.setattr(nl, "plan", lambda calls: None)
+    separate = _batch(paper, arm, "hosmc-nna", params)[1] if batch else _both(
+        paper, arm, "hosmc-nna", params)[1]  # fmt: skip
+    assert used == ["hosmc_fused", "hosmc"]
+    _assert_same(runs[0], runs[1])
+    _assert_same(runs[0], separate)
+
+
 # ---------------------------------------------------------------- batches
 def _batch(scenario, robot, name, params=None, B=4, **kwargs):
     ref = scenario.build_reference(robot)
@@ -238,7 +272,14 @@ def test_batch_identical(arm, paper, name, params):
     [
         ("pd", {"kp": _per_run((200.0, 800.0), 4, 3)}),
         ("smc", {"epsilon": _per_run((1.0, 8.0), 4, 3)}),
-        ("hosmc", {"a1": _per_run((20.0, 60.0), 4, 3), "gamma_alpha": _per_run((1, 20), 4, 3)}),
+        (
+            "hosmc",
+            {
+                "a1": _per_run((20.0, 60.0), 4, 3),
+                "gamma_alpha": _per_run((1, 20), 4, 3),
+                "k1": _per_run((0.4, 0.7), 4, 3),
+            },
+        ),
         (
             "hosmc-nna",
             {

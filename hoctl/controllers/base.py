@@ -54,6 +54,10 @@ class LawKernel(NamedTuple):
             out=out)``: the law's transcendental functions (``power``, ``exp``) taken from NumPy
             itself, so the kernel's values are the NumPy law's to the last bit (NumPy's SIMD
             ``exp``/``power`` and the C library's differ in the last bit).
+        fused: A kernel that does ``pre``, the ufuncs and the law in one call,
+            ``fused(k, t, w, ref, *args, record, F, X)``, the ufuncs as NumPy's own loops
+            planned by :func:`hoctl._numpy_loops.plan` (``F``, ``X``); the simulator uses it
+            when the ufunc calls can be planned, else the three separate steps.
     """
 
     name: str
@@ -63,6 +67,7 @@ class LawKernel(NamedTuple):
     pre: str | None = None
     pre_args: tuple = ()
     ufuncs: tuple = ()
+    fused: str | None = None
 
 
 class Controller(ABC):

@@ -458,7 +458,7 @@ class HOSMC(Controller):
                 logs["W"] = wlog.reshape(steps, n, W.shape[-1])
         return LawKernel(
             "hosmc", (P, C, S, W, H, net_rows, sig, wlog), "accel", logs, "hosmc_inputs",
-            (P, C, S, H, net_rows), tuple(ufuncs),
+            (P, C, S, H, net_rows), tuple(ufuncs), "hosmc_fused",
         )  # fmt: skip
 
     def _kernel_network(self, steps, record):

@@ -2,12 +2,13 @@
 ``(n,)``, on preallocated arrays.
 
 Each kernel performs the operations of its controller's NumPy ``compute`` in the same order
-(no fast-math; sums in NumPy's order, :func:`numpy_sum`; the law's ``power`` and ``exp`` left to
-NumPy itself, see :class:`~hoctl.controllers.LawKernel`), so the two give the same numbers to the
-last bit. The Pinocchio part of a law (``M̂(q) a`` by RNEA, the gravity ``Ĝ(q)``) stays a
-Pinocchio call in the simulator's Python loop. A controller offers its kernel through
-:meth:`hoctl.controllers.Controller.kernel`; the readable ``compute`` remains the reference (and
-the path of every user-written controller). Importing this module imports Numba.
+(no fast-math; sums in NumPy's order, :func:`numpy_sum`; the law's ``power`` and ``exp`` are
+NumPy's own, see :class:`~hoctl.controllers.LawKernel` and :mod:`hoctl._numpy_loops`), so the
+two give the same numbers to the last bit. The Pinocchio part of a law (``M̂(q) a`` by RNEA,
+the gravity ``Ĝ(q)``) stays a Pinocchio call in the simulator's Python loop. A controller
+offers its kernel through :meth:`hoctl.controllers.Controller.kernel`; the readable ``compute``
+remains the reference (and the path of every user-written controller). Importing this module
+imports Numba.
 
 Arguments are packed into few arrays (each array argument costs a call about 60 ns):
 
@@ -24,12 +25,14 @@ from __future__ import annotations
 import math
 
 from hoctl._jit import njit, numpy_sum
+from hoctl._numpy_loops import run_loops
 
 __all__ = [
     "DQ",
     "OUT",
     "Q",
     "hosmc",
+    "hosmc_fused",
     "hosmc_inputs",
     "linear_ct",
     "linear_pd",
@@ -237,6 +240,16 @@ def hosmc(k, t, w, ref, P, C, S, W, H, net, sig, wlog, record):
                         if wlog.shape[0] > 1:
                             wlog[k, b, i, j] = W[b, i, j]
                     sig[6, k, b, i] = math.sqrt(numpy_sum(prod, 0, m))
+
+
+@njit
+def hosmc_fused(k, t, w, ref, P, C, S, W, H, net, sig, wlog, record, F, X):
+    """:func:`hosmc_inputs`, the law's power and exp — NumPy's own loops, planned in ``F``
+    (:func:`hoctl._numpy_loops.plan`; ``X`` its scratch) — and :func:`hosmc`, in one call: the
+    numbers of the three separate steps, without two or three calls from Python per period."""
+    hosmc_inputs(k, t, w, ref, P, C, S, H, net)
+    run_loops(F, X)
+    hosmc(k, t, w, ref, P, C, S, W, H, net, sig, wlog, record)
 
 
 @njit

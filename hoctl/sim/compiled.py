@@ -128,13 +128,22 @@ def _diverged(s, robot, log, k, t, w, tau_cmd, logs, batched, B, n, kn) -> bool:
 
 
 def _law(law, record: bool):
-    """The law's kernels and arguments: ``(fn, args, pre, pre_args, ufunc calls)``, each ufunc
-    call as ``(ufunc, (*inputs, out))`` (a positional ``out``: the cheapest call)."""
+    """The law's kernels and arguments: ``(fn, args, pre, pre_args, ufunc calls, operands)``,
+    each ufunc call as ``(ufunc, (*inputs, out))`` (a positional ``out``: the cheapest call).
+    With a fused kernel whose ufunc calls NumPy's loops can make from inside it
+    (:mod:`hoctl._numpy_loops`), ``fn`` is that kernel and there is no ``pre`` and no ufunc
+    call; ``operands`` then holds the arrays the plan points into (keep it while ``fn`` runs)."""
     kernels = importlib.import_module("hoctl.controllers.kernels")
+    calls = tuple((ufunc, (*inputs, out)) for ufunc, inputs, out in law.ufuncs)
+    if law.fused and calls:
+        from hoctl._numpy_loops import plan
+
+        planned = plan(calls)
+        if planned is not None:
+            return getattr(kernels, law.fused), (*law.args, record, *planned), None, (), (), calls
     fn = getattr(kernels, law.name)
     pre = getattr(kernels, law.pre) if law.pre else None
-    calls = tuple((ufunc, (*inputs, out)) for ufunc, inputs, out in law.ufuncs)
-    return fn, (*law.args, record), pre, law.pre_args, calls
+    return fn, (*law.args, record), pre, law.pre_args, calls, calls
 
 
 def _live_view(call, view):
@@ -157,7 +166,7 @@ def _single_loop(s, plan, law, w, ref, logs, log, kn, B, n) -> None:
     from hoctl.controllers.kernels import DQ, OUT, Q
 
     robot, knowledge, integ = s.robot, s.controller.knowledge, s.integrator
-    fn, args, pre, pre_args, calls = _law(law, bool(s.record_signals))
+    fn, args, pre, pre_args, calls, _operands = _law(law, bool(s.record_signals))
     td, sub, K, t_all = s.tau_d_half, s.sub, s.t.size, s.t
     h, rk4, saturate, alive = integ.h, plan.integrator == "rk4", bool(s.saturate), log.alive
     q, dq, out, qs, teff = (w[r, 0] for r in (Q, DQ, OUT, kn.QS, kn.TEFF))
@@ -259,7 +268,7 @@ def _batch_loop(s, plan, law, w, ref, logs, log, kn, B, n) -> None:
     from hoctl.controllers.kernels import DQ, OUT, Q
 
     robot, knowledge, integ = s.robot, s.controller.knowledge, s.integrator
-    fn, args, pre, pre_args, calls = _law(law, bool(s.record_signals))
+    fn, args, pre, pre_args, calls, _operands = _law(law, bool(s.record_signals))
     td, sub, K, t_all = s.tau_d_half, s.sub, s.t.size, s.t
     h, rk4, saturate, alive = integ.h, plan.integrator == "rk4", bool(s.saturate), log.alive
     q, out = w[Q], w[OUT]
