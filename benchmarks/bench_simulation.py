@@ -5,13 +5,15 @@ For the paper scenario (10 s, dt = 1 ms, RK4) it prints, per built-in controller
 ``hoctl.simulate`` with the compiled loop (Numba kernels) and with the NumPy loop, next to a plain
 loop a user would write for the HOSMC-NNA law (``pin.crba`` + ``M @ a``, ``pin.aba`` four times a
 step) and the floor: the bare Pinocchio calls one step needs (four ``aba`` and one ``rnea``).
-Then a batch of 50 closed loops (one batched simulation, ``abaInParallel``, NumPy loop) against
+The same on a 7-joint arm (Panda, ``Scenario.for_robot``: the defaults a user gets there). Then
+a batch of 50 closed loops (one batched simulation, ``abaInParallel``, NumPy loop) against
 50 compiled and 50 NumPy single runs, in robot-steps per second, and the cold and warm start of
 ``hoctl simulate`` end to end.
 
 Goals: single runs of hosmc-nna ≥ 50 % of the floor (≈ 100× real time on an idle 2-core
 machine); warm ``hoctl simulate`` ≤ 1.5 s. Run:
-``python benchmarks/bench_simulation.py [--T 10] [--batch 50] [--skip-start]``.
+``python benchmarks/bench_simulation.py [--T 10] [--batch 50] [--robot panda] [--repeat 7]
+[--skip-start]``.
 """
 
 from __future__ import annotations
@@ -138,6 +140,29 @@ def batch_floor(robot, B: int, steps: int) -> None:
         aba(q, v, tau)
 
 
+def other_arm(name: str, T: float, repeat: int) -> None:
+    """The same comparison on another arm, with the scenario and the gains a user gets by
+    default there (``Scenario.for_robot``)."""
+    import hoctl
+    from hoctl.scenario import Scenario
+
+    robot = hoctl.load_robot(name)
+    scenario = Scenario.for_robot(robot, T=T)
+    steps = round(T / scenario.dt)
+    print(f"\n{name} ({robot.nv} joints), Scenario.for_robot, T = {T:g} s, {steps} steps")
+    print(f"{'controller':16s} {'compiled':>9s} {'floor':>7s} {'NumPy':>8s} {'speed-up':>9s} "
+          f"{'compiled/floor':>15s}   [µs/step]")  # fmt: skip
+    for law in ("smc", "hosmc", "hosmc-nna"):
+        scenario.run(law, robot, compiled=True)  # compile (or load) the kernels
+        base, fast = interleaved(
+            [lambda: floor(robot, T, scenario.dt),
+             lambda law=law: scenario.run(law, robot, compiled=True)], repeat,
+        )  # fmt: skip
+        slow = wall(lambda law=law: scenario.run(law, robot, compiled=False), 2)
+        print(f"{law:16s} {fast / steps * 1e6:9.1f} {base / steps * 1e6:7.1f} "
+              f"{slow / steps * 1e6:8.1f} {slow / fast:8.1f}× {base / fast:14.0%}")  # fmt: skip
+
+
 def start_times(repeat: int = 3) -> tuple[float, float]:
     """Wall time [s] of ``hoctl simulate --json`` end to end (process start to JSON), cold (an
     empty kernel cache: the kernels compile) and warm (the cache filled), 1 s of the paper
@@ -168,6 +193,7 @@ def main(argv=None) -> int:
     parser.add_argument("--batch", type=int, default=50, help="batch size for the batch comparison")
     parser.add_argument("--skip-start", action="store_true", help="skip the cold/warm start")
     parser.add_argument("--repeat", type=int, default=7, help="interleaved repeats per timing")
+    parser.add_argument("--robot", default="panda", help="the other arm timed (default panda)")
     args = parser.parse_args(argv)
     scenario = paper_scenario(T=args.T)
     robot = scenario.load_robot()
@@ -190,6 +216,8 @@ def main(argv=None) -> int:
         print(f"{name:16s} {fast / steps * 1e6:9.1f} {base / steps * 1e6:7.1f} "
               f"{slow / steps * 1e6:8.1f} {slow / fast:8.1f}× {base / fast:14.0%} "
               f"{T / fast:9.0f}×")  # fmt: skip
+
+    other_arm(args.robot, min(T, 5.0), args.repeat)
 
     B = args.batch
     short = scenario.replace(T=min(T, 2.0))

@@ -202,14 +202,35 @@ def test_stiff_arm_stays_stable_and_converges():
 @pytest.mark.parametrize("integrator,law", [("rk4", "urdf"), ("euler", "urdf"),
                                             ("euler", "stick-slip"), ("rk4", "stick-slip")])  # fmt: skip
 @pytest.mark.parametrize("name", ["smc", "hosmc-nna"])
-def test_compiled_and_numpy_loops_agree_with_friction(name, integrator, law):
+def test_compiled_and_numpy_loops_agree_with_friction(name, integrator, law, monkeypatch):
+    """The single run's compiled friction step (its arithmetic in kernels), and the generic one
+    the loop falls back to without views of Pinocchio's data, give the NumPy loop's numbers."""
+    import hoctl.sim.compiled as compiled_mod
+
     robot = hoctl.load_robot("z1")
     sc = Scenario.for_robot(robot, integrator=integrator, friction=law)
+    built = []
+    single = compiled_mod._SingleFriction
+    monkeypatch.setattr(compiled_mod, "_SingleFriction", lambda *a: built.append(1) or single(*a))
     a = sc.run(name, robot, T=0.5)
+    assert built  # the compiled friction step ran
     b = sc.run(name, robot, T=0.5, compiled=False)
+    monkeypatch.setattr(compiled_mod, "_live_view", lambda call, view: None)
+    c = sc.run(name, robot, T=0.5)
+    assert len(built) == 1  # (not without the views)
     for field in ("q", "dq", "tau", "tau_cmd"):
         np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+        np.testing.assert_array_equal(getattr(c, field), getattr(b, field))
     assert a.meta["friction"] == b.meta["friction"]
+
+
+def test_compiled_friction_step_with_a_control_period_of_several_plant_steps():
+    robot = hoctl.load_robot("panda")
+    sc = Scenario.for_robot(robot, T=0.5, control_dt=5e-3)
+    a, b = (sc.run("hosmc-nna", robot, compiled=c) for c in (True, False))
+    assert a.meta["friction"]["model"] == "smooth"
+    for field in ("q", "dq", "tau", "tau_cmd"):
+        np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
 
 
 def test_batch_rows_equal_single_runs_with_friction():

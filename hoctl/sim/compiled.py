@@ -206,6 +206,7 @@ def _single_loop(s, plan, law, w, ref, logs, log, kn, B, n) -> None:
                 record_step, 0, w, tau_view, ref, logs, saturate, td, i0, alive, True
             )
     fr = _friction_step(s, robot, h)
+    fric = None if fr is None or acc is None else _SingleFriction(fr, w, acc, h, td, alive)
     prog = getattr(s, "progress", None)
     for k in range(K):
         if prog is not None:
@@ -234,7 +235,19 @@ def _single_loop(s, plan, law, w, ref, logs, log, kn, B, n) -> None:
             i0 = base + 2 * j
             if j:  # the first plant step's torque is set by record_step
                 stage_torque(w, td, i0)
-            if fr is not None:
+            if fric is not None:  # the plant step with friction, its arithmetic compiled
+                aba(model, data, q, dq, teff)
+                if rk4:
+                    fric.first(w, acc, fric.hg, fric.fb)
+                    fric.second(fric.crba(fric.model, fric.data, fric.q2), *fric.second_args, i0,
+                                fric.c2)  # fmt: skip
+                    aba(model, data, fric.q2, fric.v2, fric.tmid)
+                    fric.third(w, acc, fric.fb, h, fric.d, fric.c)
+                    ok = fric.last(fric.crba(fric.model, fric.data, fric.q3), *fric.last_args)
+                else:
+                    fric.first(w, acc, h, fric.fb)
+                    ok = fric.last(fric.crba(fric.model, fric.data, q), *fric.last_args)
+            elif fr is not None:
                 ok = _friction_plant_step(fr, kn, w, aba_call, rk4, h, h6, td, i0, alive, True)
             elif acc is None:
                 if rk4:
@@ -348,6 +361,38 @@ def _friction_step(s, robot, h):
     from hoctl.sim.friction import FrictionStep
 
     return FrictionStep(friction, robot, h, "rk4" if isinstance(s.integrator, RK4) else "euler")
+
+
+class _SingleFriction:
+    """The plant step with friction of a single run, as kernels bound once
+    (:mod:`hoctl.sim.friction_kernels`): the operations of ``FrictionStep.plant_step``, in its
+    order, with only the ABA and CRBA calls left in the loop."""
+
+    def __init__(self, fr, w, acc, h, td, alive) -> None:
+        from hoctl._jit import bound
+        from hoctl.sim import friction_kernels as fk
+
+        n = w.shape[2]
+        self.fb = fb = np.zeros((fk.FROWS, 1, n))
+        Mb = np.zeros((1, n, n))
+        self.crba, self.model, self.data = fr._crba, fr._model, fr._data
+        Mq = self.crba(self.model, self.data, w[0, 0])
+        self.q2, self.v2, self.tmid, self.q3 = fb[fk.FQ2, 0], fb[fk.FV2, 0], fb[fk.FTMID, 0], \
+            fb[fk.FQ3, 0]  # fmt: skip
+        friction = (fr.D, fr.F, float(fr.f.velocity_scale), bool(fr.stick), alive)
+        if fr.imex:
+            g = fk.GAMMA
+            self.hg, self.c2, self.d, self.c = h * g, 2.0 * g, 1.0 - 0.5 / g, (1.0 - g) / g
+            self.first = bound(fk.imex_single_first, w, acc, self.hg, fb)
+            self.second_args = (Mb, fb, w, self.hg, *friction, td)
+            self.second = bound(fk.imex_single_second, Mq, *self.second_args, 0, self.c2)
+            self.third = bound(fk.imex_single_third, w, acc, fb, h, self.d, self.c)
+            self.last_args = (Mb, fb, w, self.hg, *friction)
+            self.last = bound(fk.imex_single_last, Mq, *self.last_args)
+        else:
+            self.first = bound(fk.euler_single_first, w, acc, h, fb)
+            self.last_args = (Mb, fb, w, h, *friction)
+            self.last = bound(fk.euler_single_last, Mq, *self.last_args)
 
 
 def _friction_plant_step(fr, kn, w, aba, rk4, h, h6, td, i0, alive, everyone) -> bool:

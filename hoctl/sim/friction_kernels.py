@@ -24,9 +24,17 @@ import math
 import numpy as np
 
 from hoctl._jit import njit
+from hoctl.sim.kernels import DQ, TAU, Q, state_finite
 
 __all__ = [
+    "FROWS",
     "GAMMA",
+    "euler_single_first",
+    "euler_single_last",
+    "imex_single_first",
+    "imex_single_last",
+    "imex_single_second",
+    "imex_single_third",
     "imex_stage2",
     "imex_stage3",
     "implicit_step",
@@ -319,3 +327,80 @@ def torque_minus_between(tau, td0, td1, c, out):
     for b in range(tau.shape[0]):
         for i in range(tau.shape[1]):
             out[b, i] = tau[b, i] - (td0[i] + c * (td1[i] - td0[i]))
+
+
+# ---------------------------------------------------------------- single runs of the compiled loop
+#: Rows of the friction buffer ``fb`` ``(FROWS, 1, n)`` of a single run: the first stage's
+#: acceleration, the second stage's position, right-hand side and velocity, the third stage's
+#: position and velocity, the torque at the second stage.
+FA1, FQ2, FR2, FV2, FQ3, FV3, FTMID = range(7)
+FROWS = 7
+
+
+@njit
+def _copy_mass(Mq, Mb):
+    n = Mq.shape[0]
+    for i in range(n):
+        for j in range(n):
+            Mb[0, i, j] = Mq[i, j]
+
+
+@njit
+def imex_single_first(w, a, hg, fb):
+    """The IMEX step's first stage of a single run (``w``: the loop's work array, ``a`` the
+    first ABA's ``(1, n)`` acceleration): :func:`imex_stage2` into ``fb``."""
+    for i in range(a.shape[1]):
+        fb[FA1, 0, i] = a[0, i]
+    imex_stage2(w[Q], w[DQ], fb[FA1], hg, fb[FQ2], fb[FR2], fb[FV2])
+
+
+@njit
+def imex_single_second(Mq, Mb, fb, w, hg, D, F, vs, stick, alive, td, j, c):
+    """The second stage's friction solve with ``M(Q₂)`` = ``Mq`` ``(n, n)`` (copied into
+    ``Mb`` ``(1, n, n)``), and its torque τ − τ_d at ``c`` between ``td[j]`` and ``td[j + 1]``."""
+    _copy_mass(Mq, Mb)
+    implicit_step(Mb, fb[FV2], hg, D, F, vs, stick, alive, True)
+    torque_minus_between(w[TAU], td[j], td[j + 1], c, fb[FTMID])
+
+
+@njit
+def imex_single_third(w, a, fb, h, d, c):
+    """The third stage (``a``: the second ABA's acceleration): :func:`imex_stage3`."""
+    imex_stage3(w[Q], w[DQ], fb[FA1], a, fb[FV2], fb[FR2], h, d, c, fb[FQ3], fb[FV3])
+
+
+@njit
+def imex_single_last(Mq, Mb, fb, w, hg, D, F, vs, stick, alive):
+    """The third stage's friction solve with ``M(Q₃)``, then the new state into ``w``.
+
+    Returns:
+        Whether the new state is finite.
+    """
+    _copy_mass(Mq, Mb)
+    implicit_step(Mb, fb[FV3], hg, D, F, vs, stick, alive, True)
+    for i in range(w.shape[2]):
+        w[Q, 0, i] = fb[FQ3, 0, i]
+        w[DQ, 0, i] = fb[FV3, 0, i]
+    return state_finite(w, alive, True)
+
+
+@njit
+def euler_single_first(w, a, h, fb):
+    """Time-stepping of a single run, its free velocity: ``v* = q̇ + h a`` into ``fb[FV2]``."""
+    for i in range(a.shape[1]):
+        fb[FV2, 0, i] = w[DQ, 0, i] + h * a[0, i]
+
+
+@njit
+def euler_single_last(Mq, Mb, fb, w, h, D, F, vs, stick, alive):
+    """Time-stepping's friction solve with ``M(q)``, then ``q += h v``, ``q̇ = v``.
+
+    Returns:
+        Whether the new state is finite.
+    """
+    _copy_mass(Mq, Mb)
+    implicit_step(Mb, fb[FV2], h, D, F, vs, stick, alive, True)
+    for i in range(w.shape[2]):
+        w[Q, 0, i] = w[Q, 0, i] + h * fb[FV2, 0, i]
+        w[DQ, 0, i] = fb[FV2, 0, i]
+    return state_finite(w, alive, True)
