@@ -5,7 +5,8 @@ For the paper scenario (10 s, dt = 1 ms, RK4) it prints, per built-in controller
 ``hoctl.simulate`` with the compiled loop (Numba kernels) and with the NumPy loop, next to a plain
 loop a user would write for the HOSMC-NNA law (``pin.crba`` + ``M @ a``, ``pin.aba`` four times a
 step) and the floor: the bare Pinocchio calls one step needs (four ``aba`` and one ``rnea``).
-The same on a 7-joint arm (Panda, ``Scenario.for_robot``: the defaults a user gets there). Then
+The same on a 7-joint arm (Panda, ``Scenario.for_robot``: the defaults a user gets there),
+frictionless and with its URDF's joint friction. Then
 a batch of 50 closed loops (one batched simulation, ``abaInParallel``, NumPy loop) against
 50 compiled and 50 NumPy single runs, in robot-steps per second, and the cold and warm start of
 ``hoctl simulate`` end to end.
@@ -140,27 +141,51 @@ def batch_floor(robot, B: int, steps: int) -> None:
         aba(q, v, tau)
 
 
+def friction_floor(robot, T: float, dt: float) -> None:
+    """The Pinocchio calls of a step with joint friction (the IMEX step): 2 ABA + 2 CRBA, and
+    the controller's RNEA."""
+    import pinocchio as pin
+
+    m, d = robot.model, robot.data
+    q, v, tau = np.full(robot.nv, 0.09), np.zeros(robot.nv), np.zeros(robot.nv)
+    aba, crba, rnea = pin.aba, pin.crba, pin.rnea
+    for _ in range(round(T / dt)):
+        rnea(m, d, q, v, tau)
+        aba(m, d, q, v, tau)
+        crba(m, d, q)
+        aba(m, d, q, v, tau)
+        crba(m, d, q)
+
+
 def other_arm(name: str, T: float, repeat: int) -> None:
     """The same comparison on another arm, with the scenario and the gains a user gets by
-    default there (``Scenario.for_robot``)."""
+    default there (``Scenario.for_robot``), frictionless and with the URDF's joint friction
+    (the default plant), each against the floor of its own Pinocchio calls."""
     import hoctl
     from hoctl.scenario import Scenario
 
     robot = hoctl.load_robot(name)
     scenario = Scenario.for_robot(robot, T=T)
     steps = round(T / scenario.dt)
-    print(f"\n{name} ({robot.nv} joints), Scenario.for_robot, T = {T:g} s, {steps} steps")
-    print(f"{'controller':16s} {'compiled':>9s} {'floor':>7s} {'NumPy':>8s} {'speed-up':>9s} "
+    print(f"\n{name} ({robot.nv} joints), Scenario.for_robot, T = {T:g} s, {steps} steps; "
+          "with friction the floor is 2 aba + 2 crba + 1 rnea per step")  # fmt: skip
+    print(f"{'controller':26s} {'compiled':>9s} {'floor':>7s} {'NumPy':>8s} {'speed-up':>9s} "
           f"{'compiled/floor':>15s}   [µs/step]")  # fmt: skip
     for law in ("smc", "hosmc", "hosmc-nna"):
-        scenario.run(law, robot, compiled=True)  # compile (or load) the kernels
-        base, fast = interleaved(
-            [lambda: floor(robot, T, scenario.dt),
-             lambda law=law: scenario.run(law, robot, compiled=True)], repeat,
-        )  # fmt: skip
-        slow = wall(lambda law=law: scenario.run(law, robot, compiled=False), 2)
-        print(f"{law:16s} {fast / steps * 1e6:9.1f} {base / steps * 1e6:7.1f} "
-              f"{slow / steps * 1e6:8.1f} {slow / fast:8.1f}× {base / fast:14.0%}")  # fmt: skip
+        for friction, floor_fn in (("none", floor), ("urdf", friction_floor)):
+
+            def run(compiled, law=law, friction=friction):
+                return scenario.run(law, robot, compiled=compiled, friction=friction)
+
+            run(True)  # compile (or load) the kernels
+            base, fast = interleaved(
+                [lambda floor_fn=floor_fn: floor_fn(robot, T, scenario.dt),
+                 lambda run=run: run(True)], repeat,
+            )  # fmt: skip
+            slow = wall(lambda run=run: run(False), 2)
+            label = law + ("" if friction == "none" else ", URDF friction")
+            print(f"{label:26s} {fast / steps * 1e6:9.1f} {base / steps * 1e6:7.1f} "
+                  f"{slow / steps * 1e6:8.1f} {slow / fast:8.1f}× {base / fast:14.0%}")  # fmt: skip
 
 
 def start_times(repeat: int = 3) -> tuple[float, float]:

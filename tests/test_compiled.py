@@ -359,17 +359,34 @@ def test_a_user_written_controller_runs_unchanged_single_and_batched(arm, paper)
 # ---------------------------------------------------------------- the swarm's move
 @pytest.mark.parametrize("boundary", ["clip", "reflect"])
 def test_swarm_passes_identical(monkeypatch, boundary):
-    """The compiled move and boundary/diversity pass give the NumPy passes' numbers exactly."""
+    """The compiled passes (move, boundary and diversity, the commit of a move, the fitness
+    statistics, the history, IPSO's inertia and mutation) give the NumPy forms' numbers exactly,
+    non-finite objective values included."""
     import hoctl.optim._move as move_mod
     from hoctl.optim import IPSOOptions, get_benchmark, ipso_batch, pso_batch
 
     b = get_benchmark("f4")
 
+    def holes(x):
+        """f4 with holes: NaN, +inf and -inf on parts of the box (counted, never chosen)."""
+        v = b.fun(x)
+        v[x[:, 0] > 0.6 * b.bounds(6)[0, 1]] = np.nan
+        v[x[:, 1] > 0.7 * b.bounds(6)[1, 1]] = np.inf
+        v[x[:, 2] < 0.7 * b.bounds(6)[2, 0]] = -np.inf
+        return v
+
     def run():
         kw = {"n_particles": 12, "max_iter": 30}
         out = pso_batch(b.fun, b.bounds(6), [1, 2], options=None, **kw)
         out += ipso_batch(b.fun, b.bounds(6), [3, 4], options=IPSOOptions(boundary=boundary), **kw)
-        return [(r.x, r.fun, r.history.best, r.history.mean, r.history.diversity) for r in out]
+        out += ipso_batch(holes, b.bounds(6), [5, 6], options=IPSOOptions(epsilon=0.5), **kw)
+        out += ipso_batch(holes, b.bounds(6), [7], options=IPSOOptions.paper(), **kw)
+        assert sum(r.n_nonfinite for r in out[4:]) > 0
+        return [
+            (r.x, r.fun, r.nfev, r.n_nonfinite, r.n_escapes, r.history.best, r.history.mean,
+             r.history.diversity, r.history.delta2, r.history.escaped)
+            for r in out
+        ]  # fmt: skip
 
     compiled = run()
     assert move_mod._KERNEL and move_mod._SETTLE  # the compiled passes ran

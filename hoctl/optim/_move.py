@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["move", "settle"]
+__all__ = ["move", "passes", "settle"]
 
 _KERNEL = None
 _SETTLE = None
@@ -47,6 +47,16 @@ def _kernel():
     return _KERNEL
 
 
+def passes():
+    """The compiled bookkeeping passes (:mod:`hoctl.optim._kernels`) when the compiled passes
+    are on, else ``None`` (the NumPy forms run)."""
+    if not _kernel():
+        return None
+    import hoctl.optim._kernels as kernels
+
+    return kernels
+
+
 def move(x, v, pbest, gbest, r1, r2, c1, c2, w, vmax, neg_vmax, xn, vn, tmp) -> None:
     """Write the next velocities ``vn`` and positions ``xn`` ``(R, n, d)``.
 
@@ -62,9 +72,12 @@ def move(x, v, pbest, gbest, r1, r2, c1, c2, w, vmax, neg_vmax, xn, vn, tmp) -> 
     kernel = _kernel()
     if kernel:
         R, n, d = x.shape
-        wb = np.broadcast_to(np.asarray(w, dtype=float).reshape(np.shape(w)[:2] or ()), (R, n))
+        if isinstance(w, np.ndarray) and w.shape == (R, n, 1):  # per particle (IPSO's)
+            wb = w.reshape(R, n)
+        else:
+            wb = np.broadcast_to(np.asarray(w, dtype=float).reshape(np.shape(w)[:2] or ()), (R, n))
         clamp = vmax is not None
-        vm = np.broadcast_to(np.asarray(vmax if clamp else 0.0, dtype=float), (d,))
+        vm = _per_dimension(vmax if clamp else 0.0, d)
         kernel(x, v, pbest, gbest, r1, r2, float(c1), float(c2), wb, vm, clamp, xn, vn)
         return
     np.subtract(pbest, x, out=tmp)
@@ -132,7 +145,15 @@ def settle(xn, vn, lo, hi, reflect: bool, inv_width):
     if not kernel:
         return None
     R, n, d = xn.shape
-    f = lambda a: np.broadcast_to(np.asarray(a, dtype=float), (d,))  # noqa: E731
     out = np.empty(R)
-    kernel(xn, vn, f(lo), f(hi), bool(reflect), f(inv_width), np.empty(d), np.empty(n * d), out)
+    f = _per_dimension
+    kernel(xn, vn, f(lo, d), f(hi, d), bool(reflect), f(inv_width, d), np.empty(d),
+           np.empty(n * d), out)  # fmt: skip
     return out
+
+
+def _per_dimension(a, d: int) -> np.ndarray:
+    """``a`` (a float or ``(d,)``) as a ``(d,)`` float array."""
+    if isinstance(a, np.ndarray) and a.shape == (d,) and a.dtype == np.float64:
+        return a
+    return np.broadcast_to(np.asarray(a, dtype=float), (d,))

@@ -23,6 +23,7 @@ import numpy as np
 
 from hoctl.errors import InvalidParameterError
 from hoctl.optim._driver import Callback, Objective, minimize, minimize_batch
+from hoctl.optim._move import passes
 from hoctl.optim.options import (
     FitnessStats,
     PSOOptions,
@@ -204,6 +205,9 @@ class IPSORules(PSORules):
         self._eta = np.empty((len(self.gens), dim))
         # One bound method and one output row per run: the mutation draws, in run order.
         self._normal_draws = [(g.standard_normal, self._eta[r]) for r, g in enumerate(self.gens)]
+        self._k = passes()  # the compiled forms of the inertia and the mutation, or None
+        full = lambda a: np.ascontiguousarray(np.broadcast_to(a, (dim,)), dtype=float)  # noqa: E731
+        self._lo_d, self._hi_d = full(lo), full(hi)
 
     def initial_positions(self, gen: np.random.Generator, n: int, d: int) -> np.ndarray:
         """The logistic sequence of :func:`logistic_sequence` (``chaotic_init``), else uniform."""
@@ -217,6 +221,10 @@ class IPSORules(PSORules):
         if o.inertia == "linear":
             return super().inertia(t, T, f, stats, u)
         fbar, fin, _ = stats
+        if o.inertia == "adaptive" and self._k is not None:
+            w = np.empty(f.shape)
+            self._k.adaptive_inertia(f, fbar, u, o.w_min, o.w_max, (T - t) / T, w)
+            return w[..., None]
         fbar = np.where(np.isfinite(fbar), fbar, 0.0)[:, None]
         span = o.w_max - o.w_min
         xi = (T - t) / T
@@ -261,6 +269,9 @@ class IPSORules(PSORules):
         if k == len(self.gens):
             for draw, row in self._normal_draws:
                 draw(out=row)
+            if self._k is not None:
+                self._k.mutate(self._eta, o.mutation_scale, gbest, self._lo_d, self._hi_d, out)
+                return runs
             np.multiply(self._eta, o.mutation_scale, out=out)
             out += 1.0
             out *= gbest

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hoctl.errors import InvalidParameterError, ShapeError
-from hoctl.optim._move import move, settle
+from hoctl.optim._move import move, passes, settle
 from hoctl.optim.options import FitnessStats, PSOOptions, PSORules
 from hoctl.optim.result import History, OptimizeResult
 from hoctl.optim.state import SwarmState, generator_from_state
@@ -253,6 +253,14 @@ class Swarm:
         self._ubuf = np.empty((R, 2 * n * d + self._n_inertia_draws))
         # One bound method and one output row per run: the draws of a move, in run order.
         self._draws = [(g.random, self._ubuf[r]) for r, g in enumerate(gens)]
+        # The compiled bookkeeping (None: the NumPy forms), with its (d,) bounds and scratch.
+        self._k = passes()
+        full = lambda a: np.ascontiguousarray(np.broadcast_to(a, (d,)), dtype=float)  # noqa: E731
+        self._lo_d, self._hi_d, self._inv_width_d = full(self._lo), full(self._hi), full(
+            self._inv_width)  # fmt: skip
+        self._vmax_d = None if self._vmax is None else full(self._vmax)
+        self._squares = np.empty(n)
+        self._no_runs, self._no_rows = np.empty(0, dtype=np.intp), np.empty((0, d))
 
     @classmethod
     def from_state(cls, state: SwarmState) -> Swarm:
@@ -356,8 +364,12 @@ class Swarm:
             raise ShapeError(f"expected {m} objective values (shape ({m},)), got {vals.shape}")
         s = self._s
         R, n = s.f.shape
-        bad = ~np.isfinite(vals)
-        if bad.any():
+        raw = vals
+        if p.kind == "move" and self._k is not None:  # the kernel reads the raw values
+            bad = None
+        else:
+            bad = ~np.isfinite(vals)
+        if bad is not None and bad.any():
             vals = np.where(bad, np.inf, vals)
             s.n_nonfinite += bad[: R * n].reshape(R, n).sum(axis=1)
             if p.candidate_runs is not None:
@@ -373,6 +385,17 @@ class Swarm:
             s.nfev += n
             s.started = True
             self._record(0, np.zeros(R, dtype=bool))
+        elif self._k is not None:  # the same commit, compiled
+            self._xbuf, s.x = s.x, self._xbuf
+            self._rows_cur, self._rows_new = self._rows_new, self._rows_cur
+            self._vbuf, s.v = s.v, self._vbuf
+            runs = self._no_runs if p.candidate_runs is None else p.candidate_runs
+            rows = self._no_rows if p.candidates is None else p.candidates
+            self._k.commit(raw, s.f, s.pbest_f, s.pbest_x, s.x, s.gbest_f, s.gbest_x, s.nfev,
+                           s.n_nonfinite, runs, rows)  # fmt: skip
+            s.n_escapes += p.gate
+            s.nit += 1
+            self._record(s.nit, p.gate, p.diversity)
         else:
             # Commit the move: the proposal buffers become the current swarm.
             self._xbuf, s.x = s.x, self._xbuf
@@ -459,6 +482,11 @@ class Swarm:
         """Mean of the finite values ``(R,)``, their mask, and the group fitness variance
         ``delta2 = (1/n) sum(((f_i - mean f) / F)^2)``, ``F = max(1, max_i |f_i - mean f|)``,
         ``(R,)`` (over the finite values)."""
+        if self._k is not None:
+            R, n = f.shape
+            mean, fin, delta2 = np.empty(R), np.empty((R, n), dtype=bool), np.empty(R)
+            if self._k.fitness_stats(f, mean, fin, delta2, self._squares):
+                return FitnessStats(mean, fin, delta2)
         fin = np.isfinite(f)
         n = f.shape[1]
         if fin.all():  # the usual case, without masks
@@ -497,6 +525,11 @@ class Swarm:
     def _record(self, t: int, gate: np.ndarray, diversity: np.ndarray | None = None) -> None:
         s = self._s
         mean, _, delta2 = self._current_stats()
+        if self._k is not None:
+            div = self._diversity(s.x) if diversity is None else diversity
+            self._k.record(t, s.gbest_f, mean, div, delta2, gate, s.hist_best, s.hist_mean,
+                           s.hist_diversity, s.hist_delta2, s.hist_escaped)  # fmt: skip
+            return
         s.hist_best[:, t] = s.gbest_f
         s.hist_mean[:, t] = mean
         s.hist_diversity[:, t] = self._diversity(s.x) if diversity is None else diversity
@@ -520,14 +553,15 @@ class Swarm:
         x, v, gbest = s.x, s.v, s.gbest_x
         xn, vn, tmp = self._xbuf, self._vbuf, self._tmp
         # v' = w v + c1 r1 (p - x) + c2 r2 (g - x), clamped; x' = x + v' (compiled when it can)
-        move(x, v, s.pbest_x, gbest, r1, r2, c1, c2, w, self._vmax, self._neg_vmax, xn, vn, tmp)
+        vmax = self._vmax if self._k is None else self._vmax_d
+        move(x, v, s.pbest_x, gbest, r1, r2, c1, c2, w, vmax, self._neg_vmax, xn, vn, tmp)
 
         gate = self._gate(rules.gate(stats), R)
         runs = np.flatnonzero(gate) if gate.any() else None
         if runs is not None:
             rules.gated_move(runs, x, v, gbest, xn, vn)
         reflect = self._s.options.boundary != "clip"
-        diversity = settle(xn, vn, self._lo, self._hi, reflect, self._inv_width)
+        diversity = settle(xn, vn, self._lo_d, self._hi_d, reflect, self._inv_width_d)
         if diversity is None:  # the NumPy passes
             self._apply_boundary(xn, vn)
             diversity = self._diversity(xn)  # recorded at tell(); computed while xn is in cache
