@@ -543,29 +543,58 @@ def read_urdf(
     check_numbers(root, where)
     check_inertial_elements(root, where)
     _check_tree(root, where)
-    urdf = _yourdfpy_model(data, where)
-    masses = {link.name: _check_inertial(link, where, strict_inertia) for link in urdf.robot.links}
-    joints = _joint_specs(urdf, where)
+    name, masses, joints, inertials = _structure(data, where, strict_inertia)
     armature = _read_armature(root, {j.name for j in joints}, where)
     allowed = allowed_mesh_dirs(allow_mesh_dirs)
     xml, meshes, renamed = _rewrite(root, base_dir, package_dirs, where, check_meshes, allowed)
     return URDFDocument(
-        name=urdf.robot.name or (path.stem if path else "robot"),
+        name=name or (path.stem if path else "robot"),
         path=path,
         xml=xml,
         joints=joints,
         link_masses=masses,
-        link_inertials={
-            renamed.get(link.name, link.name): (
-                masses[link.name],
-                np.array(link.inertial.origin if link.inertial.origin is not None else np.eye(4)),
-                np.zeros((3, 3))
-                if link.inertial.inertia is None
-                else np.array(link.inertial.inertia, dtype=float),
-            )
-            for link in urdf.robot.links
-            if link.inertial is not None
-        },
+        link_inertials={renamed.get(link, link): value for link, value in inertials.items()},
         armature=armature,
         meshes=meshes,
     )
+
+
+def _structure(data: bytes, where: str, strict: bool):
+    """The name, link masses [kg], joints and link inertials ``(mass, origin 4×4, inertia 3×3)``:
+    read with yourdfpy and checked, or from :mod:`hoctl.robot.urdf_cache` (warnings replayed)."""
+    from hoctl.robot import urdf_cache
+
+    reading = urdf_cache.load(data, where, strict)
+    if reading is None:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            reading = _read_structure(data, where, strict)
+        for w in caught:  # given on, from where they were raised
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
+        ours = [str(w.message) for w in caught if issubclass(w.category, HoctlWarning)]
+        urdf_cache.store(data, where, strict, (*reading, ours))
+    else:
+        for message in reading[4]:
+            warnings.warn(message, HoctlWarning, stacklevel=3)  # read_urdf's caller
+    name, masses, rows, inertials = reading[:4]
+    inertials = {k: (m, np.array(o), np.array(i)) for k, (m, o, i) in inertials.items()}
+    return name, masses, tuple(JointSpec(*row) for row in rows), inertials
+
+
+def _read_structure(data: bytes, where: str, strict: bool):
+    """:func:`_structure`'s reading with yourdfpy, as plain lists (what the cache keeps)."""
+    urdf = _yourdfpy_model(data, where)
+    masses = {link.name: _check_inertial(link, where, strict) for link in urdf.robot.links}
+    rows = [list(dataclasses.astuple(j)) for j in _joint_specs(urdf, where)]
+    inertials = {
+        link.name: [
+            masses[link.name],
+            np.asarray(np.eye(4) if link.inertial.origin is None else link.inertial.origin,
+                       dtype=float).tolist(),
+            np.zeros((3, 3)).tolist() if link.inertial.inertia is None
+            else np.asarray(link.inertial.inertia, dtype=float).tolist(),
+        ]
+        for link in urdf.robot.links
+        if link.inertial is not None
+    }  # fmt: skip
+    return urdf.robot.name, masses, rows, inertials
