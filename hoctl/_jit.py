@@ -14,7 +14,14 @@ import os
 import sys
 from pathlib import Path
 
-__all__ = ["announce_compilation", "cache_folder", "compiled_enabled", "njit", "numpy_sum"]
+__all__ = [
+    "announce_compilation",
+    "cache_folder",
+    "clip",
+    "compiled_enabled",
+    "njit",
+    "numpy_sum",
+]
 
 _PACKAGE = Path(__file__).resolve().parent
 
@@ -80,6 +87,16 @@ def announce_compilation(what: str) -> None:
         marker.touch()
     except OSError:  # a read-only home: the message may repeat, nothing else changes
         pass
+
+
+@njit
+def clip(x, lo, hi):
+    """``numpy.clip(x, lo, hi)`` (``minimum(maximum(x, lo), hi)``) of one value: NaN stays NaN."""
+    if x < lo:
+        x = lo
+    if x > hi:
+        x = hi
+    return x
 
 
 @njit

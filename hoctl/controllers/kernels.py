@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 
+from hoctl._jit import clip as _clip
 from hoctl._jit import njit, numpy_sum
 from hoctl._numpy_loops import run_loops
 
@@ -51,16 +52,6 @@ def _sign(x):
     if x < 0.0:
         return -1.0
     return x  # 0.0 (signed) or NaN, as numpy.sign
-
-
-@njit
-def _clip(x, lo, hi):
-    """``numpy.minimum(numpy.maximum(x, lo), hi)`` for one value (NaN stays NaN)."""
-    if x < lo:
-        x = lo
-    if x > hi:
-        x = hi
-    return x
 
 
 # ---------------------------------------------------------------- linear laws

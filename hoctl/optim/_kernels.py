@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 
+from hoctl._jit import clip as _clip
 from hoctl._jit import njit, numpy_sum
 
 __all__ = ["adaptive_inertia", "commit", "fitness_stats", "mutate", "record"]
@@ -110,16 +111,6 @@ def record(t, gbest_f, mean, diversity, delta2, gate, best_h, mean_h, div_h, del
         div_h[r, t] = diversity[r]
         delta2_h[r, t] = delta2[r]
         esc_h[r, t] = gate[r]
-
-
-@njit
-def _clip(x, lo, hi):
-    """``numpy.clip`` of one value (NaN stays NaN)."""
-    if x < lo:
-        x = lo
-    if x > hi:
-        x = hi
-    return x
 
 
 @njit

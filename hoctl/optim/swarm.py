@@ -31,67 +31,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from hoctl.errors import InvalidParameterError, ShapeError
+from hoctl.optim._inputs import as_bounds, check_count, evaluate
 from hoctl.optim._move import move, passes, settle
 from hoctl.optim.options import FitnessStats, PSOOptions, PSORules
 from hoctl.optim.result import History, OptimizeResult
 from hoctl.optim.state import SwarmState, generator_from_state
 
 __all__ = ["Swarm", "as_bounds", "evaluate"]
-
-
-def as_bounds(bounds) -> np.ndarray:
-    """Validate a search box: ``(dim, 2)`` rows ``[lo, hi]`` or an object with ``lb``/``ub``.
-
-    Raises:
-        ShapeError: wrong shape or non-finite entries.
-        InvalidParameterError: some ``lo >= hi``.
-    """
-    if hasattr(bounds, "lb") and hasattr(bounds, "ub"):  # scipy.optimize.Bounds
-        lb = np.atleast_1d(np.asarray(bounds.lb, dtype=float))
-        ub = np.atleast_1d(np.asarray(bounds.ub, dtype=float))
-        if lb.shape != ub.shape or lb.ndim != 1:
-            raise ShapeError(
-                f"Bounds.lb and Bounds.ub must be 1-D of one length, got {lb.shape} and {ub.shape}"
-            )
-        b = np.stack([lb, ub], axis=1)
-    else:
-        try:
-            b = np.array(bounds, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise ShapeError(
-                f"bounds must be a (dim, 2) array of [lo, hi] rows; could not read {bounds!r}"
-            ) from exc
-    if b.ndim != 2 or b.shape[1] != 2 or b.shape[0] < 1:
-        raise ShapeError(
-            f"bounds must have shape (dim, 2) with one [lo, hi] row per dimension, got {b.shape}"
-        )
-    if not np.all(np.isfinite(b)):
-        raise ShapeError("bounds must be finite: a swarm needs a bounded box to start in")
-    bad = np.flatnonzero(b[:, 0] >= b[:, 1])
-    if bad.size:
-        i = int(bad[0])
-        raise InvalidParameterError(
-            f"bounds need lo < hi in every dimension; dimension {i} has lo={b[i, 0]:g}, "
-            f"hi={b[i, 1]:g}"
-        )
-    return b
-
-
-def _check_count(name: str, value, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise InvalidParameterError(f"`{name}` must be an integer >= {minimum}, got {value!r}")
-    return int(value)
-
-
-def evaluate(fun: Callable[[np.ndarray], np.ndarray], rows: np.ndarray) -> np.ndarray:
-    """Call a vectorised objective and check it returned one value per row."""
-    out = np.asarray(fun(rows), dtype=float)
-    if out.shape != (rows.shape[0],):
-        raise ShapeError(
-            f"the objective must return one value per row: called with shape {rows.shape}, "
-            f"it returned shape {out.shape}; make `fun` map (m, dim) -> (m,)"
-        )
-    return out
 
 
 @dataclass
@@ -144,8 +90,8 @@ class Swarm:
                 f"{type(options).__name__}"
             )
         b = as_bounds(bounds)
-        n = _check_count("n_particles", n_particles, 2)
-        max_iter = _check_count("max_iter", max_iter, 1)
+        n = check_count("n_particles", n_particles, 2)
+        max_iter = check_count("max_iter", max_iter, 1)
         if rngs is not None:
             if rng is not None:
                 raise InvalidParameterError("pass either `rng` (one swarm) or `rngs` (a batch)")
