@@ -169,6 +169,9 @@ def _layout(inputs, out):
         return None
     item = out.itemsize
     whole = [a.flags.c_contiguous and a.shape == out.shape for a in inputs]
+    for a, w in zip(inputs, whole, strict=True):  # NumPy copies a partly overlapping input
+        if np.may_share_memory(a, out) and not (w and a.ctypes.data == out.ctypes.data):
+            return None
     single = [a.size == 1 and a.ndim <= out.ndim for a in inputs]
     addresses = [a.ctypes.data for a in arrays]
     if all(w or s for w, s in zip(whole, single, strict=True)):

@@ -11,6 +11,8 @@ pytest.importorskip("numba")
 
 from hoctl import _numpy_loops as nl
 
+_OVERLAP = np.linspace(0.0, 1.0, 9)
+
 
 def _bits(a):
     return np.ascontiguousarray(a).view(np.int64)
@@ -68,6 +70,14 @@ def test_power_bit_for_bit_with_every_planned_broadcast(exponent, rows):
     np.testing.assert_array_equal(_bits(out), _bits(expected))
 
 
+def test_in_place_is_planned_as_numpy_does_it():
+    x = np.linspace(-2.0, 2.0, 11)
+    expected = np.exp(x)
+    F, X = nl.plan([(np.exp, (x, x))])
+    nl.run_loops(F, X)
+    np.testing.assert_array_equal(_bits(x), _bits(expected))
+
+
 def test_several_calls_in_one_plan_run_in_order():
     """The second call reads what the first wrote (the HOSMC kernel's order of work)."""
     x = np.linspace(-3.0, 1.0, 12)
@@ -88,6 +98,7 @@ def test_several_calls_in_one_plan_run_in_order():
         (np.power, (np.zeros((2, 3)), np.zeros((2, 1)), np.empty((2, 3)))),  # column broadcast
         (np.exp, (np.zeros(3), np.zeros(3), np.empty(3))),  # too many inputs
         (np.exp, (np.zeros(0), np.empty(0))),  # nothing to compute
+        (np.exp, (_OVERLAP[:-1], _OVERLAP[1:])),  # an input overlapping the output
     ],
     ids=[
         "strided-in",
@@ -98,6 +109,7 @@ def test_several_calls_in_one_plan_run_in_order():
         "column",
         "arity",
         "empty",
+        "overlap",
     ],
 )
 def test_what_cannot_be_planned_is_refused(call):
