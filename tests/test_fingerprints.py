@@ -1,11 +1,12 @@
 """Bit-identical results: the paper scenario's four controllers and Table 2's means, against
 fingerprints recorded before the package was restructured.
 
-On the environment they were recorded on (same NumPy, Pinocchio, Python and machine type) every
-metric must match to the last bit (a SHA-256 of its float64 bytes). Elsewhere the last bits may
-differ (another libm or BLAS): the values are compared with stated tolerances instead — tight for
-tracking metrics, looser for the chattering metrics of the discontinuous SMC, whose total
-variation amplifies last-bit differences.
+On the environment they were recorded on (same NumPy, Pinocchio, Python, machine type and SIMD
+level of the CPU) every metric must match to the last bit (a SHA-256 of its float64 bytes). Elsewhere the last bits may
+differ (another libm or BLAS, another CPU's SIMD math): the values are compared with stated
+tolerances instead — tight for tracking metrics (absolute 1e-10 for errors at round-off level),
+looser for the chattering metrics of the sliding-mode laws, whose total variation amplifies
+last-bit differences.
 """
 
 from __future__ import annotations
@@ -25,13 +26,28 @@ from hoctl.paper import PAPER_CONTROLLERS, paper_scenario
 DATA = Path(__file__).parent / "data" / "fingerprints.json"
 #: Table 2 protocol of the fingerprints (the paper's, with 5 runs).
 TABLE2_RUNS = 5
-#: Chattering metrics (sensitive to last-bit differences under a discontinuous law).
+#: Chattering metrics (sensitive to last-bit differences under a discontinuous law: SMC's, and
+#: the super-twisting term's of the HOSMC family, 1e-3 to 1e-2 apart between an AVX2 and an
+#: AVX-512 CPU).
 CHATTER = ("tv_rate_late", "msd_late", "hf_ratio_late", "sign_changes_late")
+#: Errors at round-off level (the HOSMC family's late error, ≈ 5e-10 rad) differ by ≈ 1e-11.
+ROUND_OFF = 1e-10
 
 
 def digest(value) -> str:
     a = np.ascontiguousarray(np.asarray(value, dtype=np.float64))
     return hashlib.sha256(a.tobytes()).hexdigest()[:16]
+
+
+def simd() -> str:
+    """The SIMD levels NumPy found on this CPU (its ``exp``, ``sin``, ``power`` ... are other
+    machine code, with other last bits, on an AVX-512 CPU than on an AVX2 one)."""
+    try:
+        from numpy._core._multiarray_umath import __cpu_features__ as features
+    except ImportError:  # pragma: no cover - another NumPy layout
+        return "unknown"
+    levels = (k for k, on in features.items() if on and k.startswith(("X86_V", "AVX512")))
+    return ",".join(sorted(levels))
 
 
 def environment() -> dict[str, str]:
@@ -40,6 +56,7 @@ def environment() -> dict[str, str]:
         "pin": version("pin"),
         "python": platform.python_version(),
         "machine": platform.machine(),
+        "simd": simd(),
     }
 
 
@@ -75,9 +92,14 @@ def record() -> dict:
     }
 
 
-@pytest.fixture(scope="module")
-def stored():
-    return json.loads(DATA.read_text())
+#: Fingerprints recorded on other CPUs: compared with the tolerances (they never match exactly).
+OTHER_CPUS = (Path(__file__).parent / "data" / "fingerprints_avx512.json",)
+RECORDS = (DATA, *OTHER_CPUS)
+
+
+@pytest.fixture(scope="module", params=RECORDS, ids=lambda p: p.stem)
+def stored(request):
+    return json.loads(request.param.read_text())
 
 
 @pytest.fixture(scope="module")
@@ -85,8 +107,18 @@ def same_environment(stored):
     return stored["environment"] == environment()
 
 
-def test_paper_scenario_metrics(stored, same_environment):
-    now = paper_metrics()
+@pytest.fixture(scope="session")
+def now_paper():
+    return paper_metrics()
+
+
+@pytest.fixture(scope="session")
+def now_table2():
+    return table2_means()
+
+
+def test_paper_scenario_metrics(stored, same_environment, now_paper):
+    now = now_paper
     assert set(now) == set(stored["paper"])
     for name, table in stored["paper"].items():
         assert set(now[name]) == set(table), name
@@ -96,20 +128,25 @@ def test_paper_scenario_metrics(stored, same_environment):
                     f"{name} {key}: {now[name][key]} vs {fp['value']}"
                 )
             else:
-                rtol = 5e-2 if (key in CHATTER and name == "smc") else 1e-6
+                rtol = 5e-2 if key in CHATTER else 1e-6
                 np.testing.assert_allclose(
-                    now[name][key], fp["value"], rtol=rtol, atol=1e-12, err_msg=f"{name} {key}"
+                    now[name][key], fp["value"], rtol=rtol, atol=ROUND_OFF, err_msg=f"{name} {key}"
                 )
 
 
-def test_table2_means(stored, same_environment):
-    now = table2_means()
+def test_table2_means(stored, same_environment, now_table2):
+    now = now_table2
     assert set(now) == set(stored["table2"])
     for key, fp in stored["table2"].items():
         if same_environment:
             assert digest(now[key]) == fp["sha"], f"{key}: {now[key]!r} vs {fp['value']!r}"
         else:
             np.testing.assert_allclose(now[key], fp["value"], rtol=1e-6, err_msg=key)
+
+
+def test_the_other_cpus_records_are_never_taken_for_this_one():
+    for path in OTHER_CPUS:
+        assert json.loads(path.read_text())["environment"] != environment()
 
 
 def test_a_changed_bit_changes_the_digest():
