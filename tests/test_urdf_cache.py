@@ -76,8 +76,9 @@ def test_panda_from_example_robot_data_reads_the_same_from_the_cache(cache, monk
 def test_the_warnings_of_a_file_are_given_again_on_every_read(cache, monkeypatch, tmp_path):
     path = tmp_path / "triangle.urdf"
     path.write_text(TRIANGLE)
-    with pytest.warns(hoctl.HoctlWarning, match="triangle inequality"):
+    with pytest.warns(hoctl.HoctlWarning, match="triangle inequality") as fresh:
         read_urdf(path)
+    assert fresh[0].filename == __file__  # pointing at the caller
     _no_yourdfpy(monkeypatch)
     with pytest.warns(hoctl.HoctlWarning, match="triangle inequality") as caught:
         read_urdf(path)

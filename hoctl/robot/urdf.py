@@ -569,13 +569,13 @@ def _structure(data: bytes, where: str, strict: bool):
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             reading = _read_structure(data, where, strict)
-        for w in caught:  # given on, from where they were raised
-            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
         ours = [str(w.message) for w in caught if issubclass(w.category, HoctlWarning)]
-        urdf_cache.store(data, where, strict, (*reading, ours))
-    else:
-        for message in reading[4]:
-            warnings.warn(message, HoctlWarning, stacklevel=3)  # read_urdf's caller
+        for w in caught:  # others (yourdfpy's) given on from where they were raised
+            if not issubclass(w.category, HoctlWarning):
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        urdf_cache.store(data, where, strict, reading := (*reading, ours))
+    for message in reading[4]:  # hoctl's, fresh or cached, from read_urdf's caller
+        warnings.warn(message, HoctlWarning, stacklevel=3)
     name, masses, rows, inertials = reading[:4]
     inertials = {k: (m, np.array(o), np.array(i)) for k, (m, o, i) in inertials.items()}
     return name, masses, tuple(JointSpec(*row) for row in rows), inertials
