@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["move", "passes", "settle"]
+__all__ = ["move", "passes", "per_dimension", "settle"]
 
 _KERNEL = None
 _SETTLE = None
@@ -77,7 +77,7 @@ def move(x, v, pbest, gbest, r1, r2, c1, c2, w, vmax, neg_vmax, xn, vn, tmp) -> 
         else:
             wb = np.broadcast_to(np.asarray(w, dtype=float).reshape(np.shape(w)[:2] or ()), (R, n))
         clamp = vmax is not None
-        vm = _per_dimension(vmax if clamp else 0.0, d)
+        vm = per_dimension(vmax if clamp else 0.0, d)
         kernel(x, v, pbest, gbest, r1, r2, float(c1), float(c2), wb, vm, clamp, xn, vn)
         return
     np.subtract(pbest, x, out=tmp)
@@ -146,14 +146,16 @@ def settle(xn, vn, lo, hi, reflect: bool, inv_width):
         return None
     R, n, d = xn.shape
     out = np.empty(R)
-    f = _per_dimension
+    f = per_dimension
     kernel(xn, vn, f(lo, d), f(hi, d), bool(reflect), f(inv_width, d), np.empty(d),
            np.empty(n * d), out)  # fmt: skip
     return out
 
 
-def _per_dimension(a, d: int) -> np.ndarray:
-    """``a`` (a float or ``(d,)``) as a ``(d,)`` float array."""
+def per_dimension(a, d: int) -> np.ndarray:
+    """``a`` (a float or ``(d,)``) as a contiguous ``(d,)`` float array (``a`` itself when it
+    is one)."""
     if isinstance(a, np.ndarray) and a.shape == (d,) and a.dtype == np.float64:
-        return a
-    return np.broadcast_to(np.asarray(a, dtype=float), (d,))
+        if a.flags.c_contiguous:
+            return a
+    return np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=float), (d,)))

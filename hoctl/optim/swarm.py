@@ -32,7 +32,7 @@ import numpy as np
 
 from hoctl.errors import InvalidParameterError, ShapeError
 from hoctl.optim._inputs import as_bounds, check_count, evaluate
-from hoctl.optim._move import move, passes, settle
+from hoctl.optim._move import move, passes, per_dimension, settle
 from hoctl.optim.options import FitnessStats, PSOOptions, PSORules
 from hoctl.optim.result import History, OptimizeResult
 from hoctl.optim.state import SwarmState, generator_from_state
@@ -201,10 +201,9 @@ class Swarm:
         self._draws = [(g.random, self._ubuf[r]) for r, g in enumerate(gens)]
         # The compiled bookkeeping (None: the NumPy forms), with its (d,) bounds and scratch.
         self._k = passes()
-        full = lambda a: np.ascontiguousarray(np.broadcast_to(a, (d,)), dtype=float)  # noqa: E731
-        self._lo_d, self._hi_d, self._inv_width_d = full(self._lo), full(self._hi), full(
-            self._inv_width)  # fmt: skip
-        self._vmax_d = None if self._vmax is None else full(self._vmax)
+        self._lo_d, self._hi_d = per_dimension(self._lo, d), per_dimension(self._hi, d)
+        self._inv_width_d = per_dimension(self._inv_width, d)
+        self._vmax_d = None if self._vmax is None else per_dimension(self._vmax, d)
         self._squares = np.empty(n)
         self._no_runs, self._no_rows = np.empty(0, dtype=np.intp), np.empty((0, d))
 
