@@ -39,6 +39,8 @@ _LAZY: dict[str, str] = {
     "make_controller": "hoctl.controllers",
     "simulate": "hoctl.sim",
     "SimResult": "hoctl.sim",
+    "Plant": "hoctl.sim",
+    "PinocchioPlant": "hoctl.sim",
     "Scenario": "hoctl.scenario",
     "load_scenario": "hoctl.scenario",
     "paper_scenario": "hoctl.paper",
@@ -48,6 +50,8 @@ __all__ = [
     "HoctlError",
     "HoctlWarning",
     "InvalidParameterError",
+    "PinocchioPlant",
+    "Plant",
     "Robot",
     "RobotInfo",
     "RobotNotFoundError",
@@ -73,6 +77,7 @@ _SUBMODULES = (
     "optim",
     "paper",
     "robot",
+    "robustness",
     "scenario",
     "sim",
     "trajectories",
@@ -103,4 +108,4 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from hoctl.paper import paper_scenario
     from hoctl.robot import Robot, RobotInfo, list_robots, load_robot
     from hoctl.scenario import Scenario, load_scenario
-    from hoctl.sim import SimResult, simulate
+    from hoctl.sim import PinocchioPlant, Plant, SimResult, simulate

@@ -146,13 +146,16 @@ def test_without_views_of_pinocchio_data_the_loop_gives_the_same_numbers(
     """Where Pinocchio's results are not views of its ``Data`` the loop takes them as returned."""
     import pinocchio as pin
 
-    from hoctl.sim import compiled
+    from hoctl.robot import views
+    from hoctl.sim import pinocchio_compiled
 
-    assert compiled._live_view(lambda: np.zeros(2), np.zeros((1, 2))) is None  # a copy
+    assert views.live_view(lambda: np.zeros(2), np.zeros((1, 2))) is None  # a copy
     q, v, tau = np.full(arm.nv, 0.1), np.zeros(arm.nv), np.ones(arm.nv)
     live = arm.data.ddq.reshape(1, arm.nv)  # what the loop reads by default: a view
-    assert compiled._live_view(lambda: pin.aba(arm.model, arm.data, q, v, tau), live) is live
-    monkeypatch.setattr(compiled, "_live_view", lambda call, view: None)
+    assert views.live_view(lambda: pin.aba(arm.model, arm.data, q, v, tau), live) is live
+    # the plant's ABA and the controller's RNEA both taken as returned
+    monkeypatch.setattr(views, "live_view", lambda call, view: None)
+    monkeypatch.setattr(pinocchio_compiled, "live_view", lambda call, view: None)
     numpy_run, compiled_run = _both(paper, arm, name)
     _assert_same(numpy_run, compiled_run)
 
@@ -191,6 +194,7 @@ def test_environment_variable_forces_the_numpy_loop(arm, paper, monkeypatch):
 
 
 def _setup_for(robot, scenario, controller, batch=None):
+    from hoctl.sim import PinocchioPlant
     from hoctl.sim.simulate import _setup
 
     if isinstance(controller, str):
@@ -200,8 +204,8 @@ def _setup_for(robot, scenario, controller, batch=None):
     if batch:
         q0, dq0 = np.tile(q0, (batch, 1)), np.tile(dq0, (batch, 1))
     return _setup(
-        robot, controller, ref, T=scenario.T, dt=scenario.dt, control_dt=None,
-        integrator="rk4", disturbance=None, q0=q0, dq0=dq0, batch=batch, saturate=True,
+        PinocchioPlant(robot, friction="none"), controller, ref, T=scenario.T, dt=scenario.dt,
+        control_dt=None, disturbance=None, q0=q0, dq0=dq0, batch=batch, saturate=True,
         noise=None, rng=None, max_error=None, on_divergence="flag", record_signals=True,
         meta=None, check_limits=True,
     )  # fmt: skip

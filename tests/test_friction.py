@@ -205,7 +205,7 @@ def test_stiff_arm_stays_stable_and_converges():
 def test_compiled_and_numpy_loops_agree_with_friction(name, integrator, law, monkeypatch):
     """The single run's compiled friction step (its arithmetic in kernels), and the generic one
     the loop falls back to without views of Pinocchio's data, give the NumPy loop's numbers."""
-    import hoctl.sim.compiled as compiled_mod
+    import hoctl.sim.pinocchio_compiled as compiled_mod
 
     robot = hoctl.load_robot("z1")
     sc = Scenario.for_robot(robot, integrator=integrator, friction=law)
@@ -215,7 +215,12 @@ def test_compiled_and_numpy_loops_agree_with_friction(name, integrator, law, mon
     a = sc.run(name, robot, T=0.5)
     assert built  # the compiled friction step ran
     b = sc.run(name, robot, T=0.5, compiled=False)
-    monkeypatch.setattr(compiled_mod, "_live_view", lambda call, view: None)
+    assert (
+        a.meta["integrator"]
+        == b.meta["integrator"]
+        == ("imex-ars222" if integrator == "rk4" else "time-stepping")
+    )
+    monkeypatch.setattr(compiled_mod, "live_view", lambda call, view: None)
     c = sc.run(name, robot, T=0.5)
     assert len(built) == 1  # (not without the views)
     for field in ("q", "dq", "tau", "tau_cmd"):

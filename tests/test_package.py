@@ -41,5 +41,21 @@ def test_all_exports_resolve(module):
         assert getattr(mod, name) is not None, f"{module}.{name}"
 
 
+def test_every_public_subpackage_is_an_attribute_of_hoctl():
+    """``hoctl.<name>`` for every public module of the package (a missing lazy entry raises
+    AttributeError, which a check of ``__all__`` alone never meets); only the command line and
+    the package data are not attributes."""
+    code = (
+        "import hoctl, pkgutil, types\n"
+        "names = [m.name for m in pkgutil.iter_modules(hoctl.__path__) if m.name[0] != '_']\n"
+        "bad = [n for n in names if n not in ('cli', 'data')\n"
+        "       and not isinstance(getattr(hoctl, n, None), types.ModuleType)]\n"
+        "print(len(names), bad)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    count, bad = out.stdout.split(" ", 1)
+    assert int(count) >= 14 and bad.strip() == "[]", out.stdout
+
+
 def test_version_is_a_string():
     assert isinstance(hoctl.__version__, str) and hoctl.__version__.count(".") == 2

@@ -40,7 +40,12 @@ def add_scenario_options(p: argparse.ArgumentParser) -> None:
         default=None,
         help="controller period [s] (default: dt)",
     )
-    p.add_argument("--integrator", default=None, help="rk4 (default) or euler")
+    p.add_argument(
+        "--integrator",
+        default=None,
+        help="rk4 (default), euler, imex-ars222 or time-stepping (with friction rk4 steps as "
+        "imex-ars222, euler as time-stepping)",
+    )
     p.add_argument(
         "--uncertainty",
         default=None,

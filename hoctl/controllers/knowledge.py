@@ -104,6 +104,53 @@ class Knowledge:
             return self.model.gravity(q)
         return np.zeros(np.shape(q))
 
+    def kernel_torque(self, q, dq, out, output: str, *, batched: bool):
+        """The torque of a compiled law (:class:`~hoctl.controllers.LawKernel`) as a call made
+        once per control period: ``torque() -> (B, n)`` [N·m] from the arrays the law reads
+        and writes — ``q``, ``dq`` (the measured state) and ``out`` (its output), ``(n,)`` for
+        one run or ``(B, n)`` — by ``output``: ``"accel"``, ``τ = M̂(q) out (+ Ĉ q̇ + Ĝ)`` (RNEA),
+        or ``"torque+gravity"``, ``τ = out + Ĝ(q)``.
+
+        Returns:
+            ``(torque, view)``: ``view`` the ``(1, n)`` array every call returns (Pinocchio's
+            own result, read in place) or ``None`` when each call returns a new one.
+        """
+        import pinocchio as pin
+
+        from hoctl.robot.views import live_view
+
+        n, inertial = self.n, self._inertial
+        if output not in ("accel", "torque+gravity"):
+            raise InvalidParameterError(f"unknown law output {output!r}.")
+        gravity = self.gravity
+        if batched:
+            if output != "accel":
+                return (lambda: out + gravity(q)), None
+            rnea_all, threads, pool = pin.rneaInParallel, inertial.n_threads, inertial.pool()
+            qT, outT = q.T, out.T
+            biasT = dq.T if self.knows_bias else np.zeros((n, q.shape[0]), order="F")
+            tau = np.empty(q.shape)
+            tauT = tau.T
+
+            def batch():
+                rnea_all(threads, pool, qT, biasT, outT, tauT)
+                return tau
+
+            return batch, None
+        if output != "accel":
+            return (lambda: (out + gravity(q))[None, :]), None
+        rnea, model, data = pin.rnea, inertial.model, inertial.data
+        bias = dq if self.knows_bias else np.zeros(n)
+        view = live_view(lambda: rnea(model, data, q, bias, out), data.tau.reshape(1, n))
+        if view is None:
+            return (lambda: rnea(model, data, q, bias, out)[None, :]), None
+
+        def single():
+            rnea(model, data, q, bias, out)
+            return view
+
+        return single, view
+
     def __repr__(self) -> str:
         return f"Knowledge(mode={self.mode!r}, model={self.model.name!r})"
 

@@ -235,7 +235,9 @@ class Robot(ArgumentChecks, Kinematics):
         return f"Robot({self._name!r}, n={self._n}, joints={list(self._joint_names)})"
 
     # ------------------------------------------------------------------ batch engine
-    def _pool_get(self):
+    def pool(self):
+        """Pinocchio's ``ModelPool`` of this robot for its batched (``...InParallel``) calls,
+        made on first use."""
         if self._pool is None:
             import pinocchio as pin
 
@@ -245,13 +247,13 @@ class Robot(ArgumentChecks, Kinematics):
     def _rnea_batch(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         out = np.empty(q.shape)
         c = np.ascontiguousarray
-        self._pin.rneaInParallel(self._n_threads, self._pool_get(), c(q).T, c(v).T, c(a).T, out.T)
+        self._pin.rneaInParallel(self._n_threads, self.pool(), c(q).T, c(v).T, c(a).T, out.T)
         return out
 
     def _aba_batch(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
         out = np.empty(q.shape)
         c = np.ascontiguousarray
-        self._pin.abaInParallel(self._n_threads, self._pool_get(), c(q).T, c(v).T, c(tau).T, out.T)
+        self._pin.abaInParallel(self._n_threads, self.pool(), c(q).T, c(v).T, c(tau).T, out.T)
         return out
 
     # ------------------------------------------------------------------ unchecked (inner loops)

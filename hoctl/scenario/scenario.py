@@ -454,9 +454,23 @@ class Scenario:
     def run(self, controller, robot=None, *, reference=None, **simulate_kwargs):
         """Simulate ``controller`` (a name or a :class:`~hoctl.controllers.Controller`) on
         ``robot`` (default: the scenario's); ``reference``: the scenario's reference already
-        built (default: built for ``robot``)."""
-        from hoctl.sim import simulate
+        built (default: built for ``robot``).
 
+        ``robot`` may be any :class:`~hoctl.sim.Plant`: the reference, the initial state, the
+        disturbance and a named controller are then those of the scenario's robot, and the
+        plant brings its own integrator and friction (a scenario's payload change, which only
+        hoctl's Pinocchio plant can make, is refused).
+        """
+        from hoctl.sim import Plant, simulate
+
+        plant = None
+        if isinstance(robot, Plant):
+            plant, robot = robot, self.load_robot()
+            if self.payload_change is not None:
+                raise InvalidParameterError(
+                    "the scenario's payload change needs hoctl's Pinocchio plant; give the "
+                    "payload to your Plant instead (or run the scenario on a Robot)."
+                )
         robot = self.load_robot() if robot is None else robot
         if isinstance(controller, str):
             controller = self.controller(controller, robot)
@@ -472,7 +486,6 @@ class Scenario:
             "T": self.T,
             "dt": self.dt,
             "control_dt": self.control_dt,
-            "integrator": self.integrator,
             "disturbance": self.disturbance_for(robot),
             "q0": q0,
             "dq0": dq0,
@@ -482,11 +495,13 @@ class Scenario:
             kwargs["sensor"] = self.sensor
         if self.actuator is not None:
             kwargs["actuator"] = self.actuator
-        if self.payload_change is not None:
-            kwargs["payload_change"] = self.payload_change
-        kwargs["friction"] = self.friction
+        if plant is None:  # the options of the Pinocchio plant made of the robot
+            kwargs["integrator"] = self.integrator
+            if self.payload_change is not None:
+                kwargs["payload_change"] = self.payload_change
+            kwargs["friction"] = self.friction
         kwargs.update(simulate_kwargs)
-        return simulate(robot, controller, ref, **kwargs)
+        return simulate(robot if plant is None else plant, controller, ref, **kwargs)
 
     def describe(self) -> dict[str, Any]:
         """Plain-data description (for metadata and reports)."""

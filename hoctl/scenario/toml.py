@@ -253,8 +253,10 @@ def scenario_from_dict(data: dict, source: str = "scenario") -> Scenario:
     dt = top.number("dt", 1e-3, positive=True)
     control_dt = top.number("control_dt", None, positive=True)
     integrator = top.get("integrator", str, "rk4")
-    if integrator not in ("rk4", "euler"):
-        raise top.error("integrator", f"must be 'rk4' or 'euler', got {integrator!r}")
+    from hoctl.sim.integrators import INTEGRATORS
+
+    if integrator not in INTEGRATORS:
+        raise top.error("integrator", f"must be one of {list(INTEGRATORS)}, got {integrator!r}")
     uncertainty = top.get("uncertainty", str, "paper")
     if uncertainty not in UNCERTAINTY_MODES:
         raise top.error(

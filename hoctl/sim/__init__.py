@@ -1,4 +1,5 @@
-"""Closed-loop simulation: :func:`simulate` → :class:`SimResult`."""
+"""Closed-loop simulation: :func:`simulate` of a controller on a :class:`Plant` →
+:class:`SimResult`."""
 
 from hoctl.sim.disturbance import (
     ConstantDisturbance,
@@ -11,11 +12,20 @@ from hoctl.sim.disturbance import (
 )
 from hoctl.sim.effects import Actuator, PayloadChange, Sensor
 from hoctl.sim.friction import Friction
-from hoctl.sim.integrators import RK4, Integrator, SemiImplicitEuler
+from hoctl.sim.integrators import (
+    IMEXARS222,
+    RK4,
+    Integrator,
+    SemiImplicitEuler,
+    TimeStepping,
+    register_integrator,
+)
+from hoctl.sim.plant import PinocchioPlant, Plant
 from hoctl.sim.result import SimResult
 from hoctl.sim.simulate import INTEGRATORS, DivergenceError, simulate
 
 __all__ = [
+    "IMEXARS222",
     "INTEGRATORS",
     "RK4",
     "Actuator",
@@ -27,11 +37,15 @@ __all__ = [
     "Integrator",
     "NoDisturbance",
     "PayloadChange",
+    "PinocchioPlant",
+    "Plant",
     "SemiImplicitEuler",
     "Sensor",
     "SimResult",
     "SinusoidDisturbance",
+    "TimeStepping",
     "as_disturbance",
     "paper_disturbance",
+    "register_integrator",
     "simulate",
 ]

@@ -14,8 +14,8 @@ Friction on light links is stiff (xarm7's wrist: ``b / I`` ≈ 1.5·10⁴ s⁻¹
 explicit 1 ms step integrates), so it is integrated implicitly, with the rigid-body dynamics
 ``q̈ = ABA(q, q̇, τ − τ_d)`` explicit:
 
-- ``integrator="rk4"``: the IMEX Runge–Kutta step ARS(2,2,2) (Ascher, Ruuth & Spiteri 1997;
-  γ = 1 − 1/√2, δ = 1 − 1/(2γ)), L-stable in the friction, second order:
+- ``integrator="rk4"``: the IMEX Runge–Kutta step ARS(2,2,2), ``"imex-ars222"`` (Ascher, Ruuth &
+  Spiteri 1997; γ = 1 − 1/√2, δ = 1 − 1/(2γ)), L-stable in the friction, second order:
 
       a₁ = ABA(q, v, τ − τ_d(t)),
       Q₂ = q + γh v,        V₂: M(Q₂) (V₂ − v − γh a₁) = γh τ_f(V₂),
@@ -25,17 +25,19 @@ explicit 1 ms step integrates), so it is integrated implicitly, with the rigid-b
 
   and ``(q, v) ← (Q₃, V₃)`` (τ_d at t + γh interpolated between the step's start and middle).
   Frictionless runs keep the classic RK4 step.
-- ``integrator="euler"``: time-stepping — ``v* = q̇ + h ABA(q, q̇, τ − τ_d)``, then the
-  backward-Euler friction step ``M(q) (v⁺ − v*) = h τ_f(v⁺)``, then ``q⁺ = q + h v⁺``: exact
-  sticking (``v⁺ = 0`` while the friction holds), first order.
+- ``integrator="euler"``: time-stepping, ``"time-stepping"`` — ``v* = q̇ + h ABA(q, q̇, τ − τ_d)``,
+  then the backward-Euler friction step ``M(q) (v⁺ − v*) = h τ_f(v⁺)``, then ``q⁺ = q + h v⁺``:
+  exact sticking (``v⁺ = 0`` while the friction holds), first order.
 
 Both steps hold a stuck joint exactly at rest under the stick-slip law (every stage velocity
 is then 0); at the instants a joint sticks or slips the IMEX step's order drops to about ½ —
 still 15 times more accurate than time-stepping at 1 ms on a swinging pendulum.
 
-Each implicit equation ``M (V − r) = s τ_f(V)`` is a strictly convex minimisation, solved to
-round-off by :mod:`hoctl.sim.friction_kernels`; both simulation loops call the same code, so they
-agree to the last bit. The controller's model never includes the friction (it is what the
+The steps are the integrators ``"imex-ars222"`` and ``"time-stepping"`` of
+:mod:`hoctl.sim.integrators` (a result's ``meta["integrator"]`` names the one taken). Each implicit
+equation ``M (V − r) = s τ_f(V)`` is a strictly convex minimisation, solved to round-off by
+:mod:`hoctl.sim.friction_kernels`; both simulation loops call the same code, so they agree to the
+last bit. The controller's model never includes the friction (it is what the
 controller does not know); the gain design bounds it (:mod:`hoctl.controllers.design`).
 """
 
@@ -175,75 +177,45 @@ def as_friction(value: Any, robot) -> JointFriction | None:
 
 
 class FrictionStep:
-    """The plant step with friction on ``(B, n)`` states, for both simulation loops.
+    """The implicit friction solve of a plant on ``(B, n)`` states, for both simulation loops
+    (the friction integrators of :mod:`hoctl.sim.integrators` call it through the plant).
 
     Args:
         friction: The resolved friction.
         robot: The plant (its mass matrix M(q), armature included).
-        h: The plant step [s].
-        integrator: ``"rk4"`` (the IMEX step) or ``"euler"`` (time-stepping).
     """
 
-    def __init__(self, friction: JointFriction, robot, h: float, integrator: str) -> None:
+    def __init__(self, friction: JointFriction, robot) -> None:
         from hoctl.sim import friction_kernels
 
-        self.f, self.h = friction, float(h)
+        self.f = friction
         self.kernels = friction_kernels
         self.D = np.ascontiguousarray(friction.damping, dtype=float)
         self.F = np.ascontiguousarray(friction.coulomb, dtype=float)
         self.stick = friction.model == "stick-slip"
-        self.imex = integrator == "rk4"
-        self._buf = None
         self.set_plant(robot)
 
     def set_plant(self, robot) -> None:
         """Use ``robot``'s mass matrix from now on (a payload change)."""
         import pinocchio as pin
 
-        self._crba, self._model, self._data = pin.crba, robot.model, robot.model.createData()
+        self.crba, self.model, self.data = pin.crba, robot.model, robot.model.createData()
         self._M = None
 
     def _mass(self, q: np.ndarray) -> np.ndarray:
         B, n = q.shape
         if self._M is None or self._M.shape[0] != B:
             self._M = np.empty((B, n, n))
-        crba, model, data, M = self._crba, self._model, self._data, self._M
+        crba, model, data, M = self.crba, self.model, self.data, self._M
         for b in range(B):
             M[b] = crba(model, data, q[b])
         return M
 
     def solve(self, q, v, s: float, alive, all_alive: bool) -> None:
         """The implicit friction step in place on ``v`` ``(B, n)``: ``M(q) (v⁺ − v) =
-        −s (D v⁺ + φ(v⁺))``, ``s`` [s]."""
+        −s (D v⁺ + φ(v⁺))``, ``s`` [s]; the runs not ``alive`` (``(B,)``) are skipped unless
+        ``all_alive``."""
         self.kernels.implicit_step(
             self._mass(q), v, s, self.D, self.F, self.f.velocity_scale, self.stick,
             alive, all_alive,
         )  # fmt: skip
-
-    def plant_step(self, aba, q, v, tau, td0, td_mid, td1, alive, all_alive):
-        """One plant step from ``(q, v)`` ``(B, n)`` under the held torque ``tau`` and the
-        disturbance at the start, middle and end of the step; ``aba(q, v, τ)`` on ``(B, n)``.
-
-        Returns:
-            The new ``(q, v)``, new arrays.
-        """
-        h, kn = self.h, self.kernels
-        B, n = q.shape
-        if self._buf is None or self._buf.shape[1] != B:
-            self._buf = np.empty((8, B, n))
-        a1, q2, r2, v2, q3, v3, teff, tmid = self._buf
-        kn.torque_minus(tau, td0, teff)
-        if not self.imex:  # semi-implicit Euler's velocity, the friction step, the position
-            v = v + h * aba(q, v, teff)
-            self.solve(q, v, h, alive, all_alive)
-            return q + h * v, v
-        g = kn.GAMMA
-        hg = h * g
-        a1[...] = aba(q, v, teff)  # a copy: aba may return its own buffer
-        kn.imex_stage2(q, v, a1, hg, q2, r2, v2)
-        self.solve(q2, v2, hg, alive, all_alive)
-        kn.torque_minus_between(tau, td0, td_mid, 2.0 * g, tmid)
-        a2 = aba(q2, v2, tmid)
-        kn.imex_stage3(q, v, a1, a2, v2, r2, h, 1.0 - 0.5 / g, (1.0 - g) / g, q3, v3)
-        self.solve(q3, v3, hg, alive, all_alive)
-        return q3.copy(), v3.copy()

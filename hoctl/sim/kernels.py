@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from hoctl._jit import njit
 from hoctl.controllers.kernels import DQ, Q
 
@@ -35,7 +37,9 @@ __all__ = [
     "euler_position",
     "euler_velocity",
     "freeze",
+    "measure",
     "record_step",
+    "record_step_actuated",
     "rk4_end",
     "rk4_stage",
     "stage_torque",
@@ -50,16 +54,14 @@ ROWS = 17
 
 
 @njit
-def record_step(k, w, tau_cmd, ref, logs, saturate, td, j, alive, all_alive):
-    """Log step ``k`` and apply the saturation: ``logs[0..3, k]`` = q, q̇, τ, τ_cmd with τ the
-    clipped ``tau_cmd`` (``w[SAT]`` counts the clipped joints), kept in ``w[TAU]``; the runs
-    dead before this step (``alive`` false) log and apply zero torque, as the NumPy loop does.
-    Sets ``w[TEFF] = τ − τ_d`` at ``td[j]`` (the first ABA's torque) and ``w[QPREV] = q``.
-
-    Returns:
-        True if every live run is healthy: its torques finite, every ``|q − q_d| <= bound``.
-    """
+def _record(k, w, tau_cmd, ref, logs, saturate, td, j, alive, all_alive, act, AB, AT, alpha):
+    """:func:`record_step`, with the actuator between the saturation and the plant when
+    ``act``: a delay of ``AB.shape[0] − 1`` periods (the ring ``AB`` ``(D + 1, B, n)``, zero
+    before the first command arrives), then the first-order lag ``τ += α (u − τ)`` on ``AT``
+    (``α = 1``: none)."""
     ok = True
+    slots = AB.shape[0]
+    write, read = k % slots, (k + 1) % slots
     for b in range(w.shape[1]):
         live = all_alive or alive[b]
         for i in range(w.shape[2]):
@@ -76,6 +78,14 @@ def record_step(k, w, tau_cmd, ref, logs, saturate, td, j, alive, all_alive):
                     x = lim
                 if x != c:  # NaN != NaN: counted, as the NumPy loop counts it
                     w[SAT, b, i] += 1.0
+            if act:  # every run's actuator goes on; a dead run's output is zeroed below
+                AB[write, b, i] = x
+                u = AB[read, b, i]
+                if alpha == 1.0:
+                    x = u
+                else:
+                    x = AT[b, i] + alpha * (u - AT[b, i])
+                AT[b, i] = x
             if live:
                 if not math.isfinite(x) or not abs(w[Q, b, i] - ref[0, k, i]) <= w[BOUND, b, i]:
                     ok = False
@@ -86,6 +96,68 @@ def record_step(k, w, tau_cmd, ref, logs, saturate, td, j, alive, all_alive):
             logs[2, k, b, i] = x
             logs[3, k, b, i] = c
     return ok
+
+
+@njit
+def record_step(k, w, tau_cmd, ref, logs, saturate, td, j, alive, all_alive):
+    """Log step ``k`` and apply the saturation: ``logs[0..3, k]`` = q, q̇, τ, τ_cmd with τ the
+    clipped ``tau_cmd`` (``w[SAT]`` counts the clipped joints), kept in ``w[TAU]``; the runs
+    dead before this step (``alive`` false) log and apply zero torque, as the NumPy loop does.
+    Sets ``w[TEFF] = τ − τ_d`` at ``td[j]`` (the first ABA's torque) and ``w[QPREV] = q``.
+
+    Returns:
+        True if every live run is healthy: its torques finite, every ``|q − q_d| <= bound``.
+    """
+    # no actuator: the work array stands in for its (untouched) ring and lag state
+    return _record(k, w, tau_cmd, ref, logs, saturate, td, j, alive, all_alive, False, w, w[SAT],
+                   1.0)  # fmt: skip
+
+
+@njit
+def record_step_actuated(k, w, tau_cmd, ref, logs, saturate, td, j, alive, all_alive, AB, AT,
+                         alpha):  # fmt: skip
+    """:func:`record_step` with an actuator (delay ring ``AB``, lag state ``AT``, factor
+    ``alpha``) between the saturation and the plant: τ is the actuated torque."""
+    return _record(k, w, tau_cmd, ref, logs, saturate, td, j, alive, all_alive, True, AB, AT,
+                   alpha)  # fmt: skip
+
+
+@njit
+def measure(k, w, m, Z, noisy, SQ, quantize, YB, F, difference, a, dt):
+    """What the controller measures at step ``k``, into rows ``Q``, ``DQ`` of ``m``, from the
+    plant's state in ``w`` — the NumPy loop's order: the noise draws ``Z`` ``(2, B, n)`` added
+    (``noisy``), quantisation ``rint(q / Δ) Δ`` to ``SQ`` ``(n,)`` (``quantize``), a delay of
+    ``YB.shape[1] − 1`` periods (the ring ``YB`` ``(2, D + 1, B, n)``, the first measurement
+    standing for the ones before it), and the velocity: the delayed one, or (``difference``)
+    the filtered difference ``v += a ((y − y_prev) / dt − v)`` on ``F`` ``(2, B, n)`` (``F[0]``
+    the previous position, ``F[1]`` v, started at the true velocity)."""
+    slots = YB.shape[1]
+    write, read = k % slots, (k + 1) % slots
+    for b in range(w.shape[1]):
+        for i in range(w.shape[2]):
+            qm = w[Q, b, i]
+            dqm = w[DQ, b, i]
+            if noisy:
+                qm = qm + Z[0, b, i]
+                dqm = dqm + Z[1, b, i]
+            if quantize:
+                st = SQ[i]
+                qm = np.rint(qm / st) * st
+            if k == 0:
+                for r in range(slots):
+                    YB[0, r, b, i] = qm
+                    YB[1, r, b, i] = dqm
+            YB[0, write, b, i] = qm
+            YB[1, write, b, i] = dqm
+            y = YB[0, read, b, i]
+            m[Q, b, i] = y
+            if difference:
+                if k > 0:
+                    F[1, b, i] = F[1, b, i] + a * ((y - F[0, b, i]) / dt - F[1, b, i])
+                F[0, b, i] = y
+                m[DQ, b, i] = F[1, b, i]
+            else:
+                m[DQ, b, i] = YB[1, read, b, i]
 
 
 @njit

@@ -1,5 +1,6 @@
 """The stepping loop of :func:`hoctl.simulate`: the NumPy reference loop, and the helpers the
-compiled loop (:mod:`hoctl.sim.compiled`) shares with it."""
+compiled loop (:mod:`hoctl.sim.compiled`) shares with it. It speaks to a
+:class:`~hoctl.sim.plant.Plant` and a :class:`~hoctl.controllers.Controller` only."""
 
 from __future__ import annotations
 
@@ -10,7 +11,6 @@ import numpy as np
 
 from hoctl.controllers.base import Controller, RefSample
 from hoctl.errors import ShapeError
-from hoctl.robot import Robot
 from hoctl.sim.limits import position_unit
 
 __all__ = ["run_loop"]
@@ -32,20 +32,6 @@ class _Log:
     died_at: np.ndarray  # (B,) [s], NaN while alive
     reasons: list[str]
     last: int  # number of samples recorded
-
-
-def _aba_kernel(robot: Robot, batched: bool):
-    """ABA on validated arrays with the least call overhead (a closure over model and data)."""
-    if batched:
-        return robot.aba_unchecked
-    import pinocchio as pin
-
-    aba, model, data = pin.aba, robot.model, robot.data
-
-    def kernel(q, v, tau):
-        return aba(model, data, q, v, tau)
-
-    return kernel
 
 
 def _command(controller: Controller, t: float, q, dq, ref: RefSample, shape) -> np.ndarray:
@@ -83,7 +69,7 @@ def _mark(log: _Log, newly: np.ndarray, t: float, what: str | None) -> None:
 def run_loop(s: Any) -> _Log:
     """Step the closed loop; a single run stops at its divergence, a batch freezes its diverged
     runs (last finite state, zero torque) and goes on."""
-    robot, controller, bound, integrate = s.robot, s.controller, s.bound, s.integrator
+    plant, controller, bound, dt = s.plant, s.controller, s.bound, s.dt
     qr, dqr, ddqr, td, sub = s.qr, s.dqr, s.ddqr, s.tau_d_half, s.sub
     q, dq = s.q0, s.dq0
     shape = q.shape
@@ -91,6 +77,7 @@ def run_loop(s: Any) -> _Log:
     B = 1 if s.batch is None else s.batch
     batched = s.batch is not None
     K = s.t.size
+    plant.reset(q, dq)
     controller.reset(t=0.0, q=q, dq=dq, ref=RefSample(qr[0], dqr[0], ddqr[0]), dt=s.control_dt)
     log = _Log(
         Q=np.empty((K, *shape)),
@@ -105,8 +92,7 @@ def run_loop(s: Any) -> _Log:
         reasons=[],
         last=K,
     )
-    aba = _aba_kernel(robot, batched)
-    limits = robot.effort_limits
+    limits = np.asarray(plant.effort_limits, dtype=float)
     neg_limits = -limits
     # x·0 == 0 only for finite x: the fastest all-finite test (vdot flattens a batch)
     if batched:
@@ -122,19 +108,6 @@ def run_loop(s: Any) -> _Log:
     sens = None if sensor is None else sensor.start(q, dq, s.control_dt)
     actuator = getattr(s, "actuator", None)
     act = None if actuator is None else actuator.start(shape, s.control_dt)
-    change = getattr(s, "payload_change", None)
-    plant_after = None if change is None else change.plant(robot)
-    aba_after = None if change is None else _aba_kernel(plant_after, batched)
-    friction = getattr(s, "friction", None)
-    fstep = None
-    if friction is not None:
-        from hoctl.sim.friction import FrictionStep
-
-        fstep = FrictionStep(friction, robot, integrate.h, integrate.name)
-
-        def aba_rows(qa, va, ta):  # the plant's ABA on (B, n) rows
-            return aba(qa.reshape(shape), va.reshape(shape), ta.reshape(shape)).reshape(B, n)
-
     alive = log.alive
     uniform = np.ndim(bound) == 0  # one bound for every joint: the max is the cheaper test
 
@@ -177,7 +150,7 @@ def run_loop(s: Any) -> _Log:
                 )
                 newly = alive & ~rows_ok
                 if newly.any():
-                    what = None if batched else _what(robot, tau, err, bound)
+                    what = None if batched else _what(plant, tau, err, bound)
                     _mark(log, newly, float(t), what)
                 else:
                     newly = None
@@ -192,29 +165,28 @@ def run_loop(s: Any) -> _Log:
             if k == K - 1:
                 break
             # integrate the plant over one control period with tau held
-            if aba_after is not None and t >= change.t - 1e-12:  # the payload is picked up
-                aba, aba_after = aba_after, None
-                if fstep is not None:
-                    fstep.set_plant(plant_after)
-            q_prev = q
+            plant.before_period(float(t))  # e.g. the payload is picked up
+            q_prev = q.copy() if batched else q
             base = 2 * k * sub
+            active = None if log.n_alive == B else alive
+            failed = False
             for j in range(sub):
                 i0 = base + 2 * j
-                if fstep is None:
-                    q, dq = integrate(aba, q, dq, tau, td[i0], td[i0 + 1], td[i0 + 2])
-                else:
-                    q, dq = fstep.plant_step(
-                        aba_rows, q.reshape(B, n), dq.reshape(B, n), np.reshape(tau, (B, n)),
-                        td[i0], td[i0 + 1], td[i0 + 2], alive, log.n_alive == B,
-                    )  # fmt: skip
-                    q, dq = q.reshape(shape), dq.reshape(shape)
-            if not (dot0(q) == 0.0 and dot0(dq) == 0.0):
+                if plant.step(dt, tau, td[i0 : i0 + 3], active) is False:
+                    failed = True
+            q, dq = plant.state
+            if failed or not (dot0(q) == 0.0 and dot0(dq) == 0.0):
                 finite = np.isfinite(q.reshape(B, n)).all(axis=1) & np.isfinite(
                     dq.reshape(B, n)
                 ).all(axis=1)
+                if failed and not batched:
+                    finite[:] = False
                 newly = alive & ~finite
                 if newly.any():
-                    _mark(log, newly, float(s.t[k + 1]), None if batched else "non-finite state")
+                    why = "non-finite state" if not failed or not np.isfinite(q).all() else (
+                        "the plant's step failed"
+                    )  # fmt: skip
+                    _mark(log, newly, float(s.t[k + 1]), None if batched else why)
                 if log.n_alive == 0 and not batched:
                     log.last = k + 1
                     break
@@ -222,18 +194,19 @@ def run_loop(s: Any) -> _Log:
                 keep = alive[:, None]
                 q = np.where(keep, q.reshape(B, n), q_prev.reshape(B, n)).reshape(shape)
                 dq = np.where(keep, dq.reshape(B, n), 0.0).reshape(shape)
+                plant.set_state(q, dq)
     return log
 
 
-def _what(robot: Robot, tau: np.ndarray, err: np.ndarray, bound) -> str:
+def _what(plant, tau: np.ndarray, err: np.ndarray, bound) -> str:
     """Why a single run diverged."""
     if not np.isfinite(tau).all():
         return "non-finite torque"
     over = err / np.broadcast_to(bound, err.shape)
     j = int(np.argmax(over))
-    u = position_unit(robot, j)
+    u = position_unit(plant, j)
     b = float(np.broadcast_to(bound, err.shape)[j])
-    return f"|e| = {err[j]:.3g} {u} > {b:.3g} {u} on joint {robot.joint_names[j]}"
+    return f"|e| = {err[j]:.3g} {u} > {b:.3g} {u} on joint {plant.joint_names[j]}"
 
 
 def _zero_dead(x: np.ndarray, alive: np.ndarray, newly: np.ndarray | None) -> np.ndarray:

@@ -1,10 +1,12 @@
-"""Closed-loop simulation of a controller on a Pinocchio plant (single runs and batches).
+"""Closed-loop simulation of a controller on a plant (single runs and batches).
 
 :func:`simulate` checks its arguments into a :class:`_Setup`, runs one stepping loop — the
-compiled loop (:mod:`hoctl.sim.compiled`: Numba kernels, a single run of a controller that has a
-kernel) or the NumPy loop (:func:`hoctl.sim.loop.run_loop`: a single run is handled as a batch of
-one for the divergence bookkeeping) — and assembles the :class:`~hoctl.sim.SimResult`. The
-integrators are in :mod:`hoctl.sim.integrators`.
+compiled loop (:mod:`hoctl.sim.compiled`: Numba kernels, for a controller that has a kernel on a
+plant with a compiled step) or the NumPy loop (:func:`hoctl.sim.loop.run_loop`: a single run is
+handled as a batch of one for the divergence bookkeeping) — and assembles the
+:class:`~hoctl.sim.SimResult`. The plant is a :class:`~hoctl.sim.plant.Plant` (a
+:class:`~hoctl.Robot` means :class:`~hoctl.sim.plant.PinocchioPlant`); the integrators are in
+:mod:`hoctl.sim.integrators`.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from hoctl.controllers.base import Controller
 from hoctl.errors import HoctlError, InvalidParameterError, ShapeError
 from hoctl.robot import Robot
 from hoctl.sim.disturbance import as_disturbance
-from hoctl.sim.integrators import INTEGRATORS, Integrator, make_integrator
+from hoctl.sim.integrators import INTEGRATORS
 from hoctl.sim.limits import (
     check_reference_limits,
     divergence_bound,
@@ -27,6 +29,7 @@ from hoctl.sim.limits import (
     position_unit,
 )
 from hoctl.sim.loop import run_loop
+from hoctl.sim.plant import PinocchioPlant, Plant
 from hoctl.sim.result import SimResult
 from hoctl.trajectories.base import Reference
 
@@ -70,9 +73,35 @@ def _initial_state(value, default: np.ndarray, batch: int | None, n: int, what: 
     return np.array(arr, dtype=float)
 
 
+#: What ``simulate`` passes on to the plant it builds from a Robot, and their defaults.
+_PLANT_OPTIONS = {"integrator": "rk4", "friction": "urdf", "payload_change": None}
+_UNSET: Any = type("_Unset", (), {"__repr__": lambda self: "<default>"})()
+
+
+def as_plant(plant, options: dict[str, Any]) -> Plant:
+    """``simulate``'s first argument as a :class:`Plant`: a Robot becomes a
+    :class:`PinocchioPlant` with ``options`` (integrator, friction, payload change; unset ones
+    at their defaults); a Plant is taken as it is, and refuses those options (they are its own)."""
+    if isinstance(plant, Robot):
+        given = {k: (_PLANT_OPTIONS[k] if v is _UNSET else v) for k, v in options.items()}
+        return PinocchioPlant(plant, **given)
+    if isinstance(plant, Plant):
+        given = sorted(k for k, v in options.items() if v is not _UNSET)
+        if given:
+            raise InvalidParameterError(
+                f"{', '.join(given)} belong to the plant: simulate(plant, ...) with a "
+                f"{type(plant).__name__} takes none of them (build a "
+                "PinocchioPlant(robot, integrator=..., friction=..., payload_change=...), or "
+                "pass the Robot itself)."
+            )
+        return plant
+    raise InvalidParameterError(
+        f"the plant must be a hoctl.Robot or a hoctl.Plant, got {type(plant).__name__}; load a "
+        "robot with hoctl.load_robot(...)."
+    )
+
+
 def _check_types(robot, controller, reference) -> None:
-    if not isinstance(robot, Robot):
-        raise InvalidParameterError(f"robot must be a hoctl.Robot, got {type(robot).__name__}.")
     if not isinstance(controller, Controller):
         raise InvalidParameterError(
             f"controller must be a hoctl Controller, got {type(controller).__name__}; "
@@ -136,9 +165,9 @@ def _noise_generator(noise, rng):
 class _Setup:
     """A checked simulation: everything the stepping loop needs."""
 
-    robot: Robot
+    plant: Plant
     controller: Controller
-    integrator: Integrator
+    dt: float  # the plant step [s]
     control_dt: float  # [s]
     sub: int  # plant steps per control period
     t: np.ndarray  # (K,) control instants [s]
@@ -158,19 +187,16 @@ class _Setup:
     progress: Any = None  # called with the step index (hoctl.sim.progress.StepProgress)
     sensor: Any = None  # hoctl.sim.effects.Sensor
     actuator: Any = None  # hoctl.sim.effects.Actuator
-    payload_change: Any = None  # hoctl.sim.effects.PayloadChange
-    friction: Any = None  # hoctl.sim.friction.JointFriction, None: frictionless
 
 
 def _setup(
-    robot,
+    plant,
     controller,
     reference,
     *,
     T,
     dt,
     control_dt,
-    integrator,
     disturbance,
     q0,
     dq0,
@@ -186,12 +212,13 @@ def _setup(
 ) -> _Setup:
     """Check the arguments of :func:`simulate` (same names) and precompute the reference and
     the disturbance samples."""
-    _check_types(robot, controller, reference)
-    n = robot.nv
+    _check_types(plant, controller, reference)
+    n = plant.nv
     T, dt, control_dt, sub, steps = _periods(T, dt, control_dt)
-    if integrator not in INTEGRATORS:
+    if batch is not None and not plant.batched:
         raise InvalidParameterError(
-            f"unknown integrator {integrator!r}; choose one of {list(INTEGRATORS)}."
+            f"the plant {plant.name!r} ({type(plant).__name__}) steps one run at a time: "
+            "simulate it without batch=, or give its class batched = True."
         )
     if on_divergence not in ("flag", "raise"):
         raise InvalidParameterError("on_divergence must be 'flag' or 'raise'.")
@@ -206,12 +233,15 @@ def _setup(
     q0 = _initial_state(q0, qr[0], batch, n, "q0")
     dq0 = _initial_state(dq0, dqr[0], batch, n, "dq0")
     if check_limits:
-        check_reference_limits(robot, t, qr)
-    bound = divergence_bound(robot, max_error, np.abs(q0 - qr[0]).max())
+        check_reference_limits(plant, t, qr)
+    bound = divergence_bound(plant, max_error, np.abs(q0 - qr[0]).max())
+    pinocchio = isinstance(plant, PinocchioPlant)
+    described = plant.describe()
     info = {
-        "robot": robot.name,
-        "robot_source": robot.provenance(),
-        "joint_names": list(robot.joint_names),
+        "robot": plant.name,
+        "robot_source": plant.robot.provenance() if pinocchio else None,
+        "plant": described,
+        "joint_names": list(plant.joint_names),
         "controller": controller.name,
         "controller_class": type(controller).__name__,
         "params": controller.rebuild_kwargs(),
@@ -219,18 +249,21 @@ def _setup(
         "T": T,
         "dt": dt,
         "control_dt": control_dt,
-        "integrator": integrator,
+        "integrator": plant.integrator,
         "disturbance": dist.description,
         "saturate": saturate,
         "noise": list(noise) if noise is not None else None,
         "max_error": bound if np.ndim(bound) == 0 else bound.tolist(),
         "batch": batch,
+        "friction": described.get("friction"),
     }
+    if pinocchio and plant.payload_change is not None:
+        info["payload_change"] = described["payload_change"]
     info.update(meta or {})
     return _Setup(
-        robot=robot,
+        plant=plant,
         controller=controller,
-        integrator=make_integrator(integrator, dt),
+        dt=dt,
         control_dt=control_dt,
         sub=sub,
         t=t,
@@ -266,7 +299,7 @@ def _loop(setup: _Setup, compiled: bool | None):
 
 # ---------------------------------------------------------------- the result
 def _result(s: _Setup, log) -> SimResult:
-    robot, last, batched = s.robot, log.last, s.batch is not None
+    robot, last, batched = s.plant, log.last, s.batch is not None
     sat_fraction = log.sat_count / max(1, last)
     messages = list(log.reasons)
     violated, events = limit_violations(robot, s.t[:last], log.Q[:last])
@@ -306,14 +339,14 @@ def _result(s: _Setup, log) -> SimResult:
 
 
 def simulate(
-    robot: Robot,
+    plant: Robot | Plant,
     controller: Controller,
     reference: Reference,
     *,
     T: float,
     dt: float = 1e-3,
     control_dt: float | None = None,
-    integrator: str = "rk4",
+    integrator: str = _UNSET,
     disturbance: Any = None,
     q0=None,
     dq0=None,
@@ -330,24 +363,29 @@ def simulate(
     progress: bool = False,
     sensor: Any = None,
     actuator: Any = None,
-    payload_change: Any = None,
-    friction: Any = "urdf",
+    payload_change: Any = _UNSET,
+    friction: Any = _UNSET,
 ) -> SimResult:
-    """Simulate ``controller`` on the plant ``robot`` tracking ``reference``.
+    """Simulate ``controller`` on ``plant`` tracking ``reference``.
 
-    The plant ``M q̈ + C q̇ + G + τ_d = τ`` (Pinocchio ABA on ``robot``, which may differ from the
-    controller's model) is integrated with fixed steps ``dt``; the controller runs every
-    ``control_dt`` (a multiple of ``dt``) and its torque is held in between (zero-order hold).
+    The plant ``M q̈ + C q̇ + G + τ_d = τ + τ_f`` (for a Robot: Pinocchio ABA on it, which may
+    differ from the controller's model, with its joint friction τ_f) is integrated with fixed
+    steps ``dt``; the controller runs every ``control_dt`` (a multiple of ``dt``) and its torque
+    is held in between (zero-order hold).
 
     Args:
-        robot: The plant.
+        plant: A :class:`~hoctl.Robot` (the plant :class:`~hoctl.sim.PinocchioPlant` of it,
+            with ``integrator``, ``friction`` and ``payload_change``) or any
+            :class:`~hoctl.sim.Plant` (those three are then its own, and refused here).
         controller: The controller (its own model may be a perturbed copy of the plant).
         reference: The reference trajectory (``reference.n == robot.nv``).
         T: Duration [s], > 0, a whole number of control periods.
         dt: Plant integration step [s], > 0.
         control_dt: Controller period [s]; default ``dt``. Must be a multiple of ``dt``.
-        integrator: ``"rk4"`` (default) or ``"euler"`` (semi-implicit Euler), see
-            :mod:`hoctl.sim.integrators`.
+        integrator: ``"rk4"`` (default) or ``"euler"`` (semi-implicit Euler), or one
+            registered in :mod:`hoctl.sim.integrators`; on a plant with friction RK4 becomes the
+            IMEX step ``"imex-ars222"`` and Euler ``"time-stepping"``, as
+            ``meta["integrator"]`` records.
         disturbance: External torque τ_d: ``None``, ``"paper"`` (0.5 sin t), a callable
             ``f(t) -> (n,)``, a constant ``(n,)`` or a :class:`~hoctl.sim.Disturbance`.
         q0: Initial positions ``(n,)`` or ``(B, n)`` [rad]; default ``q_d(0)``.
@@ -395,14 +433,15 @@ def simulate(
         ShapeError: Reference or initial state of the wrong size.
         DivergenceError: With ``on_divergence="raise"``.
     """
+    options = {"integrator": integrator, "friction": friction, "payload_change": payload_change}
+    plant = as_plant(plant, options)
     setup = _setup(
-        robot,
+        plant,
         controller,
         reference,
         T=T,
         dt=dt,
         control_dt=control_dt,
-        integrator=integrator,
         disturbance=disturbance,
         q0=q0,
         dq0=dq0,
@@ -416,16 +455,12 @@ def simulate(
         meta=meta,
         check_limits=check_limits,
     )
-    if sensor is not None or actuator is not None or payload_change is not None:
+    if sensor is not None or actuator is not None:
         import dataclasses
 
-        from hoctl.sim.effects import Actuator, PayloadChange, Sensor
+        from hoctl.sim.effects import Actuator, Sensor
 
-        for value, cls, what in (
-            (sensor, Sensor, "sensor"),
-            (actuator, Actuator, "actuator"),
-            (payload_change, PayloadChange, "payload_change"),
-        ):
+        for value, cls, what in ((sensor, Sensor, "sensor"), (actuator, Actuator, "actuator")):
             if value is not None and not isinstance(value, cls):
                 raise InvalidParameterError(
                     f"{what} must be a hoctl.sim.{cls.__name__} or None, got "
@@ -434,11 +469,6 @@ def simulate(
             if value is not None:
                 setup.info[what] = dataclasses.asdict(value)
         setup.sensor, setup.actuator = sensor, actuator
-        setup.payload_change = payload_change
-    from hoctl.sim.friction import as_friction
-
-    setup.friction = as_friction(friction, robot)
-    setup.info["friction"] = None if setup.friction is None else setup.friction.describe()
     if progress:
         from hoctl.sim.progress import StepProgress
 
@@ -451,6 +481,6 @@ def simulate(
     result = _result(setup, log)
     if on_divergence == "raise" and np.any(result.diverged):
         raise DivergenceError(
-            f"simulation of {controller.name} on {robot.name}: {result.message}", result
+            f"simulation of {controller.name} on {plant.name}: {result.message}", result
         )
     return result
