@@ -13,6 +13,7 @@ EXAMPLES = sorted(p.name for p in (ROOT / "examples").glob("*.py"))
 FAST = {
     "cartesian_circle.py": ["--T", "2", "--out", "figures"],
     "custom_controller.py": ["--T", "3"],
+    "own_plant.py": ["--T", "2"],
     "paper_reproduction.py": ["--quick"],
     "robustness_study.py": ["--samples", "4", "--T", "1", "--out", "study"],
     "ur5_panda_tracking.py": ["--T", "3"],

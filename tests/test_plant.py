@@ -110,7 +110,7 @@ def test_plant_options_belong_to_the_plant(arm):
         hoctl.simulate(ClosedForm(), ctrl, ref, T=0.1, batch=2)
     with pytest.raises(hoctl.InvalidParameterError, match=r"a hoctl\.Robot or a hoctl\.Plant"):
         hoctl.simulate("three_joint_arm", ctrl, ref, T=0.1)
-    with pytest.raises(hoctl.InvalidParameterError, match="PinocchioPlant needs a hoctl.Robot"):
+    with pytest.raises(hoctl.InvalidParameterError, match=r"PinocchioPlant needs a hoctl\.Robot"):
         PinocchioPlant(ClosedForm())
 
 
@@ -203,7 +203,7 @@ def test_a_registered_integrator_that_handles_friction_is_used(registry):
 
 
 def test_registering_bad_integrators(registry):
-    with pytest.raises(hoctl.InvalidParameterError, match="subclass of hoctl.sim.Integrator"):
+    with pytest.raises(hoctl.InvalidParameterError, match=r"subclass of hoctl\.sim\.Integrator"):
         register_integrator(object)
 
     class Clash(Midpoint):
