@@ -34,16 +34,9 @@ def cache_folder() -> Path:
 
 
 def compiled_enabled() -> bool:
-    """False when ``HOCTL_COMPILED`` is ``0``/``false``/``no``/``off``, or Numba is missing."""
-    flag = os.environ.get("HOCTL_COMPILED", "1").strip().lower()
-    if flag in ("0", "false", "no", "off"):
-        return False
-    try:
-        import importlib.util
-
-        return importlib.util.find_spec("numba") is not None
-    except (ImportError, ValueError):  # pragma: no cover
-        return False
+    """False when ``HOCTL_COMPILED`` is ``0``/``false``/``no``/``off`` (Numba is one of hoctl's
+    dependencies: the compiled paths are always available otherwise)."""
+    return os.environ.get("HOCTL_COMPILED", "1").strip().lower() not in ("0", "false", "no", "off")
 
 
 if "NUMBA_CACHE_DIR" not in os.environ and not os.access(_PACKAGE, os.W_OK):

@@ -8,6 +8,7 @@ wrong and what to do about it. The subclasses also derive from the matching buil
 from __future__ import annotations
 
 __all__ = [
+    "BackendError",
     "HoctlError",
     "HoctlWarning",
     "InvalidParameterError",
@@ -20,6 +21,12 @@ __all__ = [
 
 class HoctlError(Exception):
     """Base class of every error raised by hoctl."""
+
+
+class BackendError(HoctlError, RuntimeError):
+    """The machinery failed, not the input: a worker pool that broke (a worker killed, out of
+    memory), a Ray cluster lost during the work. The command line exits 1 for it (2 is for bad
+    input)."""
 
 
 class HoctlWarning(UserWarning):

@@ -200,6 +200,26 @@ def test_a_pool_that_keeps_breaking_stops_with_a_true_resume_hint(tmp_path, monk
             return real(self, problem, X)
 
     ckpt = tmp_path / "ckpt.npz"
-    with pytest.raises(hoctl.HoctlError, match="broke twice"):
+    with pytest.raises(hoctl.errors.BackendError, match="broke twice"):
         tune(problem, n_particles=4, max_iter=6, seed=0, backend=Flaky(workers=1), checkpoint=ckpt)
     assert load_checkpoint(ckpt)[0].nit == 1  # iterations 0 (the initial swarm) and 1
+
+
+def test_a_broken_worker_pool_exits_1_not_2(tmp_path, monkeypatch, capsys):
+    """A pool that breaks is a failure of the machinery, not bad input: exit 1, one line."""
+    from hoctl.cli import main
+    from hoctl.errors import BackendError
+    from hoctl.robustness import backends
+
+    def broken(job, args, workers):
+        raise BackendError("the study's process pool broke (a worker was killed)")
+
+    monkeypatch.setattr(backends, "_process", broken)
+    args = ["robustness", "--samples", "2", "--T", "0.2", "--backend", "process",
+            "--out", str(tmp_path / "study")]  # fmt: skip
+    assert main(args) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1] == (
+        "hoctl robustness: error: the study's process pool broke (a worker was killed)"
+    )
+    assert main(["robustness", "--samples", "0"]) == 2  # bad input stays 2

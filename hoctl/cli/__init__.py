@@ -11,7 +11,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-from hoctl.errors import HoctlError
+from hoctl.errors import BackendError, HoctlError
 
 __all__ = ["COMMANDS", "build_parser", "main"]
 
@@ -112,6 +112,9 @@ def _main(argv: Sequence[str] | None) -> int:
         raise_pending()
         ok = code == EXIT_OK
         return code
+    except BackendError as exc:  # the machinery failed, not the input
+        print(f"hoctl {command}: error: {exc}", file=sys.stderr)
+        return EXIT_ERROR
     except HoctlError as exc:
         print(f"hoctl {command}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE

@@ -18,7 +18,7 @@ from __future__ import annotations
 import os
 from typing import Any
 
-from hoctl.errors import HoctlError, InvalidParameterError
+from hoctl.errors import BackendError, InvalidParameterError
 
 __all__ = ["CHUNK", "STUDY_BACKENDS", "run_jobs"]
 
@@ -71,7 +71,7 @@ def _process(job, args, workers: int) -> list:
         try:
             return list(pool.map(job, *zip(*args, strict=True)))
         except BrokenProcessPool as exc:
-            raise HoctlError(
+            raise BackendError(
                 "the study's process pool broke (a worker was killed: out of memory, or by a "
                 "signal; or, from a script, the script's code is not under "
                 f'`if __name__ == "__main__":`): {exc}; try --backend serial.'
@@ -95,7 +95,7 @@ def _ray(job, args, address: str | None) -> list:
         try:
             return ray.get(futures)
         except ray.exceptions.RayError as exc:
-            raise HoctlError(
+            raise BackendError(
                 f"the Ray cluster failed during the study ({type(exc).__name__}: "
                 f"{str(exc).splitlines()[0] if str(exc) else ''})."
             ) from exc

@@ -136,45 +136,44 @@ def _solve_smooth(W, v0, s, D, F, vs, V, work, vec, state, prev):
     if not _solve_stick(W, v0, s, D, F, Vt, work, vec[4:], state, prev):
         return False
     _prepare(W, v0, s, D, n, A, b)
-    if True:
-        for _ in range(_NEWTON_ITERATIONS):
-            scale = 1.0
+    for _ in range(_NEWTON_ITERATIONS):
+        scale = 1.0
+        for i in range(n):
+            acc = -b[i]
+            for j in range(n):
+                acc += A[i, j] * Vt[j]
+                H[i, j] = A[i, j]
+            if F[i] > 0.0:
+                th = math.tanh(Vt[i] / vs)
+                acc += s * F[i] * th
+                H[i, i] += s * F[i] / vs * (1.0 - th * th)
+            g[i] = acc
+            scale = max(scale, abs(Vt[i]))
+        if not _cholesky(H, n, L):
+            return False
+        _cho_solve(L, g, n, d)
+        step, slope = 0.0, 0.0
+        for i in range(n):
+            step = max(step, abs(d[i]))
+            slope += g[i] * d[i]
+        if step <= 1e-3 * vs or not slope > 0.0:  # the quadratic region: full steps
             for i in range(n):
-                acc = -b[i]
-                for j in range(n):
-                    acc += A[i, j] * Vt[j]
-                    H[i, j] = A[i, j]
-                if F[i] > 0.0:
-                    th = math.tanh(Vt[i] / vs)
-                    acc += s * F[i] * th
-                    H[i, i] += s * F[i] / vs * (1.0 - th * th)
-                g[i] = acc
-                scale = max(scale, abs(Vt[i]))
-            if not _cholesky(H, n, L):
-                return False
-            _cho_solve(L, g, n, d)
-            step, slope = 0.0, 0.0
-            for i in range(n):
-                step = max(step, abs(d[i]))
-                slope += g[i] * d[i]
-            if step <= 1e-3 * vs or not slope > 0.0:  # the quadratic region: full steps
-                for i in range(n):
-                    Vt[i] -= d[i]
-                if step <= 1e-13 * scale or not slope > 0.0:
-                    break
-                continue
-            e0 = _energy(A, b, Vt, s, F, vs, n)
-            t = 1.0
-            for _ in range(60):
-                for i in range(n):
-                    V[i] = Vt[i] - t * d[i]
-                if _energy(A, b, V, s, F, vs, n) <= e0 - 1e-4 * t * slope:
-                    break
-                t *= 0.5
-            for i in range(n):
-                Vt[i] = V[i]
-            if t * step <= 1e-15 * scale:
+                Vt[i] -= d[i]
+            if step <= 1e-13 * scale or not slope > 0.0:
                 break
+            continue
+        e0 = _energy(A, b, Vt, s, F, vs, n)
+        t = 1.0
+        for _ in range(60):
+            for i in range(n):
+                V[i] = Vt[i] - t * d[i]
+            if _energy(A, b, V, s, F, vs, n) <= e0 - 1e-4 * t * slope:
+                break
+            t *= 0.5
+        for i in range(n):
+            Vt[i] = V[i]
+        if t * step <= 1e-15 * scale:
+            break
     for i in range(n):
         V[i] = Vt[i]
     return True

@@ -17,7 +17,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from hoctl.errors import HoctlError, InvalidParameterError
+from hoctl.errors import BackendError, HoctlError, InvalidParameterError
 from hoctl.tuning.problem import Evaluation, TuningProblem
 
 __all__ = [
@@ -114,7 +114,7 @@ class ProcessBackend(Backend):
     A pool that breaks (a worker killed by the OS, out of memory, ...) is restarted and the
     iteration evaluated again (every evaluation is a pure function of the particles, so the
     result is unchanged); if the new pool breaks too, :meth:`evaluate` raises
-    :class:`~hoctl.HoctlError`.
+    :class:`~hoctl.errors.BackendError` (the command line exits 1).
 
     Args:
         workers: Number of processes, 1 to 1024 (default, ``None``: the machine's cores).
@@ -163,7 +163,7 @@ class ProcessBackend(Backend):
                 pool.shutdown(wait=False, cancel_futures=True)
                 self._pool = None
                 if attempt == 2:
-                    raise HoctlError(
+                    raise BackendError(
                         "the process pool broke twice in one iteration (a worker was killed: "
                         "out of memory, or by a signal; or, from a script, the script's code "
                         'is not under `if __name__ == "__main__":`, which spawned workers '
@@ -308,7 +308,7 @@ class RayBackend(Backend):
             futures = [self._remote.remote(self._problem_ref, c) for c in _chunks(X, k)]
             parts = ray.get(futures)
         except ray.exceptions.RayError as exc:
-            raise HoctlError(
+            raise BackendError(
                 f"the Ray cluster failed during an iteration ({type(exc).__name__}: "
                 f"{str(exc).splitlines()[0] if str(exc) else ''})."
             ) from exc

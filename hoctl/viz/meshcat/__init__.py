@@ -15,7 +15,7 @@ through a MeshCat server bound to 127.0.0.1, once a browser has connected to it.
 :func:`read_scene` decodes the MeshCat commands stored in an exported file (for checks and
 debugging).
 
-Modules: :mod:`~hoctl.viz.meshcat.colors` (palette, colour parsing),
+Modules: the palette and colour parsing are :mod:`hoctl.viz.colors` (shared with the plots);
 :mod:`~hoctl.viz.meshcat.geometry` (Pinocchio geometry as three.js geometries),
 :mod:`~hoctl.viz.meshcat.scene` (results as arms, layout, camera),
 :mod:`~hoctl.viz.meshcat.commands` (the MeshCat commands), :mod:`~hoctl.viz.meshcat.html` (the
@@ -24,7 +24,7 @@ page, from the package files ``page.html`` and ``player.js``) and
 is imported inside the functions.
 """
 
-from hoctl.viz.meshcat.colors import (
+from hoctl.viz.colors import (
     BACKGROUND,
     GHOST_COLOR,
     GHOST_OPACITY,

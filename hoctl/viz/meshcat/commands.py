@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from hoctl.errors import HoctlError
-from hoctl.viz.meshcat.colors import GHOST_COLOR, GHOST_OPACITY, css_color, hex_color
+from hoctl.viz.colors import GHOST_COLOR, GHOST_OPACITY, css_color, hex_color
 from hoctl.viz.meshcat.geometry import (
     EXT_FLOAT32,
     positions_attribute,
