@@ -138,6 +138,59 @@ def test_nothing_below_the_paper_wing_imports_it():
     assert not {m: t for m, t in offenders.items() if t}, offenders
 
 
+#: The layers of docs/architecture.md, bottom up: a module imports only from its own package or
+#: from layers below (the packages side by side in one layer do not import one another).
+LAYERS = (
+    (
+        "hoctl.errors",
+        "hoctl._io",
+        "hoctl._signals",
+        "hoctl._jit",
+        "hoctl._numpy_loops",
+        "hoctl.data",
+    ),
+    ("hoctl.robot", "hoctl.trajectories", "hoctl.metrics", "hoctl.optim"),
+    ("hoctl.controllers",),
+    ("hoctl.sim",),
+    ("hoctl.viz", "hoctl.scenario"),
+    ("hoctl.tuning",),
+    ("hoctl.compare", "hoctl.robustness"),
+    ("hoctl.paper",),
+    ("hoctl.cli",),
+)
+#: The one documented upward import: SimResult.plot() draws with viz/ (inside the method).
+UPWARD_ALLOWED = {("hoctl.sim.result", "hoctl.viz.plots")}
+
+
+def _layer(mod: str) -> tuple[int, str] | None:
+    for k, packages in enumerate(LAYERS):
+        for pkg in packages:
+            if mod == pkg or mod.startswith(pkg + "."):
+                return k, pkg
+    return None
+
+
+def test_layers_import_only_downwards():
+    graph = import_graph()
+    bad = []
+    for mod, targets in sorted(graph.items()):
+        here = _layer(mod)
+        if here is None:
+            continue
+        for target in sorted(targets):
+            there = _layer(target)
+            if there is None or (mod, target) in UPWARD_ALLOWED:
+                continue
+            beside = there[0] == here[0] and there[1] != here[1] and here[0] > 0
+            if there[0] > here[0] or beside:  # the foundations may use one another
+                bad.append(f"{mod} -> {target}")
+    assert not bad, "imports against the layers of docs/architecture.md: " + "; ".join(bad)
+
+
+def test_every_module_has_a_layer():
+    assert not [m for m in MODULES if m != "hoctl" and _layer(m) is None]
+
+
 @pytest.mark.parametrize("mod", sorted(MODULES))
 def test_module_size(mod):
     """No module over 600 lines unless its first line says why."""
