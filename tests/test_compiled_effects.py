@@ -108,3 +108,17 @@ def test_a_diverging_run_with_a_sensor_and_an_actuator_ends_alike(arm):
     b = sc.run("hosmc", arm, compiled=False, **kwargs)
     assert a.diverged and "diverged at t = 0.79 s" in a.message
     _same(a, b)
+
+
+def test_a_batch_with_effects_and_friction(monkeypatch):
+    robot = hoctl.load_robot("z1")
+    sc = Scenario.for_robot(robot, T=0.3)
+    ctrl = sc.controller("hosmc", robot)
+    ref = sc.build_reference(robot)
+    q0 = ref.evaluate(np.zeros(1))[0][0] + np.array([[0.04], [-0.03]]) * np.ones(robot.nv)
+    runs = _ran_compiled(monkeypatch)
+    kwargs = {"T": 0.3, "q0": q0, "batch": 2, **EFFECTS["everything"]}
+    a = hoctl.simulate(robot, ctrl, ref, compiled=True, **kwargs)
+    b = hoctl.simulate(robot, ctrl, ref, compiled=False, **kwargs)
+    assert runs == [2] and a.meta["integrator"] == "imex-ars222"
+    _same(a, b)
