@@ -78,7 +78,7 @@ def main() -> None:
         "closed form": ClosedFormArm(),
         f"closed form, dead band {args.dead_band:g} N·m": ClosedFormArm([args.dead_band, 0, 0]),
     }
-    late = scenario.late_start
+    late = scenario.late_window()  # its late_start, at most half the run
     print(
         f"{args.controller} on the paper's scenario, T = {args.T:g} s; max |e| for t >= {late:g} s"
     )

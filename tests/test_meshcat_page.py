@@ -18,7 +18,7 @@ from hoctl.viz import meshcat
 from hoctl.viz.meshcat import export_html, read_scene, render_html
 from hoctl.viz.meshcat import html as page_module
 
-MODULES = ("colors", "geometry", "scene", "commands", "html", "live")
+MODULES = ("geometry", "scene", "commands", "html", "live")
 FIELDS = {"CSP", "VERSION", "TITLE", "MESHCAT_VERSION", "INFO", "SCENE", "MESHCAT", "PLAYER"}
 
 
