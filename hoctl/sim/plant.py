@@ -22,7 +22,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from hoctl.errors import InvalidParameterError, ShapeError
+from hoctl.errors import HoctlError, InvalidParameterError, ShapeError
 from hoctl.robot import Robot
 
 __all__ = ["PinocchioPlant", "Plant"]
@@ -115,7 +115,10 @@ class Plant(ABC):
 
     def set_state(self, q: np.ndarray, dq: np.ndarray) -> None:
         """Overwrite the state (a batched plant: the loop freezes its diverged runs so)."""
-        raise NotImplementedError(f"{type(self).__name__} cannot set its state")
+        raise HoctlError(
+            f"{type(self).__name__} cannot set its state: a plant with batched = True must "
+            "define set_state(q, dq) (the loop freezes a diverged run of a batch with it)."
+        )
 
     def before_period(self, t: float) -> bool:
         """Called at every control instant ``t`` [s] before the period is integrated; True
