@@ -400,3 +400,44 @@ def test_swarm_passes_identical(monkeypatch, boundary):
     for a, c in zip(plain, compiled, strict=True):
         for x, y in zip(a, c, strict=True):
             np.testing.assert_array_equal(x, y)
+
+
+def test_a_users_law_with_its_own_kernel_runs_compiled(arm, monkeypatch):
+    """A law and its kernel in their own file (tests/data/damped_law.py), hoctl untouched: the
+    compiled loop runs the kernel the LawKernel names and gives its compute's numbers."""
+    import importlib
+    from pathlib import Path
+
+    from hoctl.sim.compiled import has_own_kernel
+
+    monkeypatch.syspath_prepend(str(Path(__file__).parent / "data"))
+    module = importlib.import_module("damped_law")  # an importable module: Numba caches it
+    paper = paper_scenario(T=0.5)
+    ctrl = module.Damped(arm, uncertainty="exact")
+    assert has_own_kernel(ctrl)
+    a, b = (paper.run(ctrl, arm, compiled=c) for c in (True, False))
+    _assert_same(a, b)
+    assert np.abs(a.signals["a"]).max() > 0
+
+
+def test_the_hosmc_kernel_works_on_its_own_named_records(arm):
+    """The kernel's parameters, scalars and states are named fields of records; the controller's
+    own states are seeds, not views the kernel advances."""
+    from hoctl.controllers.base import RefSample
+
+    ctrl = hoctl.make_controller("hosmc-nna", arm, uncertainty="paper", a1=[30.0, 40.0, 50.0])
+    q0 = np.array([0.1, -0.05, 0.02])
+    ctrl.reset(t=0.0, q=q0, dq=np.zeros(3), ref=RefSample(np.zeros(3), np.zeros(3), np.zeros(3)),
+               dt=1e-3)  # fmt: skip
+    law = ctrl.kernel(20, True)
+    G, C, S, W, _, _, L, _ = law.args
+    assert {"a1", "a2", "lam", "gamma_alpha", "dead_zone", "gamma", "leakage"} <= set(G.dtype.names)
+    np.testing.assert_array_equal(G[0]["a1"], [[30.0, 40.0, 50.0]])
+    assert C[0]["ism"] and C[0]["shtessel"] and not (C[0]["linear_surface"] or C[0]["moreno"])
+    assert C[0]["dt"] == 1e-3 and C[0]["network"] and C[0]["learn_sigma"]
+    assert {"ds0", "z", "u_ast", "alpha", "beta", "pe", "pde"} <= set(S.dtype.names)
+    np.testing.assert_array_equal(S[0]["alpha"][0], ctrl.kernel_states()[1])
+    for state in (*ctrl.kernel_states(), ctrl.W, *ctrl.surface.kernel_states().values()):
+        assert not any(np.shares_memory(state, x) for x in (S, W, L))
+    assert set(law.logs) == {"sigma", "alpha", "beta", "u_ast", "u_nom", "fhat", "W_norm", "W"}
+    assert all(x.flags.c_contiguous for _, ins, out in law.ufuncs for x in (*ins[:1], out))

@@ -7,7 +7,7 @@ typed :class:`ControllerParams` dataclass, registered by name in :data:`REGISTRY
 
 from __future__ import annotations
 
-from hoctl.controllers.base import Controller, RefSample, sig
+from hoctl.controllers.base import Controller, LawKernel, RefSample, sig
 from hoctl.controllers.computed_torque import ComputedTorque, ComputedTorqueParams
 from hoctl.controllers.hosmc import (
     ADAPTATION_LAWS,
@@ -55,6 +55,7 @@ __all__ = [
     "HOSMCNNAParams",
     "HOSMCParams",
     "Knowledge",
+    "LawKernel",
     "PDParams",
     "RBFNetwork",
     "RefSample",

@@ -31,18 +31,20 @@ def sig(x: np.ndarray, p: float | np.ndarray) -> np.ndarray:
 class LawKernel(NamedTuple):
     """The compiled form of a controller's law, as :meth:`Controller.kernel` gives it.
 
-    The kernel ``hoctl.controllers.kernels.<name>`` is called once per control period as
+    The kernel ``fn`` (a Numba function, beside its law: e.g.
+    :mod:`hoctl.controllers.hosmc_kernel`) is called once per control period as
     ``fn(k, t, w, ref, *args, record)``: step ``k`` at time ``t`` [s], the simulator's work array
-    ``w`` (the state in its rows ``Q``, ``DQ``; the kernel writes row ``OUT``), the reference
-    ``ref`` ``(3, K, n)``, then ``args`` (parameters, the controller's state arrays, which it
-    advances in place, its signal logs). The simulator turns ``w[OUT]`` into the torque with a
+    ``w`` (the measured state in its rows ``Q``, ``DQ``; the kernel writes row ``OUT``), the
+    reference ``ref`` ``(3, K, n)``, then ``args`` (the law's named records of parameters and
+    states, which it advances in place, and its signal logs; see
+    :mod:`hoctl.controllers.kernels`). The simulator turns ``w[OUT]`` into the torque with a
     Pinocchio call, by ``output``:
 
     - ``"accel"``: ``τ = knowledge.torque(q, q̇, out)`` (``M̂(q) out (+ Ĉ q̇ + Ĝ)``);
     - ``"torque+gravity"``: ``τ = out + knowledge.gravity(q)``.
 
     Attributes:
-        name: The kernel's name in :mod:`hoctl.controllers.kernels`.
+        fn: The kernel.
         args: Its arguments after the reference.
         output: ``"accel"`` or ``"torque+gravity"``.
         logs: The signal logs the kernel fills, by signal name (``(K, n)`` arrays or more),
@@ -60,14 +62,14 @@ class LawKernel(NamedTuple):
             when the ufunc calls can be planned, else the three separate steps.
     """
 
-    name: str
+    fn: Any
     args: tuple
     output: str
     logs: Any = None
-    pre: str | None = None
+    pre: Any = None
     pre_args: tuple = ()
     ufuncs: tuple = ()
-    fused: str | None = None
+    fused: Any = None
 
 
 class Controller(ABC):
@@ -185,31 +187,6 @@ class Controller(ABC):
         periods (``record``: fill the signal logs). A kernel must give what :meth:`compute`
         gives; a user-written controller needs none."""
         return None
-
-    def _soft_start_kernel(self, name: str, output: str) -> LawKernel | None:
-        """The kernel of a linear law with a :class:`~hoctl.controllers.params.SoftStart` ramp
-        (PD, computed torque): its gains ``kp``, ``kd``, ``kp0``, ``kd0`` as rows, the ramp's
-        duration as the scalar."""
-        p = self.params
-        kp0 = p.kp if p.kp0 is None else p.kp0
-        kd0 = p.kd if p.kd0 is None else p.kd0
-        P = self._gain_vectors(p.kp, p.kd, kp0, kd0)
-        if P is None:
-            return None
-        return LawKernel(name, (P, np.array([float(p.soft_start)])), output)
-
-    def _gain_vectors(self, *values) -> np.ndarray | None:
-        """``values`` as the rows of one ``(len(values), B, n)`` float array for a kernel (B = 1
-        for a single run; a value may be a number, ``(n,)`` or, in a batch, ``(B, n)``), or
-        ``None`` if one cannot be broadcast so."""
-        shape = (1 if self.batch is None else self.batch, self.n)
-        out = np.empty((len(values), *shape))
-        for row, v in enumerate(values):
-            try:
-                out[row] = np.broadcast_to(np.asarray(v, dtype=float), shape)
-            except ValueError:
-                return None
-        return out
 
     def rebuild_kwargs(self) -> dict[str, Any]:
         """The keyword arguments of :func:`~hoctl.controllers.make_controller` that rebuild this

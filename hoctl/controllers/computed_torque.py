@@ -42,4 +42,6 @@ class ComputedTorque(Controller):
         return self.knowledge.torque(q, dq, a)
 
     def kernel(self, steps, record):
-        return self._soft_start_kernel("linear_ct", "accel")
+        from hoctl.controllers.linear_kernels import soft_start_kernel
+
+        return soft_start_kernel(self, "computed-torque")

@@ -14,7 +14,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from hoctl.controllers.base import Controller, LawKernel, sig
+from hoctl.controllers.base import Controller, sig
 from hoctl.controllers.params import (
     ControllerParams,
     Gain,
@@ -73,12 +73,19 @@ class SlidingVariable(ABC):
 
     #: The ``variant`` name.
     name: ClassVar[str]
+    #: Its switches in the compiled law's scalars (:mod:`hoctl.controllers.hosmc_kernel`:
+    #: ``ism``, ``linear_surface``; none set: σ = S).
+    kernel_flags: ClassVar[dict[str, bool]] = {}
 
     def __init__(self, params: HOSMCParams) -> None:
         self.params = params
 
     def reset(self, shape: tuple[int, ...], de0: np.ndarray) -> None:  # noqa: B027
         """Start a run with velocity error ``de0`` [rad/s] (default: no state)."""
+
+    def kernel_states(self) -> dict[str, np.ndarray]:
+        """The states the compiled law starts from, by its field names (default: none)."""
+        return {}
 
     @abstractmethod
     def sigma(self, e: np.ndarray, de: np.ndarray) -> np.ndarray:
@@ -96,10 +103,14 @@ class IntegralSliding(SlidingVariable):
     """``σ = Ṡ − Ṡ(0) − ∫ u_nom dt``: zero at the start, the nominal motion in its integral."""
 
     name = "ism"
+    kernel_flags: ClassVar[dict[str, bool]] = {"ism": True}
 
     def reset(self, shape, de0):
         self._ds0 = np.broadcast_to(de0, shape).copy()
         self._z = np.zeros(shape)
+
+    def kernel_states(self):
+        return {"ds0": self._ds0, "z": self._z}
 
     def sigma(self, e, de):
         return de - self._ds0 - self._z
@@ -112,6 +123,7 @@ class LinearSurface(SlidingVariable):
     """``σ = Ṡ + λ S`` with ``u = −λ Ṡ + u_vst`` (plus ``u_nom`` if ``sigma_nominal``)."""
 
     name = "sigma"
+    kernel_flags: ClassVar[dict[str, bool]] = {"linear_surface": True}
 
     def sigma(self, e, de):
         return de + self.params.lam * e
@@ -142,6 +154,9 @@ class GainAdaptation(ABC):
 
     #: The ``adapt`` name.
     name: ClassVar[str]
+    #: Its switches in the compiled law's scalars (:mod:`hoctl.controllers.hosmc_kernel`:
+    #: ``shtessel``, ``moreno``; none set: fixed gains).
+    kernel_flags: ClassVar[dict[str, bool]] = {}
 
     def __init__(self, params: HOSMCParams) -> None:
         self.params = params
@@ -185,6 +200,7 @@ class ShtesselAdaptation(GainAdaptation):
     """
 
     name = "shtessel"
+    kernel_flags: ClassVar[dict[str, bool]] = {"shtessel": True}
 
     def rates(self, alpha, beta, abs_sigma, sign_sigma, root, u_ast, dt):
         p = self.params
@@ -203,6 +219,7 @@ class MorenoAdaptation(GainAdaptation):
     frozen inside the dead zone ``|σ| < μ``."""
 
     name = "moreno"
+    kernel_flags: ClassVar[dict[str, bool]] = {"moreno": True}
 
     def __init__(self, params: HOSMCParams) -> None:
         super().__init__(params)
@@ -399,104 +416,16 @@ class HOSMC(Controller):
         return self._signals
 
     # -------------------------------------------------------------- compiled form
-    #: Signals of the compiled law, in the order of its log (HOSMC-NNA adds fhat and W_norm).
-    _KERNEL_SIGNALS = ("sigma", "alpha", "beta", "u_ast", "u_nom")
-
     def kernel(self, steps, record):
-        import hoctl.controllers.kernels as kn
+        from hoctl.controllers.hosmc_kernel import hosmc_kernel
 
-        p, n = self.params, self.n
-        B = 1 if self.batch is None else self.batch
-        net = self._kernel_network(steps, record)
-        if net is None:
-            return None
-        gamma, leakage, scale, C_net, W, H, net_rows, names, wlog = net
-        P = self._gain_vectors(
-            p.a1, p.a2, p.lam, p.gamma_alpha, p.gamma_beta, p.dead_zone, p.shtessel_gamma,
-            p.shtessel_eps, gamma, leakage, scale[:, 0], scale[:, 1], p.k1, self.k2,
-        )  # fmt: skip
-        if P is None:
-            return None
-        P = np.ascontiguousarray(P[:12])  # k1, k2 were checked for their shape only
-        (amin, amax), (bmin, bmax) = p.alpha_bounds, p.beta_bounds
-        Pm = getattr(self.adaptation, "P", np.zeros((2, 2)))
-        k1_sqrt = np.ndim(p.k1) == 0 and float(p.k1) == 0.5  # NumPy's x ** 0.5 is sqrt(x)
-        C = np.zeros(19)
-        C[[kn.VARIANT, kn.ADAPT, kn.SIGMA_NOMINAL]] = (
-            kn.VARIANT_CODES[p.variant],
-            kn.ADAPT_CODES[p.adapt],
-            float(p.sigma_nominal),
-        )
-        C[[kn.AMIN, kn.AMAX, kn.BMIN, kn.BMAX]] = amin, amax, bmin, bmax
-        C[[kn.PAA, kn.PAC, kn.PBB]] = Pm[0, 0], Pm[0, 1], Pm[1, 1]
-        C[kn.DT], C[kn.K1_SQRT] = float(self.dt), float(k1_sqrt)
-        C[[kn.NN, kn.LEAKY, kn.PB0, kn.PB1, kn.WBOUND, kn.NN_SIGMA, kn.SCALED]] = C_net
-        # the states become rows of one array; the controller keeps seeing them (as views)
-        S = np.zeros((9, B, n))
-        state = S.reshape(9, *self._state_shape())
-        surface = self.surface
-        for row, name in ((kn.DS0, "_ds0"), (kn.Z, "_z")):
-            if hasattr(surface, name):
-                state[row] = getattr(surface, name)
-                setattr(surface, name, state[row])
-        state[kn.U_AST], state[kn.ALPHA], state[kn.BETA] = self._u_ast, self._alpha, self._beta
-        self._u_ast, self._alpha, self._beta = state[kn.U_AST], state[kn.ALPHA], state[kn.BETA]
-        # the NumPy law's power and exp, on arrays of the shapes the law uses
-        e_abs, de_abs = state[kn.ABS_E], state[kn.ABS_DE]
-        ufuncs = [] if k1_sqrt else [(_power_of(p.k1), (e_abs, _exponent(p.k1)), state[kn.PE])]
-        ufuncs.append((_power_of(self.k2), (de_abs, _exponent(self.k2)), state[kn.PDE]))
-        if names:
-            shape = (*self._state_shape(), W.shape[-1])
-            ufuncs.append((np.exp, (H[1].reshape(shape),), H[0].reshape(shape)))
-        signals = self._KERNEL_SIGNALS + names
-        sig = np.zeros((len(signals), steps if record else 1, B, n))
-        logs = {}
-        if record:
-            logs = {name: sig[i].reshape(steps, *self._state_shape()) for i, name in
-                    enumerate(signals)}  # fmt: skip
-            if names and self.batch is None:
-                logs["W"] = wlog.reshape(steps, n, W.shape[-1])
-        return LawKernel(
-            "hosmc", (P, C, S, W, H, net_rows, sig, wlog), "accel", logs, "hosmc_inputs",
-            (P, C, S, H, net_rows), tuple(ufuncs), "hosmc_fused",
-        )  # fmt: skip
+        return hosmc_kernel(self, steps, record)
 
-    def _kernel_network(self, steps, record):
-        """The network's part of the kernel (none in plain HOSMC): its per-joint γ and κ and
-        input scales, its scalars (for ``C[NN:]``), the weights ``(B, n, m)``, the features and
-        exponents ``(2, B, n, m)``, the ``(4, B, m)`` network array, the names of the signals it
-        adds and the weight log; ``None`` if it cannot be compiled."""
-        n, B = self.n, 1 if self.batch is None else self.batch
-        zeros = np.zeros(n)
-        return (
-            zeros, zeros, np.ones((n, 2)), (0.0, 0.0, 0.0, 0.0, -1.0, 1.0, 0.0),
-            np.zeros((B, n, 1)), np.zeros((2, B, n, 1)), np.zeros((4, B, 1)), (),
-            np.zeros((1, 1, 1, 1)),
-        )  # fmt: skip
+    def kernel_states(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The states the compiled law starts from (after :meth:`reset`): ``u_ast``, α̂, β̂."""
+        return self._u_ast, self._alpha, self._beta
 
-
-def _power(base: np.ndarray, exponent, out: np.ndarray) -> None:
-    """``out[:] = base ** exponent`` with NumPy's ``**`` (its fast paths included), as
-    :func:`~hoctl.controllers.base.sig` computes it."""
-    out[:] = base**exponent
-
-
-#: Scalar exponents for which NumPy's ``**`` is not its ``power`` function (a square root, a
-#: square, a reciprocal, ...).
-_FAST_EXPONENTS = (-1.0, 0.0, 0.5, 1.0, 2.0)
-
-
-def _exponent(exponent):
-    """The exponent argument for :func:`_power_of`'s function: for ``numpy.power`` a scalar as
-    the 0-d array NumPy turns it into at every call (the same values, 0.14 µs less per call)."""
-    if _power_of(exponent) is np.power and np.ndim(exponent) == 0:
-        return np.array(exponent, dtype=float)
-    return exponent
-
-
-def _power_of(exponent):
-    """How to evaluate ``base ** exponent`` exactly as NumPy's ``**`` does: ``numpy.power``
-    itself (no temporary array) unless ``**`` takes one of its fast paths."""
-    if np.ndim(exponent) == 0 and float(exponent) in _FAST_EXPONENTS:
-        return _power
-    return np.power
+    def _network_kernel(self, steps, record):
+        """The network's part of the compiled law
+        (:class:`~hoctl.controllers.hosmc_kernel.NetworkKernel`; none in plain HOSMC)."""
+        return None

@@ -160,26 +160,26 @@ class HOSMCNNA(HOSMC):
         W = self.W + dt * self.network.weight_rate(self.W, self._h, signal, magnitude)
         self.W = self.network.project(W)  # a new array: logged weights stay valid
 
-    def _kernel_network(self, steps, record):
+    def _network_kernel(self, steps, record):
+        from hoctl.controllers.hosmc_kernel import NetworkKernel
+
         net, n = self.network, self.n
         B = 1 if self.batch is None else self.batch
-        if self.W is None:
-            return None
         m = net.m
-        W = self.W.reshape(B, n, m)  # a view: the kernel advances the controller's weights
         scaled = net.input_scale is not None
-        scale = net._inv_scale if scaled else np.ones((n, 2))
-        rows = np.zeros((4, B, m))
-        rows[0], rows[1] = net.centers[:, 0], net.centers[:, 1]
-        rows[2] = np.broadcast_to(np.asarray(net._inv_denom).reshape(-1, m), (B, m))
-        flags = (
-            1.0, float(net._leaky), float(net._pb[0]), float(net._pb[1]),
-            -1.0 if net.weight_bound is None else float(net.weight_bound),
-            float(self.nn_signal != "E"), float(scaled),
-        )  # fmt: skip
-        wlog = np.zeros((steps, 1, n, m) if record and self.batch is None else (1, 1, 1, 1))
-        H = np.zeros((2, B, n, m))
-        return net.gamma, net.leakage, scale, flags, W, H, rows, ("fhat", "W_norm"), wlog
+        return NetworkKernel(
+            gamma=net.gamma,
+            leakage=net.leakage,
+            scale=net._inv_scale if scaled else np.ones((n, 2)),
+            scaled=scaled,
+            W=self.W.reshape(B, n, m),
+            centers=net.centers,
+            inv_denom=np.broadcast_to(np.asarray(net._inv_denom).reshape(-1, m), (B, m)),
+            leaky=bool(net._leaky),
+            pb=np.asarray(net._pb, dtype=float),
+            weight_bound=-1.0 if net.weight_bound is None else float(net.weight_bound),
+            learn_sigma=self.nn_signal != "E",
+        )
 
     def signals(self):
         sig = dict(super().signals())

@@ -40,4 +40,6 @@ class PD(Controller):
         return -kp * (q - ref.q) - kd * (dq - ref.dq) + self.knowledge.gravity(q)
 
     def kernel(self, steps, record):
-        return self._soft_start_kernel("linear_pd", "torque+gravity")
+        from hoctl.controllers.linear_kernels import soft_start_kernel
+
+        return soft_start_kernel(self, "pd")

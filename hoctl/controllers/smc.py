@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hoctl.controllers.base import Controller, LawKernel
+from hoctl.controllers.base import Controller
 from hoctl.controllers.params import ControllerParams, Gain, gain_field
 
 __all__ = ["SMC", "SMCParams"]
@@ -67,11 +67,6 @@ class SMC(Controller):
         return {} if self._s is None else {"s": self._s}
 
     def kernel(self, steps, record):
-        p = self.params
-        P = self._gain_vectors(p.c, p.epsilon, p.boundary_layer)
-        if P is None:
-            return None
-        layered = float(np.any(np.asarray(p.boundary_layer) > 0))
-        s = np.zeros((steps, *P.shape[1:]) if record else (1, *P.shape[1:]))
-        logs = {"s": s if self.batch else s[:, 0]} if record else {}
-        return LawKernel("smc", (P, np.array([layered]), s), "accel", logs)
+        from hoctl.controllers.smc_kernel import smc_kernel
+
+        return smc_kernel(self, steps, record)

@@ -18,7 +18,6 @@ step are the same.
 
 from __future__ import annotations
 
-import importlib
 import math
 from typing import Any, NamedTuple
 
@@ -199,17 +198,14 @@ def _law(law, record: bool):
     With a fused kernel whose ufunc calls NumPy's loops can make from inside it
     (:mod:`hoctl._numpy_loops`), ``fn`` is that kernel and there is no ``pre`` and no ufunc
     call; ``operands`` then holds the arrays the plan points into (keep it while ``fn`` runs)."""
-    kernels = importlib.import_module("hoctl.controllers.kernels")
     calls = tuple((ufunc, (*inputs, out)) for ufunc, inputs, out in law.ufuncs)
-    if law.fused and calls:
+    if law.fused is not None and calls:
         from hoctl._numpy_loops import plan
 
         planned = plan(calls)
         if planned is not None:
-            return getattr(kernels, law.fused), (*law.args, record, *planned), None, (), (), calls
-    fn = getattr(kernels, law.name)
-    pre = getattr(kernels, law.pre) if law.pre else None
-    return fn, (*law.args, record), pre, law.pre_args, calls, calls
+            return law.fused, (*law.args, record, *planned), None, (), (), calls
+    return law.fn, (*law.args, record), law.pre, law.pre_args, calls, calls
 
 
 def _switches(plant) -> bool:
