@@ -143,6 +143,7 @@ def test_nothing_below_the_paper_wing_imports_it():
 LAYERS = (
     (
         "hoctl.errors",
+        "hoctl.backends",
         "hoctl._io",
         "hoctl._signals",
         "hoctl._jit",

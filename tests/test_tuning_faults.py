@@ -193,9 +193,11 @@ def test_a_pool_that_keeps_breaking_stops_with_a_true_resume_hint(tmp_path, monk
                     raise BrokenProcessPool("a child process terminated abruptly")
 
                 monkeypatch.setattr(
-                    self,
+                    self.executor,
                     "_get_pool",
-                    lambda p: type("P", (), {"map": broken, "shutdown": lambda *a, **k: None})(),
+                    lambda shared, key: type(
+                        "P", (), {"map": broken, "shutdown": lambda *a, **k: None}
+                    )(),
                 )
             return real(self, problem, X)
 
@@ -207,14 +209,14 @@ def test_a_pool_that_keeps_breaking_stops_with_a_true_resume_hint(tmp_path, monk
 
 def test_a_broken_worker_pool_exits_1_not_2(tmp_path, monkeypatch, capsys):
     """A pool that breaks is a failure of the machinery, not bad input: exit 1, one line."""
+    from hoctl import backends
     from hoctl.cli import main
     from hoctl.errors import BackendError
-    from hoctl.robustness import backends
 
-    def broken(job, args, workers):
+    def broken(self, fn, items, shared=None, **kwargs):
         raise BackendError("the study's process pool broke (a worker was killed)")
 
-    monkeypatch.setattr(backends, "_process", broken)
+    monkeypatch.setattr(backends.ProcessExecutor, "map", broken)
     args = ["robustness", "--samples", "2", "--T", "0.2", "--backend", "process",
             "--out", str(tmp_path / "study")]  # fmt: skip
     assert main(args) == 1
