@@ -71,6 +71,7 @@ __all__ = [
 
 #: Subpackages reachable as attributes (``hoctl.metrics.rmse``), imported on first access.
 _SUBMODULES = (
+    "backends",
     "compare",
     "controllers",
     "metrics",
