@@ -113,7 +113,9 @@ class Knowledge:
 
         Returns:
             ``(torque, view)``: ``view`` the ``(1, n)`` array every call returns (Pinocchio's
-            own result, read in place) or ``None`` when each call returns a new one.
+            own result, read in place) or ``None`` when each call returns a new one; with a
+            view, ``torque.call`` is ``(rnea, model, data, q, q̇ or zeros, out)``, the Pinocchio
+            call itself (a loop may make it without the closure's frame).
         """
         import pinocchio as pin
 
@@ -149,6 +151,7 @@ class Knowledge:
             rnea(model, data, q, bias, out)
             return view
 
+        single.call = (rnea, model, data, q, bias, out)  # the call itself, for a caller's loop
         return single, view
 
     def __repr__(self) -> str:

@@ -235,6 +235,10 @@ def _single_loop(s, law, w, m, ref, logs, log, kn, B, n, step, env) -> None:
         record_step = bound(record_step, 0, w, tau_view, ref, logs, saturate, td, 0, alive, True,
                             *extra)  # fmt: skip
     stage_torque, measure, switching = kn.stage_torque, env.measure, _switches(plant)
+    # the controller's RNEA made here when its result is read in place (one frame less a step)
+    direct = getattr(torque, "call", None) if tau_view is not None else None
+    if direct is not None:
+        rnea, r_model, r_data, r_q, r_bias, r_out = direct
     prog = getattr(s, "progress", None)
     for k in range(K):
         if prog is not None:
@@ -247,9 +251,17 @@ def _single_loop(s, law, w, m, ref, logs, log, kn, B, n, step, env) -> None:
             for ufunc, ufunc_args in calls:
                 ufunc(*ufunc_args)  # NumPy's own values (see LawKernel.ufuncs)
         fn(k, t, m, ref, *args)
-        tau_cmd = torque()
+        if direct is not None:
+            rnea(r_model, r_data, r_q, r_bias, r_out)
+            tau_cmd = tau_view
+        else:
+            tau_cmd = torque()
         base = 2 * k * sub
-        if not record_step(k, w, tau_cmd, ref, logs, saturate, td, base, alive, True, *extra):
+        if extra:
+            healthy = record_step(k, w, tau_cmd, ref, logs, saturate, td, base, alive, True, *extra)
+        else:
+            healthy = record_step(k, w, tau_cmd, ref, logs, saturate, td, base, alive, True)
+        if not healthy:
             if _diverged(s, log, k, float(t), w, tau_cmd[0], logs, False, B, n, kn):
                 return
             stage_torque(w, td, base)
