@@ -7,6 +7,7 @@ import shutil
 import subprocess
 import sys
 import textwrap
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -217,11 +218,89 @@ def test_relative_and_package_meshes_resolve(tmp_path):
 def test_missing_mesh_lists_paths_searched(tmp_path):
     urdf = _copy_arm_with_mesh(tmp_path, "package://nowhere/meshes/missing.stl")
     with pytest.raises(hoctl.URDFError, match=r"not found \(searched ") as info:
-        hoctl.load_robot(urdf, package_dirs=[tmp_path / "pkgs"])
+        hoctl.load_robot(urdf, package_dirs=[tmp_path / "pkgs"], check_meshes=True)
     assert str(tmp_path / "pkgs" / "nowhere" / "meshes" / "missing.stl") in str(info.value)
-    # dynamics-only loading without the mesh is possible on request
+    # dynamics-only loading without the mesh, silently, on request
     robot = hoctl.load_robot(urdf, check_meshes=False)
     assert robot.nv == 3
+
+
+def test_missing_meshes_never_block_the_dynamics(tmp_path, capfd):
+    """By default a mesh that cannot be found is left out with one warning per load (not per
+    element) naming the files and the folders searched, and nothing from urdfdom's C++ parser
+    reaches the terminal; the robot's dynamics are the mesh-free ones."""
+    text = BUNDLED.read_text()
+    for k, box in enumerate(("0.121 0.04 0.04", "0.04 0.04 0.2", "0.05 0.05 0.05")):
+        text = text.replace(f'<geometry><box size="{box}"/></geometry>',
+                            f'<geometry><mesh filename="package://gone/m{k}.STL"/></geometry>')  # fmt: skip
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(text)
+    capfd.readouterr()
+    with pytest.warns(hoctl.HoctlWarning) as record:
+        robot = hoctl.load_robot(urdf)
+    ours = [str(w.message) for w in record if "mesh file(s) not found" in str(w.message)]
+    assert len(ours) == 1, ours
+    assert "package://gone/m" in ours[0] and "--package-dir" in ours[0]
+    assert "Error" not in capfd.readouterr().err  # urdfdom's lines for dropped elements
+    plain = hoctl.load_robot("three_joint_arm")
+    q = np.array([0.3, -0.2, 0.5])
+    np.testing.assert_allclose(robot.mass_matrix(q), plain.mass_matrix(q), rtol=1e-12)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # "none": no mesh read, no warning
+        assert hoctl.load_robot(urdf, check_meshes="none").nv == 3
+    with pytest.raises(hoctl.InvalidParameterError, match="check_meshes must be"):
+        hoctl.load_robot(urdf, check_meshes="maybe")
+
+
+def _mesh_urdf(urdf: Path, filename: str) -> Path:
+    """The bundled arm at ``urdf`` with one link drawn by the mesh ``filename``."""
+    urdf.parent.mkdir(parents=True, exist_ok=True)
+    urdf.write_text(BUNDLED.read_text().replace(
+        '<geometry><box size="0.121 0.04 0.04"/></geometry>',
+        f'<geometry><mesh filename="{filename}"/></geometry>',
+    ))  # fmt: skip
+    return urdf
+
+
+def _found(robot) -> list[str]:
+    _, geom = robot.visual_model()
+    return [o.meshPath for o in geom.geometryObjects if o.meshPath.lower().endswith(".stl")]
+
+
+@pytest.mark.parametrize(
+    ("layout", "filename", "mesh"),
+    [
+        # the URDF inside its own package, meshes with an upper-case extension on disk
+        ("my_arm/urdf/arm.urdf", "package://my_arm/meshes/link3.stl", "my_arm/meshes/link3.STL"),
+        # a sibling package of a workspace
+        ("ws/arm_description/urdf/arm.urdf", "package://arm_meshes/link3.stl",
+         "ws/arm_meshes/link3.stl"),
+        # a CAD export whose folder was renamed: meshes/ beside the URDF's folder
+        ("arm-main/urdf/arm.urdf", "package://arm_exported/meshes/link3.STL",
+         "arm-main/meshes/link3.STL"),
+        # someone's absolute path, the meshes copied beside the URDF
+        ("copy/arm.urdf", "file:///home/someone/ws/arm/meshes/link3.stl", "copy/meshes/link3.stl"),
+    ],
+)  # fmt: skip
+def test_meshes_resolve_as_users_trees_hold_them(tmp_path, layout, filename, mesh):
+    urdf = _mesh_urdf(tmp_path / layout, filename)
+    _make_stl(tmp_path / mesh)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", hoctl.HoctlWarning)
+        robot = hoctl.load_robot(urdf)
+    assert [Path(p).resolve() for p in _found(robot)] == [(tmp_path / mesh).resolve()]
+
+
+def test_package_path_from_the_environment_and_confinement(tmp_path, monkeypatch):
+    urdf = _mesh_urdf(tmp_path / "u" / "arm.urdf", "package://far_pkg/m/link3.stl")
+    _make_stl(tmp_path / "elsewhere" / "far_pkg" / "m" / "link3.stl")
+    monkeypatch.setenv("HOCTL_PACKAGE_PATH", str(tmp_path / "elsewhere"))
+    assert len(_found(hoctl.load_robot(urdf))) == 1
+    # a package named '..' is no folder above the URDF: nothing outside is read
+    _make_stl(tmp_path / "secret.stl")
+    urdf2 = _mesh_urdf(tmp_path / "v" / "w" / "arm.urdf", "package://../secret.stl")
+    with pytest.warns(hoctl.HoctlWarning, match="not found"):
+        assert _found(hoctl.load_robot(urdf2)) == []
 
 
 @pytest.mark.slow
@@ -276,3 +355,60 @@ def test_plain_non_editable_install_ships_the_urdf(tmp_path):
     nv, m11 = out.stdout.split()
     assert int(nv) == 3
     assert float(m11) == pytest.approx(5.04 + 1.0997 + 0.0380 + 2 * 0.18222, abs=1e-3)
+
+
+def test_every_command_takes_package_dirs_and_no_meshes(tmp_path, capsys):
+    """A URDF as published, its meshes elsewhere: ``hoctl simulate`` (a command that does not
+    draw) runs with one warning line; ``--package-dir`` finds them; ``--no-meshes`` reads none."""
+    from hoctl.cli import main
+
+    urdf = _mesh_urdf(tmp_path / "download" / "arm.urdf", "package://arm_pkg/meshes/link3.stl")
+    _make_stl(tmp_path / "pkgs" / "arm_pkg" / "meshes" / "link3.stl")
+    run = ["simulate", "--robot", str(urdf), "--T", "0.2", "--controller", "pd", "--json"]
+
+    def mesh_warnings(args):
+        with warnings.catch_warnings(record=True) as record:
+            warnings.simplefilter("always")
+            assert main(args) == 0
+        capsys.readouterr()
+        return [str(w.message) for w in record if "mesh file(s) not found" in str(w.message)]
+
+    assert len(mesh_warnings(run)) == 1  # one line (the CLI prints hoctl's warnings so)
+    assert mesh_warnings([*run, "--package-dir", str(tmp_path / "pkgs")]) == []
+    assert mesh_warnings([*run, "--no-meshes"]) == []
+    assert mesh_warnings(["info", str(urdf), "--no-meshes"]) == []
+    assert "HOCTL_NO_MESHES" not in os.environ  # the command's options do not outlive it
+    assert main([*run, "--package-dir", str(tmp_path / "nope")]) == 2
+    assert "--package-dir" in capsys.readouterr().err
+
+
+def test_a_link_whose_mesh_is_missing_is_drawn_as_its_inertia_box(tmp_path):
+    """UR5's URDF without its meshes: every link with a visual gets a box of its mass with its
+    principal moments of inertia (checked: the box's inertia equals the link's), at its centre of
+    mass; collision meshes are left out; the dynamics are UR5's."""
+    import example_robot_data as erd
+    import pinocchio as pin
+
+    src = Path(erd.getModelPath("/ur_description/urdf/ur5_robot.urdf")) / "ur_description" / "urdf"
+    urdf = tmp_path / "ur5_robot.urdf"
+    urdf.write_text((src / "ur5_robot.urdf").read_text())
+    with pytest.warns(hoctl.HoctlWarning, match="boxes of their inertia"):
+        robot = hoctl.load_robot(urdf)
+    model, geom = robot.visual_model()
+    boxes = [o for o in geom.geometryObjects if isinstance(o.geometry, pin.hppfcl.Box)]
+    assert len(boxes) >= 6
+    for o in boxes:
+        inertia = model.inertias[o.parentJoint]
+        if inertia.mass < 1e-6 or o.parentJoint == 0:
+            continue
+        a, b, c = 2 * np.asarray(o.geometry.halfSide)
+        box_moments = inertia.mass / 12 * np.array([b * b + c * c, a * a + c * c, a * a + b * b])
+        principal = np.linalg.eigvalsh(inertia.inertia)
+        # the link's own inertia (a joint may carry several links: compare only single ones)
+        if np.allclose(np.sort(box_moments), principal, rtol=1e-4):
+            break
+    else:
+        pytest.fail("no stand-in box has its link's inertia")
+    ref = hoctl.load_robot("ur5")
+    q = np.linspace(-1, 1, 6)
+    np.testing.assert_allclose(robot.mass_matrix(q), ref.mass_matrix(q), rtol=1e-10)

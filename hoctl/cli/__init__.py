@@ -76,7 +76,10 @@ def _main(argv: Sequence[str] | None) -> int:
 
     from hoctl._signals import Interrupted, raise_pending
 
-    saved_env = os.environ.get("HOCTL_ALLOW_MESH_DIRS")
+    saved_env = {
+        k: os.environ.get(k)
+        for k in ("HOCTL_ALLOW_MESH_DIRS", "HOCTL_PACKAGE_PATH", "HOCTL_NO_MESHES")
+    }
     words = list(sys.argv[1:] if argv is None else argv)
     command = next((w for w in words if not w.startswith("-")), "")
     ok = False
@@ -103,6 +106,7 @@ def _main(argv: Sequence[str] | None) -> int:
             parser.print_help()
             return EXIT_USAGE
         _allow_mesh_dirs(getattr(args, "allow_mesh_dir", None))
+        _mesh_options(getattr(args, "package_dir", None), getattr(args, "no_meshes", False))
         if getattr(args, "imports", None):
             from hoctl.controllers.plugins import import_controllers
 
@@ -123,10 +127,11 @@ def _main(argv: Sequence[str] | None) -> int:
         return exc.exit_code if isinstance(exc, Interrupted) else 130
     finally:
         warnings.formatwarning = default_format
-        if saved_env is None:
-            os.environ.pop("HOCTL_ALLOW_MESH_DIRS", None)
-        else:
-            os.environ["HOCTL_ALLOW_MESH_DIRS"] = saved_env
+        for key, value in saved_env.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
         io = sys.modules.get("hoctl._io")  # imported by any command that writes
         if not ok and io is not None:  # a failed command leaves no partial output behind
             io.remove_created()
@@ -150,3 +155,22 @@ def _allow_mesh_dirs(dirs) -> None:
             raise HoctlError(f"--allow-mesh-dir '{d}' is not a folder.")
     old = os.environ.get(MESH_DIRS_ENV)
     os.environ[MESH_DIRS_ENV] = os.pathsep.join([*dirs, *([old] if old else [])])
+
+
+def _mesh_options(package_dirs, no_meshes: bool) -> None:
+    """``--package-dir`` and ``--no-meshes``: to the environment every robot loader reads (worker
+    processes included)."""
+    import os
+
+    from hoctl.robot.meshes import NO_MESHES_ENV, PACKAGE_PATH_ENV
+
+    if no_meshes:
+        os.environ[NO_MESHES_ENV] = "1"
+    if not package_dirs:
+        return
+    for d in package_dirs:
+        if not os.path.isdir(d):
+            raise HoctlError(f"--package-dir '{d}' is not a folder.")
+    old = os.environ.get(PACKAGE_PATH_ENV)
+    dirs = [os.path.abspath(d) for d in package_dirs]
+    os.environ[PACKAGE_PATH_ENV] = os.pathsep.join([*dirs, *([old] if old else [])])

@@ -68,7 +68,7 @@ def finite(minimum: float | None = None, maximum: float | None = None, *, open_m
 
 def add_command(sub, name: str, help: str, example: str) -> argparse.ArgumentParser:
     """Register a subcommand whose ``--help`` ends with an example (and every command's
-    ``--allow-mesh-dir``)."""
+    ``--allow-mesh-dir``, ``--package-dir`` and ``--no-meshes``)."""
     p = sub.add_parser(
         name,
         help=help,
@@ -83,6 +83,19 @@ def add_command(sub, name: str, help: str, example: str) -> argparse.ArgumentPar
         metavar="DIR",
         help="also read meshes from DIR (default: only the URDF's folder and its packages'; "
         "repeatable)",
+    )
+    p.add_argument(
+        "--package-dir",
+        action="append",
+        default=None,
+        metavar="DIR",
+        help="a folder that holds the URDF's package:// packages (repeatable; also "
+        "HOCTL_PACKAGE_PATH and ROS_PACKAGE_PATH)",
+    )
+    p.add_argument(
+        "--no-meshes",
+        action="store_true",
+        help="read no mesh file (the dynamics do not need them; playback draws stand-ins)",
     )
     return p
 

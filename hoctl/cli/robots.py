@@ -34,7 +34,8 @@ def register(sub) -> None:
 
 
 def add_robot_options(p: argparse.ArgumentParser, *, robot: bool = True) -> None:
-    """``--robot``, ``--joints``, ``--package-dir``, ``--gravity`` (shared by subcommands)."""
+    """``--robot``, ``--joints``, ``--gravity``, ``--fixed-base``, ``--armature`` (shared by
+    subcommands; ``--package-dir`` and ``--no-meshes`` are every command's)."""
     if robot:
         p.add_argument(
             "--robot",
@@ -42,13 +43,6 @@ def add_robot_options(p: argparse.ArgumentParser, *, robot: bool = True) -> None
             help="bundled or example-robot-data name, or a URDF path (default: three_joint_arm)",
         )
     p.add_argument("--joints", nargs="+", metavar="JOINT", help="joints to control (others locked)")
-    p.add_argument(
-        "--package-dir",
-        action="append",
-        default=None,
-        metavar="DIR",
-        help="package:// search folder",
-    )
     p.add_argument(
         "--gravity", type=finite(0.0, 1000.0), default=None, help="gravity magnitude [m/s^2]"
     )

@@ -237,7 +237,7 @@ def load_robot(
     armature: float | Sequence[float] | Mapping[str, float] | None = None,
     package_dirs: Sequence[str | os.PathLike] | None = None,
     gravity: float | Sequence[float] | None = None,
-    check_meshes: bool = True,
+    check_meshes: bool | str | None = None,
     strict_inertia: bool = False,
     n_threads: int | None = None,
     fixed_base: bool = False,
@@ -264,8 +264,15 @@ def load_robot(
             the URDF's ancestor folders).
         gravity: Gravity magnitude along −z [m/s²] or a ``(3,)`` vector. Default: 9.8 for the
             paper's ``three_joint_arm`` (as in the paper), 9.81 otherwise.
-        check_meshes: If true, a mesh file that cannot be found is an error (the message lists the
-            paths searched); if false, geometry that cannot be found is dropped.
+        check_meshes: What to do with a mesh file that cannot be found (the dynamics never need
+            one): ``None`` (default) — leave it out with one :class:`~hoctl.HoctlWarning` naming
+            every such file and the folders searched (``"none"`` under ``HOCTL_NO_MESHES=1``,
+            the command line's ``--no-meshes``: read no mesh); ``True``/``"error"``: an error
+            listing the paths searched; ``False``/``"drop"``: leave it out silently; ``"none"``:
+            read no mesh. Searched for ``package://pkg/...``: ``package_dirs``, the folders of
+            ``HOCTL_PACKAGE_PATH`` and ``ROS_PACKAGE_PATH``, a folder named ``pkg`` above the
+            URDF or beside one of its parents; for any mesh also a ``meshes/`` folder beside the
+            URDF or its folder, and the other case of its extension (``.STL``/``.stl``).
         strict_inertia: Refuse slightly non-physical inertias (triangle inequality violated,
             massless link with inertia) instead of warning about them.
         n_threads: Threads for batched dynamics.

@@ -15,21 +15,31 @@ The checks are cheap and structural — what a loader needs to not fail:
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import struct
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
-from hoctl.errors import URDFError
+import numpy as np
+
+from hoctl.errors import HoctlWarning, URDFError
 
 __all__ = [
     "MAX_MESH_BYTES",
     "MESH_DIRS_ENV",
+    "MESH_MODES",
+    "NO_MESHES_ENV",
+    "PACKAGE_PATH_ENV",
     "allowed_mesh_dirs",
     "confine_mesh",
+    "env_package_path",
+    "mesh_mode",
     "mesh_problem",
     "resolve_mesh",
+    "rewrite_meshes",
 ]
 
 #: Largest mesh file read [bytes] (64 MiB; real meshes are a few MB).
@@ -135,19 +145,76 @@ def resolve_mesh(filename: str, base_dir: Path | None, package_dirs: Sequence[st
         rest = filename[len("package://") :].lstrip("/")
         pkg, _, sub = rest.partition("/")
         dirs = [Path(d) for d in package_dirs]
-        dirs += [Path(d) for d in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if d]
+        dirs += [Path(d) for d in env_package_path()]
+        if pkg in ("", ".", "..") or "\\" in pkg:
+            dirs = []  # no package has such a name: its "folder" would be a search folder's parent
         for d in dirs:
             candidates.append((d / rest, d / pkg))
             # ROS_PACKAGE_PATH entries may point at the package folder itself
             if d.name == pkg and sub:
                 candidates.append((d / sub, d))
+        if base_dir is not None and sub and pkg not in ("", ".", ".."):
+            # the URDF inside its own package (pkg/urdf/arm.urdf), or beside it in a workspace
+            for parent in [base_dir, *list(base_dir.parents)[:_UP_THE_TREE]]:
+                if parent.name == pkg:
+                    candidates.append((parent / sub, parent))
+                elif (parent / pkg).is_dir():
+                    candidates.append((parent / pkg / sub, parent / pkg))
+        tail = sub
     else:
         p = Path(filename[len("file://") :] if filename.startswith("file://") else filename)
         candidates.append((p if p.is_absolute() or base_dir is None else base_dir / p, base_dir))
+        tail = p.as_posix()
+    if base_dir is not None:
+        candidates += _beside(tail, base_dir)
     for c, root in candidates:
-        if c.is_file():
-            return c.resolve(), [t for t, _ in candidates], root.resolve() if root else None
+        for option in (c, *_other_cases(c)):
+            if option.is_file():
+                return (
+                    option.resolve(),
+                    [t for t, _ in candidates],
+                    root.resolve() if root else None,
+                )
     return None, [t for t, _ in candidates], None
+
+
+#: How many folders above the URDF's own a ``package://`` name is looked for.
+_UP_THE_TREE = 6
+
+#: Folders of ``package://`` packages besides the ones given (``os.pathsep``-separated), searched
+#: before ``ROS_PACKAGE_PATH``; the command line's ``--package-dir`` adds to it.
+PACKAGE_PATH_ENV = "HOCTL_PACKAGE_PATH"
+
+
+def env_package_path() -> list[str]:
+    """The folders of :data:`PACKAGE_PATH_ENV`, then of ``ROS_PACKAGE_PATH``."""
+    out = []
+    for var in (PACKAGE_PATH_ENV, "ROS_PACKAGE_PATH"):
+        out += [d for d in os.environ.get(var, "").split(os.pathsep) if d]
+    return out
+
+
+def _beside(tail: str, base_dir: Path) -> list[tuple[Path, Path]]:
+    """Where a CAD export or a copied description keeps its meshes: the part of the name from
+    its ``meshes/`` folder on (else its file name), in a ``meshes/`` folder beside the URDF or
+    beside the URDF's folder, or in the URDF's folder itself; each confined to that folder."""
+    parts = [x for x in tail.replace("\\", "/").split("/") if x]
+    if not parts or ".." in parts:
+        return []
+    low = [x.lower() for x in parts]
+    inner = parts[low.index("meshes") + 1 :] if "meshes" in low[:-1] else parts[-1:]
+    out = []
+    for folder in (base_dir / "meshes", base_dir.parent / "meshes", base_dir):
+        out.append((folder.joinpath(*inner), folder))
+    return out
+
+
+def _other_cases(path: Path) -> tuple[Path, ...]:
+    """``path`` with its extension in lower and upper case (``.STL`` for ``.stl``, ...)."""
+    suffix = path.suffix
+    if not suffix:
+        return ()
+    return tuple(path.with_suffix(s) for s in {suffix.lower(), suffix.upper()} - {suffix})
 
 
 def _inside(path: Path, root: Path) -> bool:
@@ -180,4 +247,196 @@ def confine_mesh(found: Path, root: Path | None, allowed: list[Path], fname: str
         f"{where}: mesh '{fname}' resolves to '{found}', outside the folders meshes are read from "
         f"({shown}). hoctl reads meshes only from the URDF's folder and the packages' folders; "
         "if that file is meant, allow its folder: --allow-mesh-dir DIR (allow_mesh_dirs=[DIR])."
+    )
+
+
+def rewrite_meshes(root, base_dir, package_dirs, where: str, check_meshes, allowed) -> tuple:
+    """Every ``<mesh>`` of the URDF tree ``root`` resolved (:func:`resolve_mesh`), confined
+    (:func:`confine_mesh`) and given its absolute path, or, when it cannot be found, handled as
+    ``check_meshes`` says (:func:`mesh_mode`): refused, left out with one warning, left out
+    silently; ``"none"`` leaves every mesh out.
+
+    Returns:
+        The resolved paths.
+    """
+    meshes: list[str] = []
+    mode = mesh_mode(check_meshes)
+    missing: list[tuple[str, list]] = []
+    for mesh in list(root.iter("mesh")):
+        fname = mesh.get("filename")
+        if not fname:
+            raise URDFError(f"{where}: a <mesh> has no filename.")
+        if mode == "none":  # --no-meshes: the dynamics only (playback draws stand-ins)
+            if not _stand_in(mesh):
+                _drop_geometry(mesh)
+            continue
+        found, tried, folder = resolve_mesh(fname, base_dir, package_dirs)
+        if found is None:
+            if mode == "error":
+                tried_s = ", ".join(f"'{t}'" for t in tried) or "(no package_dirs given)"
+                raise URDFError(
+                    f"{where}: mesh '{fname}' not found (searched {tried_s}). Pass "
+                    "package_dirs=[...] (the folder that contains the package) or fix the path; "
+                    "check_meshes='warn' loads the robot without the meshes it cannot find."
+                )
+            if mode == "drop" or not _stand_in(mesh):
+                _drop_geometry(mesh)
+            missing.append((fname, tried))
+            continue
+        confine_mesh(found, folder, allowed, fname, where)
+        mesh.set("filename", str(found))
+        meshes.append(str(found))
+    if missing and mode == "warn":
+        message = _missing_message(where, missing)
+        if message not in _WARNED_MISSING:  # once per file and process, however often loaded
+            _WARNED_MISSING.add(message)
+            warnings.warn(message, HoctlWarning, stacklevel=4)
+    return tuple(meshes)
+
+
+#: The missing-mesh warnings given in this process (a command may load a robot more than once).
+_WARNED_MISSING: set[str] = set()
+
+
+def _drop_geometry(mesh) -> None:
+    """Remove the ``<visual>``/``<collision>`` a ``<mesh>`` belongs to (a ``<visual>`` left
+    without geometry would make urdfdom print an error per element)."""
+    geometry = mesh.getparent()
+    element = geometry.getparent() if geometry is not None else None
+    if element is not None and element.getparent() is not None:
+        element.getparent().remove(element)
+    elif geometry is not None and element is not None:
+        element.remove(geometry)
+
+
+def _missing_message(where: str, missing) -> str:
+    """One line for every mesh a load could not find."""
+    names = sorted({f for f, _ in missing})
+    folders = []
+    for _, tried in missing:
+        for t in tried:
+            folder = str(Path(t).parent)
+            if folder not in folders:
+                folders.append(folder)
+    shown = f"'{names[0]}'" + (f" and {len(names) - 1} more" if len(names) > 1 else "")
+    searched = ", ".join(f"'{f}'" for f in folders[:2]) + (
+        f" and {len(folders) - 2} more" if len(folders) > 2 else ""
+    )
+    return (
+        f"{where}: {len(names)} mesh file(s) not found, left out ({shown}; searched "
+        f"{searched or 'nowhere: no package folder given'}); the dynamics do not need them, and "
+        "playback draws such links as boxes of their inertia. To see the meshes, give the folder "
+        "that holds the package: --package-dir DIR (package_dirs=[DIR], or HOCTL_PACKAGE_PATH); "
+        "--no-meshes reads none."
+    )
+
+
+def _stand_in(mesh) -> bool:
+    """Replace a ``<visual>``'s missing mesh by a box of its link's equivalent inertia (the
+    box of uniform density with the link's mass and principal moments, at its centre of mass),
+    so playback still shows the link; ``False`` if the link has no usable inertial (the visual
+    is then dropped)."""
+    geometry = mesh.getparent()
+    visual = geometry.getparent() if geometry is not None else None
+    link = visual.getparent() if visual is not None else None
+    if visual is None or link is None or visual.tag != "visual":
+        return False
+    size, origin = _inertia_box(link)
+    if size is None:
+        return False
+    from lxml import etree
+
+    geometry.remove(mesh)
+    etree.SubElement(geometry, "box", size=" ".join(f"{s:.6g}" for s in size))
+    old = visual.find("origin")
+    if old is not None:
+        visual.remove(old)
+    visual.insert(0, origin)
+    return True
+
+
+def _inertia_box(link):
+    """``(size (3,) [m], <origin>)`` of the box with ``link``'s mass and principal moments of
+    inertia about its centre of mass, or ``(None, None)``."""
+    from lxml import etree
+
+    inertial = link.find("inertial")
+    if inertial is None or inertial.find("mass") is None or inertial.find("inertia") is None:
+        return None, None
+    try:
+        m = float(inertial.find("mass").get("value", "0"))
+        inertia = inertial.find("inertia")
+        ixx, iyy, izz = (float(inertia.get(k, "0")) for k in ("ixx", "iyy", "izz"))
+        ixy, ixz, iyz = (float(inertia.get(k, "0")) for k in ("ixy", "ixz", "iyz"))
+    except ValueError:
+        return None, None
+    if not (m > 0 and math.isfinite(m)):
+        return None, None
+    J = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    w, R = np.linalg.eigh(J)
+    if not np.all(np.isfinite(w)):
+        return None, None
+    # a box of sides a, b, c: I_a = m (b² + c²) / 12, ...
+    sq = 6.0 / m * np.array([w[1] + w[2] - w[0], w[0] + w[2] - w[1], w[0] + w[1] - w[2]])
+    size = np.sqrt(np.clip(sq, 0.0, None))
+    size = np.where(size > 1e-3, size, 0.01)  # a point mass or a rod: still visible
+    if np.linalg.det(R) < 0:
+        R[:, 0] = -R[:, 0]
+    # the inertial frame's pose, then the principal axes within it
+    o = inertial.find("origin")
+    xyz = (o.get("xyz", "0 0 0") if o is not None else "0 0 0").split()
+    rpy = [float(x) for x in (o.get("rpy", "0 0 0") if o is not None else "0 0 0").split()]
+    R0 = _rpy_matrix(*rpy) @ R
+    roll = math.atan2(R0[2, 1], R0[2, 2])
+    pitch = math.asin(max(-1.0, min(1.0, -R0[2, 0])))
+    yaw = math.atan2(R0[1, 0], R0[0, 0])
+    origin = etree.Element("origin", xyz=" ".join(xyz),
+                           rpy=f"{roll:.9g} {pitch:.9g} {yaw:.9g}")  # fmt: skip
+    return size, origin
+
+
+def _rpy_matrix(r, p, y):
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(r),
+        math.sin(r),
+        math.cos(p),
+        math.sin(p),
+        math.cos(y),
+        math.sin(y),
+    )
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+#: What a loader does with the meshes (``check_meshes=``): ``"error"`` (True: one that cannot
+#: be found is an error), ``"warn"`` (the default: one warning per load naming the missing files,
+#: the robot loads without them), ``"drop"`` (False: missing ones dropped silently), ``"none"``
+#: (no mesh read at all: ``--no-meshes``).
+MESH_MODES = ("error", "warn", "drop", "none")
+
+#: Set to ``1`` by the command line's ``--no-meshes``: loaders read no mesh (worker processes
+#: included).
+NO_MESHES_ENV = "HOCTL_NO_MESHES"
+
+
+def mesh_mode(check_meshes) -> str:
+    """``check_meshes`` as one of :data:`MESH_MODES` (``None``: ``"none"`` under
+    :data:`NO_MESHES_ENV`, else ``"warn"``)."""
+    from hoctl.errors import InvalidParameterError
+
+    if check_meshes is None:
+        return "none" if os.environ.get(NO_MESHES_ENV, "") == "1" else "warn"
+    if check_meshes is True:
+        return "error"
+    if check_meshes is False:
+        return "drop"
+    if check_meshes in MESH_MODES:
+        return check_meshes
+    raise InvalidParameterError(
+        f"check_meshes must be True, False or one of {', '.join(MESH_MODES)}, got {check_meshes!r}."
     )

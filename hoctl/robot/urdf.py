@@ -37,8 +37,8 @@ from hoctl.errors import HoctlWarning, URDFError, listed
 from hoctl.robot.meshes import (
     MESH_DIRS_ENV,
     allowed_mesh_dirs,
-    confine_mesh,
     resolve_mesh,
+    rewrite_meshes,
 )
 from hoctl.robot.urdf_checks import (
     MAX_ARMATURE,
@@ -474,25 +474,7 @@ def _rewrite(
                 lim = etree.SubElement(el, "limit", effort="0", velocity="0")
             lim.set("lower", repr(-_UNBOUNDED))
             lim.set("upper", repr(_UNBOUNDED))
-    meshes: list[str] = []
-    for mesh in list(root.iter("mesh")):
-        fname = mesh.get("filename")
-        if not fname:
-            raise URDFError(f"{where}: a <mesh> has no filename.")
-        found, tried, folder = resolve_mesh(fname, base_dir, package_dirs)
-        if found is None:
-            if not check_meshes:
-                mesh.getparent().getparent().remove(mesh.getparent())
-                continue
-            tried_s = ", ".join(f"'{t}'" for t in tried) or "(no package_dirs given)"
-            raise URDFError(
-                f"{where}: mesh '{fname}' not found (searched {tried_s}). "
-                "Pass package_dirs=[...] (the folder that contains the package) or fix the path; "
-                "check_meshes=False drops the geometry that cannot be found."
-            )
-        confine_mesh(found, folder, allowed, fname, where)
-        mesh.set("filename", str(found))
-        meshes.append(str(found))
+    meshes = rewrite_meshes(root, base_dir, package_dirs, where, check_meshes, allowed)
     return etree.tostring(root, encoding="unicode"), tuple(meshes), renamed
 
 
@@ -500,7 +482,7 @@ def read_urdf(
     source: str | os.PathLike,
     *,
     package_dirs: Sequence[str | os.PathLike] = (),
-    check_meshes: bool = True,
+    check_meshes: bool | str | None = None,
     strict_inertia: bool = False,
     from_string: bool = False,
     allow_mesh_dirs: Sequence[str | os.PathLike] = (),
@@ -510,8 +492,12 @@ def read_urdf(
     Args:
         source: Path of a ``.urdf`` file, or the XML itself with ``from_string=True``.
         package_dirs: Folders searched for ``package://`` meshes.
-        check_meshes: If true (default), a mesh that cannot be found is an error; if false, the
-            visual/collision element that uses it is dropped (dynamics are unaffected).
+        check_meshes: What to do with a mesh that cannot be found
+            (:data:`hoctl.robot.meshes.MESH_MODES`): ``None`` (default: ``"warn"``, or
+            ``"none"`` under ``HOCTL_NO_MESHES=1``) — the visual/collision element that uses it
+            is dropped and one :class:`~hoctl.HoctlWarning` names every such file and the folders
+            searched (dynamics are unaffected); ``True``/``"error"``: an error; ``False``/
+            ``"drop"``: dropped silently; ``"none"``: no mesh is read.
         strict_inertia: Refuse inertias that violate the triangle inequality and massless links
             with inertia (by default: a :class:`~hoctl.HoctlWarning`; a negative mass or a
             non-positive-semi-definite inertia is always an error).
