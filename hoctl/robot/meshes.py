@@ -380,6 +380,7 @@ def _inertia_box(link):
     sq = 6.0 / m * np.array([w[1] + w[2] - w[0], w[0] + w[2] - w[1], w[0] + w[1] - w[2]])
     size = np.sqrt(np.clip(sq, 0.0, None))
     size = np.where(size > 1e-3, size, 0.01)  # a point mass or a rod: still visible
+    size = np.minimum(size, _reach(link))  # inflated inertias (UR5's wrists) stay arm-sized
     if np.linalg.det(R) < 0:
         R[:, 0] = -R[:, 0]
     # the inertial frame's pose, then the principal axes within it
@@ -393,6 +394,33 @@ def _inertia_box(link):
     origin = etree.Element("origin", xyz=" ".join(xyz),
                            rpy=f"{roll:.9g} {pitch:.9g} {yaw:.9g}")  # fmt: skip
     return size, origin
+
+
+def _reach(link) -> float:
+    """The largest side a stand-in of ``link`` may have [m]: 1.5 times the distance to its
+    farthest child joint (a tip link: to its centre of mass, doubled), at least 5 cm."""
+    robot = link.getparent()
+    name = link.get("name")
+    far = 0.0
+    for joint in robot.findall("joint") if robot is not None else ():
+        parent = joint.find("parent")
+        origin = joint.find("origin")
+        if parent is None or parent.get("link") != name or origin is None:
+            continue
+        try:
+            far = max(
+                far, math.dist((0, 0, 0), [float(x) for x in origin.get("xyz", "0 0 0").split()])
+            )
+        except ValueError:
+            continue
+    if far == 0.0:
+        o = link.find("inertial/origin")
+        try:
+            xyz = [float(x) for x in (o.get("xyz", "0 0 0") if o is not None else "0 0 0").split()]
+            far = 2.0 * math.dist((0, 0, 0), xyz)
+        except ValueError:
+            far = 0.0
+    return max(0.05, 1.5 * far)
 
 
 def _rpy_matrix(r, p, y):
