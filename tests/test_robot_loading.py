@@ -412,3 +412,43 @@ def test_a_link_whose_mesh_is_missing_is_drawn_as_its_inertia_box(tmp_path):
     ref = hoctl.load_robot("ur5")
     q = np.linspace(-1, 1, 6)
     np.testing.assert_allclose(robot.mass_matrix(q), ref.mass_matrix(q), rtol=1e-10)
+
+
+_BARE = """<?xml version="1.0"?>
+<robot{name}>
+  <link name="base"/><link name="l1"/><link name="l2"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="10" velocity="2"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0 0 0.3"/><axis xyz="0 1 0"/>
+    <limit lower="-3" upper="3" effort="10" velocity="2"/></joint>
+</robot>
+"""
+
+
+def test_a_urdf_without_inertials_says_so_and_armature_applies_before_the_check(tmp_path, capsys):
+    from hoctl.cli import main
+
+    urdf = tmp_path / "bare.urdf"
+    urdf.write_text(_BARE.format(name=' name="bare"'))
+    with pytest.raises(
+        hoctl.URDFError, match=r"no moving link has mass or inertia \(no <inertial>"
+    ):
+        hoctl.load_robot(urdf)
+    assert main(["info", str(urdf)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--armature VALUE" in err and "--joints" not in err
+    # the fix the message names works, on the command line too (applied before the check)
+    assert hoctl.load_robot(urdf, armature=0.01).mass_matrix(np.zeros(2))[0, 0] >= 0.01
+    assert main(["info", str(urdf), "--armature", "0.01"]) == 0
+    run = ["simulate", "--robot", str(urdf), "--armature", "0.01", "--T", "0.3",
+           "--controller", "pd", "--json"]  # fmt: skip
+    assert main(run) == 0
+
+
+def test_a_robot_without_a_name_is_named_after_its_file(tmp_path):
+    urdf = tmp_path / "my_arm.urdf"
+    urdf.write_text(_BARE.format(name=""))
+    with pytest.warns(hoctl.HoctlWarning, match=r"<robot> has no name; it is called 'my_arm'"):
+        robot = hoctl.load_robot(urdf, armature=0.02)
+    assert robot.name == "my_arm" and robot.nv == 2

@@ -243,6 +243,9 @@ def scenario_from_args(args: argparse.Namespace):
         changes["joints"] = tuple(args.joints)
     if getattr(args, "fixed_base", False):
         changes["fixed_base"] = True
+    armature = armature_values(getattr(args, "armature", []))
+    if armature is not None:  # before the robot-aware defaults load the robot: its checks need it
+        changes["armature"] = armature
     if changes.get("disturbance") not in (None, "paper", "effort", "none"):
         raise InvalidParameterError(
             f"--disturbance must be 'paper', 'effort' or 'none', got {changes['disturbance']!r}."

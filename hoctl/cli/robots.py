@@ -60,15 +60,14 @@ def load_from_args(args: argparse.Namespace, source: str):
     from hoctl.cli._scenario import armature_values
     from hoctl.robot import load_robot
 
-    robot = load_robot(
+    return load_robot(  # the armature before the model's checks: it is what they ask for
         source,
         joints=args.joints,
         package_dirs=args.package_dir,
         gravity=args.gravity,
         fixed_base=args.fixed_base,
+        armature=armature_values(getattr(args, "armature", [])),
     )
-    armature = armature_values(getattr(args, "armature", []))
-    return robot if armature is None else robot.with_armature(armature)
 
 
 def gripper_note(robot) -> str | None:

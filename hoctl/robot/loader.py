@@ -378,6 +378,14 @@ def _check_invertible(robot: Robot, where: str) -> None:
     diag = np.diag(robot.mass_matrix(q))
     scale = max(1.0, float(diag.max()))
     massless = [n for n, m in zip(robot.joint_names, diag, strict=True) if m <= 1e-12 * scale]
+    no_inertia = not np.any(np.asarray(robot.body_masses) > 0)
+    if massless and len(massless) == robot.nv and no_inertia:  # the file lacks inertials
+        raise URDFError(
+            f"{where}: no moving link has mass or inertia (no <inertial> on them), so M(q) is "
+            "singular and the dynamics are undefined; give each link its <inertial> (mass, "
+            "centre of mass, inertia: CAD exporters write them when the parts have a material), "
+            "or every joint rotor inertia: --armature VALUE (Python: armature=VALUE)."
+        )
     if massless:
         raise InvalidParameterError(
             f"joints {massless} of {where} move no mass or inertia, so M(q) is singular and the "

@@ -529,6 +529,17 @@ def read_urdf(
     check_numbers(root, where)
     check_inertial_elements(root, where)
     _check_tree(root, where)
+    if not (root.get("name") or "").strip():  # required by URDF, often missing in hand-made files
+        from lxml import etree
+
+        root.set("name", path.stem if path else "robot")
+        warnings.warn(
+            f"{where}: <robot> has no name; it is called '{root.get('name')}' (add "
+            'name="..." to <robot> to choose).',
+            HoctlWarning,
+            stacklevel=2,
+        )
+        data = etree.tostring(root)
     name, masses, joints, inertials = _structure(data, where, strict_inertia)
     armature = _read_armature(root, {j.name for j in joints}, where)
     allowed = allowed_mesh_dirs(allow_mesh_dirs)

@@ -318,6 +318,7 @@ class Scenario:
                 robot=name,
                 joints=changes.get("joints"),
                 fixed_base=changes.get("fixed_base", False),
+                armature=changes.get("armature"),
             )
             loaded = probe.load_robot()
         home = _home_posture(loaded) if loaded.description.q_reference else None
@@ -342,13 +343,15 @@ class Scenario:
         """The plant of the scenario (``n_threads``: threads of its batched dynamics)."""
         from hoctl.robot import load_robot
 
-        robot = load_robot(
+        # the armature applies before the model's checks (a joint without inertia about its axis
+        # is refused, and rotor inertia is the fix the refusal names)
+        return load_robot(
             self.robot,
             joints=list(self.joints) if self.joints else None,
             n_threads=n_threads,
             fixed_base=self.fixed_base,
+            armature=self.armature,
         )
-        return robot if self.armature is None else robot.with_armature(self.armature)
 
     def home(self, robot) -> np.ndarray:
         """The reference offset ``(n,)`` [rad] for ``robot``."""
