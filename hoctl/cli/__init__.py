@@ -144,17 +144,9 @@ if __name__ == "__main__":  # pragma: no cover
 def _allow_mesh_dirs(dirs) -> None:
     """``--allow-mesh-dir``: the folders go to the environment every robot loader reads (worker
     processes included)."""
-    import os
-
     from hoctl.robot.urdf import MESH_DIRS_ENV
 
-    if not dirs:
-        return
-    for d in dirs:
-        if not os.path.isdir(d):
-            raise HoctlError(f"--allow-mesh-dir '{d}' is not a folder.")
-    old = os.environ.get(MESH_DIRS_ENV)
-    os.environ[MESH_DIRS_ENV] = os.pathsep.join([*dirs, *([old] if old else [])])
+    _prepend_folders(MESH_DIRS_ENV, dirs, "--allow-mesh-dir", absolute=False)
 
 
 def _mesh_options(package_dirs, no_meshes: bool) -> None:
@@ -166,11 +158,19 @@ def _mesh_options(package_dirs, no_meshes: bool) -> None:
 
     if no_meshes:
         os.environ[NO_MESHES_ENV] = "1"
-    if not package_dirs:
+    _prepend_folders(PACKAGE_PATH_ENV, package_dirs, "--package-dir", absolute=True)
+
+
+def _prepend_folders(var: str, dirs, flag: str, *, absolute: bool) -> None:
+    """The folders of a repeatable ``flag``, each checked to be one, put before those of the
+    environment variable ``var``."""
+    import os
+
+    if not dirs:
         return
-    for d in package_dirs:
+    for d in dirs:
         if not os.path.isdir(d):
-            raise HoctlError(f"--package-dir '{d}' is not a folder.")
-    old = os.environ.get(PACKAGE_PATH_ENV)
-    dirs = [os.path.abspath(d) for d in package_dirs]
-    os.environ[PACKAGE_PATH_ENV] = os.pathsep.join([*dirs, *([old] if old else [])])
+            raise HoctlError(f"{flag} '{d}' is not a folder.")
+    dirs = [os.path.abspath(d) for d in dirs] if absolute else list(dirs)
+    old = os.environ.get(var)
+    os.environ[var] = os.pathsep.join([*dirs, *([old] if old else [])])

@@ -182,7 +182,6 @@ class PinocchioPlant(Plant):
             )
         self.robot = robot
         self.friction = as_friction(friction, robot)
-        self.requested_integrator = integrator
         self.integrator_class = resolve_integrator(integrator, self.friction is not None)
         self.payload_change = payload_change
         self._after = None if payload_change is None else payload_change.plant(robot)
