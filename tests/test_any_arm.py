@@ -58,7 +58,18 @@ def six_dof_mass_ratio() -> str:
 
 
 URDFS = {"planar2": PLANAR, "scara4": SCARA, "six10": six_dof_mass_ratio()}
-ARMS = ("ur5", "ur10", "panda", "kinova", "xarm7", "talos_arm", "double_pendulum", *URDFS)
+ARMS = (
+    "ur5",
+    "ur10",
+    "panda",
+    "kinova",
+    "xarm7",
+    "z1",
+    "bravo7_no_ee",
+    "talos_arm",
+    "double_pendulum",
+    *URDFS,
+)
 
 #: (arm, controller, mode) -> why the criteria cannot be met, and the failing criterion.
 EXCEPTIONS = {
@@ -74,33 +85,26 @@ EXCEPTIONS = {
         "the 25 % model error of the heavy links needs a switching torque above the limit",
     ),
     **{
-        (arm, ctrl, mode): (
-            "error",
-            "the URDF's Coulomb friction (1 N·m per joint) reverses with the velocity: a "
-            "discontinuous disturbance, which the super-twisting term (exact for Lipschitz ones) "
-            "leaves 3-5 mm of late error at each reversal",
-        )
-        for ctrl in ("hosmc", "hosmc-nna")
-        for mode in ("paper", "nominal")
-        for arm in ("talos_arm", "xarm7")
-    },
-    **{
-        ("xarm7", "smc", mode): (
+        (arm, "smc", "paper"): (
             "saturation",
-            "ε covers the Coulomb friction (1 N·m on light links): its switching torque "
-            "saturates joints 1 and 3 for 3-11 % of the run",
+            "the URDF's Coulomb friction (1-2 N·m on light links), unknown in the paper mode, "
+            "is in ε: the switching torque Σ|M| ε exceeds the effort limits (the design warns)",
         )
-        for mode in ("paper", "nominal")
+        for arm in ("xarm7", "z1")
     },
+    ("z1", "pd", "paper"): (
+        "error",
+        "gravity unknown in the paper mode on joint4, whose free inertia (0.008 kg·m²) the 1 ms "
+        "period caps at Kp = 332 N·m/rad: its 4 N·m need 1.2e-2 rad of error",
+    ),
 }
-#: Extra flags per arm. xarm7's URDF gives its joints damping (2-10 N·m·s/rad) and friction
-#: (1 N·m) but no rotor inertia, so its wrist's friction time constant is 0.07 ms, below the
-#: control period: the design warns and names the fix, the rotors' inertia (tested below), which
-#: these runs give.
-ARM_FLAGS = {"xarm7": ["--armature", "0.02"]}
+#: Extra flags per arm (none: every arm runs with the defaults a user gets).
+ARM_FLAGS: dict[str, list[str]] = {}
 #: Arms where smc is effort-limited in the paper mode: its ε is cut to fit the limits, so its
-#: torque variation is not the chattering baseline the 100× ratio compares with.
-RATIO_EXCEPTIONS = {"ur5", "ur10", "six10"}
+#: torque variation is not the chattering baseline the 100× ratio compares with; on xarm7 and
+#: z1 the super-twisting gains are also held up to reject the unknown Coulomb friction at every
+#: velocity reversal (docs/controllers.md).
+RATIO_EXCEPTIONS = {"ur5", "ur10", "six10", "xarm7", "z1"}
 
 
 @pytest.fixture(scope="module")
@@ -217,9 +221,7 @@ def test_designed_gains_are_in_the_results(runs):
     assert any("shoulder_lift_joint" in w for w in design["warnings"])
 
 
-def test_friction_dominated_joints_are_named_with_the_fix():
-    """xarm7 with its URDF's friction and no rotor inertia: the run says why its wrist cannot
-    follow, and how to fix it."""
+def _simulate_json(*args):
     import contextlib
     import io
 
@@ -227,10 +229,35 @@ def test_friction_dominated_joints_are_named_with_the_fix():
 
     buf, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(err):
-        main(["simulate", "--robot", "xarm7", "--controller", "pd", "--T", "0.1", "--json"])
-    data = json.loads(buf.getvalue())
-    assert data["friction"]["damping"] == [10.0, 10.0, 5.0, 5.0, 5.0, 2.0, 2.0]
-    assert any(
-        w.startswith("joint joint7: its friction") and "(--armature)" in w
-        for w in data["design_warnings"]
+        code = main(["simulate", *args, "--json"])
+    return code, json.loads(buf.getvalue())
+
+
+def test_friction_dominated_joints_are_compensated_by_default(tmp_path):
+    """xarm7 with its URDF's friction and no rotor inertia: in the paper mode the controller
+    compensates the friction of the joints it dominates (time constant below the 1 ms period),
+    and only those; nothing is left to warn about."""
+    code, data = _simulate_json(
+        "--robot", "xarm7", "--controller", "pd", "--T", "0.1", "--out", str(tmp_path)
     )
+    assert code == 0
+    assert data["friction"]["damping"] == [10.0, 10.0, 5.0, 5.0, 5.0, 2.0, 2.0]
+    assert not any("dominates" in w for w in data["design_warnings"])
+    from hoctl.sim import SimResult
+
+    known = SimResult.load(data["files"]["result"]).meta["params"]["known_friction"]
+    # joint1 (b = 10 on 0.0097 kg·m² free) and joint7 (b = 2 on 1.4e-4) only
+    assert known["damping"] == [10.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2.0]
+    assert known["coulomb"] == [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
+
+
+def test_friction_dominated_joints_left_uncompensated_are_named_with_the_fix():
+    code, data = _simulate_json(
+        "--robot", "xarm7", "--controller", "pd", "--T", "0.1", "--friction-compensation", "off"
+    )
+    assert code == 0
+    warned = [w for w in data["design_warnings"] if "dominates" in w]
+    assert "joint joint7" in [w.split(":")[0] for w in warned]
+    # every joint named here is one the default compensates (test above)
+    assert {w.split(":")[0] for w in warned} <= {"joint joint1", "joint joint7"}
+    assert all("--friction-compensation on" in w and "--armature" in w for w in warned)

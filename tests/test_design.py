@@ -71,7 +71,14 @@ def test_effort_limits_are_checked_before_the_run(tmp_path):
     weak = tmp_path / "weak.urdf"
     weak.write_text(PLANAR.replace('effort="100"', 'effort="2"'))
     robot = hoctl.load_robot(weak)
-    d = design("smc", problem(robot))
+    # the robot-aware reference hangs the arm where gravity needs less than the limits ...
+    scenario = hoctl.Scenario.for_robot(robot)
+    assert np.all(np.abs(robot.gravity(np.asarray(scenario.reference.offset))) < 0.8 * 2)
+    # ... a reference about the horizontal posture cannot be followed, and the design says so
+    from dataclasses import replace
+
+    level = scenario.replace(reference=replace(scenario.reference, offset=[0.0, 0.0]))
+    d = design("smc", problem(robot, reference=level.build_reference(robot)))
     assert any("joint j1" in w and "effort limit is 2 N·m" in w for w in d.warnings)
     assert any("joint j2" in w and "switching term" in w for w in d.warnings)
 

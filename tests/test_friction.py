@@ -277,12 +277,21 @@ def test_friction_torque_of_each_law():
 
 def test_design_accounts_for_the_friction():
     robot = hoctl.load_robot("z1")
-    with_f = Scenario.for_robot(robot).design_controller("smc", robot)
-    without = Scenario.for_robot(robot, friction="none").design_controller("smc", robot)
+    blind = Scenario.for_robot(robot, friction_compensation="off")
+    with_f = blind.design_controller("smc", robot)
+    without = blind.replace(friction="none").design_controller("smc", robot)
     assert np.all(with_f.bounds.unknown > without.bounds.unknown)
+    # compensated (the nominal mode's default): the friction leaves the bound
+    nominal = Scenario.for_robot(robot, uncertainty="nominal")
+    comp = nominal.design_controller("smc", robot).bounds.unknown
+    bare = nominal.replace(friction="none").design_controller("smc", robot).bounds.unknown
+    np.testing.assert_allclose(comp, bare, rtol=0.05)
     xarm = hoctl.load_robot("xarm7")
-    warnings = Scenario.for_robot(xarm).design_controller("pd", xarm).warnings
+    off = Scenario.for_robot(xarm, friction_compensation="off")
+    warnings = off.design_controller("pd", xarm).warnings
     assert any("joint7: its friction" in w and "--armature" in w for w in warnings)
+    assert not any("its friction" in w for w in off.replace(
+        friction_compensation="auto").design_controller("pd", xarm).warnings)  # fmt: skip
 
 
 @pytest.mark.parametrize(

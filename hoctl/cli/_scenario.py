@@ -159,6 +159,11 @@ def add_scenario_options(p: argparse.ArgumentParser) -> None:
         "--coulomb", action="append", default=[], metavar="[JOINT=]VALUE",
         help="Coulomb friction [N m] of JOINT, or of every joint, over the URDF's",
     )  # fmt: skip
+    p.add_argument(
+        "--friction-compensation", choices=("auto", "on", "off"), default=None,
+        help="whether the controllers compensate the plant's friction: auto (default: in the "
+        "exact and nominal modes, and on the joints it dominates in the paper mode), on, off",
+    )  # fmt: skip
 
 
 def add_armature_option(p: argparse.ArgumentParser) -> None:
@@ -326,6 +331,9 @@ def _with_friction(scenario, args: argparse.Namespace):
 
     from hoctl.sim import Friction
 
+    compensation = getattr(args, "friction_compensation", None)
+    if compensation is not None:
+        scenario = scenario.replace(friction_compensation=compensation)
     model = getattr(args, "friction_model", None)
     damping = joint_values(getattr(args, "damping", []), "--damping", "N m s/rad", "a damping")
     coulomb = joint_values(getattr(args, "coulomb", []), "--coulomb", "N m", "a friction")

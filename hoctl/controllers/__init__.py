@@ -19,7 +19,7 @@ from hoctl.controllers.hosmc import (
     super_twisting_lyapunov,
 )
 from hoctl.controllers.hosmc_nna import HOSMCNNA, NN_SIGNALS, HOSMCNNAParams
-from hoctl.controllers.knowledge import UNCERTAINTY_MODES, Knowledge, as_knowledge
+from hoctl.controllers.knowledge import UNCERTAINTY_MODES, Knowledge, KnownFriction, as_knowledge
 from hoctl.controllers.params import ControllerParams, Gain, gain, gain_field, scalar_field
 from hoctl.controllers.params_file import load_params, save_params, shipped_params_file
 from hoctl.controllers.pd import PD, PDParams
@@ -55,6 +55,7 @@ __all__ = [
     "HOSMCNNAParams",
     "HOSMCParams",
     "Knowledge",
+    "KnownFriction",
     "LawKernel",
     "PDParams",
     "RBFNetwork",

@@ -94,6 +94,9 @@ class Controller(ABC):
         params: A :attr:`Params` instance (default: ``Params()``).
         uncertainty: ``"exact"``, ``"paper"`` (default) or ``"nominal"`` — see
             :mod:`hoctl.controllers.knowledge`.
+        known_friction: The joint friction the controller compensates: ``"auto"`` (the mode's:
+            the URDF's in ``"exact"`` and ``"nominal"``, none in ``"paper"``), ``"urdf"``,
+            ``"none"``, or a plant's resolved friction.
         **overrides: Fields of :attr:`Params` to change.
 
     Attributes:
@@ -113,9 +116,10 @@ class Controller(ABC):
         params: ControllerParams | None = None,
         *,
         uncertainty: str | Knowledge | None = None,
+        known_friction: Any = "auto",
         **overrides: Any,
     ) -> None:
-        self.knowledge = as_knowledge(model, uncertainty)
+        self.knowledge = as_knowledge(model, uncertainty, friction=known_friction)
         self.n = self.knowledge.n
         self.params = self._make_params(params, overrides)
         self.params.check(self.n)
@@ -195,7 +199,11 @@ class Controller(ABC):
         A controller built on a custom :class:`Knowledge` records the mode ``"custom"``, which
         ``make_controller`` refuses with a message asking for the Knowledge object itself.
         """
-        return {**self.params.as_dict(), "uncertainty": self.knowledge.mode}
+        out = {**self.params.as_dict(), "uncertainty": self.knowledge.mode}
+        known = self.knowledge.rebuild_friction()
+        if known is not None:
+            out["known_friction"] = known
+        return out
 
     def _state_shape(self) -> tuple[int, ...]:
         return (self.n,) if self.batch is None else (self.batch, self.n)

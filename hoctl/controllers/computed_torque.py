@@ -39,7 +39,7 @@ class ComputedTorque(Controller):
     def compute(self, t, q, dq, ref):
         kp, kd = self.params.gains(t)
         a = ref.ddq - kd * (dq - ref.dq) - kp * (q - ref.q)
-        return self.knowledge.torque(q, dq, a)
+        return self.knowledge.torque(q, dq, a, self.dt or 0.0)
 
     def kernel(self, steps, record):
         from hoctl.controllers.linear_kernels import soft_start_kernel

@@ -56,7 +56,15 @@ import numpy as np
 from hoctl.controllers.knowledge import Knowledge
 from hoctl.errors import InvalidParameterError
 
-__all__ = ["DESIGNED", "Design", "DesignBounds", "DesignProblem", "design", "design_bounds"]
+__all__ = [
+    "DESIGNED",
+    "Design",
+    "DesignBounds",
+    "DesignProblem",
+    "design",
+    "design_bounds",
+    "friction_dominated",
+]
 
 #: Controllers the design knows, by registry name (and what they get).
 DESIGNED = ("pd", "computed-torque", "smc", "hosmc", "hosmc-nna", "hosmc-nn-pso", "hosmc-nn-ipso")
@@ -73,6 +81,11 @@ _DAMPING_STEP = 0.5
 _STIFFNESS_STEP = 0.2
 #: The super-twisting gains may change by α₀ in this time [s] (Shtessel's adaptation rate).
 _ADAPT_TIME = 2.0
+#: The adapted super-twisting gains stay above their upper bounds over this.
+_GAIN_FLOOR = 40.0
+#: The part of a joint's Coulomb friction a compensating controller is still to reject at a
+#: velocity reversal (its model error aside).
+_COULOMB_RESIDUAL = float(__import__("os").environ.get("HOCTL_CR", "0.1"))
 #: Dead zone of the adaptation in units of β₀ h², the size of σ the discrete super-twisting
 #: loop keeps (h: the control period): the gains stop growing once σ is down to its floor.
 _DEAD_ZONE = 5.0
@@ -242,9 +255,18 @@ def design_bounds(problem: DesignProblem) -> DesignBounds:
     g_known = kn.gravity(Q)
     d = problem.disturbance
     fr = problem.friction
-    viscous = np.zeros_like(Q) if fr is None else -fr.damping * DQ  # the plant's, on the tube
-    coulomb = 0.0 if fr is None else fr.coulomb
-    d_all = d + coulomb  # the Coulomb friction's sign is the worst one, as the disturbance's
+    known = kn.friction  # what the controller's torque compensates (in tau_ctrl)
+    if fr is None:
+        viscous, coulomb = np.zeros_like(Q), 0.0
+    else:
+        on = np.zeros(n, bool) if known is None else (known.damping > 0) | (known.coulomb > 0)
+        # a compensated joint: what is left is the plant's law against the known one; another:
+        # the plant's viscous torque on the tube, its Coulomb friction of the worst sign
+        viscous = np.where(on, fr.torque(DQ), -fr.damping * DQ)
+        kc = 0.0 if known is None else known.coulomb
+        left = np.abs(fr.coulomb - kc) if fr.model == "smooth" else fr.coulomb
+        coulomb = np.where(on, left, fr.coulomb)
+    d_all = d + coulomb
     unknown = np.zeros(n)
     rate = np.zeros(n)
     needed = np.zeros(n)
@@ -313,20 +335,32 @@ def _effort_warnings(robot, b: DesignBounds, extra: np.ndarray | None, what: str
             )
 
 
+def friction_dominated(robot, damping, q, control_dt: float, periods: float = 1.0) -> np.ndarray:
+    """``(n,)`` mask of the joints whose friction time constant ``m / b`` is below ``periods``
+    control periods: ``m = min 1/(M⁻¹)_jj`` over the configurations ``q`` ``(K, n)`` (the
+    inertia a joint moves when the others are free), ``b`` the viscous coefficients ``(n,)``."""
+    M = robot.mass_matrix(np.atleast_2d(np.asarray(q, dtype=float)))
+    free = (1.0 / np.diagonal(np.linalg.inv(M), axis1=-2, axis2=-1)).min(axis=0)
+    return np.asarray(damping, dtype=float) * (periods * control_dt) > free
+
+
 def _friction_warnings(problem: DesignProblem, b: DesignBounds, names, warnings) -> None:
     """Name the joints whose friction time constant ``m / b`` is shorter than the control
-    period: the friction, not the inertia, sets how they move, which no law sized to the
-    inertia (and blind to the friction) follows."""
+    period and which the controller does not compensate: the friction, not the inertia, sets
+    how they move, which no law sized to the inertia (and blind to the friction) follows."""
     fr = problem.friction
     if fr is None:
         return
-    for j in np.flatnonzero(fr.damping * problem.control_dt > b.inertia_min):
+    known = problem.knowledge.friction
+    on = np.zeros(len(names), bool) if known is None else (known.damping > 0)
+    for j in np.flatnonzero((fr.damping * problem.control_dt > b.inertia_min) & ~on):
         warnings.append(
             f"joint {names[j]}: its friction (b = {fr.damping[j]:.3g}, f_c = {fr.coulomb[j]:.3g}) "
             f"dominates its inertia ({b.inertia_min[j]:.3g}: time constant "
-            f"{b.inertia_min[j] / fr.damping[j] * 1e3:.2g} ms, below the control period); if the "
-            "URDF leaves out the rotors' inertia, give it (--armature), or run without friction "
-            "(--no-friction)."
+            f"{b.inertia_min[j] / fr.damping[j] * 1e3:.2g} ms, below the control period) and "
+            "the controller does not compensate it: let it (--friction-compensation on), give "
+            "the rotors' inertia if the URDF leaves it out (--armature), or run without "
+            "friction (--no-friction)."
         )
 
 
@@ -408,6 +442,19 @@ def _hosmc(problem: DesignProblem, b: DesignBounds) -> dict[str, Any]:
     alpha0 = 1.5 * np.sqrt(L)
     beta0 = 1.1 * L
     a_top, b_top = float(2 * alpha0.max()), float(2 * beta0.max())
+    a_low, b_low = a_top / _GAIN_FLOOR, b_top / _GAIN_FLOOR
+    fr = problem.friction
+    if fr is not None and np.any(fr.coulomb > 0):
+        # the Coulomb friction flips at every velocity reversal, at any time: the adapted gains
+        # must not fall below what rejecting (the unknown part of) that step in t_r needs
+        kn = problem.knowledge
+        part = np.ones(kn.n)
+        if kn.friction is not None:
+            on = (kn.friction.damping > 0) | (kn.friction.coulomb > 0)
+            part[on] = max(kn.model_error, _COULOMB_RESIDUAL)
+        step = float(np.max(part * fr.coulomb / b.inertia_min)) / t_r
+        a_low = min(max(a_low, 1.5 * np.sqrt(step)), a_top / 2)
+        b_low = min(max(b_low, 1.1 * step), b_top / 2)
     h = problem.control_dt
     return {
         "a1": w**2 * e0 ** (1 - k1),
@@ -415,8 +462,8 @@ def _hosmc(problem: DesignProblem, b: DesignBounds) -> dict[str, Any]:
         "k1": k1,
         "alpha0": alpha0,
         "beta0": beta0,
-        "alpha_bounds": (a_top / 40.0, a_top),
-        "beta_bounds": (b_top / 40.0, b_top),
+        "alpha_bounds": (a_low, a_top),
+        "beta_bounds": (b_low, b_top),
         "shtessel_eps": beta0 / (2 * alpha0),
         "gamma_alpha": alpha0 / _ADAPT_TIME / np.sqrt(0.5),
         "dead_zone": _DEAD_ZONE * beta0 * h**2,

@@ -391,7 +391,7 @@ class HOSMC(Controller):
         u = self.surface.command(u_nom, u_vst, de)
         self._sigma = sigma
         fhat = self._compensation(e, de)
-        tau = self.knowledge.torque(q, dq, ref.ddq + u - fhat)
+        tau = self.knowledge.torque(q, dq, ref.ddq + u - fhat, self.dt or 0.0)
         # the states are replaced, not updated in place: the signals below stay valid
         self._signals = {
             "sigma": sigma,

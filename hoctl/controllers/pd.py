@@ -37,7 +37,7 @@ class PD(Controller):
 
     def compute(self, t, q, dq, ref):
         kp, kd = self.params.gains(t)
-        return -kp * (q - ref.q) - kd * (dq - ref.dq) + self.knowledge.gravity(q)
+        return -kp * (q - ref.q) - kd * (dq - ref.dq) + self.knowledge.holding_torque(q, dq)
 
     def kernel(self, steps, record):
         from hoctl.controllers.linear_kernels import soft_start_kernel

@@ -82,7 +82,7 @@ def accepted_parameters(cls: type[Controller]) -> set[str]:
     ``uncertainty`` (and, for a controller with its own keyword constructor, those keywords)."""
     import inspect
 
-    names = set(cls.Params.names()) | {"uncertainty"}
+    names = set(cls.Params.names()) | {"uncertainty", "known_friction"}
     for klass in cls.__mro__:
         init = klass.__dict__.get("__init__")
         if init is None or klass is object:
@@ -124,7 +124,7 @@ def make_controller(name: str, model, params: Any = None, **kwargs: Any) -> Cont
     if unknown:
         raise InvalidParameterError(
             f"unknown parameter(s) {listed(unknown)} for controller {name!r}; its parameters are "
-            f"{sorted(accepted_parameters(cls) - {'uncertainty'})}."
+            f"{sorted(accepted_parameters(cls) - {'uncertainty', 'known_friction'})}."
         )
     return cls(model, **kwargs) if params is None else cls(model, params, **kwargs)
 

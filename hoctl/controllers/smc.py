@@ -61,7 +61,7 @@ class SMC(Controller):
             switch = np.sign(s)
         self._s = s
         a = ref.ddq - p.c * de - p.epsilon * switch
-        return self.knowledge.torque(q, dq, a)
+        return self.knowledge.torque(q, dq, a, self.dt or 0.0)
 
     def signals(self):
         return {} if self._s is None else {"s": self._s}

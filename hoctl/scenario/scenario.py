@@ -30,6 +30,8 @@ __all__ = [
 
 #: Controllers a scenario compares unless it names its own.
 DEFAULT_CONTROLLERS = ("smc", "hosmc-nna", "hosmc-nn-pso", "hosmc-nn-ipso")
+#: Values of :attr:`Scenario.friction_compensation`.
+FRICTION_COMPENSATION = ("auto", "on", "off")
 
 
 # ---------------------------------------------------------------- reference sections
@@ -246,6 +248,10 @@ class Scenario:
             :class:`~hoctl.sim.Friction`, or ``"none"`` (the paper's frictionless arm). The
             designed gains account for it (its viscous torque on the tube, its Coulomb friction
             in the disturbance bound).
+        friction_compensation: Whether the controllers compensate the plant's joint friction
+            (:mod:`hoctl.controllers.knowledge`): ``"auto"`` (default: in the ``"exact"`` and
+            ``"nominal"`` modes, which know the model), ``"on"`` (the ``"paper"`` mode too) or
+            ``"off"``. A compensating controller knows the friction the plant has (``friction``).
     """
 
     robot: str = "three_joint_arm"
@@ -271,6 +277,7 @@ class Scenario:
     actuator: Any = None
     payload_change: Any = None
     friction: Any = "urdf"
+    friction_compensation: str = "auto"
 
     def __post_init__(self) -> None:
         self._import_controllers()
@@ -292,6 +299,11 @@ class Scenario:
                 "friction must be 'urdf', 'none', 'smooth', 'stick-slip' or a hoctl.sim.Friction, "
                 f"got {f!r}."
             )
+        if self.friction_compensation not in FRICTION_COMPENSATION:
+            raise InvalidParameterError(
+                f"friction_compensation must be one of {', '.join(FRICTION_COMPENSATION)}, got "
+                f"{self.friction_compensation!r}."
+            )
 
     @classmethod
     def for_robot(cls, robot, *, omega: float = 1.0, **changes) -> Scenario:
@@ -307,7 +319,7 @@ class Scenario:
             **changes: Other :class:`Scenario` fields (``uncertainty=``, ``T=`` ...).
         """
         from hoctl.robot import Robot
-        from hoctl.scenario.defaults import DISTURBANCE_FRACTION, joint_defaults
+        from hoctl.scenario.defaults import DISTURBANCE_FRACTION, EFFORT_MARGIN, joint_defaults
 
         if isinstance(robot, Robot):
             loaded, name = robot, changes.pop("robot", None) or _source_of(robot)
@@ -323,6 +335,26 @@ class Scenario:
             loaded = probe.load_robot()
         home = _home_posture(loaded) if loaded.description.q_reference else None
         d = joint_defaults(loaded, omega=omega, home=home)
+        if d.infeasible:
+            import warnings
+
+            from hoctl.errors import HoctlWarning
+
+            limits = loaded.effort_limits
+            worst = ", ".join(
+                f"{j} {d.needed[loaded.joint_names.index(j)]:.3g} of "
+                f"{limits[loaded.joint_names.index(j)]:.3g} N·m"
+                for j in d.infeasible
+            )
+            warnings.warn(
+                HoctlWarning(
+                    f"{loaded.name}: no reference posture keeps the torque the reference needs "
+                    f"within {EFFORT_MARGIN:.0%} of the effort limits ({worst}, at a quarter of "
+                    "the amplitude): the joints will saturate; give a lighter payload, a higher "
+                    "--effort limit, or a reference of your own (a scenario file's [reference])."
+                ),
+                stacklevel=2,
+            )
         base = cls(
             robot=name,
             reference=SinusoidSection(offset=d.center, amplitude=d.amplitude, omega=omega),
@@ -411,18 +443,57 @@ class Scenario:
 
         merged = {**self.controller_params.get(name, {}), **params}
         merged.setdefault("uncertainty", self.uncertainty)
+        if not hasattr(merged["uncertainty"], "model"):  # a mode name, not a Knowledge
+            merged.setdefault("known_friction", self.known_friction(robot, merged["uncertainty"]))
         designed = None
         if self.design and name in DESIGNED:
-            designed = self.design_controller(name, robot, merged["uncertainty"])
+            designed = self.design_controller(
+                name, robot, merged["uncertainty"], merged.get("known_friction", "auto")
+            )
             merged = {**designed.params, **merged}
         ctrl = make_controller(name, robot, **merged)
         ctrl.design = designed
         return ctrl
 
-    def design_problem(self, robot, uncertainty=None):
-        """The :class:`~hoctl.controllers.design.DesignProblem` of this scenario on ``robot``."""
+    def known_friction(self, robot, uncertainty=None):
+        """The joint friction a controller of this scenario compensates on ``robot`` in mode
+        ``uncertainty`` (default the scenario's), by :attr:`friction_compensation`: ``"on"``
+        the plant's (:meth:`plant_friction`); ``"auto"`` the plant's in the ``"exact"`` and
+        ``"nominal"`` modes and, in the ``"paper"`` mode, on the joints its friction dominates
+        (time constant below two control periods: the design names those below one, which no
+        law blind to the friction serves); ``"off"`` none (``"none"``)."""
+        mode = self.uncertainty if uncertainty is None else uncertainty
+        fr = self.plant_friction(robot) if self.friction_compensation != "off" else None
+        if fr is None:
+            return "none"
+        from hoctl.controllers import KnownFriction
+
+        everywhere = self.friction_compensation == "on" or mode in ("exact", "nominal")
+        if everywhere and isinstance(self.friction, str) and self.friction == "urdf":
+            return "urdf"  # the URDF's friction, the plant's too
+        known = KnownFriction.of(fr, robot)
+        if not everywhere:
+            from hoctl.controllers.design import friction_dominated
+
+            ref = self.build_reference(robot)
+            q = ref(np.linspace(0.0, self.T, 50))[0]
+            h = self.control_dt or self.dt
+            known = known.only(friction_dominated(robot, fr.damping, q, h, periods=2.0))
+        return "none" if known is None else known
+
+    def design_problem(self, robot, uncertainty=None, known_friction="auto"):
+        """The :class:`~hoctl.controllers.design.DesignProblem` of this scenario on ``robot``
+        (``known_friction``: the controller's, default the scenario's)."""
         from hoctl.controllers import as_knowledge
         from hoctl.controllers.design import DesignProblem
+
+        mode = self.uncertainty if uncertainty is None else uncertainty
+        if (
+            isinstance(known_friction, str)
+            and known_friction == "auto"
+            and not hasattr(mode, "model")
+        ):
+            known_friction = self.known_friction(robot, mode)
 
         dist = self.disturbance_for(robot)
         if dist is None:
@@ -432,7 +503,7 @@ class Scenario:
         else:
             bound = np.abs(dist.amplitude)
         return DesignProblem(
-            knowledge=as_knowledge(robot, self.uncertainty if uncertainty is None else uncertainty),
+            knowledge=as_knowledge(robot, mode, friction=known_friction),
             reference=self.build_reference(robot),
             T=self.T,
             initial_error=self.initial_error,
@@ -448,11 +519,11 @@ class Scenario:
 
         return as_friction(self.friction, robot)
 
-    def design_controller(self, name: str, robot, uncertainty=None):
+    def design_controller(self, name: str, robot, uncertainty=None, known_friction="auto"):
         """The designed gains of controller ``name`` for this scenario on ``robot``."""
         from hoctl.controllers.design import design
 
-        return design(name, self.design_problem(robot, uncertainty))
+        return design(name, self.design_problem(robot, uncertainty, known_friction))
 
     def run(self, controller, robot=None, *, reference=None, **simulate_kwargs):
         """Simulate ``controller`` (a name or a :class:`~hoctl.controllers.Controller`) on
@@ -522,6 +593,7 @@ class Scenario:
             "control_dt": self.control_dt or self.dt,
             "integrator": self.integrator,
             "friction": self.friction if isinstance(self.friction, str) else repr(self.friction),
+            "friction_compensation": self.friction_compensation,
             "reference_kind": self.reference.kind,
             "late_start": self.late_start,
             "name": self.name,

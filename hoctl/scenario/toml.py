@@ -279,7 +279,7 @@ def scenario_from_dict(data: dict, source: str = "scenario") -> Scenario:
     init.finish()
 
     sensor, actuator = _effects(top)
-    friction = _friction(top)
+    friction, compensation = _friction(top)
     payload_change = None
     if "payload" in top.table:
         from hoctl.sim import PayloadChange
@@ -342,6 +342,7 @@ def scenario_from_dict(data: dict, source: str = "scenario") -> Scenario:
         actuator=actuator,
         payload_change=payload_change,
         friction=friction,
+        friction_compensation=compensation,
     )
 
 
@@ -363,31 +364,39 @@ def _joint_numbers(t: _Reader, key: str):
 
 
 def _friction(top: _Reader):
-    """The ``[friction]`` table (docs/scenarios.md): the plant's joint friction."""
+    """The ``[friction]`` table (docs/scenarios.md): the plant's joint friction and whether the
+    controllers compensate it, as ``(friction, compensation)``."""
     if "friction" not in top.table:
-        return "urdf"
+        return "urdf", "auto"
+    from hoctl.scenario.scenario import FRICTION_COMPENSATION
     from hoctl.sim import Friction
 
     t = top.table_of("friction")
     model = t.get("model", str, "urdf")
     damping, coulomb = _joint_numbers(t, "damping"), _joint_numbers(t, "coulomb")
     vs = t.number("velocity_scale", None, positive=True)
+    compensation = t.get("compensation", str, "auto")
     t.finish()
+    if compensation not in FRICTION_COMPENSATION:
+        raise t.error(
+            "compensation",
+            f"must be one of {', '.join(FRICTION_COMPENSATION)}, got {compensation!r}",
+        )
     if model not in ("urdf", "none", "smooth", "stick-slip"):
         raise t.error("model", f"must be 'urdf', 'none', 'smooth' or 'stick-slip', got {model!r}")
     if model == "none":
         if (damping, coulomb, vs) != (None, None, None):
             raise t.error("model", "= 'none' takes no damping, coulomb or velocity_scale")
-        return "none"
+        return "none", compensation
     if (damping, coulomb, vs) == (None, None, None):
-        return model
+        return model, compensation
     try:
         return Friction(
             model="smooth" if model == "urdf" else model,
             damping=damping,
             coulomb=coulomb,
             velocity_scale=0.01 if vs is None else vs,
-        )
+        ), compensation
     except InvalidParameterError as exc:
         raise InvalidParameterError(f"{top.source}: [friction] {exc}") from None
 

@@ -225,7 +225,7 @@ def _single_loop(s, law, w, m, ref, logs, log, kn, B, n, step, env) -> None:
     td, sub, K, t_all = s.tau_d_half, s.sub, s.t.size, s.t
     saturate, alive = bool(s.saturate), log.alive
     torque, tau_view = controller.knowledge.kernel_torque(
-        m[Q, 0], m[DQ, 0], m[OUT, 0], law.output, batched=False
+        m[Q, 0], m[DQ, 0], m[OUT, 0], law.output, batched=False, h=float(s.control_dt)
     )
     t0 = t_all[0]  # every argument keeps its type: the kernels, called without dispatch
     fn = bound(fn, 0, t0, m, ref, *args)
@@ -289,7 +289,9 @@ def _batch_loop(s, law, w, m, ref, logs, log, kn, B, n, step, env) -> None:
     fn, args, pre, pre_args, calls, _operands = _law(law, bool(s.record_signals))
     td, sub, K, t_all = s.tau_d_half, s.sub, s.t.size, s.t
     saturate, alive = bool(s.saturate), log.alive
-    torque, _ = controller.knowledge.kernel_torque(m[Q], m[DQ], m[OUT], law.output, batched=True)
+    torque, _ = controller.knowledge.kernel_torque(
+        m[Q], m[DQ], m[OUT], law.output, batched=True, h=float(s.control_dt)
+    )
     record_step, extra = env.record(kn)
     stage_torque, freeze, measure = kn.stage_torque, kn.freeze, env.measure
     switching = _switches(plant)
