@@ -31,7 +31,9 @@ def test_paper_arm_bound_is_the_papers(arm):
     assert b.unknown[0] < 0.2 and b.unknown[2] < 1.0
     np.testing.assert_allclose(b.initial_error, 0.09)
     eps = design("smc", problem(arm)).params["epsilon"]
-    np.testing.assert_allclose(eps, 1.2 * b.unknown + 0.05)
+    # the margin, or reaching the surface (|s(0)| = 10 × 0.09) within 1 s of the 10 s run
+    np.testing.assert_allclose(eps, np.maximum(1.2 * b.unknown + 0.05, b.unknown + 0.9))
+    assert eps[1] == pytest.approx(5.0, rel=0.01)  # the paper's ε on its joint 2
 
 
 def test_what_the_controller_knows_sets_the_bound(arm):

@@ -291,7 +291,7 @@ def test_design_accounts_for_the_friction():
     warnings = off.design_controller("pd", xarm).warnings
     assert any("joint7: its friction" in w and "--armature" in w for w in warnings)
     assert not any("its friction" in w for w in off.replace(
-        friction_compensation="auto").design_controller("pd", xarm).warnings)  # fmt: skip
+        friction_compensation="on").design_controller("pd", xarm).warnings)  # fmt: skip
 
 
 @pytest.mark.parametrize(

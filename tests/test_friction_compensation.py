@@ -72,18 +72,19 @@ def test_one_period_moves_the_joint_as_asked(tmp_path, inertia, damping):
         assert abs(moved["blind"] - h * a[0]) > 0.5 * h * a[0]
 
 
-def test_the_modes_that_know_it():
+def test_every_mode_knows_it():
     z1 = hoctl.load_robot("z1")
-    for mode in ("exact", "nominal"):
+    for mode in ("exact", "nominal", "paper"):
         kn = as_knowledge(z1, mode)
         np.testing.assert_array_equal(kn.friction.damping, z1.model.damping[:6])
         np.testing.assert_array_equal(kn.friction.coulomb, z1.model.friction[:6])
-        assert kn.rebuild_friction() is None  # the mode's default
-    assert as_knowledge(z1, "paper").friction is None
-    assert as_knowledge(z1, "paper", friction="urdf").rebuild_friction() == "urdf"
-    assert as_knowledge(z1, "exact", friction="none").friction is None
+        assert kn.rebuild_friction() is None  # the default
+        blind = as_knowledge(z1, mode, friction="none")
+        assert blind.friction is None and blind.rebuild_friction() == "none"
     assert hoctl.load_robot("ur5").model.damping.sum() == 0
     assert as_knowledge(hoctl.load_robot("ur5"), "exact").friction is None  # nothing to know
+    arm = hoctl.load_robot("three_joint_arm")  # the paper's arm: frictionless
+    assert as_knowledge(arm, "paper").friction is None
 
 
 def test_bad_known_friction_is_refused():
@@ -100,7 +101,7 @@ def test_bad_known_friction_is_refused():
     with pytest.raises(HoctlError, match="carries its own known friction"):
         as_knowledge(kn, None, friction="none")
     with pytest.raises(HoctlError, match="friction_compensation"):
-        Scenario(friction_compensation="sometimes")
+        Scenario(friction_compensation="auto")
 
 
 def _same(a, b):
@@ -145,31 +146,29 @@ def test_the_compensation_is_what_makes_the_wrist_follow():
     assert np.abs(blind.run("hosmc", xarm).e[late]).max() > 1e-4
 
 
-def test_a_result_rebuilds_its_controller(tmp_path):
-    """The paper mode compensates the joints the friction dominates only (time constant below
-    two control periods): the result's parameters carry that friction, and rebuild the same
-    controller."""
-    from hoctl.controllers.design import friction_dominated
+def test_a_result_rebuilds_its_controller():
+    """A plant friction other than the URDF's: the result's parameters carry the friction the
+    controller knew, and rebuild the same controller."""
+    from hoctl.sim import Friction
 
     xarm = hoctl.load_robot("xarm7")
-    sc = Scenario.for_robot(xarm, T=0.05)
-    q = sc.build_reference(xarm)(np.linspace(0.0, sc.T, 50))[0]
-    mask = friction_dominated(xarm, xarm.model.damping, q, 1e-3, periods=2.0)
-    assert mask[6] and not mask.all()
-    expected = np.where(mask, xarm.model.damping, 0.0).tolist()
+    sc = Scenario.for_robot(xarm, T=0.05, friction=Friction(damping={"joint7": 0.5}))
     result = sc.run("hosmc", xarm)
     params = dict(result.meta["params"])
+    expected = [10.0, 10.0, 5.0, 5.0, 5.0, 2.0, 0.5]
     assert params["known_friction"]["damping"] == expected
     rebuilt = hoctl.make_controller("hosmc", xarm, **params)
     np.testing.assert_array_equal(rebuilt.knowledge.friction.damping, expected)
     np.testing.assert_array_equal(sc.run(rebuilt, xarm).tau_cmd, result.tau_cmd)
+    default = sc.replace(friction="urdf").run("hosmc", xarm)
+    assert "known_friction" not in default.meta["params"]  # the URDF's: the default
 
 
 def test_a_frictionless_plant_is_not_compensated():
     z1 = hoctl.load_robot("z1")
     sc = Scenario.for_robot(z1, uncertainty="exact", friction="none")
     assert sc.controller("hosmc", z1).knowledge.friction is None
-    on = Scenario.for_robot(z1, friction_compensation="on")
+    on = Scenario.for_robot(z1)
     np.testing.assert_array_equal(on.controller("pd", z1).knowledge.friction.damping,
                                   z1.model.damping[:6])  # fmt: skip
     assert Scenario.for_robot(z1, friction_compensation="off", uncertainty="exact").controller(
@@ -187,7 +186,7 @@ def test_the_option_from_the_command_line_and_a_scenario_file(tmp_path):
     with pytest.raises(HoctlError, match="compensation"):
         load_scenario(path)
     assert main(["simulate", "--robot", "z1", "--controller", "pd", "--T", "0.05",
-                 "--friction-compensation", "on", "--out", str(tmp_path)]) == 0  # fmt: skip
+                 "--friction-compensation", "off", "--out", str(tmp_path)]) == 0  # fmt: skip
     r = hoctl.sim.SimResult.load(tmp_path / "pd.npz")
-    assert r.meta["params"]["known_friction"] == "urdf"
-    assert r.meta["scenario"]["friction_compensation"] == "on"
+    assert r.meta["params"]["known_friction"] == "none"
+    assert r.meta["scenario"]["friction_compensation"] == "off"

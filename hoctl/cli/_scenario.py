@@ -160,9 +160,9 @@ def add_scenario_options(p: argparse.ArgumentParser) -> None:
         help="Coulomb friction [N m] of JOINT, or of every joint, over the URDF's",
     )  # fmt: skip
     p.add_argument(
-        "--friction-compensation", choices=("auto", "on", "off"), default=None,
-        help="whether the controllers compensate the plant's friction: auto (default: in the "
-        "exact and nominal modes, and on the joints it dominates in the paper mode), on, off",
+        "--friction-compensation", choices=("on", "off"), default=None,
+        help="whether the controllers compensate the plant's joint friction (default on, in "
+        "every --uncertainty mode; off: they are blind to it)",
     )  # fmt: skip
 
 

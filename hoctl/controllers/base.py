@@ -60,6 +60,9 @@ class LawKernel(NamedTuple):
             ``fused(k, t, w, ref, *args, record, F, X)``, the ufuncs as NumPy's own loops
             planned by :func:`hoctl._numpy_loops.plan` (``F``, ``X``); the simulator uses it
             when the ufunc calls can be planned, else the three separate steps.
+        motion: Whether the kernel also writes row ``MOTION``: the acceleration it expects the
+            joints to take (its output less the terms that reject the unknown), as ``motion=``
+            of :meth:`Knowledge.torque` (default: the output itself).
     """
 
     fn: Any
@@ -70,6 +73,7 @@ class LawKernel(NamedTuple):
     pre_args: tuple = ()
     ufuncs: tuple = ()
     fused: Any = None
+    motion: bool = False
 
 
 class Controller(ABC):
@@ -94,9 +98,8 @@ class Controller(ABC):
         params: A :attr:`Params` instance (default: ``Params()``).
         uncertainty: ``"exact"``, ``"paper"`` (default) or ``"nominal"`` — see
             :mod:`hoctl.controllers.knowledge`.
-        known_friction: The joint friction the controller compensates: ``"auto"`` (the mode's:
-            the URDF's in ``"exact"`` and ``"nominal"``, none in ``"paper"``), ``"urdf"``,
-            ``"none"``, or a plant's resolved friction.
+        known_friction: The joint friction the controller compensates: ``"auto"`` (the
+            URDF's), ``"urdf"``, ``"none"``, or a plant's resolved friction.
         **overrides: Fields of :attr:`Params` to change.
 
     Attributes:

@@ -19,9 +19,13 @@ sizes each controller's gains from those bounds:
    ``M q̈_d + C q̇ + G`` (± d̄), the torque PD leaves to its feedback, and ``M``'s diagonal.
 3. **The gains** (``tol``: the steady error aimed at; ``h``: the control period):
 
-   - ``smc``: ``ε = 1.2 Δ̄ + 0.05`` (the margin the paper's ε = 5 has over its arm's 4.09),
-     reduced (to as little as ``1.02 Δ̄ + 0.05``) while the switching torques ``Σ_k |M_jk| ε_k``
-     would exceed 95 % of the effort limits, ``c = ω``;
+   - ``smc``: ``ε = max(1.2 Δ̄ + 0.05, Δ̄ + ω e₀ / t_reach)`` (the margin the paper's ε = 5 has
+     over its arm's 4.09, and what reaches the surface ``s = c e + ė``, ``|s(0)| = ω e₀``, within
+     ``t_reach`` = 10 % of the horizon, at most 1 s), reduced (to as little as
+     ``1.02 Δ̄ + 0.05``) while the switching torques ``Σ_k |M_jk| ε_k`` would exceed 95 % of the
+     effort limits — the joints that then reach later are named — and ``c = ω``; a joint
+     whose quasi-sliding band ``ε h / c`` (the sign law switched once per period) exceeds the
+     tolerance is named too;
    - ``computed-torque``: ``Kp = max(ω², Δ̄ / tol)``, ``Kd = 2 √Kp``;
    - ``pd``: ``Kp = max(m̄ ω², Ū / tol)``, ``Kd = 2 √(Kp m̄)`` (``m̄`` the largest ``M_jj``,
      ``Ū`` the torque left to the feedback), ``Kd ≤ 0.5 m_min / h``;
@@ -63,7 +67,6 @@ __all__ = [
     "DesignProblem",
     "design",
     "design_bounds",
-    "friction_dominated",
 ]
 
 #: Controllers the design knows, by registry name (and what they get).
@@ -75,6 +78,10 @@ _PAPER_BANDWIDTH = 10.0
 _PAPER_UNKNOWN = 4.0  # rad/s², joint 2 of the paper's arm
 #: Ramp of the linear laws' stiffness from the bandwidth's to the tolerance's [s].
 _SOFT_START = 0.5
+#: SMC reaches its sliding surface within this share of the horizon, and at most
+#: :data:`_REACH_MAX` [s].
+_REACH_SHARE = 0.1
+_REACH_MAX = 1.0
 #: Largest ``Kd h / M_jj`` (damping per control period) of a PD design.
 _DAMPING_STEP = 0.5
 #: Largest ``ω h`` of a stiffness (the discrete loop's stability margin).
@@ -83,9 +90,9 @@ _STIFFNESS_STEP = 0.2
 _ADAPT_TIME = 2.0
 #: The adapted super-twisting gains stay above their upper bounds over this.
 _GAIN_FLOOR = 40.0
-#: The part of a joint's Coulomb friction a compensating controller is still to reject at a
-#: velocity reversal (its model error aside).
-_COULOMB_RESIDUAL = float(__import__("os").environ.get("HOCTL_CR", "0.1"))
+#: The part of a joint's Coulomb friction a controller that compensates it, but not the rest
+#: of the model (the paper mode), is still to reject at a velocity reversal.
+_COULOMB_RESIDUAL = 0.1
 #: Dead zone of the adaptation in units of β₀ h², the size of σ the discrete super-twisting
 #: loop keeps (h: the control period): the gains stop growing once σ is down to its floor.
 _DEAD_ZONE = 5.0
@@ -335,15 +342,6 @@ def _effort_warnings(robot, b: DesignBounds, extra: np.ndarray | None, what: str
             )
 
 
-def friction_dominated(robot, damping, q, control_dt: float, periods: float = 1.0) -> np.ndarray:
-    """``(n,)`` mask of the joints whose friction time constant ``m / b`` is below ``periods``
-    control periods: ``m = min 1/(M⁻¹)_jj`` over the configurations ``q`` ``(K, n)`` (the
-    inertia a joint moves when the others are free), ``b`` the viscous coefficients ``(n,)``."""
-    M = robot.mass_matrix(np.atleast_2d(np.asarray(q, dtype=float)))
-    free = (1.0 / np.diagonal(np.linalg.inv(M), axis1=-2, axis2=-1)).min(axis=0)
-    return np.asarray(damping, dtype=float) * (periods * control_dt) > free
-
-
 def _friction_warnings(problem: DesignProblem, b: DesignBounds, names, warnings) -> None:
     """Name the joints whose friction time constant ``m / b`` is shorter than the control
     period and which the controller does not compensate: the friction, not the inertia, sets
@@ -382,7 +380,11 @@ def design(name: str, problem: DesignProblem) -> Design:
     _friction_warnings(problem, b, names, warnings)
     params: dict[str, Any]
     if name == "smc":
-        eps = 1.2 * b.unknown + 0.05
+        # reach the surface s = c e + ė (|s(0)| = c e₀) within t_reach against the worst
+        # unknown: ṡ = −ε sign s + Δ gives t ≤ |s(0)| / (ε − Δ̄)
+        t_reach = min(_REACH_SHARE * problem.T, _REACH_MAX)
+        reach = b.unknown + w * b.initial_error / t_reach
+        eps = np.maximum(1.2 * b.unknown + 0.05, reach)
         # the switching torques Σ_k |M_jk| ε_k must fit in the effort limits: shrink the margin
         # (down to 2 %) until they do
         floor = 1.02 * b.unknown + 0.05
@@ -392,6 +394,26 @@ def design(name: str, problem: DesignProblem) -> Design:
             eps = np.maximum(floor, scale * eps)
         params = {"c": w, "epsilon": eps}
         _effort_warnings(robot, b, b.inertia_abs @ eps, "the switching term Σ|M| ε", warnings)
+        # switched once per control period, the sign law holds |s| only to about ε h: the
+        # error |e| ≈ ε h / c stays that far off
+        band = eps * dt / w
+        for j in np.flatnonzero(band > tol):
+            warnings.append(
+                f"joint {names[j]}: switched once per {dt * 1e3:g} ms period, the sign law keeps "
+                f"the error within about ε h / c = {band[j]:.2g} rad (ε = {eps[j]:.3g}), above "
+                f"the {tol:g} aimed at; a boundary layer (smc boundary_layer=...) or hosmc tracks "
+                "closer."
+            )
+        slow = np.flatnonzero(eps < reach * (1 - 1e-9))
+        if slow.size:
+            t = w * b.initial_error[slow] / np.maximum(eps[slow] - b.unknown[slow], 1e-12)
+            warnings.append(
+                f"joints {', '.join(names[j] for j in slow)}: within the effort limits ε "
+                f"reaches the sliding surface in up to {float(t.max()):.3g} s, beyond "
+                f"{t_reach:.3g} s (10 % of the run, at most 1 s): the first seconds track "
+                "loosely; a boundary layer (smc boundary_layer=...) keeps the switching torque "
+                "lower."
+            )
     elif name == "computed-torque":
         kp0 = np.full(robot.nv, w**2)
         kp = _cap(np.maximum(kp0, b.unknown / tol), np.ones(robot.nv), dt, names, "Kp", warnings)
@@ -445,16 +467,17 @@ def _hosmc(problem: DesignProblem, b: DesignBounds) -> dict[str, Any]:
     a_low, b_low = a_top / _GAIN_FLOOR, b_top / _GAIN_FLOOR
     fr = problem.friction
     if fr is not None and np.any(fr.coulomb > 0):
-        # the Coulomb friction flips at every velocity reversal, at any time: the adapted gains
-        # must not fall below what rejecting (the unknown part of) that step in t_r needs
+        # the Coulomb friction flips at every velocity reversal, at any time: a joint's adapted
+        # gains must not fall below what rejecting (the unknown part of) that step in t_r needs
         kn = problem.knowledge
         part = np.ones(kn.n)
         if kn.friction is not None:
             on = (kn.friction.damping > 0) | (kn.friction.coulomb > 0)
-            part[on] = max(kn.model_error, _COULOMB_RESIDUAL)
-        step = float(np.max(part * fr.coulomb / b.inertia_min)) / t_r
-        a_low = min(max(a_low, 1.5 * np.sqrt(step)), a_top / 2)
-        b_low = min(max(b_low, 1.1 * step), b_top / 2)
+            # knowing the friction and the rest of the model, nothing of the step is left
+            part[on] = 0.0 if kn.knows_bias else _COULOMB_RESIDUAL
+        step = part * fr.coulomb / b.inertia_min / t_r
+        a_low = np.maximum(a_low, np.minimum(1.5 * np.sqrt(step), a_top / 2))
+        b_low = np.maximum(b_low, np.minimum(1.1 * step, b_top / 2))
     h = problem.control_dt
     return {
         "a1": w**2 * e0 ** (1 - k1),

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -24,7 +24,7 @@ from hoctl.controllers.params import (
     gain_field,
     scalar_field,
 )
-from hoctl.errors import InvalidParameterError
+from hoctl.errors import InvalidParameterError, ShapeError
 
 __all__ = [
     "ADAPTATION_LAWS",
@@ -244,15 +244,24 @@ ADAPTATION_LAWS: dict[str, type[GainAdaptation]] = {
 
 
 # ---------------------------------------------------------------- parameters
-def _bounds_pair(value, what: str) -> tuple[float, float]:
-    if np.shape(value) != (2,):
-        raise InvalidParameterError(f"{what} must be a pair (low, high), got {value!r}.")
-    lo, hi = (float(v) for v in _as_float_array(value, what))
-    if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
+def _bounds_pair(value, what: str) -> tuple[Any, float]:
+    """``(low, high)``: ``low`` a number or one per joint ``(n,)``, ``high`` a number."""
+    try:
+        lo_raw, hi_raw = value
+    except (TypeError, ValueError):
+        raise InvalidParameterError(f"{what} must be a pair (low, high), got {value!r}.") from None
+    lo = _as_float_array(lo_raw, what)
+    hi = _as_float_array(hi_raw, what)
+    if lo.ndim > 1 or hi.ndim != 0:
         raise InvalidParameterError(
-            f"{what} must be (low, high) with 0 < low < high, got {(lo, hi)}."
+            f"{what} must be (low, high): low a number or one per joint, high a number; got "
+            f"{value!r}."
         )
-    return lo, hi
+    if not (np.all(np.isfinite(lo)) and np.isfinite(hi) and np.all(lo > 0) and np.all(lo < hi)):
+        raise InvalidParameterError(
+            f"{what} must be (low, high) with 0 < low < high, got {value!r}."
+        )
+    return (float(lo) if lo.ndim == 0 else lo), float(hi)
 
 
 @dataclass(frozen=True, eq=False)
@@ -272,8 +281,9 @@ class HOSMCParams(ControllerParams):
             initial gains ``α̂(0) = 1.5 √L``, ``β̂(0) = 1.1 L`` (Levant) unless given.
         alpha0: Initial α̂ (``None``: ``1.5 √L``).
         beta0: Initial β̂ (``None``: ``1.1 L``).
-        alpha_bounds: ``(α_min, α_max)`` projection bounds, ``0 < α_min < α_max``.
-        beta_bounds: ``(β_min, β_max)`` projection bounds.
+        alpha_bounds: ``(α_min, α_max)`` projection bounds, ``0 < α_min < α_max``; ``α_min``
+            a number or one per joint ``(n,)``.
+        beta_bounds: ``(β_min, β_max)`` projection bounds (as ``alpha_bounds``).
         gamma_alpha: Adaptation rate ω ("shtessel", default 10: the gains can grow by
             ≈ 7 per second off the sliding set) or γα ("moreno"), ≥ 0.
         gamma_beta: Adaptation rate γβ ("moreno"), ≥ 0.
@@ -293,8 +303,8 @@ class HOSMCParams(ControllerParams):
     lipschitz: Gain = gain_field(1.0)
     alpha0: Gain | None = gain_field(None, optional=True)
     beta0: Gain | None = gain_field(None, optional=True)
-    alpha_bounds: tuple[float, float] = (0.1, 10.0)
-    beta_bounds: tuple[float, float] = (0.1, 20.0)
+    alpha_bounds: tuple[Any, float] = (0.1, 10.0)
+    beta_bounds: tuple[Any, float] = (0.1, 20.0)
     gamma_alpha: Gain = gain_field(10.0, low_inclusive=True)
     gamma_beta: Gain = gain_field(1.0, low_inclusive=True)
     lyapunov_q: float = scalar_field(1.0)
@@ -312,6 +322,16 @@ class HOSMCParams(ControllerParams):
         object.__setattr__(self, "sigma_nominal", bool(self.sigma_nominal))
         for what in ("alpha_bounds", "beta_bounds"):
             object.__setattr__(self, what, _bounds_pair(getattr(self, what), what))
+
+    def check(self, n: int) -> None:
+        super().check(n)
+        for what in ("alpha_bounds", "beta_bounds"):
+            low = np.asarray(getattr(self, what)[0])
+            if low.ndim and low.shape != (n,):
+                raise ShapeError(
+                    f"{what}: the lower bound has {low.size} values for {n} joints; give one "
+                    "number or one per joint."
+                )
 
 
 # ---------------------------------------------------------------- controller
@@ -391,7 +411,9 @@ class HOSMC(Controller):
         u = self.surface.command(u_nom, u_vst, de)
         self._sigma = sigma
         fhat = self._compensation(e, de)
-        tau = self.knowledge.torque(q, dq, ref.ddq + u - fhat, self.dt or 0.0)
+        # the joints are to move by q̈_d + the nominal law; u_vst and f̂ reject the unknown
+        motion = ref.ddq + (u - u_vst)
+        tau = self.knowledge.torque(q, dq, ref.ddq + u - fhat, self.dt or 0.0, motion)
         # the states are replaced, not updated in place: the signals below stay valid
         self._signals = {
             "sigma": sigma,

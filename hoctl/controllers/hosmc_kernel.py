@@ -35,7 +35,7 @@ import numpy as np
 from hoctl._jit import clip, njit, numpy_sum
 from hoctl._numpy_loops import run_loops
 from hoctl.controllers.base import LawKernel
-from hoctl.controllers.kernels import DQ, OUT, Q, per_run, record, sign
+from hoctl.controllers.kernels import DQ, MOTION, OUT, Q, per_run, record, sign
 
 __all__ = ["NetworkKernel", "hosmc", "hosmc_fused", "hosmc_inputs", "hosmc_kernel"]
 
@@ -112,7 +112,7 @@ def hosmc(k, t, w, ref, G, C, S, W, H, N, L, wlog, record):
     ``wlog[k]`` = Ŵ (after it)."""
     g, c, s, h, nt, log = G[0], C[0], S[0], H[0], N[0], L[0]
     ism, linear, nn = c.ism, c.linear_surface, c.network
-    amin, amax, bmin, bmax = c.alpha_min, c.alpha_max, c.beta_min, c.beta_max
+    amax, bmax = c.alpha_max, c.beta_max
     dt = c.dt
     m = W.shape[2]
     prod = nt.prod[0]
@@ -144,6 +144,7 @@ def hosmc(k, t, w, ref, G, C, S, W, H, N, L, wlog, record):
                 w[OUT, b, i] = ref[2, k, i] + u - fhat
             else:
                 w[OUT, b, i] = ref[2, k, i] + u - 0.0
+            w[MOTION, b, i] = ref[2, k, i] + (u - u_vst)
             if record:
                 log.sigma[k, b, i] = sigma
                 log.alpha[k, b, i] = al
@@ -160,6 +161,7 @@ def hosmc(k, t, w, ref, G, C, S, W, H, N, L, wlog, record):
             if c.shtessel:
                 rate = dt * g.gamma_alpha[b, i] * math.sqrt(g.shtessel_gamma[b, i] / 2.0)
                 a_new = al + rate * (2.0 * active - 1.0)
+                amin, bmin = g.alpha_min[b, i], g.beta_min[b, i]
                 b_new = (2.0 * g.shtessel_eps[b, i]) * clip(a_new, amin, amax)
                 s.alpha[b, i] = clip(a_new, amin, amax)
                 s.beta[b, i] = clip(b_new, bmin, bmax)
@@ -167,6 +169,7 @@ def hosmc(k, t, w, ref, G, C, S, W, H, N, L, wlog, record):
                 s_u = sign_sigma * ua
                 dalpha = g.gamma_alpha[b, i] * (c.p_a * root + c.p_c * s_u)
                 dbeta = 2.0 * g.gamma_beta[b, i] * (c.p_c * root + c.p_b * s_u)
+                amin, bmin = g.alpha_min[b, i], g.beta_min[b, i]
                 s.alpha[b, i] = clip(al + dt * (dalpha * active), amin, amax)
                 s.beta[b, i] = clip(be + dt * (dbeta * active), bmin, bmax)
             if nn:
@@ -227,21 +230,21 @@ def hosmc_kernel(controller, steps: int, record_signals: bool) -> LawKernel | No
     gains = per_run(
         shape, a1=p.a1, a2=p.a2, lam=p.lam, gamma_alpha=p.gamma_alpha, gamma_beta=p.gamma_beta,
         dead_zone=p.dead_zone, shtessel_gamma=p.shtessel_gamma, shtessel_eps=p.shtessel_eps,
+        alpha_min=p.alpha_bounds[0], beta_min=p.beta_bounds[0],
         gamma=zeros if net is None else net.gamma, leakage=zeros if net is None else net.leakage,
         scale_e=1.0 if net is None else net.scale[:, 0],
         scale_de=1.0 if net is None else net.scale[:, 1],
     )  # fmt: skip
     if gains is None or per_run(shape, k1=p.k1, k2=controller.k2) is None:
         return None
-    (amin, amax), (bmin, bmax) = p.alpha_bounds, p.beta_bounds
+    amax, bmax = p.alpha_bounds[1], p.beta_bounds[1]
     Pm = getattr(controller.adaptation, "P", np.zeros((2, 2)))
     k1_sqrt = np.ndim(p.k1) == 0 and float(p.k1) == 0.5  # NumPy's x ** 0.5 is sqrt(x)
     flags = {name: False for name in STRATEGY_FLAGS}
     flags.update(controller.surface.kernel_flags)
     flags.update(controller.adaptation.kernel_flags)
     C = record({
-        **flags, "sigma_nominal": bool(p.sigma_nominal), "alpha_min": amin, "alpha_max": amax,
-        "beta_min": bmin, "beta_max": bmax,
+        **flags, "sigma_nominal": bool(p.sigma_nominal), "alpha_max": amax, "beta_max": bmax,
         "p_a": float(Pm[0, 0]), "p_c": float(Pm[0, 1]), "p_b": float(Pm[1, 1]),
         "dt": float(controller.dt), "k1_sqrt": bool(k1_sqrt), "network": net is not None,
         "leaky": bool(net is not None and net.leaky),
@@ -301,7 +304,7 @@ def hosmc_kernel(controller, steps: int, record_signals: bool) -> LawKernel | No
             logs["W"] = wlog.reshape(steps, n, m)
     return LawKernel(
         hosmc, (G, C, S, W, H, N, L, wlog), "accel", logs, hosmc_inputs, (G, C, S, H, N),
-        tuple(ufuncs), hosmc_fused,
+        tuple(ufuncs), hosmc_fused, motion=True,
     )  # fmt: skip
 
 

@@ -29,10 +29,13 @@ import numpy as np
 
 from hoctl._jit import njit, numpy_sum
 
-__all__ = ["DQ", "OUT", "Q", "numpy_sum", "per_run", "record", "sign"]
+__all__ = ["DQ", "MOTION", "OUT", "Q", "numpy_sum", "per_run", "record", "sign"]
 
-#: Rows of the simulator's work array a law uses: the measured state and the law's output.
-Q, DQ, OUT = 0, 1, 2
+#: Rows of the simulator's work array a law uses: the measured state, the law's output and
+#: (a law with ``LawKernel.motion``) the acceleration it expects the joints to take — its
+#: output without the terms that reject the unknown, which the known friction is timed with
+#: (:mod:`hoctl.controllers.knowledge`).
+Q, DQ, OUT, MOTION = 0, 1, 2, 3
 
 
 @njit

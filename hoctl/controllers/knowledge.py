@@ -12,24 +12,29 @@ use exactly the same model information:
 
 The external disturbance τ_d is never known.
 
-**Joint friction.** In the ``"exact"`` and ``"nominal"`` modes the controller also knows the
-joint friction its URDF states (``<dynamics damping="b" friction="f_c"/>``) and compensates it
-with the plant's smooth law: the torque adds
+**Joint friction.** In every mode the controller also knows the joint friction the URDF states
+(``<dynamics damping="b" friction="f_c"/>``, constants of the arm as M(q)'s are; the paper's
+``f`` has no friction term) and compensates it with the plant's smooth law: the torque adds
 
     τ_f = b ∘ v + f_c ∘ tanh(v / v_s),    v = q̇ + θ h a,
 
-the friction at a velocity inside the control period ``h`` (``a`` the desired acceleration;
-``v = q̇`` for a torque-output law such as PD). With the torque held over the period, a joint
-of inertia ``m`` whose friction has the slope ``c = b + f_c/v_s · sech²(q̇/v_s)`` changes its
-velocity by ``h a`` exactly (for the linearised friction) when
+the friction at a velocity inside the control period ``h`` (``a`` the acceleration the law
+expects the joints to take — its output less the terms that reject the unknown, ``motion=`` of
+:meth:`Knowledge.torque`; ``v = q̇`` for a torque-output law such as PD). With the torque
+held over the period, a joint of inertia ``m`` whose friction has the slope
+``c = b + f_c/v_s · sech²(q̇/v_s)`` changes its velocity by ``h a`` exactly (for the linearised
+friction) when
 
     θ = (x / (1 − e^{−x}) − 1) / x,    x = c h / m,
 
 from ``θ = ½`` (the friction at the period's mean velocity, a joint its inertia moves) to
 ``θ → 1`` (at its final velocity, a joint its friction holds: the light wrist whose friction
 time constant ``m / b`` is below ``h``, which ``M a`` alone would move ``b h / m`` times less than
-asked). ``m`` is ``M̂_jj`` at the zero configuration.
-The paper mode knows no friction unless given (``Knowledge.paper(robot, friction="urdf")``).
+asked). ``m`` is ``1 / (M̂⁻¹)_jj`` at the zero configuration, the inertia joint ``j`` moves
+under its own torque while the others move too. Timed with the expected motion rather than the
+whole output, the terms that reject a torque the model leaves out are applied through M̂ alone
+(a joint its friction holds would otherwise get ``b h / m`` times the torque they stand for).
+``friction="none"`` gives a controller blind to the friction.
 """
 
 from __future__ import annotations
@@ -108,7 +113,7 @@ class KnownFriction:
             )
         if not (b.any() or f.any()):
             return None
-        inertia = np.diag(model.mass_matrix(np.zeros(n))).copy()
+        inertia = 1.0 / np.diag(np.linalg.inv(model.mass_matrix(np.zeros(n))))
         return cls(b, f, float(vs), inertia)
 
     def torque(self, dq: np.ndarray, a: np.ndarray | None = None, h: float = 0.0) -> np.ndarray:
@@ -126,18 +131,6 @@ class KnownFriction:
             )
             v = dq + theta * (h * a)
         return self.damping * v + self.coulomb * np.tanh(v / vs)
-
-    def only(self, joints: np.ndarray) -> KnownFriction | None:
-        """This friction on the joints of the ``(n,)`` mask ``joints`` only (``None``: none)."""
-        keep = np.asarray(joints, dtype=bool)
-        if not keep.any():
-            return None
-        return KnownFriction(
-            np.where(keep, self.damping, 0.0),
-            np.where(keep, self.coulomb, 0.0),
-            self.velocity_scale,
-            self.inertia,
-        )
 
     def describe(self) -> dict[str, Any]:
         """Plain data."""
@@ -202,9 +195,9 @@ class Knowledge:
         return cls(robot, knows_bias=True, mode="exact", friction=friction)
 
     @classmethod
-    def paper(cls, robot: Robot, *, friction: Any = None) -> Knowledge:
-        """M(q) known, ``f = −M⁻¹(C q̇ + G)`` unknown (the paper's setting); the joint
-        friction is not known unless given."""
+    def paper(cls, robot: Robot, *, friction: Any = "urdf") -> Knowledge:
+        """M(q) and the URDF's joint friction known, ``f = −M⁻¹(C q̇ + G)`` unknown (the
+        paper's setting)."""
         return cls(robot, knows_bias=False, mode="paper", friction=friction)
 
     @classmethod
@@ -242,25 +235,32 @@ class Knowledge:
 
     def rebuild_friction(self) -> Any:
         """``known_friction=`` of :func:`~hoctl.controllers.make_controller` that rebuilds this
-        knowledge's friction, or ``None`` when it is the mode's default (the URDF's in
-        ``"exact"`` and ``"nominal"``, none otherwise)."""
-        default = "urdf" if self.mode in ("exact", "nominal") else "none"
-        if self.friction_spec == default:
+        knowledge's friction, or ``None`` when it is the default (the URDF's)."""
+        if self.friction_spec == "urdf":
             return None
         if self.friction_spec in ("urdf", "none"):
             return self.friction_spec
         return "none" if self.friction is None else self.friction.describe()
 
-    def torque(self, q: np.ndarray, dq: np.ndarray, a: np.ndarray, h: float = 0.0) -> np.ndarray:
+    def torque(
+        self,
+        q: np.ndarray,
+        dq: np.ndarray,
+        a: np.ndarray,
+        h: float = 0.0,
+        motion: np.ndarray | None = None,
+    ) -> np.ndarray:
         """``τ = M̂(q) a (+ Ĉ q̇ + Ĝ) (+ τ_f)`` [N·m] for ``(n,)`` or ``(B, n)`` arrays; ``h``
-        the control period [s] the known friction ``τ_f`` is taken over (module description)."""
+        the control period [s] the known friction ``τ_f`` is taken over, at the acceleration
+        ``motion`` the law expects the joints to take (default ``a``; see the module's
+        description)."""
         if self.knows_bias:
             tau = self._inertial.rnea_unchecked(q, dq, a)
         else:
             z = self._zeros if q.ndim == 1 else np.zeros_like(q)
             tau = self._inertial.rnea_unchecked(q, z, a)
         if self.friction is not None:
-            tau = tau + self.friction.torque(dq, a, h)
+            tau = tau + self.friction.torque(dq, a if motion is None else motion, h)
         return tau
 
     def holding_torque(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
@@ -282,13 +282,14 @@ class Knowledge:
             return self.model.gravity(q)
         return np.zeros(np.shape(q))
 
-    def kernel_torque(self, q, dq, out, output: str, *, batched: bool, h: float = 0.0):
+    def kernel_torque(self, q, dq, out, output: str, *, batched: bool, h: float = 0.0, motion=None):
         """The torque of a compiled law (:class:`~hoctl.controllers.LawKernel`) as a call made
         once per control period: ``torque() -> (B, n)`` [N·m] from the arrays the law reads
         and writes — ``q``, ``dq`` (the measured state) and ``out`` (its output), ``(n,)`` for
         one run or ``(B, n)`` — by ``output``: ``"accel"``, ``τ = M̂(q) out (+ Ĉ q̇ + Ĝ)`` (RNEA),
         or ``"torque+gravity"``, ``τ = out + Ĝ(q)``; the known friction added as
-        :meth:`torque` and :meth:`holding_torque` add it (``h``: the control period [s]).
+        :meth:`torque` and :meth:`holding_torque` add it (``h``: the control period [s];
+        ``motion``: the array of the acceleration the law expects, default ``out``).
 
         Returns:
             ``(torque, view)``: ``view`` the ``(1, n)`` array every call returns (Pinocchio's
@@ -304,6 +305,7 @@ class Knowledge:
         if output not in ("accel", "torque+gravity"):
             raise InvalidParameterError(f"unknown law output {output!r}.")
         holding, fr = self.holding_torque, self.friction
+        motion = out if motion is None else motion
         if output != "accel":
             if batched:
                 return (lambda: out + holding(q, dq)), None
@@ -321,13 +323,13 @@ class Knowledge:
 
             if fr is None:
                 return batch, None
-            return (lambda: batch() + fr.torque(dq, out, h)), None
+            return (lambda: batch() + fr.torque(dq, motion, h)), None
         rnea, model, data = pin.rnea, inertial.model, inertial.data
         bias = dq if self.knows_bias else np.zeros(n)
         if fr is not None:
 
             def compensated():
-                return (rnea(model, data, q, bias, out) + fr.torque(dq, out, h))[None, :]
+                return (rnea(model, data, q, bias, out) + fr.torque(dq, motion, h))[None, :]
 
             return compensated, None
         view = live_view(lambda: rnea(model, data, q, bias, out), data.tau.reshape(1, n))
@@ -354,9 +356,9 @@ def as_knowledge(
     Args:
         model: The robot (or a :class:`Knowledge`, returned as it is).
         uncertainty: The mode name (default ``"paper"``) or a :class:`Knowledge`.
-        friction: The joint friction the controller knows: ``"auto"`` (the mode's: the URDF's
-            in ``"exact"`` and ``"nominal"``, none in ``"paper"``), ``"urdf"``, ``"none"``, or
-            a plant's resolved friction (see :class:`Knowledge`).
+        friction: The joint friction the controller knows: ``"auto"`` (the default: the
+            URDF's), ``"urdf"``, ``"none"``, or a plant's resolved friction (see
+            :class:`Knowledge`).
     """
     if isinstance(model, Knowledge) or isinstance(uncertainty, Knowledge):
         given = model if isinstance(model, Knowledge) else uncertainty

@@ -61,7 +61,8 @@ class SMC(Controller):
             switch = np.sign(s)
         self._s = s
         a = ref.ddq - p.c * de - p.epsilon * switch
-        return self.knowledge.torque(q, dq, a, self.dt or 0.0)
+        # the joints are to move by q̈_d − c ė; the switching term rejects the unknown
+        return self.knowledge.torque(q, dq, a, self.dt or 0.0, ref.ddq - p.c * de)
 
     def signals(self):
         return {} if self._s is None else {"s": self._s}

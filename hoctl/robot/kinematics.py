@@ -5,8 +5,10 @@ Pinocchio (``forwardKinematics``, ``updateFramePlacements``, ``computeFrameJacob
 
 The **tool frame** — the default ``frame`` of every call — is the frame carried by the last joint
 of the chain whose name marks a tool centre point (``tcp``, then ``tool``, then ``ee`` /
-``end_effector``, then ``flange``), else the link deepest below that joint; ``frame=`` names any
-other frame of :attr:`Kinematics.frames` (``hoctl info ROBOT`` lists them).
+``end_effector``, then ``flange``), else the link deepest below that joint — never a link a
+locked gripper's joint moves (a finger): the end of the main chain or the gripper's base;
+``frame=`` names any other frame of :attr:`Kinematics.frames` (``hoctl info ROBOT`` lists
+them).
 
 Twists and Jacobian rows are ordered linear then angular: ``[v; ω]`` [m/s; rad/s]. The reference
 frame of a velocity or Jacobian is one of
@@ -56,7 +58,9 @@ class Kinematics:
     def tool_frame(self) -> str:
         """The default frame of the kinematic calls (see the module's docstring)."""
         if self._tool_frame is None:
-            self._tool_frame = _tool_frame(self._model, self._pin, self.frames)
+            desc = getattr(self, "_description", None)
+            fingers = set(desc.gripper_links) if desc is not None else set()
+            self._tool_frame = _tool_frame(self._model, self._pin, self.frames, fingers)
         return self._tool_frame
 
     def frame_id(self, frame: str | None = None) -> int:
@@ -179,11 +183,13 @@ def _stack(one, q, batched, shape, *more) -> np.ndarray:
     return out
 
 
-def _tool_frame(model, pin, frames: tuple[str, ...]) -> str:
-    """The tool frame: see the module's docstring."""
+def _tool_frame(model, pin, frames: tuple[str, ...], fingers=frozenset()) -> str:
+    """The tool frame: see the module's docstring (``fingers``: the links a locked gripper's
+    joints move, never taken)."""
     last = model.njoints - 1
     body = pin.FrameType.BODY, pin.FrameType.OP_FRAME
     carried = [f for f in model.frames if f.parentJoint == last and f.type in body]
+    carried = [f for f in carried if f.name not in fingers] or carried
     if not carried:  # no movable joint: the last link
         return frames[-1]
     for key in TOOL_NAMES:

@@ -39,8 +39,9 @@ def _build_model(xml: str, where: str):
         raise URDFError(f"Pinocchio could not build a model from {where}: {exc}") from exc
 
 
-#: Joint names taken for a gripper's (locked unless ``lock_grippers=False`` or named in ``joints``).
-GRIPPER_PATTERN = re.compile(r"finger|gripper|grip|claw|jaw", re.IGNORECASE)
+#: Joint (or child link) names taken for a gripper's (locked unless ``lock_grippers=False`` or
+#: named in ``joints``).
+GRIPPER_PATTERN = re.compile(r"finger|gripper|grip|claw|jaw|knuckle|hand", re.IGNORECASE)
 
 
 def _check_model_matches(model, doc, where: str) -> None:
@@ -111,6 +112,78 @@ def _check_model_matches(model, doc, where: str) -> None:
             )
 
 
+def _below(doc) -> dict[str, list]:
+    """The joints under each link: ``link name -> [joint specs whose parent it is]``."""
+    under: dict[str, list] = {}
+    for j in doc.joints:
+        under.setdefault(j.parent, []).append(j)
+    return under
+
+
+def _subtree(under, link: str) -> list:
+    """Every joint below ``link``."""
+    out, todo = [], [link]
+    while todo:
+        for j in under.get(todo.pop(), ()):
+            out.append(j)
+            todo.append(j.child)
+    return out
+
+
+def gripper_joints(doc, candidates: list[str]) -> list[str]:
+    """The joints of ``candidates`` that belong to a gripper, as grippers are built:
+
+    - a joint whose name says so (:data:`GRIPPER_PATTERN`) and below which every movable
+      joint is a gripper's too (or mimics one): the hand's joints, not an arm joint named
+      ``hand_joint`` that carries the wrist;
+    - the driver of a mimic group (a joint other joints mimic) below which every movable joint
+      mimics it or is itself a gripper's (a Robotiq's or xArm's ``*_knuckle_joint`` /
+      ``drive_joint``, not a palletizer's parallelogram, which carries more arm joints);
+    - a last joint (nothing movable below it) whose child link is a gripper's by name (a
+      single-jaw hobby arm's ``Revolute 7`` moving ``gripper-moving-part``).
+    """
+    under = _below(doc)
+    spec = doc.joint_map
+    drivers = {j.mimic for j in doc.joints if j.mimic is not None}
+    found: set[str] = set()
+    # from the leaves up: a joint is a gripper's when everything movable below it is
+    for j in reversed(_topological(doc)):
+        if j.type == "fixed":
+            continue
+        below = [b for b in _subtree(under, j.child) if b.type != "fixed"]
+        if not all(b.name in found or b.mimic is not None for b in below):
+            continue
+        if (
+            GRIPPER_PATTERN.search(j.name)
+            or (j.name in drivers and below)
+            or (not below and GRIPPER_PATTERN.search(j.child))
+        ):
+            found.add(j.name)
+    return [n for n in candidates if n in found and spec[n].mimic is None]
+
+
+def _moved_links(doc, joints) -> tuple[str, ...]:
+    """The links the joints ``joints`` (and the joints mimicking them) move."""
+    under, spec = _below(doc), doc.joint_map
+    names = set(joints) | {j.name for j in doc.joints if j.mimic in set(joints)}
+    links: list[str] = []
+    for name in sorted(names):
+        child = spec[name].child
+        links += [child] + [j.child for j in _subtree(under, child)]
+    return tuple(dict.fromkeys(links))
+
+
+def _topological(doc) -> list:
+    """The joints from the root down (parents before children)."""
+    under = _below(doc)
+    children = {j.child for j in doc.joints}
+    roots = [link for link in under if link not in children]
+    out = []
+    for root in roots:
+        out.extend(_subtree(under, root))
+    return out
+
+
 def _select_joints(model, doc, joints, floating_base: bool, where: str, weld: bool, grippers: bool):
     """Return (actuated joint names in model order, locked joint ids, locked gripper names)."""
     movable = [model.names[j] for j in range(1, model.njoints)]
@@ -132,7 +205,7 @@ def _select_joints(model, doc, joints, floating_base: bool, where: str, weld: bo
             )
         selected = [n for n in movable if spec[n].mimic is None and n not in free]
         if grippers:
-            gripper_locked = [n for n in selected if GRIPPER_PATTERN.search(n)]
+            gripper_locked = gripper_joints(doc, selected)
             if len(gripper_locked) < len(selected):  # never lock the whole robot
                 selected = [n for n in selected if n not in gripper_locked]
             else:
@@ -359,6 +432,7 @@ def load_robot(
             sha256=hashlib.sha256(src.urdf.read_bytes()).hexdigest(),
             locked_values=locked_values,
             gripper_locked=tuple(gripper_locked),
+            gripper_links=_moved_links(doc, gripper_locked),
         ),
         n_threads=n_threads,
     )

@@ -36,6 +36,8 @@ class RobotDescription:
         sha256: SHA-256 of the URDF file's bytes, or ``None``.
         locked_values: Position of each scalar locked joint [rad or m], by name.
         gripper_locked: The gripper joints locked because ``joints`` was not given.
+        gripper_links: The links those joints (and the joints mimicking them) move: a finger
+            is never the default tool frame.
     """
 
     source: str | None = None
@@ -49,6 +51,7 @@ class RobotDescription:
     sha256: str | None = None
     locked_values: tuple[tuple[str, float], ...] = ()
     gripper_locked: tuple[str, ...] = ()
+    gripper_links: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -337,6 +337,7 @@ def _check_inertial(link, where: str, strict: bool) -> float:
 
 def _joint_specs(urdf, where: str) -> tuple[JointSpec, ...]:
     specs = []
+    negative: list[str] = []
     for j in urdf.robot.joints:
         lim = j.limit
         lower, upper = -math.inf, math.inf
@@ -346,11 +347,15 @@ def _joint_specs(urdf, where: str) -> tuple[JointSpec, ...]:
                 velocity = float(lim.velocity)
             if lim.effort is not None:
                 effort = float(lim.effort)
-            if velocity < 0 or effort < 0:
+            if not (math.isfinite(velocity) or velocity == math.inf) or not (
+                math.isfinite(effort) or effort == math.inf
+            ):
                 raise URDFError(
-                    f"{where}: joint '{j.name}' has a negative velocity or effort limit; "
-                    "limits must be >= 0."
+                    f"{where}: joint '{j.name}' has a velocity or effort limit that is not a "
+                    "number; give one >= 0 (0: no limit)."
                 )
+            if velocity < 0 or effort < 0:
+                negative.append(j.name)
             velocity = velocity if velocity > 0 else math.inf
             effort = effort if effort > 0 else math.inf
             if j.type in ("revolute", "prismatic"):
@@ -374,6 +379,13 @@ def _joint_specs(urdf, where: str) -> tuple[JointSpec, ...]:
             )
         )
     names = {spec.name for spec in specs}
+    if negative:
+        warnings.warn(
+            f"{where}: joints {listed(negative)} give a negative velocity or effort limit, read "
+            "as no limit (as ROS tools read it); give the real limits if hoctl is to check them.",
+            HoctlWarning,
+            stacklevel=4,
+        )
     dangling = [s.name for s in specs if s.mimic is not None and s.mimic not in names | {s.name}]
     selfish = [s.name for s in specs if s.mimic == s.name]
     if selfish:
@@ -460,13 +472,21 @@ def _rename_links_named_like_joints(root) -> dict[str, str]:
 def _rewrite(
     root, base_dir: Path | None, package_dirs, where: str, check_meshes: bool, allowed: list[Path]
 ):
-    """Continuous joints → unbounded revolute; mesh filenames → absolute paths; links named like a
-    joint renamed."""
+    """Continuous joints → unbounded revolute; negative effort and velocity limits → 0 (none);
+    mesh filenames → absolute paths; links named like a joint renamed."""
     from lxml import etree
 
     renamed = _rename_links_named_like_joints(root)
 
     for el in root.findall("joint"):
+        lim = el.find("limit")
+        for key in ("effort", "velocity") if lim is not None else ():
+            try:
+                negative = float(lim.get(key, "0")) < 0
+            except ValueError:
+                negative = False
+            if negative:  # ROS's "no limit" (the joint specs warn): Pinocchio's 0
+                lim.set(key, "0")
         if el.get("type") == "continuous":
             el.set("type", "revolute")
             lim = el.find("limit")

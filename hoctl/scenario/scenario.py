@@ -31,7 +31,7 @@ __all__ = [
 #: Controllers a scenario compares unless it names its own.
 DEFAULT_CONTROLLERS = ("smc", "hosmc-nna", "hosmc-nn-pso", "hosmc-nn-ipso")
 #: Values of :attr:`Scenario.friction_compensation`.
-FRICTION_COMPENSATION = ("auto", "on", "off")
+FRICTION_COMPENSATION = ("on", "off")
 
 
 # ---------------------------------------------------------------- reference sections
@@ -249,9 +249,10 @@ class Scenario:
             designed gains account for it (its viscous torque on the tube, its Coulomb friction
             in the disturbance bound).
         friction_compensation: Whether the controllers compensate the plant's joint friction
-            (:mod:`hoctl.controllers.knowledge`): ``"auto"`` (default: in the ``"exact"`` and
-            ``"nominal"`` modes, which know the model), ``"on"`` (the ``"paper"`` mode too) or
-            ``"off"``. A compensating controller knows the friction the plant has (``friction``).
+            (:mod:`hoctl.controllers.knowledge`): ``"on"`` (default, in every uncertainty mode:
+            the URDF states the friction as it states M(q)) or ``"off"`` (the controllers are
+            blind to it). A compensating controller knows the friction the plant has
+            (``friction``).
     """
 
     robot: str = "three_joint_arm"
@@ -277,7 +278,7 @@ class Scenario:
     actuator: Any = None
     payload_change: Any = None
     friction: Any = "urdf"
-    friction_compensation: str = "auto"
+    friction_compensation: str = "on"
 
     def __post_init__(self) -> None:
         self._import_controllers()
@@ -456,30 +457,16 @@ class Scenario:
         return ctrl
 
     def known_friction(self, robot, uncertainty=None):
-        """The joint friction a controller of this scenario compensates on ``robot`` in mode
-        ``uncertainty`` (default the scenario's), by :attr:`friction_compensation`: ``"on"``
-        the plant's (:meth:`plant_friction`); ``"auto"`` the plant's in the ``"exact"`` and
-        ``"nominal"`` modes and, in the ``"paper"`` mode, on the joints its friction dominates
-        (time constant below two control periods: the design names those below one, which no
-        law blind to the friction serves); ``"off"`` none (``"none"``)."""
-        mode = self.uncertainty if uncertainty is None else uncertainty
-        fr = self.plant_friction(robot) if self.friction_compensation != "off" else None
-        if fr is None:
+        """The joint friction a controller of this scenario compensates on ``robot``: the
+        plant's (:meth:`plant_friction`; ``"urdf"`` when that is the URDF's) unless
+        :attr:`friction_compensation` is ``"off"`` (then ``"none"``). ``uncertainty`` is
+        accepted for symmetry with :meth:`design_problem`: every mode knows it."""
+        if self.friction_compensation == "off":
             return "none"
-        from hoctl.controllers import KnownFriction
-
-        everywhere = self.friction_compensation == "on" or mode in ("exact", "nominal")
-        if everywhere and isinstance(self.friction, str) and self.friction == "urdf":
+        if isinstance(self.friction, str) and self.friction == "urdf":
             return "urdf"  # the URDF's friction, the plant's too
-        known = KnownFriction.of(fr, robot)
-        if not everywhere:
-            from hoctl.controllers.design import friction_dominated
-
-            ref = self.build_reference(robot)
-            q = ref(np.linspace(0.0, self.T, 50))[0]
-            h = self.control_dt or self.dt
-            known = known.only(friction_dominated(robot, fr.damping, q, h, periods=2.0))
-        return "none" if known is None else known
+        fr = self.plant_friction(robot)
+        return "none" if fr is None else fr
 
     def design_problem(self, robot, uncertainty=None, known_friction="auto"):
         """The :class:`~hoctl.controllers.design.DesignProblem` of this scenario on ``robot``

@@ -106,7 +106,7 @@ def run_compiled(s: Any, plan: CompiledPlan) -> _Log:
     w[kn.LIMIT] = np.asarray(plant.effort_limits, dtype=float)
     w[kn.BOUND] = np.broadcast_to(s.bound, (n,))
     # the controller's rows: the plant's own, or (a sensor, noise) the measured state apart
-    m = np.zeros((3, B, n)) if plan.measured else w
+    m = np.zeros((4, B, n)) if plan.measured else w  # Q, DQ, OUT, MOTION
     env = _Effects(s, w, m, plan, B, n, kn)
     loop = _single_loop if not batched else _batch_loop
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
@@ -218,15 +218,16 @@ def _single_loop(s, law, w, m, ref, logs, log, kn, B, n, step, env) -> None:
     controller's torque and the plant's step read Pinocchio's results through views of its
     ``Data`` where they are views)."""
     from hoctl._jit import bound
-    from hoctl.controllers.kernels import DQ, OUT, Q
+    from hoctl.controllers.kernels import DQ, MOTION, OUT, Q
 
     plant, controller = s.plant, s.controller
     fn, args, pre, pre_args, calls, _operands = _law(law, bool(s.record_signals))
     td, sub, K, t_all = s.tau_d_half, s.sub, s.t.size, s.t
     saturate, alive = bool(s.saturate), log.alive
     torque, tau_view = controller.knowledge.kernel_torque(
-        m[Q, 0], m[DQ, 0], m[OUT, 0], law.output, batched=False, h=float(s.control_dt)
-    )
+        m[Q, 0], m[DQ, 0], m[OUT, 0], law.output, batched=False, h=float(s.control_dt),
+        motion=m[MOTION, 0] if law.motion else None,
+    )  # fmt: skip
     t0 = t_all[0]  # every argument keeps its type: the kernels, called without dispatch
     fn = bound(fn, 0, t0, m, ref, *args)
     pre = pre and bound(pre, 0, t0, m, ref, *pre_args)
@@ -283,15 +284,16 @@ def _single_loop(s, law, w, m, ref, logs, log, kn, B, n, step, env) -> None:
 def _batch_loop(s, law, w, m, ref, logs, log, kn, B, n, step, env) -> None:
     """The loop of a batch: the batched Pinocchio calls (``InParallel``); a run that diverges
     is frozen (last finite state, zero torque) while the others go on."""
-    from hoctl.controllers.kernels import DQ, OUT, Q
+    from hoctl.controllers.kernels import DQ, MOTION, OUT, Q
 
     plant, controller = s.plant, s.controller
     fn, args, pre, pre_args, calls, _operands = _law(law, bool(s.record_signals))
     td, sub, K, t_all = s.tau_d_half, s.sub, s.t.size, s.t
     saturate, alive = bool(s.saturate), log.alive
     torque, _ = controller.knowledge.kernel_torque(
-        m[Q], m[DQ], m[OUT], law.output, batched=True, h=float(s.control_dt)
-    )
+        m[Q], m[DQ], m[OUT], law.output, batched=True, h=float(s.control_dt),
+        motion=m[MOTION] if law.motion else None,
+    )  # fmt: skip
     record_step, extra = env.record(kn)
     stage_torque, freeze, measure = kn.stage_torque, kn.freeze, env.measure
     switching = _switches(plant)

@@ -46,11 +46,12 @@ __all__ = [
     "state_finite",
 ]
 
-#: Rows of the work array beyond the law's (``Q``, ``DQ``, ``OUT``): the RK4 stage state and
-#: velocities, the four accelerations, the torque minus the disturbance, the applied torque, the
-#: saturation counts, the effort limits, the divergence bound and the state before the step.
-QS, V2, V3, V4, A1, A2, A3, A4, TEFF, TAU, SAT, LIMIT, BOUND, QPREV = range(3, 17)
-ROWS = 17
+#: Rows of the work array beyond the law's (``Q``, ``DQ``, ``OUT``, ``MOTION``): the RK4 stage
+#: state and velocities, the four accelerations, the torque minus the disturbance, the applied
+#: torque, the saturation counts, the effort limits, the divergence bound and the state before
+#: the step.
+QS, V2, V3, V4, A1, A2, A3, A4, TEFF, TAU, SAT, LIMIT, BOUND, QPREV = range(4, 18)
+ROWS = 18
 
 
 @njit
