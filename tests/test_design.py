@@ -125,3 +125,22 @@ def test_cli(capsys):
     assert "designed parameters" in text and "alpha0" in text and "joint2" in text
     assert main(["design", "--controller", "nope"]) == 2
     assert "no design for controller" in capsys.readouterr().err
+
+
+def test_design_takes_the_robot_and_scenario_options_of_simulate(capsys):
+    """`hoctl design` with simulate's options: the friction, the rotor inertia, the joints."""
+    from hoctl.cli import main
+
+    def designed(*flags):
+        assert main(["design", "--robot", "xarm7", "--controller", "pd", "--T", "2", *flags,
+                     "--json"]) == 0  # fmt: skip
+        return json.loads(capsys.readouterr().out)
+
+    blind = designed("--friction-compensation", "off")
+    assert any(w.startswith("joint joint7: its friction") for w in blind["warnings"])
+    for fix in (["--no-friction"], ["--armature", "joint7=0.01"], []):
+        d = designed("--friction-compensation", "off", *fix) if fix else designed()
+        assert not any(w.startswith("joint joint7: its friction") for w in d["warnings"]), fix
+    four = designed("--joints", "joint1", "joint2", "joint3", "joint4")
+    assert four["joint_names"] == ["joint1", "joint2", "joint3", "joint4"]
+    assert len(four["params"]["kp"]) == 4

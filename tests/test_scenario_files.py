@@ -107,6 +107,7 @@ _TOP_SAMPLES = {
     "actuator.lag": 0.005, "payload.t": 0.5, "payload.mass": 0.3, "payload.offset": [0, 0, 0.01],
     "friction.model": "stick-slip", "friction.damping": {"joint2": 0.1},
     "friction.coulomb": [0.1, 0.2, 0.3], "friction.velocity_scale": 0.02,
+    "friction.compensation": "off",
 }  # fmt: skip
 _REFERENCE_SAMPLES = {
     "sinusoid": {"amplitude": 0.05, "omega": 2.0, "offset": "home"},

@@ -7,7 +7,8 @@ import argparse
 
 import numpy as np
 
-from hoctl.cli._common import add_command, add_import_option, finite, format_table, print_json
+from hoctl.cli._common import add_command, add_import_option, format_table, print_json
+from hoctl.cli._scenario import add_scenario_options
 
 __all__ = ["register"]
 
@@ -19,25 +20,11 @@ def register(sub) -> None:
         "Design a controller's gains from the model of a robot (the bounds of what it cannot "
         "compensate along the scenario's reference) and print them with those bounds.",
         "hoctl design --robot ur5 --controller smc --uncertainty paper\n"
-        "  hoctl design --robot panda --controller hosmc-nna --json",
+        "  hoctl design --robot panda --controller hosmc-nna --json\n"
+        "  hoctl design --robot arm.urdf --armature joint6=0.01 --no-friction --controller pd",
     )
-    p.add_argument(
-        "--robot", default=None, help="robot name or URDF path (default: three_joint_arm)"
-    )
-    p.add_argument("--joints", nargs="+", metavar="JOINT", help="joints to control (others locked)")
-    p.add_argument(
-        "--fixed-base", action="store_true", help="weld a floating base to the world (so100, ...)"
-    )
+    add_scenario_options(p)
     p.add_argument("--controller", default="hosmc-nna", help="controller name (default hosmc-nna)")
-    p.add_argument(
-        "--uncertainty", default=None, help="paper (default), exact or nominal: what it knows"
-    )
-    p.add_argument(
-        "--T", type=finite(0.0, open_min=True), default=None, help="horizon of the scenario [s]"
-    )
-    p.add_argument(
-        "--disturbance", default=None, help="paper, effort or none (default: the scenario's)"
-    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     add_import_option(p)
     p.set_defaults(run=run)

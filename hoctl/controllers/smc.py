@@ -61,8 +61,9 @@ class SMC(Controller):
             switch = np.sign(s)
         self._s = s
         a = ref.ddq - p.c * de - p.epsilon * switch
-        # the joints are to move by q̈_d − c ė; the switching term rejects the unknown
-        return self.knowledge.torque(q, dq, a, self.dt or 0.0, ref.ddq - p.c * de)
+        # the switching term both reaches the surface and rejects the unknown: the known
+        # friction is timed with the whole output
+        return self.knowledge.torque(q, dq, a, self.dt or 0.0)
 
     def signals(self):
         return {} if self._s is None else {"s": self._s}

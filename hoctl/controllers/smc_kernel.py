@@ -7,7 +7,7 @@ import numpy as np
 
 from hoctl._jit import clip, njit
 from hoctl.controllers.base import LawKernel
-from hoctl.controllers.kernels import DQ, MOTION, OUT, Q, per_run, record, sign
+from hoctl.controllers.kernels import DQ, OUT, Q, per_run, record, sign
 
 __all__ = ["smc", "smc_kernel"]
 
@@ -30,7 +30,6 @@ def smc(k, t, w, ref, G, log, record):
             if record:
                 log[k, b, i] = s
             w[OUT, b, i] = ref[2, k, i] - g.c[b, i] * de - g.epsilon[b, i] * switch
-            w[MOTION, b, i] = ref[2, k, i] - g.c[b, i] * de
 
 
 def smc_kernel(controller, steps: int, record_signals: bool) -> LawKernel | None:
@@ -44,4 +43,4 @@ def smc_kernel(controller, steps: int, record_signals: bool) -> LawKernel | None
     G = record({**gains, "layered": bool(np.any(np.asarray(p.boundary_layer) > 0))})
     s = np.zeros((steps if record_signals else 1, *shape))
     logs = {"s": s if controller.batch else s[:, 0]} if record_signals else {}
-    return LawKernel(smc, (G, s), "accel", logs, motion=True)
+    return LawKernel(smc, (G, s), "accel", logs)

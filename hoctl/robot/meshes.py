@@ -53,7 +53,8 @@ def mesh_problem(path: str | Path) -> str | None:
     """Why the mesh at ``path`` cannot be shown, or ``None`` if it looks readable.
 
     Args:
-        path: A mesh file (``.stl``, ``.dae``, ``.obj``; other formats are not checked).
+        path: A mesh file (``.stl``, ``.dae``, ``.obj``, ``.gltf``, ``.glb``; other formats
+            are not checked).
 
     Returns:
         A short reason (``"truncated binary STL: 1000 bytes for 20 triangles"``), or ``None``.
@@ -66,7 +67,7 @@ def mesh_problem(path: str | Path) -> str | None:
     if size > MAX_MESH_BYTES:
         return f"is {size / 2**20:.1f} MiB, more than the {MAX_MESH_BYTES // 2**20} MiB cap"
     suffix = path.suffix.lower()
-    if suffix not in (".stl", ".dae", ".obj"):
+    if suffix not in (".stl", ".dae", ".obj", ".gltf", ".glb"):
         return None
     try:
         data = path.read_bytes()
@@ -74,7 +75,46 @@ def mesh_problem(path: str | Path) -> str | None:
         return f"cannot be read ({exc.strerror or exc})"
     if not data:
         return "is empty"
+    if suffix in (".gltf", ".glb"):
+        return _gltf(data, path, binary=suffix == ".glb")
     return {".stl": _stl, ".dae": _dae, ".obj": _obj}[suffix](data)
+
+
+def _gltf(data: bytes, path: Path, binary: bool) -> str | None:
+    """A glTF 2.0 file: its JSON readable, and every buffer and image it names either embedded
+    (``data:``) or a file beside it, inside its folder (no other file is read)."""
+    import json
+
+    if binary:
+        if len(data) < 20 or data[:4] != b"glTF":
+            return "is not a binary glTF file (no 'glTF' header)"
+        version, length = struct.unpack_from("<II", data, 4)
+        (chunk, kind) = struct.unpack_from("<I4s", data, 12)
+        if version != 2 or length != len(data) or kind != b"JSON" or 20 + chunk > len(data):
+            return "is a truncated or malformed binary glTF"
+        text = data[20 : 20 + chunk]
+    else:
+        text = data
+    try:
+        doc = json.loads(text.decode("utf-8"))
+    except (UnicodeDecodeError, ValueError) as exc:
+        return f"is not a readable glTF JSON ({exc})"
+    if not isinstance(doc, dict) or not isinstance(doc.get("asset"), dict):
+        return "is JSON but not glTF (no 'asset')"
+    folder = path.resolve().parent
+    for what in ("buffers", "images"):
+        for entry in doc.get(what, []) or []:
+            uri = entry.get("uri") if isinstance(entry, dict) else None
+            if uri is None or uri.startswith("data:"):
+                continue
+            from urllib.parse import unquote
+
+            target = (folder / unquote(uri)).resolve()
+            if folder not in target.parents:
+                return f"names the file '{uri}' outside its folder (refused)"
+            if what == "buffers" and not target.is_file():
+                return f"names the buffer '{uri}', which is not beside it"
+    return None
 
 
 def _stl(data: bytes) -> str | None:

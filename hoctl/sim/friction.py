@@ -37,8 +37,9 @@ The steps are the integrators ``"imex-ars222"`` and ``"time-stepping"`` of
 :mod:`hoctl.sim.integrators` (a result's ``meta["integrator"]`` names the one taken). Each implicit
 equation ``M (V − r) = s τ_f(V)`` is a strictly convex minimisation, solved to round-off by
 :mod:`hoctl.sim.friction_kernels`; both simulation loops call the same code, so they agree to the
-last bit. The controller's model never includes the friction (it is what the
-controller does not know); the gain design bounds it (:mod:`hoctl.controllers.design`).
+last bit. The controllers compensate the friction the plant has unless a scenario says
+``friction_compensation="off"`` (:mod:`hoctl.controllers.knowledge`); the gain design bounds
+what is left (:mod:`hoctl.controllers.design`).
 """
 
 from __future__ import annotations

@@ -1,7 +1,9 @@
 """A robot's Pinocchio visual model as three.js geometries, each converted once per robot.
 
 URDF primitives (box, cylinder, cone, sphere, capsule, ellipsoid) become three.js geometries, mesh
-files (``.dae``, ``.obj``, ``.stl``) are embedded byte for byte. A tinted arm (several results,
+files (``.dae``, ``.obj``, ``.stl``) are embedded byte for byte, and the meshes of other formats
+Pinocchio reads (``.gltf``, ``.glb``, ...: assimp's) as the triangles it read, at most
+:data:`MESH_TRIANGLES` of them. A tinted arm (several results,
 the ghosts) does not show a mesh file's own materials, so it takes a lighter form of the mesh
 instead (:func:`simplified`): the triangles Pinocchio loaded, reduced to at most
 :data:`SIMPLIFY_TRIANGLES` by quadric decimation (fast-simplification), as typed arrays — which the
@@ -28,6 +30,7 @@ __all__ = [
     "EXT_FLOAT32",
     "EXT_UINT8",
     "EXT_UINT32",
+    "MESH_TRIANGLES",
     "SIMPLIFY_TRIANGLES",
     "Part",
     "Visual",
@@ -44,6 +47,8 @@ __all__ = [
 EXT_UINT8, EXT_UINT32, EXT_FLOAT32 = 0x12, 0x16, 0x17
 #: Most triangles of a simplified mesh (a link of UR5 has 2 000-30 000 as shipped).
 SIMPLIFY_TRIANGLES = 3000
+#: Most triangles of a mesh embedded as its triangles (a glTF link; more are decimated).
+MESH_TRIANGLES = 100_000
 
 _MESH_FORMATS = {".dae": "dae", ".obj": "obj", ".stl": "stl"}
 _UUID_NS = uuid.UUID("8d7f6c2e-3b1a-4f5e-9c0d-2a6b4e8f1c37")
@@ -286,10 +291,21 @@ def _geometry_parts(gobj: Any, robot_name: str) -> list[Part]:
         p = part(key, {"type": "_meshfile_geometry", "format": fmt, "data": payload})
         p.mesh = geo if hasattr(geo, "num_tris") else None
         return [p]
+    if path is not None and path.is_file() and int(getattr(geo, "num_tris", 0) or 0) > 0:
+        # a format three.js's loaders here do not read (glTF: Drake's models): the triangles
+        # Pinocchio read with assimp
+        key = f"mesh:{path.resolve()}"
+        scale = np.asarray(gobj.meshScale, dtype=float).ravel()[:3]
+        data = _triangles(geo, scale, MESH_TRIANGLES, stable_uuid("geometry", key))
+        if data is not None:
+            p = part(key, data)
+            p.mesh = geo
+            p.light = _triangles(geo, scale, SIMPLIFY_TRIANGLES, stable_uuid("light", key))
+            return [p]
     warnings.warn(
         f"robot '{robot_name}': geometry '{gobj.name}' ({kind}, mesh '{gobj.meshPath}') cannot be "
-        "shown (supported: boxes, cylinders, cones, spheres, capsules, ellipsoids and .dae, "
-        ".obj, .stl meshes); it is left out.",
+        "shown (supported: boxes, cylinders, cones, spheres, capsules, ellipsoids and the "
+        "meshes Pinocchio reads: .dae, .obj, .stl, .gltf, .glb, ...); it is left out.",
         HoctlWarning,
         stacklevel=3,
     )
@@ -325,13 +341,16 @@ def simplified(part: Part, scale: np.ndarray) -> dict | None:
     """
     if part.light is not None or part.mesh is None:
         return part.light
-    try:
-        import fast_simplification
-    except ImportError:
-        return None
+    part.light = _triangles(part.mesh, scale, SIMPLIFY_TRIANGLES, stable_uuid("light", part.key))
+    return part.light
+
+
+def _triangles(mesh: Any, scale: np.ndarray, limit: int, uuid: str) -> dict | None:
+    """three.js ``BufferGeometry`` JSON of Pinocchio's loaded mesh (positions Float32Array,
+    index Uint32Array), at most ``limit`` triangles (quadric decimation when fast-simplification
+    is installed, else ``None`` above it); ``None`` for an empty mesh."""
     import umsgpack
 
-    mesh = part.mesh
     n_tris = int(mesh.num_tris)
     if n_tris == 0:
         return None
@@ -340,15 +359,18 @@ def simplified(part: Part, scale: np.ndarray) -> dict | None:
     for i in range(n_tris):
         tri = mesh.tri_indices(i)
         t[i] = (tri[0], tri[1], tri[2])
-    if n_tris > SIMPLIFY_TRIANGLES:
+    if n_tris > limit:
+        try:
+            import fast_simplification
+        except ImportError:
+            return None
         # agg = 3, less aggressive than the default 7, keeps thin parts: at 7 the UR5 forearm
         # lost 12 cm of its end at the same triangle count
-        reduction = 1.0 - SIMPLIFY_TRIANGLES / n_tris
-        v, t = fast_simplification.simplify(v, t, target_reduction=reduction, agg=3)
+        v, t = fast_simplification.simplify(v, t, target_reduction=1.0 - limit / n_tris, agg=3)
     s = np.where(np.abs(scale) > 0, scale, 1.0)
     v = v / s  # the page applies the mesh scale, as for the file
-    part.light = {
-        "uuid": stable_uuid("light", part.key),
+    return {
+        "uuid": uuid,
         "type": "BufferGeometry",
         "data": {
             "attributes": {"position": positions_attribute(v)},
@@ -358,4 +380,3 @@ def simplified(part: Part, scale: np.ndarray) -> dict | None:
             },
         },
     }
-    return part.light
