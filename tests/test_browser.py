@@ -441,3 +441,31 @@ def test_light_meshes_match_the_mesh_files(browser, name, tmp_path):
     assert boxes[0].keys() == boxes[1].keys() and len(boxes[0]) >= 7
     for g in boxes[0]:
         np.testing.assert_allclose(boxes[1][g], boxes[0][g], atol=0.01, err_msg=f"link {g}")
+
+
+def test_gltf_arm_renders(browser, tmp_path):
+    """An arm whose visuals are glTF (.glb and .gltf, as Drake's models ship them) shows in the
+    page: its orange box and blue cylinder, and the collision box of the link whose glTF is
+    broken; hiding the arm changes the view."""
+    import warnings
+
+    from conftest import gltf_arm
+
+    import hoctl
+    from hoctl.scenario import Scenario
+    from hoctl.viz.meshcat import export_html
+
+    robot = hoctl.load_robot(gltf_arm(tmp_path))
+    scenario = Scenario.for_robot(robot, T=1.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the broken glTF's (tested in test_playback.py)
+        page = export_html(scenario.run("hosmc", robot), tmp_path / "gltf.html")
+    _only_local(_open(browser, page.as_uri() + "#t=0.5"))
+    img = _frame(browser)
+    _not_blank(img)
+    orange, blue = _orange_and_blue(img)
+    assert orange > 400 and blue > 400, (orange, blue)
+    legend = browser.execute_script("return document.getElementById('hoctl-legend').innerText")
+    assert "l3 drawn with their collision geometry" in legend
+    _hidden_arms_change(browser, 2000)
+    _no_errors(browser)

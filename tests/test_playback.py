@@ -467,3 +467,68 @@ def test_live_server_listens_on_loopback_only_and_stops_after_a_timeout(paper_ru
     assert _listening(port) == []  # the server is gone
     with socket.socket() as s:
         s.bind(("127.0.0.1", port))
+
+
+def test_gltf_visuals_are_drawn_and_a_broken_one_falls_back_to_its_collision(tmp_path):
+    """glTF meshes (Drake's format) become the triangles Pinocchio read; a glTF whose buffer is
+    missing is drawn with its link's collision box, with a warning saying so."""
+    from conftest import gltf_arm
+
+    import hoctl
+    from hoctl.viz.meshcat.geometry import load_visual
+
+    robot = hoctl.load_robot(gltf_arm(tmp_path))
+    with pytest.warns(hoctl.errors.HoctlWarning, match="broken.gltf.*collision geometry"):
+        visual = load_visual(robot, {}, "test", None)
+    kinds = [[p.geometry["type"] for p in parts] for parts in visual.parts]
+    assert kinds == [["BufferGeometry"], ["BufferGeometry"], ["BoxGeometry"]]
+    box = visual.parts[0][0]
+    assert box.mesh is not None and int(box.mesh.num_tris) == 12  # a box: 12 triangles
+    extent = np.ptp(np.asarray(box.mesh.vertices()), axis=0)
+    np.testing.assert_allclose(extent, [0.06, 0.06, 0.3], atol=1e-6)
+    assert int(visual.parts[1][0].mesh.num_tris) > 100  # the 48-sided cylinder
+
+
+def test_gltf_files_are_checked(tmp_path):
+    from hoctl.robot.meshes import mesh_problem
+
+    (tmp_path / "ok.gltf").write_text('{"asset": {"version": "2.0"}}')
+    assert mesh_problem(tmp_path / "ok.gltf") is None
+    (tmp_path / "a.gltf").write_text('{"asset": {}, "buffers": [{"uri": "../../etc/passwd"}]}')
+    assert "outside its folder" in mesh_problem(tmp_path / "a.gltf")
+    (tmp_path / "b.gltf").write_text('{"buffers": []}')
+    assert "not glTF" in mesh_problem(tmp_path / "b.gltf")
+    (tmp_path / "c.glb").write_bytes(b"glTF\x02\x00\x00\x00\xff\x00\x00\x00")
+    assert "binary glTF" in mesh_problem(tmp_path / "c.glb")
+    (tmp_path / "d.gltf").write_text("{not json")
+    assert "not a readable glTF" in mesh_problem(tmp_path / "d.gltf")
+
+
+def test_the_page_says_which_links_are_drawn_instead(tmp_path):
+    """A link drawn with its collision geometry, and links whose meshes are missing (drawn as
+    their inertia boxes), are named in the page's legend."""
+    import warnings
+
+    from conftest import gltf_arm
+
+    import hoctl
+    from hoctl.scenario import Scenario
+    from hoctl.viz.meshcat import export_html
+    from hoctl.viz.meshcat.html import read_scene
+
+    robot = hoctl.load_robot(gltf_arm(tmp_path))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        page = export_html(Scenario.for_robot(robot, T=0.2).run("pd", robot), tmp_path / "a.html")
+    assert read_scene(page, commands=False)[0]["notes"] == [
+        f"{robot.name}: l3 drawn with their collision geometry (visual unreadable)"
+    ]
+    bare = tmp_path / "bare"
+    bare.mkdir()
+    (bare / "arm.urdf").write_text((tmp_path / "gltf_arm.urdf").read_text())  # no meshes
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        robot = hoctl.load_robot(bare / "arm.urdf")
+        page = export_html(Scenario.for_robot(robot, T=0.2).run("pd", robot), bare / "b.html")
+    notes = read_scene(page, commands=False)[0]["notes"]
+    assert notes == [f"{robot.name}: l1, l2, l3 drawn as boxes of their inertia (meshes not found)"]

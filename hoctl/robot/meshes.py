@@ -28,6 +28,7 @@ import numpy as np
 from hoctl.errors import HoctlWarning, URDFError
 
 __all__ = [
+    "DRAWN_ATTRIBUTE",
     "MAX_MESH_BYTES",
     "MESH_DIRS_ENV",
     "MESH_MODES",
@@ -42,6 +43,9 @@ __all__ = [
     "rewrite_meshes",
 ]
 
+#: Attribute of a ``<visual>`` hoctl drew instead of the URDF's: ``"inertia"`` (the box of
+#: its link's inertia) or ``"collision"`` (its collision geometry).
+DRAWN_ATTRIBUTE = "hoctl_drawn"
 #: Largest mesh file read [bytes] (64 MiB; real meshes are a few MB).
 MAX_MESH_BYTES = 64 * 1024 * 1024
 
@@ -388,6 +392,7 @@ def _stand_in(mesh) -> bool:
 
     geometry.remove(mesh)
     etree.SubElement(geometry, "box", size=" ".join(f"{s:.6g}" for s in size))
+    visual.set(DRAWN_ATTRIBUTE, "inertia")  # the page says which links are stand-ins
     old = visual.find("origin")
     if old is not None:
         visual.remove(old)

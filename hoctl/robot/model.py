@@ -542,6 +542,7 @@ class Robot(ArgumentChecks, Kinematics):
             )
         full = pin.buildModelFromXML(desc.xml)
         xml = _readable_visuals(desc.xml, self._name)
+        self._drawn_instead = _drawn_instead(xml)
         try:
             geom = pin.buildGeomFromUrdfString(
                 full, xml, pin.GeometryType.VISUAL, package_dirs=list(desc.package_dirs)
@@ -556,30 +557,65 @@ class Robot(ArgumentChecks, Kinematics):
             _, geom = pin.buildReducedModel(full, geom, ids, np.array(desc.q_reference))
         return self._model, geom
 
+    def drawn_instead(self) -> dict[str, tuple[str, ...]]:
+        """The links the last :meth:`visual_model` draws with something else than their URDF
+        visual, by what: ``"inertia"`` (their mesh was not found: the box of their inertia) and
+        ``"collision"`` (it cannot be read: their collision geometry)."""
+        return dict(getattr(self, "_drawn_instead", {}))
+
+
+def _drawn_instead(xml: str) -> dict[str, tuple[str, ...]]:
+    from lxml import etree
+
+    from hoctl.robot.meshes import DRAWN_ATTRIBUTE
+
+    out: dict[str, list[str]] = {}
+    for visual in etree.fromstring(xml.encode()).iter("visual"):
+        kind = visual.get(DRAWN_ATTRIBUTE)
+        if kind:
+            out.setdefault(kind, []).append(visual.getparent().get("name"))
+    return {k: tuple(dict.fromkeys(v)) for k, v in out.items()}
+
 
 def _readable_visuals(xml: str, name: str) -> str:
     """The URDF without the ``<visual>`` elements whose mesh cannot be read (each one warned
-    about): one bad mesh must not take the whole visual model with it."""
+    about): one bad mesh must not take the whole visual model with it. Such a link is drawn
+    with its ``<collision>`` geometry instead when that one can be read."""
+    import copy
     import warnings
 
     from lxml import etree
 
-    from hoctl.robot.meshes import mesh_problem
+    from hoctl.robot.meshes import DRAWN_ATTRIBUTE, mesh_problem
+
+    def problem_of(element) -> str | None:
+        for mesh in element.iter("mesh"):
+            found = mesh_problem(mesh.get("filename", ""))
+            if found is not None:
+                return found
+        return None
 
     root = etree.fromstring(xml.encode())
     dropped = False
     for visual in list(root.iter("visual")):
-        for mesh in visual.iter("mesh"):
-            problem = mesh_problem(mesh.get("filename", ""))
-            if problem is not None:
-                link = visual.getparent().get("name")
-                warnings.warn(
-                    f"robot '{name}': the mesh '{mesh.get('filename')}' of link '{link}' "
-                    f"{problem}; that part is left out of the view.",
-                    HoctlWarning,
-                    stacklevel=4,
-                )
-                visual.getparent().remove(visual)
-                dropped = True
-                break
+        problem = problem_of(visual)
+        if problem is None:
+            continue
+        link = visual.getparent()
+        mesh = next(visual.iter("mesh")).get("filename")
+        stand_in = next((c for c in link.findall("collision") if problem_of(c) is None), None)
+        instead = "that part is left out of the view"
+        if stand_in is not None:
+            replacement = copy.deepcopy(stand_in)
+            replacement.tag = "visual"
+            replacement.set(DRAWN_ATTRIBUTE, "collision")
+            link.insert(link.index(visual), replacement)
+            instead = "its collision geometry is drawn instead"
+        warnings.warn(
+            f"robot '{name}': the mesh '{mesh}' of link '{link.get('name')}' {problem}; {instead}.",
+            HoctlWarning,
+            stacklevel=4,
+        )
+        link.remove(visual)
+        dropped = True
     return etree.tostring(root, encoding="unicode") if dropped else xml

@@ -99,6 +99,8 @@ class Visual:
             when the arm is not tinted.
         spheres: Per geometry object, its local bounding sphere ``(centre (3,) [m], radius
             [m])``.
+        drawn_instead: The links drawn with something else than their URDF visual, by what
+            (:meth:`hoctl.Robot.drawn_instead`), for the page to say so.
     """
 
     name: str
@@ -112,6 +114,7 @@ class Visual:
     scales: list[np.ndarray]
     native: list[bool]
     spheres: list[tuple[np.ndarray, float]]
+    drawn_instead: dict | None = None
 
     def placements(self, q: np.ndarray) -> np.ndarray:
         """Geometry placements in the robot base frame.
@@ -215,6 +218,7 @@ def load_visual(robot: Any, cache: dict, where: str, joints: Sequence[str] | Non
         scales=scales,
         native=native,
         spheres=spheres,
+        drawn_instead=robot.drawn_instead(),
     )
     cache[key] = visual
     return visual

@@ -105,6 +105,18 @@ def _page(
         title = f"{', '.join(a.label for a in results)} on {', '.join(scene.robots)}"
     if scene.magnify is not None:
         title += f" — errors ×{scene.magnify:g}"
+    notes, seen = [], set()
+    for arm in scene.arms:
+        drawn = arm.visual.drawn_instead or {}
+        if arm.visual.name in seen:
+            continue
+        seen.add(arm.visual.name)
+        for kind, what in (
+            ("inertia", "as boxes of their inertia (meshes not found)"),
+            ("collision", "with their collision geometry (visual unreadable)"),
+        ):
+            if drawn.get(kind):
+                notes.append(f"{arm.visual.name}: {', '.join(drawn[kind])} drawn {what}")
     info.update(
         strip=overlays.error_strip(scene, colors) if strip else None,
         labels3d=overlays.label_anchors(scene, view),
@@ -120,6 +132,7 @@ def _page(
         root=ROOT,
         multi_robot=len(scene.robots) > 1,
         scene_bytes=len(raw),
+        notes=notes,
     )
     try:
         mc_version = version("meshcat")

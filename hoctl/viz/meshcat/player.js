@@ -158,6 +158,12 @@
       });
       items.appendChild(row);
     }
+    for (const text of info.notes || []) {  // links drawn with stand-ins
+      const note = document.createElement("small");
+      note.className = "hoctl-note";
+      note.textContent = text;
+      items.appendChild(note);
+    }
     if (info.magnify) {
       const m = document.getElementById("hoctl-magnify");
       m.textContent = "errors drawn \u00d7" + info.magnify + ": q_d + " + info.magnify +
