@@ -43,14 +43,15 @@ ROBUSTNESS_FRICTION = (0.1, 0.2)
 def robustness_scenario(**changes) -> Scenario:
     """The paper's robustness claim as a scenario: the paper's arm and four controllers, 5 s,
     with what the paper's plant leaves out — joint friction (:data:`ROBUSTNESS_FRICTION`, smooth
-    law) and 16-bit encoders (:data:`ROBUSTNESS_ENCODER`) — for a study over plants whose masses,
-    payload, disturbance, friction and rotor inertias vary (``hoctl robustness --scenario
+    law), which its controllers do not know (``friction_compensation="off"``: the paper's model
+    has none), and 16-bit encoders (:data:`ROBUSTNESS_ENCODER`) — for a study over plants whose
+    masses, payload, disturbance, friction and rotor inertias vary (``hoctl robustness --scenario
     scenarios/robustness.toml``; the verdict in ``hoctl reproduce``)."""
     from hoctl.sim import Friction, Sensor
 
     b, fc = ROBUSTNESS_FRICTION
     base = paper_scenario(
         T=5.0, name="paper-robustness", friction=Friction(damping=b, coulomb=fc),
-        sensor=Sensor.encoder(ROBUSTNESS_ENCODER),
+        friction_compensation="off", sensor=Sensor.encoder(ROBUSTNESS_ENCODER),
     )  # fmt: skip
     return base.replace(**changes) if changes else base

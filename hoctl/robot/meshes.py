@@ -36,9 +36,11 @@ __all__ = [
     "PACKAGE_PATH_ENV",
     "allowed_mesh_dirs",
     "confine_mesh",
+    "drawn_instead",
     "env_package_path",
     "mesh_mode",
     "mesh_problem",
+    "readable_visuals",
     "resolve_mesh",
     "rewrite_meshes",
 ]
@@ -513,3 +515,58 @@ def mesh_mode(check_meshes) -> str:
     raise InvalidParameterError(
         f"check_meshes must be True, False or one of {', '.join(MESH_MODES)}, got {check_meshes!r}."
     )
+
+
+def drawn_instead(xml: str) -> dict[str, tuple[str, ...]]:
+    from lxml import etree
+
+    """The links of ``xml`` whose ``<visual>`` hoctl drew instead of the URDF's, by what
+    (:data:`DRAWN_ATTRIBUTE`)."""
+    out: dict[str, list[str]] = {}
+    for visual in etree.fromstring(xml.encode()).iter("visual"):
+        kind = visual.get(DRAWN_ATTRIBUTE)
+        if kind:
+            out.setdefault(kind, []).append(visual.getparent().get("name"))
+    return {k: tuple(dict.fromkeys(v)) for k, v in out.items()}
+
+
+def readable_visuals(xml: str, name: str) -> str:
+    """The URDF without the ``<visual>`` elements whose mesh cannot be read (each one warned
+    about): one bad mesh must not take the whole visual model with it. Such a link is drawn
+    with its ``<collision>`` geometry instead when that one can be read."""
+    import copy
+    import warnings
+
+    from lxml import etree
+
+    def problem_of(element) -> str | None:
+        for mesh in element.iter("mesh"):
+            found = mesh_problem(mesh.get("filename", ""))
+            if found is not None:
+                return found
+        return None
+
+    root = etree.fromstring(xml.encode())
+    dropped = False
+    for visual in list(root.iter("visual")):
+        problem = problem_of(visual)
+        if problem is None:
+            continue
+        link = visual.getparent()
+        mesh = next(visual.iter("mesh")).get("filename")
+        stand_in = next((c for c in link.findall("collision") if problem_of(c) is None), None)
+        instead = "that part is left out of the view"
+        if stand_in is not None:
+            replacement = copy.deepcopy(stand_in)
+            replacement.tag = "visual"
+            replacement.set(DRAWN_ATTRIBUTE, "collision")
+            link.insert(link.index(visual), replacement)
+            instead = "its collision geometry is drawn instead"
+        warnings.warn(
+            f"robot '{name}': the mesh '{mesh}' of link '{link.get('name')}' {problem}; {instead}.",
+            HoctlWarning,
+            stacklevel=4,
+        )
+        link.remove(visual)
+        dropped = True
+    return etree.tostring(root, encoding="unicode") if dropped else xml

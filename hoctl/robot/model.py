@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from hoctl.errors import HoctlError, HoctlWarning, InvalidParameterError, ShapeError
+from hoctl.errors import HoctlError, InvalidParameterError, ShapeError
 from hoctl.robot import variants
 from hoctl.robot._checks import ArgumentChecks
 from hoctl.robot.kinematics import Kinematics
@@ -541,8 +541,10 @@ class Robot(ArgumentChecks, Kinematics):
                 f"robot '{self._name}' was not loaded from a URDF; it has no visual geometry."
             )
         full = pin.buildModelFromXML(desc.xml)
-        xml = _readable_visuals(desc.xml, self._name)
-        self._drawn_instead = _drawn_instead(xml)
+        from hoctl.robot.meshes import drawn_instead, readable_visuals
+
+        xml = readable_visuals(desc.xml, self._name)
+        self._drawn_instead = drawn_instead(xml)
         try:
             geom = pin.buildGeomFromUrdfString(
                 full, xml, pin.GeometryType.VISUAL, package_dirs=list(desc.package_dirs)
@@ -562,60 +564,3 @@ class Robot(ArgumentChecks, Kinematics):
         visual, by what: ``"inertia"`` (their mesh was not found: the box of their inertia) and
         ``"collision"`` (it cannot be read: their collision geometry)."""
         return dict(getattr(self, "_drawn_instead", {}))
-
-
-def _drawn_instead(xml: str) -> dict[str, tuple[str, ...]]:
-    from lxml import etree
-
-    from hoctl.robot.meshes import DRAWN_ATTRIBUTE
-
-    out: dict[str, list[str]] = {}
-    for visual in etree.fromstring(xml.encode()).iter("visual"):
-        kind = visual.get(DRAWN_ATTRIBUTE)
-        if kind:
-            out.setdefault(kind, []).append(visual.getparent().get("name"))
-    return {k: tuple(dict.fromkeys(v)) for k, v in out.items()}
-
-
-def _readable_visuals(xml: str, name: str) -> str:
-    """The URDF without the ``<visual>`` elements whose mesh cannot be read (each one warned
-    about): one bad mesh must not take the whole visual model with it. Such a link is drawn
-    with its ``<collision>`` geometry instead when that one can be read."""
-    import copy
-    import warnings
-
-    from lxml import etree
-
-    from hoctl.robot.meshes import DRAWN_ATTRIBUTE, mesh_problem
-
-    def problem_of(element) -> str | None:
-        for mesh in element.iter("mesh"):
-            found = mesh_problem(mesh.get("filename", ""))
-            if found is not None:
-                return found
-        return None
-
-    root = etree.fromstring(xml.encode())
-    dropped = False
-    for visual in list(root.iter("visual")):
-        problem = problem_of(visual)
-        if problem is None:
-            continue
-        link = visual.getparent()
-        mesh = next(visual.iter("mesh")).get("filename")
-        stand_in = next((c for c in link.findall("collision") if problem_of(c) is None), None)
-        instead = "that part is left out of the view"
-        if stand_in is not None:
-            replacement = copy.deepcopy(stand_in)
-            replacement.tag = "visual"
-            replacement.set(DRAWN_ATTRIBUTE, "collision")
-            link.insert(link.index(visual), replacement)
-            instead = "its collision geometry is drawn instead"
-        warnings.warn(
-            f"robot '{name}': the mesh '{mesh}' of link '{link.get('name')}' {problem}; {instead}.",
-            HoctlWarning,
-            stacklevel=4,
-        )
-        link.remove(visual)
-        dropped = True
-    return etree.tostring(root, encoding="unicode") if dropped else xml

@@ -47,6 +47,7 @@ from hoctl.robot.urdf_checks import (
     MAX_JOINTS,
     MAX_MASS,
     MAX_MOVABLE_JOINTS,
+    check_inertial,
     check_inertial_elements,
     check_numbers,
     check_size,
@@ -77,10 +78,6 @@ _UNBOUNDED = 1.0e10
 
 _JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 _DRAKE_NS = "http://drake.mit.edu"
-_INERTIA_TOL = 1e-9
-#: Negative inertia eigenvalues smaller than this [kg·m²] are warned about, not refused
-#: (rounding in published URDFs); anything more negative is a non-physical inertia.
-_NEGLIGIBLE_INERTIA = 1e-6
 _MISSING_BOUND = re.compile(r"missing attribute '(lower|upper)'")
 
 
@@ -278,61 +275,6 @@ def _yourdfpy_model(data: bytes, where: str):
         msgs = "; ".join(str(e) for e in fatal)
         raise URDFError(f"{where} is not a valid URDF: {msgs}")
     return urdf
-
-
-def _suspicious(message: str, strict: bool) -> None:
-    if strict:
-        raise URDFError(message + " (strict_inertia=True refuses it)")
-    warnings.warn(message + " hoctl accepts it as Pinocchio does.", HoctlWarning, stacklevel=4)
-
-
-def _check_inertial(link, where: str, strict: bool) -> float:
-    inertial = link.inertial
-    if inertial is None:
-        return 0.0
-    mass = float(inertial.mass or 0.0)
-    if not math.isfinite(mass) or not 0.0 <= mass <= MAX_MASS:
-        raise URDFError(
-            f"{where}: link '{link.name}' has mass {mass:g} [kg]; masses must be between 0 and "
-            f"{MAX_MASS:g} kg."
-        )
-    inertia = inertial.inertia
-    if inertia is None:
-        return mass
-    inertia = np.asarray(inertia, dtype=float)
-    if not np.all(np.isfinite(inertia)):
-        raise URDFError(f"{where}: link '{link.name}' has a non-finite inertia tensor.")
-    if np.max(np.abs(inertia)) > MAX_INERTIA:
-        raise URDFError(
-            f"{where}: link '{link.name}' has an inertia of {np.max(np.abs(inertia)):g} [kg·m²]; "
-            f"hoctl accepts at most {MAX_INERTIA:g} kg·m² per entry."
-        )
-    eig = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
-    scale = max(1.0, float(np.max(np.abs(eig))))
-    tol = _INERTIA_TOL * scale
-    if -_NEGLIGIBLE_INERTIA <= eig[0] < -tol:
-        _suspicious(
-            f"{where}: link '{link.name}' has an inertia tensor with a slightly negative "
-            f"eigenvalue {eig[0]:.3g} [kg·m²] (above -{_NEGLIGIBLE_INERTIA:g}).",
-            strict,
-        )
-    elif eig[0] < -tol:
-        raise URDFError(
-            f"{where}: link '{link.name}' has a non-physical inertia tensor (eigenvalues "
-            f"{np.round(eig, 9).tolist()} [kg·m²]; one is negative). Fix <inertia>."
-        )
-    a, b, c = eig
-    if a + b < c - tol:
-        _suspicious(
-            f"{where}: link '{link.name}' has a non-physical inertia tensor: principal moments "
-            f"{np.round(eig, 9).tolist()} [kg·m²] violate the triangle inequality I1 + I2 >= I3.",
-            strict,
-        )
-    if mass == 0.0 and eig[-1] > tol:
-        _suspicious(
-            f"{where}: link '{link.name}' has zero mass but a non-zero inertia tensor.", strict
-        )
-    return mass
 
 
 def _joint_specs(urdf, where: str) -> tuple[JointSpec, ...]:
@@ -601,7 +543,7 @@ def _structure(data: bytes, where: str, strict: bool):
 def _read_structure(data: bytes, where: str, strict: bool):
     """:func:`_structure`'s reading with yourdfpy, as plain lists (what the cache keeps)."""
     urdf = _yourdfpy_model(data, where)
-    masses = {link.name: _check_inertial(link, where, strict) for link in urdf.robot.links}
+    masses = {link.name: check_inertial(link, where, strict) for link in urdf.robot.links}
     rows = [list(dataclasses.astuple(j)) for j in _joint_specs(urdf, where)]
     inertials = {
         link.name: [

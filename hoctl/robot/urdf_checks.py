@@ -6,8 +6,11 @@ from __future__ import annotations
 
 import math
 import re
+import warnings
 
-from hoctl.errors import URDFError
+import numpy as np
+
+from hoctl.errors import HoctlWarning, URDFError
 
 __all__ = [
     "MAX_ARMATURE",
@@ -17,6 +20,7 @@ __all__ = [
     "MAX_LENGTH",
     "MAX_MASS",
     "MAX_MOVABLE_JOINTS",
+    "check_inertial",
     "check_inertial_elements",
     "check_numbers",
     "check_size",
@@ -36,6 +40,11 @@ MAX_DEPTH = 32
 MAX_MASS = 1.0e6
 MAX_INERTIA = 1.0e6
 MAX_ARMATURE = 1.0e6
+#: Relative tolerance of the physical-inertia checks.
+_INERTIA_TOL = 1e-9
+#: Negative inertia eigenvalues smaller than this [kg·m²] are warned about, not refused
+#: (rounding in published URDFs); anything more negative is a non-physical inertia.
+_NEGLIGIBLE_INERTIA = 1e-6
 #: Largest offset of an ``<origin xyz>`` [m].
 MAX_LENGTH = 1.0e4
 
@@ -158,3 +167,61 @@ def check_numbers(root, where: str) -> None:
                 text = el.get(a)
                 if text is not None:
                     floats(text, 1, f"<{tag} {a}>", where)
+
+
+def _suspicious(message: str, strict: bool) -> None:
+    if strict:
+        raise URDFError(message + " (strict_inertia=True refuses it)")
+    warnings.warn(message + " hoctl accepts it as Pinocchio does.", HoctlWarning, stacklevel=4)
+
+
+def check_inertial(link, where: str, strict: bool) -> float:
+    """The mass [kg] of a yourdfpy ``link`` (0 without an ``<inertial>``), its inertial checked:
+    finite, within the caps, and physical (positive semi-definite, the triangle inequality) —
+    a non-physical one is warned about (refused with ``strict``)."""
+    inertial = link.inertial
+    if inertial is None:
+        return 0.0
+    mass = float(inertial.mass or 0.0)
+    if not math.isfinite(mass) or not 0.0 <= mass <= MAX_MASS:
+        raise URDFError(
+            f"{where}: link '{link.name}' has mass {mass:g} [kg]; masses must be between 0 and "
+            f"{MAX_MASS:g} kg."
+        )
+    inertia = inertial.inertia
+    if inertia is None:
+        return mass
+    inertia = np.asarray(inertia, dtype=float)
+    if not np.all(np.isfinite(inertia)):
+        raise URDFError(f"{where}: link '{link.name}' has a non-finite inertia tensor.")
+    if np.max(np.abs(inertia)) > MAX_INERTIA:
+        raise URDFError(
+            f"{where}: link '{link.name}' has an inertia of {np.max(np.abs(inertia)):g} [kg·m²]; "
+            f"hoctl accepts at most {MAX_INERTIA:g} kg·m² per entry."
+        )
+    eig = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
+    scale = max(1.0, float(np.max(np.abs(eig))))
+    tol = _INERTIA_TOL * scale
+    if -_NEGLIGIBLE_INERTIA <= eig[0] < -tol:
+        _suspicious(
+            f"{where}: link '{link.name}' has an inertia tensor with a slightly negative "
+            f"eigenvalue {eig[0]:.3g} [kg·m²] (above -{_NEGLIGIBLE_INERTIA:g}).",
+            strict,
+        )
+    elif eig[0] < -tol:
+        raise URDFError(
+            f"{where}: link '{link.name}' has a non-physical inertia tensor (eigenvalues "
+            f"{np.round(eig, 9).tolist()} [kg·m²]; one is negative). Fix <inertia>."
+        )
+    a, b, c = eig
+    if a + b < c - tol:
+        _suspicious(
+            f"{where}: link '{link.name}' has a non-physical inertia tensor: principal moments "
+            f"{np.round(eig, 9).tolist()} [kg·m²] violate the triangle inequality I1 + I2 >= I3.",
+            strict,
+        )
+    if mass == 0.0 and eig[-1] > tol:
+        _suspicious(
+            f"{where}: link '{link.name}' has zero mass but a non-zero inertia tensor.", strict
+        )
+    return mass
