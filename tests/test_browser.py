@@ -446,20 +446,24 @@ def test_light_meshes_match_the_mesh_files(browser, name, tmp_path):
 def test_gltf_arm_renders(browser, tmp_path):
     """An arm whose visuals are glTF (.glb and .gltf, as Drake's models ship them) shows in the
     page: its orange box and blue cylinder, and the collision box of the link whose glTF is
-    broken; hiding the arm changes the view."""
-    import warnings
+    broken; hiding the arm changes the view. The page is made by `hoctl simulate` and
+    `hoctl play`, as a user makes it."""
+    import subprocess
+    import sys
 
     from conftest import gltf_arm
 
-    import hoctl
-    from hoctl.scenario import Scenario
-    from hoctl.viz.meshcat import export_html
-
-    robot = hoctl.load_robot(gltf_arm(tmp_path))
-    scenario = Scenario.for_robot(robot, T=1.0)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the broken glTF's (tested in test_playback.py)
-        page = export_html(scenario.run("hosmc", robot), tmp_path / "gltf.html")
+    urdf = gltf_arm(tmp_path)
+    for args in (
+        ["simulate", "--robot", str(urdf), "--controller", "hosmc", "--T", "1",
+         "--out", str(tmp_path)],
+        ["play", str(tmp_path / "hosmc.npz"), "--html", str(tmp_path / "gltf.html")],
+    ):  # fmt: skip
+        done = subprocess.run(
+            [sys.executable, "-m", "hoctl.cli", *args], capture_output=True, text=True
+        )
+        assert done.returncode == 0, done.stderr
+    page = tmp_path / "gltf.html"
     _only_local(_open(browser, page.as_uri() + "#t=0.5"))
     img = _frame(browser)
     _not_blank(img)
