@@ -81,3 +81,14 @@ def test_console_script_runs():
         check=True,
     )
     assert "joint3" in out.stdout
+
+
+def test_info_takes_the_robot_as_every_command_does(capsys):
+    from hoctl.cli import main
+
+    assert main(["info", "--robot", "ur5", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["nv"] == 6
+    assert main(["info"]) == 2
+    assert "name the robot" in capsys.readouterr().err
+    assert main(["info", "ur5", "--robot", "panda"]) == 2
+    assert "two robots given" in capsys.readouterr().err

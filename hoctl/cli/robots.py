@@ -27,7 +27,11 @@ def register(sub) -> None:
         "hoctl info panda --joints panda_joint1 panda_joint2 panda_joint3 panda_joint4 "
         "panda_joint5 panda_joint6 panda_joint7",
     )
-    p.add_argument("robot", help="bundled or example-robot-data name, or a URDF path")
+    p.add_argument("robot", nargs="?", help="bundled or example-robot-data name, or a URDF path")
+    p.add_argument(
+        "--robot", dest="robot_flag", metavar="ROBOT", default=None,
+        help="the same, as the other commands take it",
+    )  # fmt: skip
     add_robot_options(p, robot=False)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=run_info)
@@ -147,7 +151,16 @@ def robot_summary(robot) -> dict:
 
 
 def run_info(args: argparse.Namespace) -> int:
-    robot = load_from_args(args, args.robot)
+    from hoctl.errors import InvalidParameterError
+
+    given = [r for r in (args.robot, args.robot_flag) if r is not None]
+    if not given:
+        raise InvalidParameterError("name the robot: hoctl info ROBOT (or --robot ROBOT).")
+    if len(set(given)) > 1:
+        raise InvalidParameterError(
+            f"two robots given ({given[0]!r} and --robot {given[1]!r}); give one."
+        )
+    robot = load_from_args(args, given[0])
     info = robot_summary(robot)
     if args.json:
         print_json(info)
