@@ -155,7 +155,7 @@ class ProcessExecutor(Executor):
             try:
                 return list(pool.map(_worker_call, [fn] * len(items), items))
             except BrokenProcessPool as exc:
-                pool.shutdown(wait=False, cancel_futures=True)
+                _discard(pool)
                 self.pool = None
                 if attempt == 2:
                     raise BackendError(
@@ -170,6 +170,22 @@ class ProcessExecutor(Executor):
         if self.pool is not None:
             self.pool.shutdown(wait=True, cancel_futures=True)
             self.pool = None
+
+
+def _discard(pool) -> None:
+    """Shut a broken pool down and end its surviving workers: a worker still waiting for work
+    would otherwise keep the pool's manager thread — and the interpreter's exit, which joins
+    it — waiting forever."""
+    workers = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in workers:
+        if proc.is_alive():
+            proc.terminate()
+    for proc in workers:
+        proc.join(timeout=5.0)
+        if proc.is_alive():
+            proc.kill()
+            proc.join(timeout=5.0)
 
 
 # ---------------------------------------------------------------- ray
