@@ -147,7 +147,7 @@ def gripper_joints(doc, candidates: list[str]) -> list[str]:
     drivers = {j.mimic for j in doc.joints if j.mimic is not None}
     found: set[str] = set()
     # from the leaves up: a joint is a gripper's when everything movable below it is
-    for j in reversed(_topological(doc)):
+    for j in reversed(_topological(doc, under)):
         if j.type == "fixed":
             continue
         below = [b for b in _subtree(under, j.child) if b.type != "fixed"]
@@ -173,9 +173,9 @@ def _moved_links(doc, joints) -> tuple[str, ...]:
     return tuple(dict.fromkeys(links))
 
 
-def _topological(doc) -> list:
-    """The joints from the root down (parents before children)."""
-    under = _below(doc)
+def _topological(doc, under) -> list:
+    """The joints from the root down (parents before children); ``under`` is
+    :func:`_below` of ``doc``."""
     children = {j.child for j in doc.joints}
     roots = [link for link in under if link not in children]
     out = []

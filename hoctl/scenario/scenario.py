@@ -444,7 +444,9 @@ class Scenario:
 
         merged = {**self.controller_params.get(name, {}), **params}
         merged.setdefault("uncertainty", self.uncertainty)
-        if not hasattr(merged["uncertainty"], "model"):  # a mode name, not a Knowledge
+        from hoctl.controllers import Knowledge
+
+        if not isinstance(merged["uncertainty"], Knowledge):  # a mode name
             merged.setdefault("known_friction", self.known_friction(robot, merged["uncertainty"]))
         designed = None
         if self.design and name in DESIGNED:
@@ -471,14 +473,14 @@ class Scenario:
     def design_problem(self, robot, uncertainty=None, known_friction="auto"):
         """The :class:`~hoctl.controllers.design.DesignProblem` of this scenario on ``robot``
         (``known_friction``: the controller's, default the scenario's)."""
-        from hoctl.controllers import as_knowledge
+        from hoctl.controllers import Knowledge, as_knowledge
         from hoctl.controllers.design import DesignProblem
 
         mode = self.uncertainty if uncertainty is None else uncertainty
         if (
             isinstance(known_friction, str)
             and known_friction == "auto"
-            and not hasattr(mode, "model")
+            and not isinstance(mode, Knowledge)
         ):
             known_friction = self.known_friction(robot, mode)
 
