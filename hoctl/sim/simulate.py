@@ -236,10 +236,11 @@ def _setup(
         check_reference_limits(plant, t, qr)
     bound = divergence_bound(plant, max_error, np.abs(q0 - qr[0]).max())
     pinocchio = isinstance(plant, PinocchioPlant)
+    robot_of = getattr(plant, "robot", None)  # the Robot a plant is of (hoctl's plants)
     described = plant.describe()
     info = {
         "robot": plant.name,
-        "robot_source": plant.robot.provenance() if pinocchio else None,
+        "robot_source": robot_of.provenance() if isinstance(robot_of, Robot) else None,
         "plant": described,
         "joint_names": list(plant.joint_names),
         "controller": controller.name,

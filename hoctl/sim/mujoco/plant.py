@@ -1,0 +1,337 @@
+"""The MuJoCo plant: hoctl's loop stepping MuJoCo instead of Pinocchio.
+
+Torques enter MuJoCo as generalised forces (``qfrc_applied``) with its actuation disabled, so the
+model's own actuators (an MJCF's position servos) never act: zero torque leaves MuJoCo's passive
+motion only — gravity, joint damping, ``frictionloss``, springs, gravity compensation the MJCF
+states — and the joint limits MuJoCo enforces as constraints. Contacts are off unless asked for.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from hoctl.errors import InvalidParameterError, ShapeError
+from hoctl.robot import Robot
+from hoctl.sim.mujoco.build import from_mjcf, from_robot, require_mujoco
+from hoctl.sim.mujoco.mapping import (
+    check_zero_posture,
+    fit_offsets,
+    map_joints,
+    parse_joint_map,
+    parse_joint_offset,
+)
+from hoctl.sim.plant import Plant
+
+__all__ = ["MUJOCO_INTEGRATORS", "MujocoPlant"]
+
+#: MuJoCo's integrators by the names hoctl takes.
+MUJOCO_INTEGRATORS = ("rk4", "implicitfast", "implicit", "euler")
+
+
+class MujocoPlant(Plant):
+    """A robot arm simulated by MuJoCo, from the robot's own URDF or from an MJCF file.
+
+    Args:
+        robot: The :class:`~hoctl.Robot` the controller is designed on: its joints (names,
+            order, types) and effort limits are the plant's coordinates and limits.
+        mjcf: An MJCF file of the same arm (somebody else's model: its masses, armature,
+            damping, friction), or ``None``: MuJoCo reads ``robot``'s URDF.
+        joint_map: ``{robot joint: MuJoCo joint}`` or ``"a=b,c=d"``; default: by name, else by
+            order when the chains match.
+        joint_offset: ``q_mujoco − q`` per joint [rad or m]: ``"auto"`` (default: detected from
+            the two models' zero postures), a number, ``(n,)`` values, ``{joint: value}`` or
+            ``"none"``.
+        contacts: Let MuJoCo compute contacts (self-collision of the arm); default off.
+        integrator: MuJoCo's integrator: ``"rk4"`` (default), ``"implicitfast"``,
+            ``"implicit"`` or ``"euler"``.
+        timestep: MuJoCo's step [s]; default: hoctl's plant step ``dt`` (a given timestep must
+            divide it).
+        friction: For a plant from the URDF: the joint friction handed to MuJoCo (``"urdf"``
+            default: the URDF's damping and Coulomb friction, the latter as ``frictionloss``;
+            ``"none"``; or a :class:`~hoctl.sim.Friction` for its coefficients). An MJCF has its
+            own, and refuses this.
+    """
+
+    batched = True
+
+    def __init__(
+        self,
+        robot: Robot,
+        mjcf: str | None = None,
+        *,
+        joint_map: Any = None,
+        joint_offset: Any = "auto",
+        contacts: bool = False,
+        integrator: str = "rk4",
+        timestep: float | None = None,
+        friction: Any = "urdf",
+    ) -> None:
+        mujoco = require_mujoco()
+        from hoctl.robot.loader import GRIPPER_PATTERN
+
+        if not isinstance(robot, Robot):
+            raise InvalidParameterError(
+                f"MujocoPlant needs the hoctl.Robot the controller is designed on, got "
+                f"{type(robot).__name__}; load one with hoctl.load_robot(...)."
+            )
+        if integrator not in MUJOCO_INTEGRATORS:
+            raise InvalidParameterError(
+                f"MuJoCo's integrator must be one of {', '.join(MUJOCO_INTEGRATORS)}, got "
+                f"{integrator!r}."
+            )
+        if timestep is not None:
+            timestep = float(timestep)
+            if not (math.isfinite(timestep) and timestep > 0):
+                raise InvalidParameterError(f"MuJoCo's timestep must be > 0, got {timestep!r}.")
+        self.robot = robot
+        self.mujoco = mujoco
+        self.contacts = bool(contacts)
+        self.integrator_name = integrator
+        self.timestep = timestep
+        if mjcf is None:
+            built = from_robot(robot, self.contacts)
+        else:
+            if not (isinstance(friction, str) and friction == "urdf"):
+                raise InvalidParameterError(
+                    "an MJCF model has its own joint friction: the MuJoCo plant of an MJCF file "
+                    "takes no friction option (edit the MJCF's damping and frictionloss)."
+                )
+            built = from_mjcf(mjcf)
+        spec = built.spec
+        jmap = map_joints(spec, robot, parse_joint_map(joint_map), GRIPPER_PATTERN)
+        self.friction = None
+        if built.source == "urdf":
+            self.friction = self._hand_over(spec, jmap, friction)
+        opt = spec.option
+        opt.integrator = {
+            "euler": mujoco.mjtIntegrator.mjINT_EULER,
+            "rk4": mujoco.mjtIntegrator.mjINT_RK4,
+            "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+            "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+        }[integrator]
+        flags = int(opt.disableflags) | int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
+        if not self.contacts:
+            flags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+        opt.disableflags = flags
+        try:
+            model = spec.compile()
+        except Exception as exc:
+            raise InvalidParameterError(
+                f"MuJoCo cannot compile the plant's model: {' '.join(str(exc).split())}"
+            ) from None
+        jmap = fit_offsets(model, robot, jmap, parse_joint_offset(joint_offset, robot))
+        self.model, self.built, self.joint_map = model, built, jmap
+        ids = np.array([model.joint(b).id for _, b in jmap.pairs])
+        self._qadr = np.asarray(model.jnt_qposadr[ids], dtype=np.intp)
+        self._dof = np.asarray(model.jnt_dofadr[ids], dtype=np.intp)
+        self._offset = jmap.offset.copy()
+        lo = np.where(model.jnt_limited[ids] > 0, model.jnt_range[ids, 0], -np.inf) - self._offset
+        hi = np.where(model.jnt_limited[ids] > 0, model.jnt_range[ids, 1], np.inf) - self._offset
+        self._limits = np.vstack([lo, hi])
+        self._limits.setflags(write=False)
+        self.notes = [*built.notes, *jmap.notes, check_zero_posture(jmap)]
+        gravcomp = [model.body(b).name for b in range(model.nbody) if model.body_gravcomp[b] > 0]
+        if gravcomp:
+            self.notes.append(
+                "the MJCF's gravity compensation acts on bodies " + ", ".join(gravcomp)
+            )
+        self.actuator_force_at_zero = self._zero_torque_force()
+        self._datas: list[Any] = []
+        self._sub = 1
+        self._dt = None
+        self._batched = False
+
+    # -------------------------------------------------------------- building
+    def _hand_over(self, spec, jmap, friction):
+        """Set the URDF plant's armature, damping, frictionloss and gravity from hoctl's
+        robot; return the friction handed over (or ``None``)."""
+        from hoctl.sim.friction import as_friction
+
+        fr = as_friction(friction, self.robot)
+        arm = np.asarray(self.robot.armature, dtype=float)
+        joints = {j.name: j for j in spec.joints}
+        for i, (_, b) in enumerate(jmap.pairs):
+            j = joints[b]
+            j.armature = float(arm[i])
+            b_i = 0.0 if fr is None else float(fr.damping[i])
+            if np.ndim(j.damping):  # MuJoCo 4: damping [b, higher-order terms]
+                damping = np.zeros(np.shape(j.damping))
+                damping[0] = b_i
+                j.damping = damping
+            else:
+                j.damping = b_i
+            j.frictionloss = 0.0 if fr is None else float(fr.coulomb[i])
+        spec.option.gravity = np.asarray(self.robot.gravity_vector, dtype=float)
+        return fr
+
+    def _zero_torque_force(self) -> float:
+        """Largest actuator force [N·m] with zero torque and every control at its range's far
+        end (zero when the actuators are bypassed, as they are)."""
+        mj = self.mujoco
+        d = mj.MjData(self.model)
+        if self.model.nu:
+            lo, hi = self.model.actuator_ctrlrange[:, 0], self.model.actuator_ctrlrange[:, 1]
+            d.ctrl[:] = np.where(self.model.actuator_ctrllimited > 0, hi, 1.0)
+            d.ctrl[:] = np.where(np.abs(lo) > np.abs(d.ctrl), lo, d.ctrl)
+        mj.mj_forward(self.model, d)
+        return float(np.abs(d.qfrc_actuator).max(initial=0.0))
+
+    # -------------------------------------------------------------- description
+    @property
+    def joint_names(self):
+        return self.robot.joint_names
+
+    @property
+    def nv(self):
+        return self.robot.nv
+
+    @property
+    def name(self):
+        src = "URDF" if self.built.source == "urdf" else "MJCF"
+        return f"{self.robot.name} (MuJoCo, {src})"
+
+    @property
+    def joint_types(self):
+        return self.robot.joint_types
+
+    @property
+    def position_limits(self):
+        """The joint limits MuJoCo enforces, in the robot's coordinates (∓inf: none)."""
+        return self._limits
+
+    @property
+    def effort_limits(self):
+        return self.robot.effort_limits
+
+    @property
+    def integrator(self) -> str:
+        return f"mujoco-{self.integrator_name}"
+
+    def describe(self) -> dict[str, Any]:
+        mj = self.mujoco
+        return {
+            "type": "mujoco",
+            "name": self.name,
+            "integrator": self.integrator,
+            "mujoco_version": mj.__version__,
+            "source": self.built.source,
+            "file": self.built.file,
+            "sha256": self.built.sha256,
+            "timestep": self.timestep,
+            "contacts": self.contacts,
+            "joint_limits": "enforced by MuJoCo (constraints)",
+            "joint_map": self.joint_map.describe(),
+            "friction": None if self.friction is None else {
+                **self.friction.describe(), "model": "mujoco frictionloss (constraint)"
+            },
+            "actuators_bypassed": int(self.model.nu),
+            "actuator_force_at_zero": self.actuator_force_at_zero,
+            "notes": list(self.notes),
+        }  # fmt: skip
+
+    # -------------------------------------------------------------- stepping
+    def _prepare(self, dt: float) -> None:
+        if self._dt == dt:
+            return
+        if self.timestep is None:
+            self.model.opt.timestep, self._sub = dt, 1
+        else:
+            sub = round(dt / self.timestep)
+            if sub < 1 or abs(sub * self.timestep - dt) > 1e-9 * dt:
+                raise InvalidParameterError(
+                    f"MuJoCo's timestep {self.timestep:g} s must divide the plant step "
+                    f"dt = {dt:g} s."
+                )
+            self.model.opt.timestep, self._sub = self.timestep, sub
+        self._dt = dt
+
+    def reset(self, q0, dq0) -> None:
+        q0, dq0 = np.array(q0, dtype=float), np.array(dq0, dtype=float)
+        n = self.nv
+        if q0.shape[-1] != n or q0.ndim > 2 or dq0.shape != q0.shape:
+            raise ShapeError(
+                f"the plant has {n} joints: q0 and dq0 must be ({n},) or (B, {n}), got "
+                f"{q0.shape} and {dq0.shape}."
+            )
+        self._batched = q0.ndim == 2
+        rows_q, rows_v = q0.reshape(-1, n), dq0.reshape(-1, n)
+        mj = self.mujoco
+        while len(self._datas) < rows_q.shape[0]:
+            self._datas.append(mj.MjData(self.model))
+        self._datas = self._datas[: rows_q.shape[0]]
+        for d, q, v in zip(self._datas, rows_q, rows_v, strict=True):
+            mj.mj_resetData(self.model, d)
+            d.qpos[self._qadr] = q + self._offset
+            d.qvel[self._dof] = v
+            mj.mj_forward(self.model, d)
+        self._q, self._dq = q0, dq0
+        self._dt = None
+
+    @property
+    def state(self):
+        return self._q, self._dq
+
+    def set_state(self, q, dq) -> None:
+        n = self.nv
+        for d, qi, vi in zip(self._datas, np.reshape(q, (-1, n)), np.reshape(dq, (-1, n)),
+                             strict=True):  # fmt: skip
+            d.qpos[self._qadr] = qi + self._offset
+            d.qvel[self._dof] = vi
+        self._q, self._dq = np.array(q, dtype=float), np.array(dq, dtype=float)
+
+    def step(self, dt, tau, td, active=None) -> bool:
+        self._prepare(dt)
+        mj_step, model, sub = self.mujoco.mj_step, self.model, self._sub
+        n = self.nv
+        force = np.reshape(tau - td[1], (-1, n))  # the disturbance at the step's middle
+        ok = True
+        if not self._batched:
+            d = self._datas[0]
+            d.qfrc_applied[self._dof] = force[0]
+            for _ in range(sub):
+                mj_step(model, d)
+            self._q = d.qpos[self._qadr] - self._offset
+            self._dq = d.qvel[self._dof].copy()
+            return bool(np.isfinite(self._q).all() and np.isfinite(self._dq).all())
+        q, dq = self._q.copy(), self._dq.copy()
+        for b, d in enumerate(self._datas):
+            if active is not None and not active[b]:
+                continue
+            d.qfrc_applied[self._dof] = force[b]
+            for _ in range(sub):
+                mj_step(model, d)
+            q[b] = d.qpos[self._qadr] - self._offset
+            dq[b] = d.qvel[self._dof]
+        self._q, self._dq = q, dq
+        return ok
+
+    # -------------------------------------------------------------- compiled loop
+    def compiled_step(self, w, td, alive, dt, batched):
+        """The compiled loop's step: MuJoCo's ``mj_step`` on the torque the loop set in
+        ``w[TAU]`` (the disturbance at the step's middle), the state copied back into ``w``."""
+        if batched:
+            return None
+        from hoctl.sim import kernels as kn
+
+        self._prepare(dt)
+        mj_step, model, sub, d = self.mujoco.mj_step, self.model, self._sub, self._datas[0]
+        qadr, dof, offset = self._qadr, self._dof, self._offset
+        q, dq, tau = w[kn.Q, 0], w[kn.DQ, 0], w[kn.TAU, 0]
+        qpos, qvel, applied = d.qpos, d.qvel, d.qfrc_applied
+        isfinite, subtract, take = np.isfinite, np.subtract, np.take
+
+        def step(i0, everyone):
+            applied[dof] = subtract(tau, td[i0 + 1])
+            for _ in range(sub):
+                mj_step(model, d)
+            subtract(take(qpos, qadr), offset, out=q)
+            take(qvel, dof, out=dq)
+            return bool(isfinite(q).all() and isfinite(dq).all())
+
+        return step
+
+    def __repr__(self) -> str:
+        return f"MujocoPlant({self.name!r}, n={self.nv}, integrator={self.integrator!r})"
