@@ -76,7 +76,10 @@ def metrics_table(comparison: Comparison, fmt: str = "md") -> str:
         + " |\n"
         for name in names
     )
+    from hoctl.sim.plant import plant_summary
+
     note = f"\nlargest over the joints ({', '.join(joints)}); per joint: metrics.csv\n"
+    note += f"\nplant: {plant_summary(first.meta.get('plant'))}\n"
     return head + rows + note
 
 

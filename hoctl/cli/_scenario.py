@@ -10,7 +10,13 @@ import json
 from hoctl.cli._common import finite
 from hoctl.errors import InvalidParameterError
 
-__all__ = ["add_armature_option", "add_scenario_options", "armature_values", "scenario_from_args"]
+__all__ = [
+    "add_armature_option",
+    "add_plant_options",
+    "add_scenario_options",
+    "armature_values",
+    "scenario_from_args",
+]
 
 
 def add_scenario_options(p: argparse.ArgumentParser) -> None:
@@ -164,6 +170,88 @@ def add_scenario_options(p: argparse.ArgumentParser) -> None:
         help="whether the controllers compensate the plant's joint friction (default on, in "
         "every --uncertainty mode; off: they are blind to it)",
     )  # fmt: skip
+    add_plant_options(p)
+
+
+def add_plant_options(p: argparse.ArgumentParser) -> None:
+    """``--plant`` and the MuJoCo plant's options."""
+    g = p.add_argument_group("plant (docs/mujoco.md)")
+    g.add_argument(
+        "--plant", default=None, metavar="PLANT",
+        help="the plant the runs step: pinocchio (default: hoctl's plant of the URDF), mujoco "
+        "(MuJoCo's model of the same URDF) or mujoco:FILE.xml (an MJCF model of the arm)",
+    )  # fmt: skip
+    g.add_argument(
+        "--joint-map", default=None, metavar="ROBOT=MUJOCO,...",
+        help="MuJoCo plant: which MuJoCo joint is each robot joint (default: by name, else by "
+        "order when the chains match)",
+    )  # fmt: skip
+    g.add_argument(
+        "--joint-offset", default=None, metavar="auto|none|JOINT=OFFSET,...",
+        help="MuJoCo plant: q_mujoco - q per joint [rad or m] (default auto: detected from the "
+        "two models' zero postures)",
+    )  # fmt: skip
+    g.add_argument(
+        "--contacts", action="store_true",
+        help="MuJoCo plant: compute contacts (self-collision; default off)",
+    )  # fmt: skip
+    g.add_argument(
+        "--mujoco-integrator", default=None,
+        choices=("rk4", "implicitfast", "implicit", "euler"),
+        help="MuJoCo plant: MuJoCo's integrator (default rk4)",
+    )  # fmt: skip
+    g.add_argument(
+        "--mujoco-timestep", type=finite(0.0, 0.1, open_min=True), default=None, metavar="S",
+        help="MuJoCo plant: MuJoCo's step [s] (default: --dt; must divide it)",
+    )  # fmt: skip
+
+
+def _with_plant(scenario, args: argparse.Namespace):
+    """``--plant`` and the MuJoCo options on top of the scenario's plant."""
+    from dataclasses import replace
+
+    from hoctl.scenario import PlantChoice
+
+    text = getattr(args, "plant", None)
+    options = {}
+    jmap = getattr(args, "joint_map", None)
+    if jmap is not None:
+        from hoctl.sim.mujoco.mapping import parse_joint_map
+
+        options["joint_map"] = tuple(parse_joint_map(jmap).items())
+    offset = getattr(args, "joint_offset", None)
+    if offset is not None:
+        offset = offset.strip()
+        if offset not in ("auto", "none"):
+            from hoctl.sim.mujoco.mapping import parse_joint_offset
+
+            robot = scenario.load_robot()
+            values = parse_joint_offset(offset, robot)
+            offset = tuple(
+                (j, float(v)) for j, v in zip(robot.joint_names, values, strict=True) if v
+            )
+        options["joint_offset"] = offset
+    if getattr(args, "contacts", False):
+        options["contacts"] = True
+    if getattr(args, "mujoco_integrator", None) is not None:
+        options["integrator"] = args.mujoco_integrator
+    if getattr(args, "mujoco_timestep", None) is not None:
+        options["timestep"] = args.mujoco_timestep
+    if text is None and not options:
+        return scenario
+    current = scenario.plant
+    if text is not None:  # the kind and the file; the scenario file's other MuJoCo options stay
+        fresh = PlantChoice.parse(text)
+        keep = ("joint_map", "joint_offset", "contacts", "integrator", "timestep")
+        current = replace(fresh, **{k: getattr(current, k) for k in keep}) if (
+            fresh.kind == "mujoco"
+        ) else fresh  # fmt: skip
+    if options and current.kind != "mujoco":
+        raise InvalidParameterError(
+            "--joint-map, --joint-offset, --contacts, --mujoco-integrator and --mujoco-timestep "
+            "are options of the MuJoCo plant: give --plant mujoco (or mujoco:FILE.xml) too."
+        )
+    return scenario.replace(plant=replace(current, **options))
 
 
 def add_armature_option(p: argparse.ArgumentParser) -> None:
@@ -280,7 +368,7 @@ def scenario_from_args(args: argparse.Namespace):
     armature = armature_values(getattr(args, "armature", []))
     if armature is not None:
         scenario = scenario.replace(armature=armature)
-    return _with_effects(scenario, args)
+    return _with_plant(_with_effects(scenario, args), args)
 
 
 def _with_effects(scenario, args: argparse.Namespace):

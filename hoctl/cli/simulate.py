@@ -115,6 +115,7 @@ def run(args: argparse.Namespace) -> int:
     from hoctl import metrics
     from hoctl.controllers import available_controllers
     from hoctl.metrics import late_start_for
+    from hoctl.sim.plant import plant_summary
 
     if args.list:
         from hoctl.controllers.registry import controller_summary
@@ -166,6 +167,7 @@ def run(args: argparse.Namespace) -> int:
         "saturated": result.saturated,
         "message": result.message,
         "friction": result.meta.get("friction"),
+        "plant": result.meta.get("plant"),
         "design_warnings": list(getattr(controller.design, "warnings", None) or []),
         "metrics": {k: summary[k] for k in CLI_METRICS},
         "units": {k: metrics.UNITS[k] for k in CLI_METRICS},
@@ -186,6 +188,9 @@ def run(args: argparse.Namespace) -> int:
             f"{args.controller} on {robot.name}: T = {payload['T']:g} s, dt = {payload['dt']:g} s, "
             f"uncertainty = {payload['uncertainty']}, late window t >= {late:g} s"
         )
+        print(f"plant: {plant_summary(result.meta.get('plant'))}")
+        for line in (result.meta.get("plant") or {}).get("notes", []):
+            print(f"plant note: {line}", file=sys.stderr)
         print(f"plant friction: {friction_line(result.meta.get('friction'))}")
         for w in payload["design_warnings"]:
             print(f"design: {w}", file=sys.stderr)

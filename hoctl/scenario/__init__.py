@@ -2,6 +2,7 @@
 the TOML files that describe them."""
 
 from hoctl.scenario.cartesian import CartesianSection, CircleSection, LineSection
+from hoctl.scenario.plant import PLANT_KINDS, PlantChoice
 from hoctl.scenario.scenario import (
     DEFAULT_CONTROLLERS,
     REFERENCE_SECTIONS,
@@ -15,10 +16,12 @@ from hoctl.scenario.toml import load_scenario, scenario_from_dict
 
 __all__ = [
     "DEFAULT_CONTROLLERS",
+    "PLANT_KINDS",
     "REFERENCE_SECTIONS",
     "CartesianSection",
     "CircleSection",
     "LineSection",
+    "PlantChoice",
     "QuinticSection",
     "ReferenceSection",
     "Scenario",

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from hoctl.errors import InvalidParameterError
-from hoctl.scenario.scenario import REFERENCE_SECTIONS, ReferenceSection, _numbers
+from hoctl.scenario.references import REFERENCE_SECTIONS, ReferenceSection, _numbers
 
 __all__ = ["ORIENTATIONS", "CartesianSection", "CircleSection", "LineSection"]
 

@@ -10,13 +10,21 @@ what is specific to the paper (its controllers and the SMC gain sized for its ar
 
 from __future__ import annotations
 
-from abc import ABC, abstractmethod
 from dataclasses import dataclass, field, replace
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 
 from hoctl.errors import InvalidParameterError
+from hoctl.scenario.plant import PlantChoice
+from hoctl.scenario.references import (
+    REFERENCE_SECTIONS,
+    QuinticSection,
+    ReferenceSection,
+    SinusoidSection,
+    ViaPointsSection,
+    _home_posture,
+)
 
 __all__ = [
     "DEFAULT_CONTROLLERS",
@@ -32,179 +40,6 @@ __all__ = [
 DEFAULT_CONTROLLERS = ("smc", "hosmc-nna", "hosmc-nn-pso", "hosmc-nn-ipso")
 #: Values of :attr:`Scenario.friction_compensation`.
 FRICTION_COMPENSATION = ("on", "off")
-
-
-# ---------------------------------------------------------------- reference sections
-@dataclass(frozen=True, eq=False)
-class ReferenceSection(ABC):
-    """The reference of a scenario, relative to an offset posture.
-
-    Attributes:
-        offset: ``"home"`` (the robot's SRDF reference posture if it has one, else zero),
-            ``"zero"``, or ``(n,)`` positions [rad or m].
-    """
-
-    #: The ``type`` of the ``[reference]`` table of a scenario file.
-    kind: ClassVar[str]
-
-    offset: Any = "home"
-
-    def home(self, robot) -> np.ndarray:
-        """The offset posture ``(n,)`` [rad or m] for ``robot``."""
-        if isinstance(self.offset, str):
-            if self.offset == "zero":
-                return np.zeros(robot.nv)
-            if self.offset == "home":
-                return _home_posture(robot)
-            raise InvalidParameterError(
-                f"offset must be 'home', 'zero' or n positions, got {self.offset!r}."
-            )
-        off = _numbers(self.offset, "reference.offset")
-        if off.shape != (robot.nv,):
-            raise InvalidParameterError(f"offset must have {robot.nv} values, got {off.shape}.")
-        return off
-
-    @abstractmethod
-    def build(self, robot, T: float):
-        """The :class:`~hoctl.trajectories.Reference` for ``robot`` and horizon ``T`` [s]."""
-
-    @abstractmethod
-    def describe(self) -> str:
-        """A one-line description."""
-
-
-@dataclass(frozen=True, eq=False)
-class SinusoidSection(ReferenceSection):
-    """``q_d = offset + amplitude · sin(omega t)`` on every joint.
-
-    Attributes:
-        amplitude: [rad or m].
-        omega: [rad/s].
-    """
-
-    kind = "sinusoid"
-
-    amplitude: float = 0.1
-    omega: float = 1.0
-
-    def build(self, robot, T):
-        from hoctl.trajectories import Sinusoid
-
-        return Sinusoid(self.amplitude, self.omega, offset=self.home(robot))
-
-    def describe(self):
-        amp = np.round(np.asarray(self.amplitude, dtype=float), 6).tolist()
-        amp = f"{amp:g}" if isinstance(amp, float) else str(amp)
-        text = f"{amp} sin({self.omega:g} t) + offset"
-        return f"{text} ({self.offset})" if isinstance(self.offset, str) else text
-
-
-@dataclass(frozen=True, eq=False)
-class QuinticSection(ReferenceSection):
-    """A rest-to-rest quintic from ``offset + start`` to ``offset + goal``.
-
-    Attributes:
-        start: A number or ``(n,)`` [rad or m], relative to the offset.
-        goal: A number or ``(n,)``, relative to the offset.
-        t_start: Start of the motion [s].
-        t_end: End of the motion [s] (``None``: half the horizon).
-    """
-
-    kind = "quintic"
-
-    start: Any = 0.0
-    goal: Any = 0.5
-    t_start: float = 0.0
-    t_end: float | None = None
-
-    def build(self, robot, T):
-        from hoctl.trajectories import Quintic
-
-        home = self.home(robot)
-        ends = {}
-        for key in ("start", "goal"):
-            v = _numbers(getattr(self, key), f"reference.{key}")
-            if v.shape not in ((), (robot.nv,)):
-                raise InvalidParameterError(
-                    f"reference.{key} must be a number or {robot.nv} values (one per joint of "
-                    f"{robot.name}), got {v.size}."
-                )
-            ends[key] = np.broadcast_to(home + v, (robot.nv,))
-        t_end = 0.5 * T if self.t_end is None else float(self.t_end)
-        return Quintic(ends["start"], ends["goal"], t_end=t_end, t_start=float(self.t_start))
-
-    def describe(self):
-        return f"quintic from offset + {self.start} to offset + {self.goal}"
-
-
-@dataclass(frozen=True, eq=False, kw_only=True)
-class ViaPointsSection(ReferenceSection):
-    """A C² spline through ``offset + points[k]`` at ``times[k]``.
-
-    Attributes:
-        times: ``(K,)`` strictly increasing times [s].
-        points: ``(K, n)`` positions relative to the offset [rad or m].
-    """
-
-    kind = "via_points"
-
-    times: Any
-    points: Any
-
-    def build(self, robot, T):
-        from hoctl.trajectories import ViaPoints
-
-        points = _numbers(self.points, "reference.points")
-        if points.ndim != 2 or points.shape[1] != robot.nv or points.shape[0] < 2:
-            raise InvalidParameterError(
-                f"reference.points must be K >= 2 rows of {robot.nv} values (one per joint of "
-                f"{robot.name}), got shape {points.shape}."
-            )
-        return ViaPoints(_numbers(self.times, "reference.times"), self.home(robot) + points)
-
-    def describe(self):
-        return f"via points at t = {np.asarray(self.times).tolist()} + offset"
-
-
-def _numbers(value, key: str) -> np.ndarray:
-    """``value`` as a float array, or an error naming its key (text, ragged lists, booleans)."""
-    raw = np.asarray(value, dtype=object) if not isinstance(value, np.ndarray) else value
-    if raw.dtype == bool or any(isinstance(v, (bool, np.bool_)) for v in raw.reshape(-1)):
-        raise InvalidParameterError(f"{key} must hold numbers, not booleans.")
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        text = repr(value)
-        raise InvalidParameterError(
-            f"{key} must be a number or a rectangular array of numbers, got "
-            f"{text if len(text) <= 60 else text[:57] + '...'}."
-        ) from None
-    if not np.all(np.isfinite(arr)):
-        raise InvalidParameterError(f"{key} must be finite.")
-    return arr
-
-
-#: Reference sections by ``kind``.
-REFERENCE_SECTIONS: dict[str, type[ReferenceSection]] = {
-    cls.kind: cls for cls in (SinusoidSection, QuinticSection, ViaPointsSection)
-}
-
-
-def _home_posture(robot) -> np.ndarray:
-    """SRDF reference posture of the controlled joints, if the robot came with one."""
-    desc = robot.description
-    if desc.source and desc.q_reference:
-        import pinocchio as pin
-
-        try:
-            full = pin.buildModelFromXML(desc.xml)
-            q_full = np.array(desc.q_reference)
-            return np.array(
-                [q_full[full.joints[full.getJointId(n)].idx_q] for n in robot.joint_names]
-            )
-        except (RuntimeError, ValueError, IndexError):
-            pass
-    return np.zeros(robot.nv)
 
 
 # ---------------------------------------------------------------- the scenario
@@ -253,6 +88,9 @@ class Scenario:
             the URDF states the friction as it states M(q)) or ``"off"`` (the controllers are
             blind to it). A compensating controller knows the friction the plant has
             (``friction``).
+        plant: The plant the runs step (:class:`~hoctl.scenario.plant.PlantChoice`): hoctl's
+            Pinocchio plant of the robot (default), or MuJoCo's model of its URDF or of an MJCF
+            file. The controllers are designed on the robot either way.
     """
 
     robot: str = "three_joint_arm"
@@ -279,6 +117,7 @@ class Scenario:
     payload_change: Any = None
     friction: Any = "urdf"
     friction_compensation: str = "on"
+    plant: PlantChoice = field(default_factory=PlantChoice)
 
     def __post_init__(self) -> None:
         self._import_controllers()
@@ -304,6 +143,15 @@ class Scenario:
             raise InvalidParameterError(
                 f"friction_compensation must be one of {', '.join(FRICTION_COMPENSATION)}, got "
                 f"{self.friction_compensation!r}."
+            )
+        if not isinstance(self.plant, PlantChoice):
+            raise InvalidParameterError(
+                f"plant must be a hoctl.scenario.PlantChoice, got {type(self.plant).__name__}."
+            )
+        if self.plant.kind != "pinocchio" and self.payload_change is not None:
+            raise InvalidParameterError(
+                "a payload change is made by hoctl's Pinocchio plant only; the MuJoCo plant "
+                "cannot pick one up (add the payload to the MJCF, or run on --plant pinocchio)."
             )
 
     @classmethod
@@ -535,6 +383,8 @@ class Scenario:
                     "payload to your Plant instead (or run the scenario on a Robot)."
                 )
         robot = self.load_robot() if robot is None else robot
+        if plant is None:
+            plant = self.make_plant(robot)
         if isinstance(controller, str):
             controller = self.controller(controller, robot)
         ref = self.build_reference(robot) if reference is None else reference
@@ -566,6 +416,11 @@ class Scenario:
         kwargs.update(simulate_kwargs)
         return simulate(robot if plant is None else plant, controller, ref, **kwargs)
 
+    def make_plant(self, robot):
+        """The scenario's plant for ``robot``: ``None`` for hoctl's Pinocchio plant (the runs
+        step the Robot itself), else the MuJoCo plant (:meth:`PlantChoice.build`)."""
+        return self.plant.build(robot, self.friction)
+
     def describe(self) -> dict[str, Any]:
         """Plain-data description (for metadata and reports)."""
         return {
@@ -583,6 +438,7 @@ class Scenario:
             "integrator": self.integrator,
             "friction": self.friction if isinstance(self.friction, str) else repr(self.friction),
             "friction_compensation": self.friction_compensation,
+            "plant": self.plant.describe(),
             "reference_kind": self.reference.kind,
             "late_start": self.late_start,
             "name": self.name,

@@ -7,6 +7,7 @@ docs/scenarios.md; ``scenarios/paper.toml`` is the paper's scenario.
 
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 from typing import Any
@@ -280,6 +281,7 @@ def scenario_from_dict(data: dict, source: str = "scenario") -> Scenario:
 
     sensor, actuator = _effects(top)
     friction, compensation = _friction(top)
+    plant = _plant(top, folder)
     payload_change = None
     if "payload" in top.table:
         from hoctl.sim import PayloadChange
@@ -343,6 +345,7 @@ def scenario_from_dict(data: dict, source: str = "scenario") -> Scenario:
         payload_change=payload_change,
         friction=friction,
         friction_compensation=compensation,
+        plant=plant,
     )
 
 
@@ -399,6 +402,51 @@ def _friction(top: _Reader):
         ), compensation
     except InvalidParameterError as exc:
         raise InvalidParameterError(f"{top.source}: [friction] {exc}") from None
+
+
+def _plant(top: _Reader, folder: Path | None):
+    """The ``[plant]`` table (docs/scenarios.md): which plant the runs step."""
+    from hoctl.scenario.plant import PlantChoice
+
+    if "plant" not in top.table:
+        return PlantChoice()
+    t = top.table_of("plant")
+    kind = t.get("type", str, "pinocchio")
+    mjcf = t.get("mjcf", str, None)
+    if mjcf is not None:
+        p = Path(mjcf).expanduser()
+        mjcf = str(p if p.is_absolute() or folder is None else (folder / p).resolve())
+    jmap = t.get("joint_map", dict, None, what="a table robot_joint = mujoco_joint")
+    if jmap is not None:
+        bad = [k for k, v in jmap.items() if not isinstance(v, str)]
+        if bad:
+            raise t.error(f"joint_map.{bad[0]}", "must be a MuJoCo joint name (a string)")
+        jmap = tuple(jmap.items())
+    offset = t.get(
+        "joint_offset", (str, dict, *_NUM), "auto",
+        what="'auto', 'none', a number or a table joint = offset",
+    )  # fmt: skip
+    if isinstance(offset, str) and offset not in ("auto", "none"):
+        raise t.error(
+            "joint_offset", f"must be 'auto', 'none', a number or a table, got {offset!r}"
+        )
+    if isinstance(offset, dict):
+        offset = tuple((k, float(v)) for k, v in _joint_numbers(t, "joint_offset").items())
+    elif not isinstance(offset, str):
+        if not math.isfinite(offset):
+            raise t.error("joint_offset", f"must be finite, got {offset!r}")
+        offset = (("*", float(offset)),)
+    contacts = t.get("contacts", bool, False, what="true or false")
+    integrator = t.get("integrator", str, "rk4")
+    timestep = t.number("timestep", None, positive=True)
+    t.finish()
+    try:
+        return PlantChoice(
+            kind=kind, mjcf=mjcf, joint_map=jmap, joint_offset=offset, contacts=contacts,
+            integrator=integrator, timestep=timestep,
+        )  # fmt: skip
+    except InvalidParameterError as exc:
+        raise InvalidParameterError(f"{top.source}: [plant] {exc}") from None
 
 
 #: Largest scenario file read [characters] (real ones are a few hundred).

@@ -17,6 +17,7 @@ Python (a closed-form pendulum, an arm with backlash, another physics engine) su
 from __future__ import annotations
 
 import dataclasses
+import os
 from abc import ABC, abstractmethod
 from typing import Any, ClassVar
 
@@ -25,7 +26,7 @@ import numpy as np
 from hoctl.errors import HoctlError, InvalidParameterError, ShapeError
 from hoctl.robot import Robot
 
-__all__ = ["PinocchioPlant", "Plant"]
+__all__ = ["PinocchioPlant", "Plant", "plant_summary"]
 
 
 class Plant(ABC):
@@ -298,6 +299,24 @@ class PinocchioPlant(Plant):
 
         make = batch_step if batched else single_step
         return make(self, self._integrator(dt), w, td, alive)
+
+
+def plant_summary(plant: dict | None) -> str:
+    """A result's ``meta["plant"]`` (:meth:`Plant.describe`) in one line."""
+    if not plant:
+        return "unknown"
+    if plant.get("type") == "mujoco":
+        src = "its URDF" if plant.get("source") == "urdf" else os.path.basename(plant["file"])
+        step = plant.get("timestep")
+        at = f", timestep {step:g} s" if step else ""
+        return (
+            f"MuJoCo {plant.get('mujoco_version')} ({plant['integrator'].removeprefix('mujoco-')}"
+            f"{at}), the model of {src}; joint limits enforced, contacts "
+            f"{'on' if plant.get('contacts') else 'off'}"
+        )
+    if plant.get("type") == "pinocchio":
+        return f"hoctl's Pinocchio plant ({plant.get('integrator')})"
+    return f"{plant.get('name')} ({plant.get('type')}, {plant.get('integrator')})"
 
 
 class _Dynamics:

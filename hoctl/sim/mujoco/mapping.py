@@ -28,6 +28,8 @@ _GRID = np.deg2rad(np.arange(0.0, 360.0, 1.0))
 #: A zero posture is "the same" when every joint position and subtree centre of mass agrees within
 #: this [m] (masses may differ between models; positions of joints may not).
 ANCHOR_TOL = 1e-3
+#: Weight [m] of a joint axis's direction against the positions in the offset fit.
+AXIS_WEIGHT = 0.1
 
 
 @dataclass(frozen=True)
@@ -340,20 +342,25 @@ def fit_offsets(model, robot, jmap: JointMap, given) -> JointMap:
     kin = _Kinematics(model, robot, jmap)
     postures = _postures(robot)
     targets = [kin.robot_side(q) for q in postures]
+    for _, axes, _, _ in targets:
+        axes /= np.linalg.norm(axes, axis=1, keepdims=True)
     n = robot.nv
     revolute = np.array([t != "prismatic" for t in robot.joint_types])
 
     def residual(offset, upto=None):
         r = []
-        for q, (anchors, _, coms, _) in zip(postures, targets, strict=True):
-            a, _, c = kin.mujoco(q + offset)
-            sl = slice(None) if upto is None else slice(0, upto)
-            r.append((a - anchors)[sl].ravel())
-            r.append(0.3 * (c - coms)[sl].ravel())
+        for q, (anchors, axes, coms, _) in zip(postures, targets, strict=True):
+            a, ax, c = kin.mujoco(q + offset)
+            na = len(a) if upto is None else min(upto + 2, len(a))  # joint upto+1's position
+            nc = len(c) if upto is None else upto + 1  # and the subtree of joint upto
+            r.append((a - anchors)[:na].ravel())
+            r.append(AXIS_WEIGHT * (ax - axes)[:na].ravel())  # and its axis
+            r.append(0.3 * (c - coms)[:nc].ravel())
         return np.concatenate(r)
 
     offset = np.zeros(n)
     how = "none"
+    unobservable: list[str] = []
     if isinstance(given, str):  # detect
         base = np.abs(residual(offset)).max()
         if base > ANCHOR_TOL:
@@ -361,7 +368,7 @@ def fit_offsets(model, robot, jmap: JointMap, given) -> JointMap:
             for i in range(n):  # each joint's offset moves joint i+1's position and subtree i
                 if not revolute[i]:
                     continue
-                upto = min(i + 2, n)
+                upto = i
                 costs = []
                 for angle in _GRID:
                     trial[i] = angle
@@ -369,11 +376,19 @@ def fit_offsets(model, robot, jmap: JointMap, given) -> JointMap:
                 trial[i] = _GRID[int(np.argmin(costs))]
             from scipy.optimize import least_squares
 
-            fit = least_squares(residual, trial, xtol=1e-12, ftol=1e-12, gtol=1e-12)
+            fit = least_squares(residual, trial, method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15)
             cand = np.where(revolute, np.mod(fit.x + math.pi, 2 * math.pi) - math.pi, fit.x)
             cand[np.abs(cand) < 1e-9] = 0.0
             if np.abs(residual(cand)).max() < 0.5 * base:
                 offset, how = cand, "detected"
+                blind = []
+                for i in np.flatnonzero(revolute):
+                    probe = offset.copy()
+                    probe[i] += 0.5
+                    if np.abs(residual(probe) - residual(offset)).max() < ANCHOR_TOL:
+                        blind.append(jmap.pairs[i][0])
+                if blind:
+                    unobservable = blind
     else:
         offset, how = np.asarray(given, dtype=float), "given"
     anchors_err = coms_err = 0.0
@@ -406,6 +421,12 @@ def fit_offsets(model, robot, jmap: JointMap, given) -> JointMap:
             f"{a} {o:+.4g}" for (a, _), o in zip(jmap.pairs, offset, strict=True) if o != 0
         )
         notes.append(f"joint zero offsets {how} (q_mujoco = q + offset): {stated or 'none'}")
+    if unobservable:
+        notes.append(
+            "the zero offsets of " + ", ".join(unobservable) + " cannot be detected (turning "
+            "them moves no joint and no mass off their axis): give them with --joint-offset if "
+            "the models' zeros differ there"
+        )
     ratio = kin.mass_mj / np.maximum(targets[0][3], 1e-300)
     return dataclasses.replace(
         jmap,

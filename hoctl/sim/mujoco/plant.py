@@ -9,6 +9,7 @@ states — and the joint limits MuJoCo enforces as constraints. Contacts are off
 from __future__ import annotations
 
 import math
+import os
 from typing import Any
 
 import numpy as np
@@ -139,6 +140,9 @@ class MujocoPlant(Plant):
                 "the MJCF's gravity compensation acts on bodies " + ", ".join(gravcomp)
             )
         self.actuator_force_at_zero = self._zero_torque_force()
+        self.inertia_ratio = self._inertia_ratio()
+        if built.source == "mjcf":
+            self._note_inertia(model)
         self._datas: list[Any] = []
         self._sub = 1
         self._dt = None
@@ -167,6 +171,50 @@ class MujocoPlant(Plant):
         spec.option.gravity = np.asarray(self.robot.gravity_vector, dtype=float)
         return fr
 
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """MuJoCo's joint-space inertia ``(n, n)`` [kg·m²] at ``q`` (robot coordinates),
+        armature included, over the robot's joints."""
+        mj = self.mujoco
+        d = mj.MjData(self.model)
+        d.qpos[self._qadr] = np.asarray(q, dtype=float) + self._offset
+        mj.mj_forward(self.model, d)
+        full = np.zeros((self.model.nv, self.model.nv))
+        try:
+            mj.mj_fullM(self.model, d, full)  # MuJoCo 4
+        except TypeError:
+            mj.mj_fullM(self.model, full, d.qM)  # MuJoCo 3
+        return full[np.ix_(self._dof, self._dof)]
+
+    def _inertia_ratio(self) -> np.ndarray:
+        """``(n,)`` MuJoCo's diagonal inertia over the robot's at the zero posture (clipped into
+        the limits)."""
+        lo, hi = self.robot.position_limits
+        q = np.clip(np.zeros(self.nv), lo, hi)
+        mine = np.diag(self.robot.mass_matrix(q))
+        return np.diag(self.mass_matrix(q)) / np.maximum(mine, 1e-300)
+
+    def _note_inertia(self, model) -> None:
+        ratio = self.inertia_ratio
+        off = [i for i in range(self.nv) if not (0.67 <= ratio[i] <= 1.5)]
+        if not off:
+            return
+        arm = model.dof_armature[self._dof]
+        mine = np.asarray(self.robot.armature, dtype=float)
+        text = ", ".join(f"{self.joint_names[i]} {ratio[i]:.3g}×" for i in off)
+        extra = ""
+        unknown = [i for i in off if arm[i] > 2 * mine[i] and arm[i] > 0]
+        if unknown:
+            extra = (
+                "; the MJCF's rotor inertia (armature) is not in the robot's model: "
+                + ", ".join(f"{self.joint_names[i]} {arm[i]:g} kg·m²" for i in unknown)
+                + " — tell the controller with --armature JOINT=VALUE (Python: "
+                "load_robot(..., armature=...))"
+            )
+        self.notes.append(
+            "the MJCF's joint inertia differs from the robot's (diagonal of M at the zero "
+            f"posture): {text}{extra}"
+        )
+
     def _zero_torque_force(self) -> float:
         """Largest actuator force [N·m] with zero torque and every control at its range's far
         end (zero when the actuators are bypassed, as they are)."""
@@ -190,7 +238,13 @@ class MujocoPlant(Plant):
 
     @property
     def name(self):
-        src = "URDF" if self.built.source == "urdf" else "MJCF"
+        """The robot's name (results name the arm; ``meta["plant"]`` names the plant)."""
+        return self.robot.name
+
+    @property
+    def label(self) -> str:
+        """``"ROBOT (MuJoCo, URDF)"`` or ``"ROBOT (MuJoCo, FILE.xml)"``."""
+        src = "URDF" if self.built.source == "urdf" else os.path.basename(self.built.file)
         return f"{self.robot.name} (MuJoCo, {src})"
 
     @property
@@ -214,7 +268,7 @@ class MujocoPlant(Plant):
         mj = self.mujoco
         return {
             "type": "mujoco",
-            "name": self.name,
+            "name": self.label,
             "integrator": self.integrator,
             "mujoco_version": mj.__version__,
             "source": self.built.source,
@@ -224,13 +278,27 @@ class MujocoPlant(Plant):
             "contacts": self.contacts,
             "joint_limits": "enforced by MuJoCo (constraints)",
             "joint_map": self.joint_map.describe(),
-            "friction": None if self.friction is None else {
-                **self.friction.describe(), "model": "mujoco frictionloss (constraint)"
-            },
+            "friction": self._friction_described(),
             "actuators_bypassed": int(self.model.nu),
             "actuator_force_at_zero": self.actuator_force_at_zero,
+            "inertia_ratio": self.inertia_ratio.tolist(),
             "notes": list(self.notes),
         }  # fmt: skip
+
+    def _friction_described(self) -> dict[str, Any] | None:
+        """The joint friction MuJoCo applies (its damping and ``frictionloss``), or ``None``."""
+        m = self.model
+        damping = np.asarray(m.dof_damping[self._dof], dtype=float)
+        loss = np.asarray(m.dof_frictionloss[self._dof], dtype=float)
+        if not (damping.any() or loss.any()):
+            return None
+        return {
+            "model": "MuJoCo frictionloss (a constraint)",
+            "damping": damping.tolist(),
+            "coulomb": loss.tolist(),
+            "velocity_scale": None,
+            "from": "the URDF" if self.built.source == "urdf" else "the MJCF",
+        }
 
     # -------------------------------------------------------------- stepping
     def _prepare(self, dt: float) -> None:
@@ -334,4 +402,4 @@ class MujocoPlant(Plant):
         return step
 
     def __repr__(self) -> str:
-        return f"MujocoPlant({self.name!r}, n={self.nv}, integrator={self.integrator!r})"
+        return f"MujocoPlant({self.label!r}, n={self.nv}, integrator={self.integrator!r})"
