@@ -30,7 +30,9 @@ OFFSETS = {"j2": math.pi / 2, "j4": -math.pi / 2, "j5": 0.3}
 
 
 def urdf_spec(name: str) -> mujoco.MjSpec:
-    robot = hoctl.load_robot(name, lock_grippers=False) if name == "panda" else hoctl.load_robot(name)
+    robot = (
+        hoctl.load_robot(name, lock_grippers=False) if name == "panda" else hoctl.load_robot(name)
+    )
     root = etree.fromstring(robot.description.xml.encode())
     for el in list(root.iter("visual", "collision", "transmission", "gazebo")):
         el.getparent().remove(el)
@@ -56,9 +58,7 @@ def panda() -> None:
         body.inertia = np.asarray(body.inertia) * scale
     for j in fingers:
         j.range = [0.0, 0.04]
-    spec.add_equality(
-        type=mujoco.mjtEq.mjEQ_JOINT, name1=fingers[0].name, name2=fingers[1].name
-    )
+    spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, name1=fingers[0].name, name2=fingers[1].name)
     tendon = spec.add_tendon(name="split")
     for j in fingers:
         tendon.wrap_joint(j.name, 0.5)
@@ -78,8 +78,10 @@ def panda() -> None:
     spec.compiler.discardvisual = False  # keep the mesh geom whose file is absent
     spec.meshdir = "panda_meshes"
     spec.add_mesh(name="link7_visual", file="link7.obj")
-    last = [b for b in spec.bodies if b.name == "panda_link7"][0]
-    last.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname="link7_visual", contype=0, conaffinity=0)
+    last = next(b for b in spec.bodies if b.name == "panda_link7")
+    last.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_MESH, meshname="link7_visual", contype=0, conaffinity=0
+    )
     spec.add_key(name="home", qpos=[0, 0, 0, -1.57079, 0, 1.57079, -0.7853, 0.04, 0.04])
     _write(spec, "panda_identified.xml", compile_meshes=False)
 
@@ -118,7 +120,9 @@ def _xml_without_compiling(spec) -> str:
     folder = HERE / spec.meshdir
     folder.mkdir(exist_ok=True)
     tmp = folder / "link7.obj"
-    tmp.write_text("v 0 0 0\nv 0.01 0 0\nv 0 0.01 0\nv 0 0 0.01\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n")
+    tmp.write_text(
+        "v 0 0 0\nv 0.01 0 0\nv 0 0.01 0\nv 0 0 0.01\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n"
+    )
     try:
         spec.compile()
         return spec.to_xml()
