@@ -37,19 +37,23 @@ _LAZY: dict[str, str] = {
     "list_robots": "hoctl.robot",
     "RobotInfo": "hoctl.robot",
     "make_controller": "hoctl.controllers",
+    "ControllerStep": "hoctl.controllers",
     "simulate": "hoctl.sim",
     "SimResult": "hoctl.sim",
     "Plant": "hoctl.sim",
     "PinocchioPlant": "hoctl.sim",
+    "MujocoPlant": "hoctl.sim.mujoco",
     "Scenario": "hoctl.scenario",
     "load_scenario": "hoctl.scenario",
     "paper_scenario": "hoctl.paper",
 }
 
 __all__ = [
+    "ControllerStep",
     "HoctlError",
     "HoctlWarning",
     "InvalidParameterError",
+    "MujocoPlant",
     "PinocchioPlant",
     "Plant",
     "Robot",
@@ -105,8 +109,9 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
-    from hoctl.controllers import make_controller
+    from hoctl.controllers import ControllerStep, make_controller
     from hoctl.paper import paper_scenario
     from hoctl.robot import Robot, RobotInfo, list_robots, load_robot
     from hoctl.scenario import Scenario, load_scenario
     from hoctl.sim import PinocchioPlant, Plant, SimResult, simulate
+    from hoctl.sim.mujoco import MujocoPlant

@@ -13,6 +13,7 @@ EXAMPLES = sorted(p.name for p in (ROOT / "examples").glob("*.py"))
 FAST = {
     "cartesian_circle.py": ["--T", "2", "--out", "figures"],
     "custom_controller.py": ["--T", "3"],
+    "mujoco_own_loop.py": ["--T", "2"],
     "own_plant.py": ["--T", "2"],
     "paper_reproduction.py": ["--quick"],
     "robustness_study.py": ["--samples", "4", "--T", "1", "--out", "study"],
@@ -46,5 +47,8 @@ def test_example_runs(name, tmp_path):
         assert len(errors) == 4 and max(errors) <= 1e-2
     if name == "paper_reproduction.py":
         assert (tmp_path / "paper" / "report.html").is_file()
+    if name == "mujoco_own_loop.py":  # the own loop is hoctl.simulate on the MuJoCo plant
+        line = next(x for x in out.stdout.splitlines() if "own loop vs hoctl.simulate" in x)
+        assert float(line.split("=")[1].split()[0]) <= 1e-12, line
     if name == "robustness_study.py":
         assert "| pd | " in out.stdout and (tmp_path / "study" / "study.png").is_file()

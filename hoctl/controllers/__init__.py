@@ -32,6 +32,7 @@ from hoctl.controllers.registry import (
     register,
 )
 from hoctl.controllers.smc import SMC, SMCParams
+from hoctl.controllers.step import ControllerStep
 from hoctl.controllers.tuned import HOSMCNNIPSO, HOSMCNNPSO, TunedHOSMCNNA, TunedParams
 
 __all__ = [
@@ -50,6 +51,7 @@ __all__ = [
     "ComputedTorqueParams",
     "Controller",
     "ControllerParams",
+    "ControllerStep",
     "Gain",
     "GainAdaptation",
     "HOSMCNNAParams",

@@ -40,6 +40,7 @@ whole output, the terms that reject a torque the model leaves out are applied th
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -122,15 +123,31 @@ class KnownFriction:
         vs = self.velocity_scale
         if a is None or h == 0.0:
             v = dq
+        elif self._viscous:  # no Coulomb part: θ does not depend on q̇ (computed once per h)
+            theta = self._thetas.get(h)
+            if theta is None:
+                theta = self._thetas[h] = self._theta(self.damping * (h / self.inertia))
+            return self.damping * (dq + theta * (h * a))
         else:
             sech = 1.0 / np.cosh(np.minimum(np.abs(dq) / vs, 350.0))
             slope = self.damping + (self.coulomb / vs) * sech**2
-            x = slope * (h / self.inertia)
-            theta = np.where(
-                x > 1e-6, (x / -np.expm1(-np.maximum(x, 1e-6)) - 1.0) / np.maximum(x, 1e-6), 0.5
-            )
-            v = dq + theta * (h * a)
+            v = dq + self._theta(slope * (h / self.inertia)) * (h * a)
         return self.damping * v + self.coulomb * np.tanh(v / vs)
+
+    @staticmethod
+    def _theta(x: np.ndarray) -> np.ndarray:
+        """θ(x) = (x / (1 − e^{−x}) − 1) / x, 1/2 at x → 0."""
+        return np.where(
+            x > 1e-6, (x / -np.expm1(-np.maximum(x, 1e-6)) - 1.0) / np.maximum(x, 1e-6), 0.5
+        )
+
+    @cached_property
+    def _viscous(self) -> bool:
+        return not self.coulomb.any()
+
+    @cached_property
+    def _thetas(self) -> dict[float, np.ndarray]:
+        return {}
 
     def describe(self) -> dict[str, Any]:
         """Plain data."""
