@@ -78,6 +78,7 @@ _SUBMODULES = (
     "backends",
     "compare",
     "controllers",
+    "crosscheck",
     "metrics",
     "optim",
     "paper",

@@ -22,6 +22,7 @@ COMMANDS: tuple[str, ...] = (
     "hoctl.cli.design",
     "hoctl.cli.tune",
     "hoctl.cli.compare",
+    "hoctl.cli.crosscheck",
     "hoctl.cli.robustness",
     "hoctl.cli.reproduce",
     "hoctl.cli.bench_pso",

@@ -7,6 +7,7 @@ import base64
 import html
 import json
 import os
+import re
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -92,6 +93,14 @@ def _verdict(c: Claim) -> str:
     return "reproduced" if c.reproduced else "not reproduced"
 
 
+def _cells(row: str) -> list[str]:
+    """The cells of a Markdown table row; a pipe escaped as ``\\|`` stays in its cell."""
+    row = row.strip()
+    row = row[1:] if row.startswith("|") else row
+    row = row[:-1] if row.endswith("|") and not row.endswith("\\|") else row
+    return [c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", row)]
+
+
 def markdown_html(text: str) -> str:
     """The small Markdown subset of the report sections as HTML: pipe tables, bullets,
     paragraphs (every text escaped)."""
@@ -102,7 +111,7 @@ def markdown_html(text: str) -> str:
     def flush():
         if table:
             rows = [r for r in table if not set(r.replace("|", "").strip()) <= set("-: ")]
-            cells = [[c.strip() for c in r.strip().strip("|").split("|")] for r in rows]
+            cells = [_cells(r) for r in rows]
             head = "".join(f"<th>{html.escape(c)}</th>" for c in cells[0])
             body = "".join(
                 "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>"
