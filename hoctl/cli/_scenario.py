@@ -16,6 +16,7 @@ __all__ = [
     "add_scenario_options",
     "armature_values",
     "scenario_from_args",
+    "with_plant",
 ]
 
 
@@ -206,7 +207,7 @@ def add_plant_options(p: argparse.ArgumentParser) -> None:
     )  # fmt: skip
 
 
-def _with_plant(scenario, args: argparse.Namespace):
+def with_plant(scenario, args: argparse.Namespace):
     """``--plant`` and the MuJoCo options on top of the scenario's plant."""
     from dataclasses import replace
 
@@ -368,7 +369,7 @@ def scenario_from_args(args: argparse.Namespace):
     armature = armature_values(getattr(args, "armature", []))
     if armature is not None:
         scenario = scenario.replace(armature=armature)
-    return _with_plant(_with_effects(scenario, args), args)
+    return with_plant(_with_effects(scenario, args), args)
 
 
 def _with_effects(scenario, args: argparse.Namespace):

@@ -18,7 +18,8 @@ _SCENARIO_FLAGS = (
     "uncertainty", "disturbance", "initial_error", "reference", "reference_param", "amplitude",
     "omega", "offset", "goal", "duration", "armature", "imports", "encoder", "sensor_delay",
     "velocity", "actuator_delay", "actuator_lag", "payload_change", "no_friction",
-    "friction_model", "damping", "coulomb",
+    "friction_model", "damping", "coulomb", "friction_compensation", "plant", "joint_map",
+    "joint_offset", "contacts", "mujoco_integrator", "mujoco_timestep",
 )  # fmt: skip
 
 

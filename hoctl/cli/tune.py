@@ -9,6 +9,7 @@ import shlex
 import sys
 
 from hoctl.cli._common import add_command, add_import_option, count, finite, print_json
+from hoctl.cli._scenario import add_plant_options, with_plant
 from hoctl.errors import HoctlError, InvalidParameterError
 
 __all__ = ["register"]
@@ -100,6 +101,7 @@ def register(sub) -> None:
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_plant_options(p)
     add_import_option(p)
     p.set_defaults(run=run)
 
@@ -149,6 +151,7 @@ def run(args: argparse.Namespace) -> int:
         from hoctl.scenario import Scenario
 
         scenario = Scenario.for_robot(args.robot, **changes)
+    scenario = with_plant(scenario, args)
     late = scenario.late_window() if args.late_start is None else args.late_start
     problem = TuningProblem(
         scenario=scenario,

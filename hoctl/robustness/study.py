@@ -130,17 +130,30 @@ def run_sample(scenario, controller, sample: dict, robot=None, **simulate_option
     """One sample of a study, alone: ``controller`` (a name, built on the scenario's robot, or a
     controller) on the sampled plant. Returns the :class:`~hoctl.sim.SimResult`."""
     robot = scenario.load_robot() if robot is None else robot
+    ctrl = scenario.controller(controller, robot) if isinstance(controller, str) else controller
+    sc = scenario.replace(initial_error=sample["initial_error"])
+    meta = {"scenario": sc.describe(), "plant_sample": sample}
+    reference = scenario.build_reference(robot)  # built once per robot (IK)
+    if scenario.plant.kind == "mujoco":  # the MuJoCo model perturbed as hoctl's would be
+        plant = scenario.make_plant(robot).perturbed(
+            mass_scale=sample["mass_scale"], payload=sample["payload"],
+            armature_scale=sample.get("armature_scale", 1.0),
+            friction_scale=sample.get("friction_scale", 1.0),
+        )  # fmt: skip
+        return sc.run(
+            ctrl, plant, reference=reference,
+            disturbance=_disturbance(scenario, robot, sample["disturbance_scale"]), meta=meta,
+            **simulate_options,
+        )  # fmt: skip
     plant = robot.perturbed(
         mass_scale=sample["mass_scale"], payload=sample["payload"],
         armature_scale=sample.get("armature_scale", 1.0),
     )  # fmt: skip
-    ctrl = scenario.controller(controller, robot) if isinstance(controller, str) else controller
-    sc = scenario.replace(initial_error=sample["initial_error"])
     return sc.run(
-        ctrl, plant, reference=scenario.build_reference(robot),  # built once per robot (IK)
+        ctrl, plant, reference=reference,
         disturbance=_disturbance(scenario, plant, sample["disturbance_scale"]),
         friction=_friction(scenario, robot, sample.get("friction_scale", 1.0)),
-        meta={"scenario": sc.describe(), "plant_sample": sample}, **simulate_options,
+        meta=meta, **simulate_options,
     )  # fmt: skip
 
 
@@ -156,6 +169,17 @@ def _friction(scenario, robot, scale):
         model=fr.model, damping=fr.damping * scale, coulomb=fr.coulomb * scale,
         velocity_scale=fr.velocity_scale,
     )  # fmt: skip
+
+
+def _plant_text(plant: dict | None) -> str:
+    """The study's plant in words."""
+    if not plant or plant.get("type", "pinocchio") == "pinocchio":
+        return "hoctl's Pinocchio plant"
+    src = plant.get("mjcf") or "the robot's URDF"
+    return (
+        f"MuJoCo's model of {src} (each sample's masses, payload, friction and rotor inertias "
+        "applied to it)"
+    )
 
 
 def run_job(scenario, name: str, samples: list[dict], late: float, bound: float) -> list[dict]:
@@ -259,6 +283,8 @@ class StudyResult:
             "",
             f"Plants: {_describe(self.distribution)}. Success: no divergence, no limit "
             f"violation and max |e| ≤ {self.success_bound:g} rad for t ≥ {self.late_start:g} s.",
+            "",
+            f"Simulated on: {_plant_text(self.scenario.get('plant'))}.",
             "",
             self.ranking_table(summ),
         ]

@@ -16,6 +16,7 @@ import numpy as np
 
 from hoctl.errors import InvalidParameterError, ShapeError
 from hoctl.robot import Robot
+from hoctl.sim.mujoco.build import TINY_INERTIA as TINY
 from hoctl.sim.mujoco.build import from_mjcf, from_robot, require_mujoco
 from hoctl.sim.mujoco.mapping import (
     check_zero_posture,
@@ -124,7 +125,7 @@ class MujocoPlant(Plant):
                 f"MuJoCo cannot compile the plant's model: {' '.join(str(exc).split())}"
             ) from None
         jmap = fit_offsets(model, robot, jmap, parse_joint_offset(joint_offset, robot))
-        self.model, self.built, self.joint_map = model, built, jmap
+        self.model, self.built, self.joint_map, self._spec = model, built, jmap, spec
         ids = np.array([model.joint(b).id for _, b in jmap.pairs])
         self._qadr = np.asarray(model.jnt_qposadr[ids], dtype=np.intp)
         self._dof = np.asarray(model.jnt_dofadr[ids], dtype=np.intp)
@@ -226,6 +227,108 @@ class MujocoPlant(Plant):
             d.ctrl[:] = np.where(np.abs(lo) > np.abs(d.ctrl), lo, d.ctrl)
         mj.mj_forward(self.model, d)
         return float(np.abs(d.qfrc_actuator).max(initial=0.0))
+
+    # -------------------------------------------------------------- variations
+    def perturbed(
+        self,
+        *,
+        mass_scale: Any = 1.0,
+        payload: float = 0.0,
+        armature_scale: Any = 1.0,
+        friction_scale: Any = 1.0,
+    ) -> MujocoPlant:
+        """A copy of this plant with its MuJoCo model changed, as
+        :meth:`hoctl.Robot.perturbed` changes hoctl's: each joint's bodies' masses and inertias
+        × ``mass_scale`` (one value or ``(n,)``; a joint's bodies: the one it moves and those
+        welded to it), a point mass ``payload`` [kg] at the robot's last frame, rotor inertias ×
+        ``armature_scale``, damping and ``frictionloss`` × ``friction_scale``."""
+        import copy
+
+        n = self.nv
+        scales = {}
+        for key, value in (("mass_scale", mass_scale), ("armature_scale", armature_scale),
+                           ("friction_scale", friction_scale)):  # fmt: skip
+            arr = np.broadcast_to(np.asarray(value, dtype=float), (n,))
+            if not (np.all(np.isfinite(arr)) and np.all(arr > 0)):
+                raise InvalidParameterError(f"{key} must be > 0, got {value!r}.")
+            scales[key] = arr
+        payload = float(payload)
+        if not (math.isfinite(payload) and payload >= 0):
+            raise InvalidParameterError(f"payload must be a mass >= 0 [kg], got {payload!r}.")
+        spec = self._spec.copy()
+        model = self.model
+        owner = self._owners()
+        bodies = list(spec.bodies)
+        by_name = {b.name: b for b in bodies}
+        for b in range(1, model.nbody):
+            i = owner[b]
+            if i < 0:
+                continue
+            body = by_name[model.body(b).name]
+            f = float(scales["mass_scale"][i])
+            body.mass = body.mass * f
+            body.inertia = np.asarray(body.inertia) * f
+            body.fullinertia = np.asarray(body.fullinertia) * f
+        joints = {j.name: j for j in spec.joints}
+        for i, (_, b) in enumerate(self.joint_map.pairs):
+            j = joints[b]
+            j.armature = j.armature * float(scales["armature_scale"][i])
+            j.damping = np.asarray(j.damping) * float(scales["friction_scale"][i]) if np.ndim(
+                j.damping
+            ) else j.damping * float(scales["friction_scale"][i])  # fmt: skip
+            j.frictionloss = j.frictionloss * float(scales["friction_scale"][i])
+        if payload > 0:
+            self._add_payload(spec, payload)
+        out = copy.copy(self)
+        out._spec, out.model = spec, spec.compile()
+        out._datas, out._dt = [], None
+        out.notes = [*self.notes, "perturbed: " + ", ".join(
+            f"{k} {np.round(v, 4).tolist()}" for k, v in scales.items()
+        ) + (f", payload {payload:g} kg" if payload else "")]  # fmt: skip
+        return out
+
+    def _owners(self) -> np.ndarray:
+        """Per MuJoCo body, the robot joint whose body it is (it or a welded ancestor holds
+        that joint), or −1 (the base)."""
+        model = self.model
+        body_joint = {int(model.jnt_bodyid[model.joint(b).id]): i
+                      for i, (_, b) in enumerate(self.joint_map.pairs)}  # fmt: skip
+        owner = np.full(model.nbody, -1)
+        for b in range(1, model.nbody):
+            a = b
+            while a > 0 and a not in body_joint:
+                a = int(model.body_parentid[a])
+            owner[b] = body_joint.get(a, -1)
+        return owner
+
+    def _add_payload(self, spec, payload: float) -> None:
+        """A welded body of mass ``payload`` at the robot's last frame (the place
+        :meth:`hoctl.Robot.perturbed` puts it), found at the zero posture."""
+        import pinocchio as pin
+
+        mj = self.mujoco
+        rm = self.robot.model
+        last = rm.njoints - 1
+        frames = [f for f in rm.frames if f.parentJoint == last]
+        local = frames[-1].placement.translation if frames else np.zeros(3)
+        rd = rm.createData()
+        q = np.zeros(self.nv)
+        pin.forwardKinematics(rm, rd, q)
+        world = rd.oMi[last].act(np.asarray(local, dtype=float))
+        d = mj.MjData(self.model)
+        d.qpos[self._qadr] = q + self._offset
+        mj.mj_kinematics(self.model, d)
+        jid = self.model.joint(self.joint_map.pairs[-1][1]).id
+        b = int(self.model.jnt_bodyid[jid])
+        pos = d.xmat[b].reshape(3, 3).T @ (world - d.xpos[b])
+        parent = next(x for x in spec.bodies if x.name == self.model.body(b).name)
+        child = parent.add_body(name="hoctl_payload")
+        child.pos = pos
+        child.ipos = [0.0, 0.0, 0.0]
+        child.iquat = [1.0, 0.0, 0.0, 0.0]
+        child.mass = payload
+        child.inertia = [TINY, TINY, TINY]
+        child.explicitinertial = True
 
     # -------------------------------------------------------------- description
     @property
