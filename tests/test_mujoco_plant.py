@@ -420,3 +420,74 @@ def test_hoctl_error_without_mujoco_in_python(monkeypatch):
     monkeypatch.setitem(sys.modules, "mujoco", None)
     with pytest.raises(HoctlError, match=r"pip install 'hoctl\[mujoco\]'"):
         MujocoPlant(hoctl.load_robot("three_joint_arm"))
+
+
+# ---------------------------------------------------------------- studies and playback
+def test_perturbed_mujoco_plant_matches_hoctls_perturbed_robot(ur5):
+    plant = MujocoPlant(ur5, friction="none")
+    kw = {"mass_scale": [1.1, 0.9, 1.2, 0.8, 1.05, 0.95], "payload": 1.0}
+    q = np.array([0.3, -0.5, 0.7, 0.1, 0.2, -0.3])
+    varied = plant.perturbed(**kw)
+    np.testing.assert_allclose(
+        varied.mass_matrix(q), ur5.perturbed(**kw).mass_matrix(q), rtol=0, atol=1e-9
+    )  # the payload's 1e-10 kg·m² inertia aside
+    np.testing.assert_allclose(plant.mass_matrix(q), ur5.mass_matrix(q), atol=1e-12)  # unchanged
+    xarm = hoctl.load_robot(str(CORPUS / "xarm7_gripper.urdf"), check_meshes="none")
+    scaled = MujocoPlant(xarm.with_armature(0.01)).perturbed(friction_scale=2.0, armature_scale=3.0)
+    fr = PinocchioPlant(xarm).friction
+    np.testing.assert_allclose(scaled.model.dof_frictionloss, 2 * fr.coulomb)
+    np.testing.assert_allclose(scaled.model.dof_damping, 2 * fr.damping)
+    np.testing.assert_allclose(scaled.model.dof_armature, 0.03)
+    with pytest.raises(InvalidParameterError, match="mass_scale must be > 0"):
+        plant.perturbed(mass_scale=0.0)
+
+
+def test_robustness_study_on_mujoco_reruns_its_worst_sample(tmp_path, capsys):
+    from hoctl.cli import main
+
+    out = tmp_path / "study"
+    code = main([
+        "robustness", "--robot", "ur5", "--plant", "mujoco", "--samples", "3", "--T", "1",
+        "--controllers", "pd", "--out", str(out),
+    ])  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    report = (out / "report.md").read_text()
+    assert "Simulated on: MuJoCo's model of the robot's URDF" in report
+    study = json.loads((out / "study.json").read_text())
+    worst = int(np.argmax([o["max_error_late"] for o in study["outcomes"]["pd"]]))
+    command = next(x for x in report.split("`") if x.startswith("hoctl simulate"))
+    assert "--plant mujoco" in command and f"study.json:{worst}" in command
+    capsys.readouterr()
+    assert main([*command.split()[1:], "--json"]) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert again["plant"]["type"] == "mujoco"
+    late = max(again["metrics"]["max_error_late"])
+    assert late == pytest.approx(study["outcomes"]["pd"][worst]["max_error_late"], rel=1e-12)
+
+
+def test_tuning_on_the_mujoco_plant(tmp_path, capsys):
+    from hoctl.cli import main
+
+    code = main([
+        "tune", "--robot", "ur5", "--plant", "mujoco", "--particles", "3", "--iters", "1",
+        "--horizon", "0.5", "--backend", "serial", "--no-progress", "--out", str(tmp_path / "t"),
+    ])  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    assert (tmp_path / "t" / "hosmc-nn-ipso.json").is_file()
+
+
+def test_a_mujoco_run_plays_back_on_the_urdf(tmp_path, capsys):
+    pytest.importorskip("meshcat")
+    from hoctl.cli import main
+
+    assert main(["simulate", "--robot", "ur5", "--plant", "mujoco", "--T", "0.5",
+                 "--out", str(tmp_path)]) in (0, 1)  # fmt: skip
+    result = hoctl.SimResult.load(tmp_path / "hosmc-nna.npz")
+    assert result.meta["plant"]["type"] == "mujoco"
+    assert result.meta["robot"] == "ur5" and result.meta["robot_source"]["name"] == "ur5"
+    capsys.readouterr()
+    assert main(["play", str(tmp_path / "hosmc-nna.npz"), "--html", str(tmp_path / "p.html")]) == 0
+    err = capsys.readouterr().err
+    assert "was simulated on" not in err  # the arm is the URDF's: no mismatch warning
+    page = (tmp_path / "p.html").read_text()
+    assert "MuJoCo" in page  # the page names the plant

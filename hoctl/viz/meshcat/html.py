@@ -117,6 +117,12 @@ def _page(
         ):
             if drawn.get(kind):
                 notes.append(f"{arm.visual.name}: {', '.join(drawn[kind])} drawn {what}")
+    for arm in scene.arms:  # a plant other than hoctl's own is named
+        plant = arm.plant or {}
+        if plant.get("type") == "mujoco":
+            from hoctl.sim.plant import plant_summary
+
+            notes.append(f"{arm.label}: simulated by {plant_summary(plant)}")
     info.update(
         strip=overlays.error_strip(scene, colors) if strip else None,
         labels3d=overlays.label_anchors(scene, view),

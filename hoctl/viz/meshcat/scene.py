@@ -48,6 +48,7 @@ class Arm:
             :func:`prepare_scene`).
         motion: A result arm's recorded ``(t, q, q_ref)`` at the simulation's rate.
         tool_frame: The result's tool frame, if it names one (a Cartesian reference).
+        plant: The result's ``meta["plant"]`` (the plant it was simulated on).
     """
 
     key: str
@@ -62,6 +63,7 @@ class Arm:
     poses: np.ndarray | None = None
     motion: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
     tool_frame: str | None = None
+    plant: dict | None = None
 
 
 @dataclass
@@ -290,6 +292,7 @@ def prepare_scene(
             qf = qr_f + float(magnify) * (qf - qr_f)
         arm = Arm(f"arm{i}", label, "result", visual, qf, tints[i], float(opacity))
         arm.motion, arm.tool_frame = (t, q, q_ref), res.meta.get("tool_frame")
+        arm.plant = res.meta.get("plant")
         arms.append(arm)
         if ghost_reference:
             qr = _resample(t, q_ref, times)
