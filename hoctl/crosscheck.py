@@ -292,7 +292,7 @@ def _markdown(check: CrossCheck, plant_line: str) -> str:
 
 
 def _html(md: str, figures: list[tuple[str, Path]]) -> str:
-    from hoctl.paper.report import _STYLE, markdown_html
+    from hoctl._markdown import STYLE, markdown_html
 
     body = []
     for block in md.split("\n## "):
@@ -307,7 +307,7 @@ def _html(md: str, figures: list[tuple[str, Path]]) -> str:
         "</figcaption></figure>"
         for cap, p in figures
     )
-    style = _STYLE + "td:first-child{white-space:nowrap}"
+    style = STYLE + "td:first-child{white-space:nowrap}"
     return (
         "<!DOCTYPE html><html><head><meta charset='utf-8'><title>hoctl crosscheck</title>"
         f"<style>{style}</style></head><body>{''.join(body)}<h2>Figures</h2>{figs}</body></html>"

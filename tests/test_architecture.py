@@ -148,6 +148,7 @@ LAYERS = (
         "hoctl._signals",
         "hoctl._jit",
         "hoctl._numpy_loops",
+        "hoctl._markdown",
         "hoctl.data",
     ),
     ("hoctl.robot", "hoctl.trajectories", "hoctl.metrics", "hoctl.optim"),
@@ -155,7 +156,7 @@ LAYERS = (
     ("hoctl.sim",),
     ("hoctl.viz", "hoctl.scenario"),
     ("hoctl.tuning",),
-    ("hoctl.compare", "hoctl.robustness"),
+    ("hoctl.compare", "hoctl.robustness", "hoctl.crosscheck"),
     ("hoctl.paper",),
     ("hoctl.cli",),
 )

@@ -100,7 +100,7 @@ def test_compare_cli_bad_input_leaves_nothing(tmp_path, capsys):
 def test_reproduce_quick(tmp_path, capsys):
     out = tmp_path / "paper"
     assert main(["reproduce", "--quick", "--out", str(out)]) == 0
-    text = capsys.readouterr().out
+    printed = text = capsys.readouterr().out
     assert "claims reproduced" in text
     for name in (
         "report.md",
@@ -127,6 +127,18 @@ def test_reproduce_quick(tmp_path, capsys):
             assert "of 9 cases (3 tuning seeds × 3 initial errors" in c["measured"], text
             assert c["reproduced"] == ("holds in 9 of 9" in c["measured"]), text
     assert "Quick mode: a reduced study." in (out / "report.md").read_text()
+    # each §7 verdict recomputed on MuJoCo's model of the same URDF: the paper's arm is
+    # frictionless and its limits are not reached, so the two simulators agree on every one
+    for text, c in claims.items():
+        if c["section"].startswith("§7"):
+            assert c["mujoco"] is c["reproduced"], text
+            assert c["mujoco_measured"].endswith("of 9 cases"), text
+        else:
+            assert c["mujoco"] is None, text
+    md = (out / "report.md").read_text()
+    assert "| | paper | claim | measured by hoctl | on MuJoCo |" in md
+    assert "9 of 9 verdicts are the same on both simulators" in md
+    assert "on MuJoCo: holds (9 of 9 cases)" in printed
     rob = next(c for t, c in claims.items() if "under model error" in t)
     assert rob["section"] == "§8" and "12 sampled plants" in rob["measured"]
     assert "robustness" in " ".join(report["timings"])

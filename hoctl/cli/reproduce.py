@@ -44,6 +44,9 @@ def run(args: argparse.Namespace) -> int:
             print(f"                why: {c.why}")
         if c.alternative and not c.reproduced:
             print(f"                with a documented change: {c.alternative}")
+        if c.mujoco is not None:
+            verdict = "holds" if c.mujoco else "does not hold"
+            print(f"                on MuJoCo: {verdict} ({c.mujoco_measured})")
     print(f"\n{report.n_reproduced} of {len(report.claims)} claims reproduced")
     print(f"report: {report.files['report.md']} and {report.files['report.html']}")
     return 0

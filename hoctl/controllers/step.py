@@ -134,7 +134,7 @@ class ControllerStep:
             self._bind()
 
     def _wants_compiled(self) -> bool:
-        from hoctl.sim.compiled import has_own_kernel
+        from hoctl.controllers.compiled_law import has_own_kernel
 
         if self._compiled is False or not has_own_kernel(self.controller):
             return False
@@ -147,14 +147,14 @@ class ControllerStep:
     def _bind(self) -> None:
         """The compiled law's kernel and the torque call, on this step's own arrays."""
         from hoctl._jit import bound
+        from hoctl.controllers.compiled_law import law_calls
         from hoctl.controllers.kernels import DQ, MOTION, OUT, Q
-        from hoctl.sim.compiled import _law
 
         law = self.controller.kernel(1, False)
         if law is None:  # parameters the kernel cannot take
             return
         self._w = w = np.zeros((4, 1, self.n))
-        fn, args, pre, pre_args, calls, operands = _law(law, False)
+        fn, args, pre, pre_args, calls, operands = law_calls(law, False)
         torque, view = self.controller.knowledge.kernel_torque(
             w[Q, 0], w[DQ, 0], w[OUT, 0], law.output, batched=False, h=self.dt,
             motion=w[MOTION, 0] if law.motion else None,

@@ -7,11 +7,12 @@ import base64
 import html
 import json
 import os
-import re
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from hoctl._io import write_text
+from hoctl._markdown import STYLE as _STYLE
+from hoctl._markdown import markdown_html
 
 __all__ = ["Claim", "Report", "write_report"]
 
@@ -30,6 +31,9 @@ class Claim:
         unit: Their unit.
         alternative: For a claim not reproduced, the run with a documented change that makes it
             hold, shown beside the verdict (never replacing it); empty if none is known.
+        mujoco: The same verdict recomputed on MuJoCo's model of the arm (``None``: not
+            recomputed, the claim is not one of §7's comparisons or MuJoCo is not installed).
+        mujoco_measured: In how many cases it holds there (``"25 of 25 cases"``).
     """
 
     section: str
@@ -40,6 +44,8 @@ class Claim:
     values: dict = field(default_factory=dict)
     unit: str = ""
     alternative: str = ""
+    mujoco: bool | None = None
+    mujoco_measured: str = ""
 
 
 @dataclass
@@ -71,12 +77,6 @@ _PAPER = (
     "*High-Order Sliding Mode Control for Three-Joint Rigid Manipulators Based on an Improved "
     "Particle Swarm Optimization Neural Network*, Mathematics 10(19) 3418"
 )
-_STYLE = (
-    "body{font-family:sans-serif;max-width:1100px;margin:2em auto}td,th{border:1px solid #ccc;"
-    "padding:4px;vertical-align:top}table{border-collapse:collapse}"
-    "tr.ok td:first-child{color:#080}tr.no td:first-child{color:#b00;font-weight:bold}"
-    "img{max-width:100%}pre{white-space:pre-wrap}"
-)
 
 
 def _notes_html(c: Claim) -> str:
@@ -93,49 +93,6 @@ def _verdict(c: Claim) -> str:
     return "reproduced" if c.reproduced else "not reproduced"
 
 
-def _cells(row: str) -> list[str]:
-    """The cells of a Markdown table row; a pipe escaped as ``\\|`` stays in its cell."""
-    row = row.strip()
-    row = row[1:] if row.startswith("|") else row
-    row = row[:-1] if row.endswith("|") and not row.endswith("\\|") else row
-    return [c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", row)]
-
-
-def markdown_html(text: str) -> str:
-    """The small Markdown subset of the report sections as HTML: pipe tables, bullets,
-    paragraphs (every text escaped)."""
-    out: list[str] = []
-    table: list[str] = []
-    items: list[str] = []
-
-    def flush():
-        if table:
-            rows = [r for r in table if not set(r.replace("|", "").strip()) <= set("-: ")]
-            cells = [_cells(r) for r in rows]
-            head = "".join(f"<th>{html.escape(c)}</th>" for c in cells[0])
-            body = "".join(
-                "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>"
-                for r in cells[1:]
-            )
-            out.append(f"<table><tr>{head}</tr>{body}</table>")
-            table.clear()
-        if items:
-            out.append("<ul>" + "".join(f"<li>{html.escape(i)}</li>" for i in items) + "</ul>")
-            items.clear()
-
-    for line in text.splitlines():
-        if line.startswith("|"):
-            table.append(line)
-        elif line.startswith("- "):
-            items.append(line[2:].replace("**", ""))
-        else:
-            flush()
-            if line.strip():
-                out.append(f"<p>{html.escape(line)}</p>")
-    flush()
-    return "".join(out)
-
-
 def _markdown(report: Report, out: Path, quick: bool) -> str:
     from hoctl import __version__
 
@@ -148,15 +105,24 @@ def _markdown(report: Report, out: Path, quick: bool) -> str:
         "",
         "## Claims",
         "",
-        "| | paper | claim | measured by hoctl |",
-        "|---|---|---|---|",
     ]
+    column = any(c.mujoco is not None for c in report.claims)
+    if column:
+        md += [
+            "| | paper | claim | measured by hoctl | on MuJoCo |",
+            "|---|---|---|---|---|",
+        ]
+    else:
+        md += ["| | paper | claim | measured by hoctl |", "|---|---|---|---|"]
     for c in report.claims:
         mark = "reproduced" if c.reproduced else "**not reproduced**"
         why = f" — **why:** {c.why}" if c.why and not c.reproduced else ""
         if c.alternative and not c.reproduced:
             why += f" — **with a documented change:** {c.alternative}"
-        md.append(f"| {mark} | {c.section} | {c.text} | {c.measured}{why} |")
+        row = f"| {mark} | {c.section} | {_cell(c.text)} | {_cell(c.measured + why)} |"
+        if column:
+            row += f" {_cell(_mujoco_text(c))} |"
+        md.append(row)
     for title, body in report.sections:
         md += ["", f"## {title}", "", body]
     md += ["", "## Figures", ""]
@@ -169,12 +135,31 @@ def _markdown(report: Report, out: Path, quick: bool) -> str:
     return "\n".join(md) + "\n"
 
 
+def _cell(text: str) -> str:
+    """Text for a Markdown table cell: a pipe escaped (it would end the cell)."""
+    return text.replace("|", "\\|")
+
+
+def _mujoco_text(c: Claim) -> str:
+    if c.mujoco is None:
+        return "—"
+    return f"{'holds' if c.mujoco else 'does not hold'}: {c.mujoco_measured}"
+
+
 def _html(report: Report, out: Path, quick: bool) -> str:
     n, k = len(report.claims), report.n_reproduced
+    column = any(c.mujoco is not None for c in report.claims)
+
+    def mujoco_cell(c: Claim) -> str:
+        if not column:
+            return ""
+        cls = "" if c.mujoco is None else (" class='mj-ok'" if c.mujoco else " class='mj-no'")
+        return f"<td{cls}>{html.escape(_mujoco_text(c))}</td>"
+
     rows = "".join(
         f"<tr class='{'ok' if c.reproduced else 'no'}'><td>{_verdict(c)}</td>"
         f"<td>{html.escape(c.section)}</td><td>{html.escape(c.text)}</td>"
-        f"<td>{html.escape(c.measured)}{_notes_html(c)}</td></tr>"
+        f"<td>{html.escape(c.measured)}{_notes_html(c)}</td>{mujoco_cell(c)}</tr>"
         for c in report.claims
     )
     figs = ""
@@ -197,7 +182,8 @@ def _html(report: Report, out: Path, quick: bool) -> str:
         f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>hoctl reproduction</title>"
         f"<style>{_STYLE}</style></head><body><h1>{_TITLE}</h1><p>{k} of {n} claims "
         f"reproduced{' (quick mode)' if quick else ''}.</p><table><tr><th></th><th>paper</th>"
-        f"<th>claim</th><th>measured</th></tr>{rows}</table>{sections}<h2>Figures</h2>{figs}"
+        f"<th>claim</th><th>measured</th>{'<th>on MuJoCo</th>' if column else ''}</tr>{rows}"
+        f"</table>{sections}<h2>Figures</h2>{figs}"
         f"{play}</body></html>"
     )
 

@@ -140,6 +140,7 @@ def _comparison(report: Report, out: Path, params_files: dict, progress, study) 
     for row in rows:  # the documented change beside the verdict it would change
         if "overshoot" in row.text and not row.reproduced:
             row.alternative = claims.overshoot_alternative(scenario, robot, comp.results["smc"])
+    _on_mujoco(report, rows, scenario, robot, study, progress)
     report.claims.extend(rows)
     report.sections.append(
         (
@@ -152,6 +153,50 @@ def _comparison(report: Report, out: Path, params_files: dict, progress, study) 
             + (" Quick mode: a reduced study." if study is not verdicts.FULL_STUDY else "")
             + "\n\nEvery case's verdicts (s: tuning seed, e: initial error [rad]):\n\n"
             + verdicts.case_table(cases, per_case),
+        )
+    )
+
+
+def _on_mujoco(report: Report, rows, scenario, robot, study, progress) -> None:
+    """Each §7 verdict recomputed on MuJoCo's model of the paper's arm (the same URDF, the same
+    study): ``row.mujoco`` and a section saying which verdicts survive the other simulator."""
+    from hoctl.errors import HoctlError
+    from hoctl.paper import verdicts
+    from hoctl.scenario import PlantChoice
+    from hoctl.sim.mujoco import require_mujoco
+
+    try:
+        mujoco = require_mujoco()
+    except HoctlError as exc:
+        report.sections.append(("The verdicts on MuJoCo", f"Not recomputed: {exc}"))
+        return
+    plant = PlantChoice(kind="mujoco")
+    on_mj = scenario.replace(plant=plant)
+    figures_run = {name: on_mj.run(name, robot) for name in scenario.controllers}
+    ref = claims.comparison_claims(figures_run, scenario.late_start)
+    ref += claims.convergence_claims(figures_run, robot)
+    cases = verdicts.run_cases(study, progress, plant=plant)
+    per_case = [verdicts.case_claims(c, robot, scenario.late_start) for c in cases]
+    mj_rows = verdicts.study_claims(
+        cases, robot, ref, study, scenario.late_start, per_case=per_case
+    )
+    same = []
+    for i, (row, mj) in enumerate(zip(rows, mj_rows, strict=True)):
+        k = sum(pc[i].reproduced for pc in per_case)
+        row.mujoco = mj.reproduced
+        row.mujoco_measured = f"{k} of {len(per_case)} cases"
+        same.append(mj.reproduced == row.reproduced)
+    changed = [r.text for r, s in zip(rows, same, strict=True) if not s]
+    built = on_mj.make_plant(robot)
+    report.sections.append(
+        (
+            "The verdicts on MuJoCo",
+            f"Each comparative verdict of §7 recomputed with the same controllers and study on "
+            f"MuJoCo {mujoco.__version__}'s model of the paper's arm, read by MuJoCo from the "
+            f"same URDF (RK4 at the scenario's 1 ms step, joint limits enforced, contacts off; "
+            f"{built.notes[-1]}). {sum(same)} of {len(rows)} verdicts are the same on both "
+            "simulators."
+            + ("" if not changed else " Different on MuJoCo: " + "; ".join(changed) + "."),
         )
     )
 

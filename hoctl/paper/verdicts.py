@@ -82,14 +82,20 @@ class Case:
     results: dict[str, Any]
 
 
-def run_cases(study: VerdictStudy, progress: Callable[[str], Any] | None = None) -> list[Case]:
-    """Run the study's cases (SMC and HOSMC-NNA once per initial error)."""
+def run_cases(
+    study: VerdictStudy, progress: Callable[[str], Any] | None = None, plant: Any = None
+) -> list[Case]:
+    """Run the study's cases (SMC and HOSMC-NNA once per initial error); ``plant``: a
+    :class:`~hoctl.scenario.PlantChoice` (default hoctl's Pinocchio plant)."""
     cases = []
     robot = paper_scenario().load_robot()
+    where = "" if plant is None else f" on {plant.label}"
     for e0 in study.initial_errors:
         scenario = paper_scenario(T=study.T, initial_error=e0)
+        if plant is not None:
+            scenario = scenario.replace(plant=plant)
         if progress is not None:
-            progress(f"verdict study: initial error {e0:g} rad")
+            progress(f"verdict study{where}: initial error {e0:g} rad")
         shared = {name: scenario.run(name, robot) for name in ("smc", "hosmc-nna")}
         for seed in study.seeds:
             params = {name: {"params_file": str(seed_params_file(name, seed))} for name in TUNED}

@@ -23,7 +23,9 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from hoctl.controllers.base import Controller, RefSample
+from hoctl.controllers.base import RefSample
+from hoctl.controllers.compiled_law import has_own_kernel
+from hoctl.controllers.compiled_law import law_calls as _law
 from hoctl.sim.loop import _Log, _mark, _what, _zero_dead, run_loop
 from hoctl.sim.plant import Plant
 
@@ -36,16 +38,6 @@ class CompiledPlan(NamedTuple):
 
     measured: bool  # the controller sees a measured state (noise, a sensor) apart from the plant's
     actuated: bool  # an actuator between the saturation and the plant
-
-
-def has_own_kernel(controller: Controller) -> bool:
-    """Whether the controller's class provides a kernel for the ``compute`` in use (a subclass
-    that overrides ``compute`` runs its own law, on the NumPy path)."""
-    cls = type(controller)
-    owner = next((c for c in cls.__mro__ if "kernel" in vars(c)), None)
-    if owner is None or owner is Controller:
-        return False
-    return cls.compute is owner.compute
 
 
 def compiled_plan(s: Any) -> CompiledPlan | None:
@@ -190,22 +182,6 @@ def _diverged(s, log, k, t, w, tau_cmd, logs, batched, B, n, kn) -> bool:
         log.last = k + 1
         return True
     return False
-
-
-def _law(law, record: bool):
-    """The law's kernels and arguments: ``(fn, args, pre, pre_args, ufunc calls, operands)``,
-    each ufunc call as ``(ufunc, (*inputs, out))`` (a positional ``out``: the cheapest call).
-    With a fused kernel whose ufunc calls NumPy's loops can make from inside it
-    (:mod:`hoctl._numpy_loops`), ``fn`` is that kernel and there is no ``pre`` and no ufunc
-    call; ``operands`` then holds the arrays the plan points into (keep it while ``fn`` runs)."""
-    calls = tuple((ufunc, (*inputs, out)) for ufunc, inputs, out in law.ufuncs)
-    if law.fused is not None and calls:
-        from hoctl._numpy_loops import plan
-
-        planned = plan(calls)
-        if planned is not None:
-            return law.fused, (*law.args, record, *planned), None, (), (), calls
-    return law.fn, (*law.args, record), law.pre, law.pre_args, calls, calls
 
 
 def _switches(plant) -> bool:
