@@ -33,6 +33,11 @@ __all__ = ["MUJOCO_INTEGRATORS", "MujocoPlant"]
 MUJOCO_INTEGRATORS = ("rk4", "implicitfast", "implicit", "euler")
 
 
+def _contiguous(idx: np.ndarray) -> bool:
+    """Whether the addresses are one increasing run (``a, a+1, ...``): a slice serves them."""
+    return bool(idx.size) and bool(np.all(np.diff(idx) == 1))
+
+
 class MujocoPlant(Plant):
     """A robot arm simulated by MuJoCo, from the robot's own URDF or from an MJCF file.
 
@@ -492,7 +497,30 @@ class MujocoPlant(Plant):
         qadr, dof, offset = self._qadr, self._dof, self._offset
         q, dq, tau = w[kn.Q, 0], w[kn.DQ, 0], w[kn.TAU, 0]
         qpos, qvel, applied = d.qpos, d.qvel, d.qfrc_applied
-        isfinite, subtract, take = np.isfinite, np.subtract, np.take
+        subtract, zeros = np.subtract, np.zeros(self.nv)
+        finite = zeros.dot  # x·0 == 0 only for finite x: the cheapest all-finite test
+        if _contiguous(qadr) and _contiguous(dof):  # views: no gathering per step
+            from hoctl._jit import bound
+            from hoctl.sim.mujoco.kernels import state_out, torque_in
+
+            qpos, qvel = qpos[qadr[0] : qadr[-1] + 1], qvel[dof[0] : dof[-1] + 1]
+            applied = applied[dof[0] : dof[-1] + 1]
+            put = bound(torque_in, tau, td, 1, applied)
+            get = bound(state_out, qpos, qvel, offset, q, dq)
+
+            def step(i0, everyone):
+                put(tau, td, i0 + 1, applied)
+                for _ in range(sub):
+                    mj_step(model, d)
+                return get(qpos, qvel, offset, q, dq)
+
+            def one_step(i0, everyone):  # MuJoCo's timestep is the plant step
+                put(tau, td, i0 + 1, applied)
+                mj_step(model, d)
+                return get(qpos, qvel, offset, q, dq)
+
+            return one_step if sub == 1 else step
+        take = np.take
 
         def step(i0, everyone):
             applied[dof] = subtract(tau, td[i0 + 1])
@@ -500,7 +528,7 @@ class MujocoPlant(Plant):
                 mj_step(model, d)
             subtract(take(qpos, qadr), offset, out=q)
             take(qvel, dof, out=dq)
-            return bool(isfinite(q).all() and isfinite(dq).all())
+            return finite(q) + finite(dq) == 0.0
 
         return step
 
