@@ -73,6 +73,14 @@ def test_reference_kinds(arm):
         ({"disturbance": {"type": "storm"}}, "disturbance.type must be"),
         ({"initial": {"error": [0.1]}}, "initial.error must be a number"),
         ({"robot": "ur5"}, "robot must be a table, got a string"),
+        ({"plant": {"type": "bullet"}}, r"\[plant\] the plant must be one of pinocchio, mujoco"),
+        ({"plant": {"mjcf": "arm.xml"}}, "need the MuJoCo plant"),
+        ({"plant": {"type": "mujoco", "joint_offset": "sometimes"}}, "plant.joint_offset must be"),
+        ({"plant": {"type": "mujoco", "joint_map": {"a": 1}}}, "plant.joint_map.a must be"),
+        ({"plant": {"type": "mujoco", "timestep": -1}}, "plant.timestep must be > 0"),
+        ({"plant": {"type": "mujoco", "integrator": "verlet"}}, "integrator must be one of"),
+        ({"plant": {"type": "mujoco", "joint_offset": float("inf")}}, "must be finite"),
+        ({"plant": {"type": "mujoco", "contact": True}}, "unknown key 'plant.contact'"),
     ],
 )
 def test_bad_scenarios_name_the_key(data, match):
@@ -107,7 +115,9 @@ _TOP_SAMPLES = {
     "actuator.lag": 0.005, "payload.t": 0.5, "payload.mass": 0.3, "payload.offset": [0, 0, 0.01],
     "friction.model": "stick-slip", "friction.damping": {"joint2": 0.1},
     "friction.coulomb": [0.1, 0.2, 0.3], "friction.velocity_scale": 0.02,
-    "friction.compensation": "off",
+    "friction.compensation": "off", "plant.type": "mujoco", "plant.mjcf": "arm.xml",
+    "plant.joint_map": {"joint1": "j1"}, "plant.joint_offset": {"joint2": 0.5},
+    "plant.contacts": True, "plant.integrator": "implicitfast", "plant.timestep": 5e-4,
 }  # fmt: skip
 _REFERENCE_SAMPLES = {
     "sinusoid": {"amplitude": 0.05, "omega": 2.0, "offset": "home"},
@@ -157,6 +167,8 @@ def test_every_documented_key_is_read():
             data["params"] = {"pd": _TOP_SAMPLES[key]}
         elif table == "payload":  # a payload change needs both its time and its mass
             data[table] = {"t": 0.5, "mass": 0.3, name: _TOP_SAMPLES[key]}
+        elif table == "plant":  # the MuJoCo plant's options need the MuJoCo plant
+            data[table] = {"type": "mujoco", name: _TOP_SAMPLES[key]}
         elif table:
             data[table] = {name: _TOP_SAMPLES[key]}
         else:
@@ -170,6 +182,22 @@ def test_every_documented_key_is_read():
         robot = sc.load_robot()
         q, _, _ = sc.build_reference(robot)(np.array([0.0, 0.5]))
         assert np.all(np.isfinite(q))
+
+
+def test_plant_table_reaches_the_runs(tmp_path):
+    pytest.importorskip("mujoco")
+    mjcf = Path(__file__).parent / "data" / "mujoco" / "ur5_offsets.xml"
+    (tmp_path / "m.xml").write_bytes(mjcf.read_bytes())
+    (tmp_path / "s.toml").write_text(
+        'T = 0.2\n[robot]\nname = "ur5"\n[plant]\ntype = "mujoco"\nmjcf = "m.xml"\n'
+        'joint_offset = "auto"\n'
+    )
+    sc = load_scenario(tmp_path / "s.toml")
+    assert sc.plant.kind == "mujoco" and sc.plant.mjcf == str((tmp_path / "m.xml").resolve())
+    result = sc.run("pd")
+    assert result.meta["plant"]["type"] == "mujoco"
+    assert result.meta["plant"]["joint_map"]["how"] == "order"
+    assert sc.describe()["plant"]["mjcf"] == sc.plant.mjcf
 
 
 def test_friction_table_reaches_the_plant():
