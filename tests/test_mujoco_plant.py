@@ -491,3 +491,22 @@ def test_a_mujoco_run_plays_back_on_the_urdf(tmp_path, capsys):
     assert "was simulated on" not in err  # the arm is the URDF's: no mismatch warning
     page = (tmp_path / "p.html").read_text()
     assert "MuJoCo" in page  # the page names the plant
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (["--plant", "bullet"], "--plant takes pinocchio, mujoco or mujoco:FILE.xml"),
+        (["--plant", "mujoco:"], "--plant takes pinocchio, mujoco or mujoco:FILE.xml"),
+        (["--joint-map", "a=b"], "are options of the MuJoCo plant"),
+        (["--plant", "mujoco", "--joint-offset", "joint9=1"], "does not have"),
+        (["--plant", "mujoco:/no/such.xml"], "not found"),
+        (["--plant", "mujoco", "--payload-change", "0.1:1"], "payload change is made by hoctl"),
+    ],
+)
+def test_cli_plant_flags_refuse_clearly(args, match, capsys):
+    from hoctl.cli import main
+
+    assert main(["simulate", "--T", "0.1", *args]) == 2
+    err = capsys.readouterr().err
+    assert match in err and "Traceback" not in err, err
