@@ -66,7 +66,9 @@ def test_without_a_renderer_one_clear_line(result_files, tmp_path, capsys, monke
     assert main(["play", result_files[0], "--gif", str(out)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
-    assert "Chromium is not found" in err and "apt-get install chromium chromium-driver" in err
+    # Chromium alone missing, or (a machine without chromedriver either) both named at once
+    missing = "Chromium is not found" in err or "Chromium and chromedriver are not found" in err
+    assert missing and "apt-get install chromium chromium-driver" in err, err
     assert not out.exists() and not list(tmp_path.iterdir())
 
 
