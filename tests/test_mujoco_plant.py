@@ -510,3 +510,17 @@ def test_cli_plant_flags_refuse_clearly(args, match, capsys):
     assert main(["simulate", "--T", "0.1", *args]) == 2
     err = capsys.readouterr().err
     assert match in err and "Traceback" not in err, err
+
+
+@pytest.mark.parametrize("backend", ["process", pytest.param("ray", marks=pytest.mark.slow)])
+def test_studies_on_mujoco_run_the_same_on_every_backend(backend):
+    if backend == "ray":
+        pytest.importorskip("ray")
+    from hoctl.robustness import study
+
+    sc = hoctl.Scenario.for_robot("ur5", T=0.5, plant=hoctl.scenario.PlantChoice(kind="mujoco"))
+    serial = study(sc, controllers=["pd"], n=3, seed=1)
+    other = study(sc, controllers=["pd"], n=3, seed=1, backend=backend, workers=2)
+    late = [o["max_error_late"] for o in serial.outcomes["pd"]]
+    assert late == [o["max_error_late"] for o in other.outcomes["pd"]]
+    assert serial.scenario["plant"]["type"] == "mujoco"
