@@ -26,7 +26,7 @@ import numpy as np
 from hoctl.errors import HoctlError, InvalidParameterError, ShapeError
 from hoctl.robot import Robot
 
-__all__ = ["PinocchioPlant", "Plant", "plant_summary"]
+__all__ = ["PinocchioPlant", "Plant", "RobotPlant", "plant_summary"]
 
 
 class Plant(ABC):
@@ -141,7 +141,39 @@ class Plant(ABC):
         return f"{type(self).__name__}(n={self.nv}, integrator={self.integrator!r})"
 
 
-class PinocchioPlant(Plant):
+class RobotPlant(Plant):
+    """A plant of a :class:`~hoctl.Robot` (``self.robot``): its joints, joint types, position
+    and effort limits and name are the robot's (hoctl's plants; a subclass may override any)."""
+
+    robot: Robot
+
+    @property
+    def joint_names(self):
+        return self.robot.joint_names
+
+    @property
+    def nv(self):
+        return self.robot.nv
+
+    @property
+    def name(self):
+        """The robot's name (a result names the arm; ``meta["plant"]`` names the plant)."""
+        return self.robot.name
+
+    @property
+    def joint_types(self):
+        return self.robot.joint_types
+
+    @property
+    def position_limits(self):
+        return self.robot.position_limits
+
+    @property
+    def effort_limits(self):
+        return self.robot.effort_limits
+
+
+class PinocchioPlant(RobotPlant):
     """A :class:`~hoctl.Robot`'s rigid-body dynamics by Pinocchio, with joint friction and a
     payload change: what ``simulate(robot, ...)`` steps.
 
@@ -196,30 +228,6 @@ class PinocchioPlant(Plant):
         self._current = robot
 
     # -------------------------------------------------------------- description
-    @property
-    def joint_names(self):
-        return self.robot.joint_names
-
-    @property
-    def nv(self):
-        return self.robot.nv
-
-    @property
-    def name(self):
-        return self.robot.name
-
-    @property
-    def joint_types(self):
-        return self.robot.joint_types
-
-    @property
-    def position_limits(self):
-        return self.robot.position_limits
-
-    @property
-    def effort_limits(self):
-        return self.robot.effort_limits
-
     @property
     def integrator(self) -> str:
         return self.integrator_class.name

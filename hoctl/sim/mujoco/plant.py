@@ -25,7 +25,7 @@ from hoctl.sim.mujoco.mapping import (
     parse_joint_map,
     parse_joint_offset,
 )
-from hoctl.sim.plant import Plant
+from hoctl.sim.plant import RobotPlant
 
 __all__ = ["MUJOCO_INTEGRATORS", "MujocoPlant"]
 
@@ -38,7 +38,7 @@ def _contiguous(idx: np.ndarray) -> bool:
     return bool(idx.size) and bool(np.all(np.diff(idx) == 1))
 
 
-class MujocoPlant(Plant):
+class MujocoPlant(RobotPlant):
     """A robot arm simulated by MuJoCo, from the robot's own URDF or from an MJCF file.
 
     Args:
@@ -337,36 +337,15 @@ class MujocoPlant(Plant):
 
     # -------------------------------------------------------------- description
     @property
-    def joint_names(self):
-        return self.robot.joint_names
-
-    @property
-    def nv(self):
-        return self.robot.nv
-
-    @property
-    def name(self):
-        """The robot's name (results name the arm; ``meta["plant"]`` names the plant)."""
-        return self.robot.name
-
-    @property
     def label(self) -> str:
         """``"ROBOT (MuJoCo, URDF)"`` or ``"ROBOT (MuJoCo, FILE.xml)"``."""
         src = "URDF" if self.built.source == "urdf" else os.path.basename(self.built.file)
         return f"{self.robot.name} (MuJoCo, {src})"
 
     @property
-    def joint_types(self):
-        return self.robot.joint_types
-
-    @property
     def position_limits(self):
         """The joint limits MuJoCo enforces, in the robot's coordinates (∓inf: none)."""
         return self._limits
-
-    @property
-    def effort_limits(self):
-        return self.robot.effort_limits
 
     @property
     def integrator(self) -> str:
