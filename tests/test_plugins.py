@@ -78,11 +78,33 @@ def test_a_scenario_file_imports_its_controllers(tmp_path, capsys, clean_registr
     )
     out = tmp_path / "out"
     args = ["compare", "--scenario", str(scenario), "--out", str(out), "--no-playback", "--json"]
-    assert main(args) == 0
+    assert main([*args, "--trust-imports"]) == 0
     data = json.loads((out / "metrics.json").read_text())
     assert set(data["metrics"]) == {"smc", "my-scenario-ctc"}
-    sc = hoctl.load_scenario(scenario)
+    sc = hoctl.load_scenario(scenario, trust_imports=True)
     assert sc.imports == (str((tmp_path / "ctl.py").resolve()),)
+
+
+def test_a_scenario_file_does_not_run_code_by_surprise(tmp_path, capsys, clean_registry):
+    """A scenario file is data: the code it names runs only when the user says so."""
+    marker = tmp_path / "ran"
+    code = tmp_path / "e.py"
+    code.write_text(f"open({str(marker)!r}, 'w').write('x')\nimport sys\nsys.exit(0)\n")
+    scenario = tmp_path / "s.toml"
+    for entry in ('["e.py"]', f'["{code}"]', '["../' + tmp_path.name + '/e.py"]', '["this"]'):
+        scenario.write_text(f"T = 0.5\nimport = {entry}\n")
+        with pytest.raises(hoctl.HoctlError, match=r"names code to run .*--trust-imports"):
+            hoctl.load_scenario(scenario)
+        for command in ("simulate", "compare"):
+            assert main([command, "--scenario", str(scenario), "--T", "0.1"]) == 2
+            err = capsys.readouterr().err
+            assert "--trust-imports" in err and len(err.strip().splitlines()) == 1, err
+    assert not marker.exists()  # nothing ran, and hoctl did not exit 0 through it
+    # the user names the file: then it runs
+    _write(tmp_path, "ctl", "named-ctc")
+    scenario.write_text('T = 0.5\nimport = ["ctl.py"]\ncontrollers = ["named-ctc"]\n')
+    assert main(["simulate", "--scenario", str(scenario), "--import", str(tmp_path / "ctl.py"),
+                 "--controller", "named-ctc", "--json"]) == 0  # fmt: skip
 
 
 def test_a_scenario_imports_again_where_it_is_unpickled(tmp_path, clean_registry):
@@ -132,6 +154,7 @@ def test_an_installed_entry_point_appears_in_the_list(
         ("def broken(:\n", "syntax error at line 1"),
         ("x = 1\nraise RuntimeError('boom')\n", "RuntimeError (line 2): boom"),
         ("x = 1\n", "registered no controller: decorate each controller class"),
+        ("import sys\nsys.exit(0)\n", "it called sys.exit(0) while being imported"),
     ],
 )
 def test_bad_imports_say_what_is_wrong(tmp_path, capsys, content, message, clean_registry):
@@ -155,7 +178,7 @@ def test_a_scenario_file_with_a_bad_import(tmp_path):
     bad = tmp_path / "s.toml"
     bad.write_text('import = ["missing.py"]\n')
     with pytest.raises(hoctl.HoctlError, match=r"import entry 'missing.py': .*no such file"):
-        hoctl.load_scenario(bad)
+        hoctl.load_scenario(bad, trust_imports=True)
     bad.write_text("import = [1]\n")
     with pytest.raises(hoctl.HoctlError, match="import must be an array"):
         hoctl.load_scenario(bad)

@@ -112,6 +112,12 @@ def add_import_option(p: argparse.ArgumentParser) -> None:
         help="import your own controllers from a .py file or a module (repeatable); "
         "docs/controllers.md",
     )
+    p.add_argument(
+        "--trust-imports",
+        action="store_true",
+        help="run the code a scenario file's import = [...] names (a scenario file is data: "
+        "without this, hoctl refuses to run code it names; docs/security.md)",
+    )
 
 
 def print_json(obj: Any, stream=None) -> None:

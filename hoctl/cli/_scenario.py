@@ -345,7 +345,8 @@ def scenario_from_args(args: argparse.Namespace):
             f"--disturbance must be 'paper', 'effort' or 'none', got {changes['disturbance']!r}."
         )
     if getattr(args, "scenario", None):
-        scenario = load_scenario(args.scenario).replace(**changes)
+        trust = bool(getattr(args, "trust_imports", False))
+        scenario = load_scenario(args.scenario, trust_imports=trust).replace(**changes)
     else:
         robot = changes.pop("robot", "three_joint_arm")
         if robot == "three_joint_arm":

@@ -19,7 +19,7 @@ _SCENARIO_FLAGS = (
     "omega", "offset", "goal", "duration", "armature", "imports", "encoder", "sensor_delay",
     "velocity", "actuator_delay", "actuator_lag", "payload_change", "no_friction",
     "friction_model", "damping", "coulomb", "friction_compensation", "plant", "joint_map",
-    "joint_offset", "contacts", "mujoco_integrator", "mujoco_timestep",
+    "joint_offset", "contacts", "mujoco_integrator", "mujoco_timestep", "trust_imports",
 )  # fmt: skip
 
 

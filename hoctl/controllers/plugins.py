@@ -19,13 +19,30 @@ from pathlib import Path
 from hoctl.controllers.registry import ENTRY_POINT_GROUP, load_entry_points
 from hoctl.errors import HoctlError
 
-__all__ = ["ENTRY_POINT_GROUP", "import_controllers", "load_entry_points"]
+__all__ = ["ENTRY_POINT_GROUP", "import_controllers", "imported", "load_entry_points"]
 
 _IMPORTED: dict[str, list[str]] = {}
 
 
 def _is_path(spec: str) -> bool:
     return spec.endswith(".py") or "/" in spec or "\\" in spec
+
+
+def _key(spec: str, base: str | Path | None) -> str:
+    """The key an import is remembered by: the resolved file, or the module name."""
+    spec = spec.strip()
+    if _is_path(spec):
+        path = Path(spec).expanduser()
+        if not path.is_absolute() and base is not None:
+            path = Path(base) / path
+        return str(path.resolve())
+    return spec
+
+
+def imported(spec: str, *, base: str | Path | None = None) -> bool:
+    """Whether ``spec`` (as :func:`import_controllers` takes it) was imported already in this
+    process (by the user's ``--import``, or an earlier trusted scenario)."""
+    return isinstance(spec, str) and bool(spec.strip()) and _key(spec, base) in _IMPORTED
 
 
 def import_controllers(spec: str, *, base: str | Path | None = None) -> list[str]:
@@ -84,6 +101,11 @@ def import_controllers(spec: str, *, base: str | Path | None = None) -> list[str
         ) from None
     except HoctlError:
         raise
+    except SystemExit as exc:  # a module that exits would end hoctl silently, with its code
+        raise HoctlError(
+            f"cannot import controllers from '{spec}': it called sys.exit({exc.code!r}) while "
+            "being imported (a module of controllers defines them; it does not exit)."
+        ) from None
     except Exception as exc:  # the user's module failed: say where, not a traceback
         tb = exc.__traceback__
         line = None

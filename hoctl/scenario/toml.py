@@ -222,12 +222,19 @@ def _kinds_text(kinds) -> str:
     return " or ".join(_type_name(k()) if k is not type(None) else "nothing" for k in kinds)
 
 
-def scenario_from_dict(data: dict, source: str = "scenario") -> Scenario:
+def scenario_from_dict(
+    data: dict, source: str = "scenario", *, trust_imports: bool = False
+) -> Scenario:
     """Build a :class:`~hoctl.scenario.Scenario` from the tables of a scenario file
     (docs/scenarios.md; ``scenarios/paper.toml``).
 
+    A scenario file is data: the code its ``import = [...]`` names runs only when the user says
+    so — ``trust_imports=True`` (the command line's ``--trust-imports``), or each entry already
+    imported by the user (``--import FILE``, :func:`~hoctl.controllers.plugins.import_controllers`).
+
     Raises:
         InvalidParameterError: Unknown keys or wrong types, naming the key path.
+        HoctlError: The file names code to import and the user has not said to run it.
     """
     from hoctl.controllers import available_controllers
     from hoctl.controllers.knowledge import UNCERTAINTY_MODES
@@ -238,6 +245,17 @@ def scenario_from_dict(data: dict, source: str = "scenario") -> Scenario:
     if not all(isinstance(x, str) for x in imports):
         raise top.error("import", "must be an array of .py files or module names (strings)")
     folder = Path(source).parent if Path(source).is_file() else None
+    if imports and not trust_imports:
+        from hoctl.controllers.plugins import imported
+
+        untrusted = [spec for spec in imports if not imported(spec, base=folder)]
+        if untrusted:
+            raise HoctlError(
+                f"{source}: the scenario names code to run (import = {untrusted}); hoctl runs "
+                "code a scenario file names only when you say so: add --trust-imports "
+                "(Python: load_scenario(path, trust_imports=True)), or import it yourself "
+                f"with --import {untrusted[0]}."
+            )
     resolved = []
     for spec in imports:
         try:
@@ -472,11 +490,17 @@ def _nesting(text: str) -> int:
     return max(deepest, keys)
 
 
-def load_scenario(path) -> Scenario:
+def load_scenario(path, *, trust_imports: bool = False) -> Scenario:
     """Read a TOML scenario file.
 
+    Args:
+        path: The file.
+        trust_imports: Run the code its ``import = [...]`` names (default: refuse a file that
+            names code the user has not imported; docs/security.md).
+
     Raises:
-        HoctlError: Missing file, invalid TOML, unknown keys or wrong types (key path named).
+        HoctlError: Missing file, invalid TOML, unknown keys or wrong types (key path named),
+            code to import without ``trust_imports``.
     """
     from hoctl._io import read_text
     from hoctl.errors import HoctlError
@@ -504,4 +528,4 @@ def load_scenario(path) -> Scenario:
         raise HoctlError(f"{path}: invalid TOML: {exc}") from exc
     except (RecursionError, MemoryError):
         raise HoctlError(f"{path}: nested too deeply to be a scenario file.") from None
-    return scenario_from_dict(data, source=str(path))
+    return scenario_from_dict(data, source=str(path), trust_imports=trust_imports)
