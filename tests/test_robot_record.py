@@ -112,3 +112,34 @@ def test_moved_or_changed_urdf_is_a_clear_error(planar, tmp_path, capsys):
 def test_bad_records(record, match):
     with pytest.raises(hoctl.HoctlError, match=match):
         load_recorded(record)
+
+
+def test_a_result_cannot_make_play_read_a_file_it_names(tmp_path, capsys):
+    """A result is data (issue S4): a recorded URDF path without its SHA-256, or a bare file
+    path as the robot's name, is not read; the user names the robot."""
+    from hoctl.cli import main
+    from hoctl.sim import SimResult
+
+    arm = hoctl.load_robot("three_joint_arm")
+    ctrl = hoctl.make_controller("pd", arm)
+    res = hoctl.simulate(arm, ctrl, hoctl.trajectories.paper_reference(), T=0.05)
+    other = tmp_path / "elsewhere" / "other.urdf"
+    other.parent.mkdir()
+    other.write_text(arm.description.xml)
+    forged = dict(res.meta)
+    forged["robot_source"] = {**res.meta["robot_source"], "origin": "urdf", "urdf": str(other),
+                              "sha256": None}  # fmt: skip
+    bad = SimResult(**{**res.__dict__, "meta": forged})
+    bad.save(tmp_path / "a.npz")
+    assert main(["play", str(tmp_path / "a.npz"), "--html", str(tmp_path / "a.html")]) == 2
+    err = capsys.readouterr().err
+    assert "without its SHA-256" in err and not (tmp_path / "a.html").exists()
+    forged = {k: v for k, v in res.meta.items() if k != "robot_source"}
+    forged["robot"] = str(other)
+    SimResult(**{**res.__dict__, "meta": forged}).save(tmp_path / "b.npz")
+    assert main(["play", str(tmp_path / "b.npz"), "--html", str(tmp_path / "b.html")]) == 2
+    err = capsys.readouterr().err
+    assert "names its robot by a file path" in err and not (tmp_path / "b.html").exists()
+    # the user naming it is fine
+    assert main(["play", str(tmp_path / "b.npz"), "--robot", str(other),
+                 "--html", str(tmp_path / "c.html")]) == 0  # fmt: skip

@@ -475,7 +475,9 @@ def load_recorded(record: Mapping, *, n_threads: int | None = None) -> Robot:
 
     A bundled or example-robot-data robot is loaded by its name; a robot loaded from a URDF path
     is loaded from that path (never from a name that happens to match a folder of the working
-    directory), with the same controlled joints and locked positions.
+    directory), with the same controlled joints and locked positions, and only when the file
+    there is the one the result was made with (its SHA-256, which the record must carry: a
+    result received from someone else cannot make hoctl read another file).
 
     Raises:
         HoctlError: The record is malformed, the URDF has moved or been deleted, or it has changed
@@ -499,13 +501,19 @@ def load_recorded(record: Mapping, *, n_threads: int | None = None) -> Robot:
     else:
         if not urdf:
             raise HoctlError("the result's robot record has no URDF path; pass the robot.")
+        if not (isinstance(sha, str) and len(sha) == 64):
+            raise HoctlError(
+                "the result's robot record names a URDF without its SHA-256: hoctl loads a URDF "
+                "a result names only when it is byte for byte the file the result was made with; "
+                "pass the robot (--robot PATH, or robot=...)."
+            )
         source = Path(str(urdf))
         if not source.is_file():
             raise HoctlError(
                 f"the URDF this result was made with, '{source}', has moved or been deleted; "
                 "pass the robot (--robot PATH, or robot=...)."
             )
-        if sha and hashlib.sha256(source.read_bytes()).hexdigest() != sha:
+        if hashlib.sha256(source.read_bytes()).hexdigest() != sha:
             raise HoctlError(
                 f"the URDF '{source}' has changed since this result was made (its SHA-256 "
                 "differs); pass the robot (--robot PATH, or robot=...) to use it as it is now."

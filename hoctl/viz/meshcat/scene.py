@@ -144,11 +144,20 @@ def _finite_motion(result: Any, where: str) -> tuple[np.ndarray, np.ndarray, np.
     return t - t[0], q, q_ref
 
 
-def _robot_name(meta: Mapping[str, Any]) -> str | None:
+def _robot_name(meta: Mapping[str, Any], where: str = "the result") -> str | None:
+    """The robot a result without a robot record names: a robot name only (bundled or
+    example-robot-data). A path is refused: a result is data, and the files hoctl reads are the
+    user's to name (--robot PATH)."""
     name = meta.get("robot")
     if not isinstance(name, str) or not name:
         return None
-    return re.sub(r"\s*\(perturbed\)\s*$", "", name)
+    name = re.sub(r"\s*\(perturbed\)\s*$", "", name)
+    if "/" in name or "\\" in name or name.lower().endswith((".urdf", ".xml", ".xacro")):
+        raise HoctlError(
+            f"{where} names its robot by a file path ({name!r}) without a record of that file; "
+            "hoctl does not read a file a result names: pass the robot (--robot PATH)."
+        )
+    return name
 
 
 def _check_same_robot(meta: Mapping[str, Any], visual: Visual, where: str) -> None:
@@ -165,7 +174,8 @@ def _check_same_robot(meta: Mapping[str, Any], visual: Visual, where: str) -> No
             f"{where} was simulated with joints {list(joints)}, but robot '{visual.name}' has "
             f"joints {names}; pass the robot it was simulated with (--robot)."
         )
-    recorded = _robot_name(meta)
+    recorded = meta.get("robot") if isinstance(meta.get("robot"), str) else None
+    recorded = re.sub(r"\s*\(perturbed\)\s*$", "", recorded) if recorded else None
     if recorded and recorded != visual.name and Path(recorded).stem != visual.name:
         warnings.warn(
             f"{where} was simulated on robot '{recorded}' and is shown on '{visual.name}' "
@@ -274,7 +284,7 @@ def prepare_scene(
         elif isinstance(record, Mapping) and record.get("origin") != "model":
             source = record
         else:
-            source = _robot_name(res.meta)
+            source = _robot_name(res.meta, where)
         if source is None:
             raise HoctlError(
                 f"{where} does not name its robot; pass the robot (robot=..., --robot NAME)."
