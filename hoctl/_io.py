@@ -131,6 +131,7 @@ def atomic_write(path: str | os.PathLike, write: Callable[[str], Any]) -> Path:
     try:
         if path.is_dir():
             raise HoctlError(f"cannot write '{path}': it is a folder; give a file name.")
+        _refuse_special(path)
         make_folder(folder)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
     except OSError as exc:
@@ -157,6 +158,30 @@ def atomic_write(path: str | os.PathLike, write: Callable[[str], Any]) -> Path:
         _unlink_quietly(tmp)
         raise
     return path
+
+
+def _refuse_special(path: Path) -> None:
+    """A device, FIFO or socket at ``path`` is not replaced by a regular file (the rename
+    would turn ``/dev/full`` into a file): refused, one line."""
+    import stat
+
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return  # nothing there (or a dangling link): a new file
+    if stat.S_ISREG(mode):
+        return
+    kind = (
+        "a character device" if stat.S_ISCHR(mode)
+        else "a block device" if stat.S_ISBLK(mode)
+        else "a FIFO" if stat.S_ISFIFO(mode)
+        else "a socket" if stat.S_ISSOCK(mode)
+        else "not a regular file"
+    )  # fmt: skip
+    raise HoctlError(
+        f"cannot write '{path}': it is {kind}, which hoctl does not replace; give the name of "
+        "a regular file."
+    )
 
 
 def _unlink_quietly(tmp: str) -> None:
