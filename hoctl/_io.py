@@ -6,6 +6,7 @@ then a rename), so an interrupted or failed write never leaves a half-written fi
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
 from collections.abc import Callable
@@ -23,6 +24,7 @@ __all__ = [
     "keep_on_failure",
     "make_folder",
     "output_folder",
+    "output_lock",
     "read_json",
     "read_text",
     "reason",
@@ -117,6 +119,62 @@ def output_folder(path: str | os.PathLike) -> Path:
     if not os.access(folder, os.W_OK):
         raise HoctlError(f"output folder '{folder}' is not writable; choose another one.")
     return folder
+
+
+#: The lock file a command holds in its output folder while it writes there.
+LOCK_NAME = ".hoctl-lock"
+
+
+@contextlib.contextmanager
+def output_lock(folder: str | os.PathLike, what: str):
+    """Hold an exclusive lock on the output ``folder`` while the block runs: a second hoctl
+    command writing into the same folder (two ``hoctl tune --out o`` started together) is refused
+    at once instead of overwriting the first's files.
+
+    Args:
+        folder: The output folder (it exists: :func:`output_folder`).
+        what: The command, for the message (``"hoctl tune"``).
+
+    Raises:
+        HoctlError: Another process holds the folder (its pid is named).
+    """
+    try:
+        import fcntl
+    except ImportError:  # no flock (Windows): no lock
+        yield
+        return
+    path = Path(folder) / LOCK_NAME
+    while True:
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+        except OSError as exc:
+            raise HoctlError(f"cannot lock output folder '{folder}': {exc.strerror}.") from exc
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            holder = os.pread(fd, 64, 0).decode("ascii", "replace").strip() or "another process"
+            os.close(fd)
+            raise HoctlError(
+                f"output folder '{folder}' is in use by another hoctl command ({holder}); wait "
+                f"for it to finish, or give {what} another output folder."
+            ) from None
+        try:  # the file locked is still the folder's lock file (not one removed meanwhile)
+            same = os.stat(path).st_ino == os.fstat(fd).st_ino
+        except OSError:
+            same = False
+        if same:
+            break
+        os.close(fd)
+    try:
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"pid {os.getpid()}".encode(), 0)
+        yield
+    finally:
+        try:
+            os.unlink(path)  # removed while still locked: nothing is left in the folder
+        except OSError:
+            pass
+        os.close(fd)
 
 
 def atomic_write(path: str | os.PathLike, write: Callable[[str], Any]) -> Path:

@@ -106,17 +106,24 @@ def compare(
     Raises:
         HoctlError: An unwritable output folder, a controller that cannot be built.
     """
-    from hoctl import metrics
-    from hoctl._io import jsonable, write_bytes, write_text
-
     names = list(controllers or scenario.controllers)
     if not names:
         raise HoctlError("no controllers to compare.")
     out_dir = Path(out) if out is not None else None
-    if out_dir is not None:
-        from hoctl._io import output_folder
+    if out_dir is None:
+        return _compare(scenario, names, None, formats, playback, robot, progress, paper_figures)
+    from hoctl._io import output_folder, output_lock
 
-        output_folder(out_dir)
+    output_folder(out_dir)
+    with output_lock(out_dir, "hoctl compare (--out)"):
+        return _compare(scenario, names, out_dir, formats, playback, robot, progress, paper_figures)
+
+
+def _compare(scenario, names, out_dir, formats, playback, robot, progress, paper_figures):
+    """:func:`compare` with its arguments checked (``out_dir`` locked, or ``None``)."""
+    from hoctl import metrics
+    from hoctl._io import jsonable, write_bytes, write_text
+
     robot = scenario.load_robot() if robot is None else robot
     results, summaries = {}, {}
     for name in names:

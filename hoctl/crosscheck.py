@@ -189,7 +189,6 @@ def crosscheck(
     Raises:
         HoctlError: The MuJoCo side is not a MuJoCo plant; an unwritable output folder.
     """
-    from hoctl import metrics as m
     from hoctl.scenario import PlantChoice
 
     names = list(controllers or scenario.controllers)
@@ -205,10 +204,20 @@ def crosscheck(
     if bound is not None and not (np.isfinite(bound) and bound > 0):
         raise InvalidParameterError(f"the bound must be > 0 [rad or m], got {bound!r}.")
     out_dir = Path(out) if out is not None else None
-    if out_dir is not None:
-        from hoctl._io import output_folder
+    if out_dir is None:
+        return _crosscheck(scenario, names, mj_choice, None, bound, progress)
+    from hoctl._io import output_folder, output_lock
 
-        output_folder(out_dir)
+    output_folder(out_dir)
+    with output_lock(out_dir, "hoctl crosscheck (--out)"):
+        return _crosscheck(scenario, names, mj_choice, out_dir, bound, progress)
+
+
+def _crosscheck(scenario, names, mj_choice, out_dir, bound, progress) -> CrossCheck:
+    """:func:`crosscheck` with its arguments checked (``out_dir`` locked, or ``None``)."""
+    from hoctl import metrics as m
+    from hoctl.scenario import PlantChoice
+
     ours = scenario.replace(plant=PlantChoice())
     theirs = scenario.replace(plant=mj_choice)
     robot = scenario.load_robot()

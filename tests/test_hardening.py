@@ -66,3 +66,42 @@ def test_a_character_device_is_refused(tmp_path, monkeypatch):
     with pytest.raises(hoctl.HoctlError, match="it is a character device"):
         _io.write_text(target, "x")
     assert not os.path.lexists(target)  # nothing written (lstat: not the faked stat)
+
+
+# ---------------------------------------------------------------- D2: one writer per output folder
+def test_two_commands_cannot_write_one_output_folder(tmp_path, capsys):
+    import subprocess
+    import sys
+    import time
+
+    from hoctl._io import LOCK_NAME, output_lock
+
+    out = tmp_path / "o"
+    out.mkdir()
+    holder = subprocess.Popen(
+        [sys.executable, "-c",
+         "import sys, time; from hoctl._io import output_lock\n"
+         f"with output_lock({str(out)!r}, 'test'):\n    print('held', flush=True)\n"
+         "    time.sleep(30)\n"],
+        stdout=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        for argv in (
+            ["tune", "--particles", "2", "--iters", "1", "--horizon", "0.5", "--out", str(out),
+             "--backend", "serial", "--no-progress"],
+            ["compare", "--T", "0.1", "--controllers", "pd", "--out", str(out), "--no-playback"],
+            ["robustness", "--samples", "2", "--T", "0.1", "--controllers", "pd", "--out", str(out)],
+        ):  # fmt: skip
+            t0 = time.perf_counter()
+            assert main(argv) == 2, argv
+            err = capsys.readouterr().err.strip()
+            assert f"pid {holder.pid}" in err and "another output folder" in err, err
+            assert time.perf_counter() - t0 < 20  # refused at once, not after the run
+        assert sorted(p.name for p in out.iterdir()) == [LOCK_NAME]  # nothing of theirs written
+    finally:
+        holder.kill()
+        holder.wait()
+    with output_lock(out, "test"):  # free again once the holder is gone
+        pass
+    assert not list(out.iterdir())  # and the lock file does not stay

@@ -128,14 +128,17 @@ def run(args: argparse.Namespace) -> int:
         if not args.json:
             print(f"hoctl robustness: {msg}", file=sys.stderr)
 
-    res = study(
-        scenario, controllers=args.controllers, n=args.samples, seed=args.seed,
-        distribution=dist, success_bound=args.success_bound, progress=progress,
-        backend=args.backend, workers=args.workers, address=args.ray_address,
-    )  # fmt: skip
-    res.scenario_args = _scenario_argv(args)
-    prefix = " ".join(shlex.quote(a) for a in res.scenario_args)
-    written = res.write(out, prefix)
+    from hoctl._io import output_lock
+
+    with output_lock(out, "hoctl robustness (--out)"):
+        res = study(
+            scenario, controllers=args.controllers, n=args.samples, seed=args.seed,
+            distribution=dist, success_bound=args.success_bound, progress=progress,
+            backend=args.backend, workers=args.workers, address=args.ray_address,
+        )  # fmt: skip
+        res.scenario_args = _scenario_argv(args)
+        prefix = " ".join(shlex.quote(a) for a in res.scenario_args)
+        written = res.write(out, prefix)
     if "figure" not in written:
         progress("no figure: matplotlib is missing (pip install hoctl[viz])")
     files = {k: str(v) for k, v in written.items()}

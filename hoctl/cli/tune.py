@@ -107,8 +107,7 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from hoctl.paper import paper_scenario
-    from hoctl.tuning import BACKENDS, OPTIMIZERS, TuningProblem, tune
+    from hoctl.tuning import BACKENDS, OPTIMIZERS
 
     if args.optimizer not in OPTIMIZERS:
         raise InvalidParameterError(
@@ -126,9 +125,17 @@ def run(args: argparse.Namespace) -> int:
 
     if args.what not in WHAT:
         raise InvalidParameterError(f"unknown --what {args.what!r}; choose one of {list(WHAT)}.")
-    from hoctl._io import output_folder
+    from hoctl._io import output_folder, output_lock
 
     out = output_folder(args.out)
+    with output_lock(out, "hoctl tune (--out)"):  # two tunes into one folder: the second refused
+        return _tune(args, out)
+
+
+def _tune(args: argparse.Namespace, out) -> int:
+    from hoctl.paper import paper_scenario
+    from hoctl.tuning import TuningProblem, tune
+
     ckpt = out / "checkpoint.npz"
     if ckpt.exists() and not args.resume:
         raise HoctlError(

@@ -257,7 +257,7 @@ def reproduce(
     Raises:
         HoctlError: An unwritable output folder.
     """
-    from hoctl._io import output_folder
+    from hoctl._io import output_folder, output_lock
     from hoctl.paper.verdicts import FULL_STUDY, QUICK_STUDY
 
     progress = progress or (lambda msg: None)
@@ -284,10 +284,11 @@ def reproduce(
         ),
         ("report", lambda: write_report(report, out, quick=quick)),
     ]
-    for i, (name, fn) in enumerate(steps, 1):
-        progress(f"[{i}/{len(steps)}] {name}")
-        t0 = time.perf_counter()
-        fn()
-        if name != "report":
-            report.timings[name] = time.perf_counter() - t0
+    with output_lock(out, "hoctl reproduce (--out)"):
+        for i, (name, fn) in enumerate(steps, 1):
+            progress(f"[{i}/{len(steps)}] {name}")
+            t0 = time.perf_counter()
+            fn()
+            if name != "report":
+                report.timings[name] = time.perf_counter() - t0
     return report
