@@ -105,3 +105,97 @@ def test_two_commands_cannot_write_one_output_folder(tmp_path, capsys):
     with output_lock(out, "test"):  # free again once the holder is gone
         pass
     assert not list(out.iterdir())  # and the lock file does not stay
+
+
+# ---------------------------------------------------------------- S3, D3, W1, H1: checkpoints
+TUNE = ["tune", "--particles", "3", "--iters", "3", "--horizon", "0.5", "--backend", "serial",
+        "--no-progress"]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def checkpoint(tmp_path_factory):
+    """A real checkpoint of the run TUNE describes (its fingerprint is that run's)."""
+    import numpy as np
+
+    from hoctl.cli import main as cli
+    from hoctl.tuning.tune import load_checkpoint
+
+    out = tmp_path_factory.mktemp("ckpt") / "cli"
+    assert cli([*TUNE, "--out", str(out)]) == 0
+    state, meta = load_checkpoint(out / "checkpoint.npz")
+    assert np.isfinite(state.gbest_f[0]) and state.started
+    return out / "checkpoint.npz", state, meta
+
+
+def _forge(path, state, meta, **changes):
+    """The checkpoint with some of its swarm's fields changed (written as the tuner writes)."""
+    import dataclasses
+
+    from hoctl.tuning.tune import _save_checkpoint
+
+    forged = dataclasses.replace(state, **changes)
+    _save_checkpoint(path, forged, meta)
+
+
+def _forged_cases(state):
+    import numpy as np
+
+    R, n, d = state.x.shape
+    lo = state.bounds[:, 0]
+    return {
+        "short history (S3)": {"hist_best": state.hist_best[:, :2]},
+        "velocities of another dimension (S3)": {"v": np.zeros((R, n, d + 1))},
+        "more planned iterations (S3)": {
+            "max_iter": state.max_iter + 5,
+            **{k: np.pad(getattr(state, k), ((0, 0), (0, 5)), constant_values=np.nan)
+               for k in ("hist_best", "hist_mean", "hist_diversity", "hist_delta2")},
+            "hist_escaped": np.pad(state.hist_escaped, ((0, 0), (0, 5))),
+        },
+        "gbest_x of the wrong shape (D3)": {"gbest_x": state.gbest_x[:, :-1]},
+        "empty nfev (D3)": {"nfev": np.zeros(0)},
+        "a forged best fitness (W1)": {"gbest_f": np.full(R, -1e9)},
+        "positions outside the box (W1)": {"x": np.full_like(state.x, lo - 10.0)},
+        "inverted bounds (W1)": {"bounds": state.bounds[:, ::-1].copy()},
+        "velocities of 1e300 (W1)": {"v": np.full_like(state.v, 1e300)},
+    }  # fmt: skip
+
+
+def test_forged_checkpoints_are_refused_untouched(checkpoint, tmp_path, capsys):
+    _, state, meta = checkpoint
+    for case, changes in _forged_cases(state).items():
+        out = tmp_path / case.split(" (")[0].replace(" ", "_")
+        out.mkdir()
+        _forge(out / "checkpoint.npz", state, meta, **changes)
+        before = (out / "checkpoint.npz").read_bytes()
+        code = main([*TUNE, "--out", str(out), "--resume"])
+        err = capsys.readouterr().err.strip()
+        assert code == 2, (case, err)
+        assert len(err.splitlines()) == 1 and "left untouched" in err, (case, err)
+        assert (out / "checkpoint.npz").read_bytes() == before, case  # not rewritten
+        assert sorted(p.name for p in out.iterdir()) == ["checkpoint.npz"], case
+
+
+def test_the_real_checkpoint_still_resumes(checkpoint, tmp_path, capsys):
+    import shutil
+
+    path0, _, _ = checkpoint
+    out = tmp_path / "ok"
+    out.mkdir()
+    shutil.copy(path0, out / "checkpoint.npz")
+    assert main([*TUNE, "--out", str(out), "--resume"]) == 0, capsys.readouterr().err
+
+
+def test_an_inflating_checkpoint_is_refused_unread(tmp_path, capsys):
+    import time
+
+    import numpy as np
+
+    out = tmp_path / "bomb"
+    out.mkdir()
+    with open(out / "checkpoint.npz", "wb") as fh:  # 100 MiB of zeros compress to ~100 kB
+        np.savez_compressed(fh, swarm=np.zeros(100 * 2**20, dtype=np.uint8), meta=np.array("{}"))
+    assert (out / "checkpoint.npz").stat().st_size < 2**20
+    t0 = time.perf_counter()
+    assert main([*TUNE, "--out", str(out), "--resume"]) == 2
+    err = capsys.readouterr().err
+    assert "would unpack to" in err and time.perf_counter() - t0 < 10

@@ -14,7 +14,13 @@ import numpy as np
 from hoctl.errors import InvalidParameterError
 from hoctl.optim.options import PSOOptions, options_from_dict, options_to_dict
 
-__all__ = ["SwarmState"]
+__all__ = ["MAX_STATE_BYTES", "SwarmState", "check_state"]
+
+#: Largest swarm state read, unpacked [bytes] (64 MiB: 50 particles × 23 dimensions × 200
+#: iterations take about 150 kB).
+MAX_STATE_BYTES = 64 * 2**20
+#: Most iterations a state may plan (its history arrays hold one row each).
+MAX_ITER = 10**7
 
 _FORMAT = "hoctl.optim.SwarmState/1"
 _BIT_GENERATORS = ("PCG64", "PCG64DXSM", "MT19937", "Philox", "SFC64")
@@ -54,6 +60,67 @@ def _decode(obj: Any) -> Any:
             return np.asarray(obj["__ndarray__"], dtype=obj["dtype"])
         return {k: _decode(v) for k, v in obj.items()}
     return obj
+
+
+def _unpacked_size(data: bytes) -> int:
+    """The total size of a zip's members once unpacked (a state is an ``.npz``)."""
+    import zipfile
+
+    with zipfile.ZipFile(io.BytesIO(data)) as archive:
+        return sum(info.file_size for info in archive.infolist())
+
+
+def check_state(s: SwarmState) -> None:
+    """Refuse a state whose arrays do not fit one another or its counters, or that no run
+    could have reached (positions outside the box, velocities over the clamp, bests that are
+    not the best of what was seen). Raises ``ValueError`` naming the first problem."""
+    if s.x.ndim != 3 or min(s.x.shape) < 1:
+        raise ValueError(f"positions x have shape {s.x.shape}, not (runs, particles, dims)")
+    R, n, d = s.x.shape
+    if not (1 <= s.max_iter <= MAX_ITER and 0 <= s.nit <= s.max_iter):
+        raise ValueError(f"nit = {s.nit} and max_iter = {s.max_iter} are not 0 ≤ nit ≤ max_iter")
+    H = s.max_iter + 1
+    shapes = {
+        "bounds": (d, 2), "v": (R, n, d), "f": (R, n), "pbest_x": (R, n, d), "pbest_f": (R, n),
+        "gbest_x": (R, d), "gbest_f": (R,), "nfev": (R,), "n_nonfinite": (R,),
+        "n_escapes": (R,), "hist_best": (R, H), "hist_mean": (R, H), "hist_diversity": (R, H),
+        "hist_delta2": (R, H), "hist_escaped": (R, H),
+    }  # fmt: skip
+    for name, shape in shapes.items():
+        got = getattr(s, name).shape
+        if got != shape:
+            raise ValueError(f"{name} has shape {got}, expected {shape} for x {s.x.shape}")
+    if len(s.rng_states) != R:
+        raise ValueError(f"{len(s.rng_states)} generator states for {R} runs")
+    lo, hi = s.bounds[:, 0], s.bounds[:, 1]
+    if not (np.all(np.isfinite(s.bounds)) and np.all(lo < hi)):
+        raise ValueError("its bounds are not finite with lower < upper")
+    slack = 1e-9 * (hi - lo)
+    for name in ("x", "pbest_x", "gbest_x"):
+        a = getattr(s, name)
+        if not (np.all(np.isfinite(a)) and np.all(a >= lo - slack) and np.all(a <= hi + slack)):
+            raise ValueError(f"{name} has positions outside its search box")
+    clamp = s.options.velocity_clamp
+    vmax = (hi - lo) * (clamp if clamp is not None else 1e6)
+    if not (np.all(np.isfinite(s.v)) and np.all(np.abs(s.v) <= vmax * (1 + 1e-9))):
+        raise ValueError("its velocities are not finite or exceed the velocity clamp")
+    for name in ("f", "pbest_f", "gbest_f"):
+        a = getattr(s, name)
+        if np.any(np.isnan(a)) or np.any(a == -np.inf):
+            raise ValueError(f"{name} holds NaN or -inf (a fitness is finite, or +inf)")
+    for name in ("nfev", "n_nonfinite", "n_escapes"):
+        a = getattr(s, name)
+        if not (np.all(np.isfinite(a)) and np.all(a >= 0) and np.all(a == np.round(a))):
+            raise ValueError(f"its counter {name} is not a whole number ≥ 0")
+    if np.any(s.n_nonfinite > s.nfev) or np.any(s.n_escapes > s.nit):
+        raise ValueError("its counters do not fit one another")
+    if s.started:
+        if np.any(s.nfev < n):
+            raise ValueError("it is started but has fewer evaluations than particles")
+        if np.any(s.pbest_f > s.f):
+            raise ValueError("a personal best is worse than that particle's current fitness")
+        if np.any(s.gbest_f > s.pbest_f.min(axis=1)):
+            raise ValueError("its global best is worse than a personal best")
 
 
 def generator_from_state(state: dict) -> np.random.Generator:
@@ -208,6 +275,12 @@ class SwarmState:
                 format, a missing array, an invalid generator state).
         """
         try:
+            unpacked = _unpacked_size(data)
+            if unpacked > MAX_STATE_BYTES:
+                raise ValueError(
+                    f"it would unpack to {unpacked / 2**20:.0f} MiB, more than the "
+                    f"{MAX_STATE_BYTES // 2**20} MiB a swarm state may take"
+                )
             with np.load(io.BytesIO(data), allow_pickle=False) as archive:
                 meta = json.loads(str(archive["meta"]))
                 arrays = {name: np.array(archive[name]) for name in _ARRAYS}
@@ -225,7 +298,7 @@ class SwarmState:
                 raise ValueError("its generator states are not a list")
             for rng_state in rng_states:
                 generator_from_state(rng_state)  # a bad generator state fails here, not later
-            return cls(
+            state = cls(
                 options=options_from_dict(meta["options"]),
                 max_iter=int(meta["max_iter"]),
                 nit=int(meta["nit"]),
@@ -234,6 +307,8 @@ class SwarmState:
                 rng_states=rng_states,
                 **arrays,
             )
+            check_state(state)  # before any compiled swarm code indexes its arrays
+            return state
         except Exception as exc:  # zip, JSON, key, type and generator-state errors alike
             from hoctl._io import reason
 

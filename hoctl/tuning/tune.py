@@ -151,6 +151,17 @@ def load_checkpoint(path: str | os.PathLike):
             f"no tuning checkpoint at '{path}' ({what}); run without --resume to start one."
         )
     try:
+        import zipfile
+
+        from hoctl.optim.state import MAX_STATE_BYTES
+
+        with zipfile.ZipFile(path) as archive:  # an inflating archive is refused unread
+            unpacked = sum(info.file_size for info in archive.infolist())
+        if unpacked > MAX_STATE_BYTES:
+            raise ValueError(
+                f"it would unpack to {unpacked / 2**20:.0f} MiB, more than the "
+                f"{MAX_STATE_BYTES // 2**20} MiB a checkpoint may take"
+            )
         with np.load(path, allow_pickle=False) as data:
             meta = json.loads(str(data["meta"]))
             blob = np.array(data["swarm"], dtype=np.uint8).tobytes()
@@ -177,6 +188,37 @@ def load_checkpoint(path: str | os.PathLike):
             "it was left untouched: delete it or choose another output folder."
         ) from exc
     return state, meta
+
+
+def _check_resumable(path, state, problem, n_particles: int, max_iter: int, engine) -> None:
+    """A checkpoint's swarm is this run's (its sizes are the settings the fingerprint names)
+    and its best is what it claims: the best position is evaluated again and must give the
+    stored fitness. Checked before anything is written or the swarm's kernels run."""
+    R, n, d = state.x.shape
+    want = {"runs": (R, 1), "particles": (n, int(n_particles)), "dimensions": (d, problem.dim),
+            "planned iterations": (state.max_iter, int(max_iter))}  # fmt: skip
+    for what, (got, expected) in want.items():
+        if got != expected:
+            raise HoctlError(
+                f"the tuning checkpoint '{path}' holds {got} {what} where this run has "
+                f"{expected}; it was left untouched: delete it or choose another output folder."
+            )
+    lo, hi = problem.bounds[:, 0], problem.bounds[:, 1]
+    if not (np.allclose(state.bounds[:, 0], lo) and np.allclose(state.bounds[:, 1], hi)):
+        raise HoctlError(
+            f"the tuning checkpoint '{path}' searches another box than this problem's; it was "
+            "left untouched: delete it or choose another output folder."
+        )
+    if state.started and np.isfinite(state.gbest_f[0]):
+        again = float(engine.evaluate(problem, state.gbest_x[:1]).fitness[0])
+        stored = float(state.gbest_f[0])
+        if not np.isclose(again, stored, rtol=1e-9, atol=1e-12):
+            raise HoctlError(
+                f"the tuning checkpoint '{path}' claims a best fitness of {stored:.6g}, but its "
+                f"best position scores {again:.6g}: it was not written by this run (edited, or "
+                "another problem's); it was left untouched: delete it or choose another output "
+                "folder."
+            )
 
 
 # ---------------------------------------------------------------- progress
@@ -304,6 +346,7 @@ def tune(
                 f"({meta.get('fingerprint')}); "
                 f"this run is {fingerprint}. Use the same settings, or another output folder."
             )
+        _check_resumable(ckpt, state, problem, n_particles, max_iter, engine)
         swarm = Swarm.from_state(state)
         counters.update({k: meta[k] for k in counters})
     else:
