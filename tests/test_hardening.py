@@ -199,3 +199,45 @@ def test_an_inflating_checkpoint_is_refused_unread(tmp_path, capsys):
     assert main([*TUNE, "--out", str(out), "--resume"]) == 2
     err = capsys.readouterr().err
     assert "would unpack to" in err and time.perf_counter() - t0 < 10
+
+
+# ---------------------------------------------------------------- T1: broken pipes
+@pytest.mark.parametrize("argv", [["robots"], ["robots", "--json"], ["info", "ur5"]])
+def test_a_closed_pipe_ends_quietly(argv):
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "hoctl.cli", *argv], stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )  # fmt: skip
+    proc.stdout.close()  # the reader has gone before anything is written (`| head -0`)
+    err = proc.stderr.read().decode()
+    code = proc.wait(timeout=120)
+    assert "Traceback" not in err and "BrokenPipe" not in err, err
+    assert code in (0, 141), (code, err)
+
+
+# ---------------------------------------------------------------- W2, T3: numbers
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["simulate", "--T", "0_5"], ["simulate", "--dt", "0.000_5"], ["simulate", "--T", "３"],
+        ["simulate", "--T", "٣"], ["tune", "--particles", "３"], ["simulate", "--damping", "1_0"],
+        ["simulate", "--offset", "0_1,0,0"], ["simulate", "--payload-change", "1_0:1"],
+        ["simulate", "--controller", "pd", "--param", "kp=" + "9" * 400],
+        ["simulate", "--T", "1e400"], ["simulate", "--T", "nan"],
+    ],
+)  # fmt: skip
+def test_numbers_follow_one_grammar(argv, capsys):
+    assert main([*argv, "--T", "0.1"] if "--T" not in argv else argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err, err
+
+
+def test_a_params_file_with_a_huge_integer_is_one_line(tmp_path, capsys):
+    path = tmp_path / "p.json"
+    path.write_text('{"kp": ' + "9" * 4000 + "}")
+    assert main(["simulate", "--controller", "pd", "--params", str(path), "--T", "0.1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "4000 digits" in err and len(err.splitlines()) == 1

@@ -30,6 +30,21 @@ COMMANDS: tuple[str, ...] = (
 )
 
 EXIT_OK, EXIT_ERROR, EXIT_USAGE = 0, 1, 2
+#: A reader that closed the pipe (128 + SIGPIPE, as a shell reports it).
+EXIT_BROKEN_PIPE = 141
+
+
+def _quiet_stdout() -> None:
+    """Point stdout at /dev/null: Python's final flush of a broken pipe would print a
+    traceback at exit."""
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):  # a stdout without a file descriptor
+        pass
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -126,6 +141,10 @@ def _main(argv: Sequence[str] | None) -> int:
     except KeyboardInterrupt as exc:
         print(f"hoctl {command}: interrupted".replace("  ", " "), file=sys.stderr)
         return exc.exit_code if isinstance(exc, Interrupted) else 130
+    except BrokenPipeError:  # `hoctl robots | head -1`: the reader has gone, quietly
+        _quiet_stdout()
+        ok = True  # what was written stays: the output was read as far as it was wanted
+        return EXIT_BROKEN_PIPE
     finally:
         warnings.formatwarning = default_format
         for key, value in saved_env.items():

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -26,14 +27,32 @@ class OnePassParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
+#: The numbers the command line takes: ASCII digits, an optional sign, point and exponent (what
+#: the URDF reader takes too; no ``_`` separators, no full-width or other scripts' digits).
+NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?", re.ASCII)
+WHOLE = re.compile(r"[+-]?\d{1,18}", re.ASCII)
+
+
+def parse_number(text: str) -> float:
+    """A finite number in the command line's grammar (:data:`NUMBER`); ``ValueError`` else."""
+    text = str(text).strip()
+    if not NUMBER.fullmatch(text):
+        raise ValueError(f"not a number: {text!r}")
+    value = float(text)
+    if not math.isfinite(value):
+        raise ValueError(f"not finite: {text!r}")
+    return value
+
+
 def count(minimum: int = 1, maximum: int | None = None):
     """An argparse ``type``: an integer in ``[minimum, maximum]`` (``True``/``1.5`` refused)."""
 
     def parse(text: str) -> int:
-        try:
-            value = int(text, 10)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        if not WHOLE.fullmatch(text.strip()):
+            raise argparse.ArgumentTypeError(
+                f"expected a whole number (ASCII digits, at most 18), got {text!r}"
+            )
+        value = int(text, 10)
         if value < minimum or (maximum is not None and value > maximum):
             upper = f" and <= {maximum:,}" if maximum is not None else ""
             raise argparse.ArgumentTypeError(f"must be >= {minimum}{upper}, got {value:,}")
@@ -47,10 +66,13 @@ def finite(minimum: float | None = None, maximum: float | None = None, *, open_m
     """An argparse ``type``: a finite float in the range (``open_min``: strictly above it)."""
 
     def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        if text.strip().lower().lstrip("+-") in ("inf", "infinity", "nan"):
+            raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+        if not NUMBER.fullmatch(text.strip()):
+            raise argparse.ArgumentTypeError(
+                f"expected a number (ASCII digits, e.g. 0.5 or 1e-3), got {text!r}"
+            )
+        value = float(text)
         if not math.isfinite(value):
             raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
         low_bad = minimum is not None and (value <= minimum if open_min else value < minimum)

@@ -7,7 +7,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from hoctl.cli._common import finite
+from hoctl.cli._common import finite, parse_number
 from hoctl.errors import InvalidParameterError
 
 __all__ = [
@@ -282,7 +282,7 @@ def joint_values(items: list[str], flag: str, unit: str, what: str):
     for item in items:
         joint, sep, text = item.rpartition("=")
         try:
-            value = float(text)
+            value = parse_number(text)
         except ValueError:
             raise InvalidParameterError(
                 f"{flag} needs JOINT=VALUE or VALUE [{unit}], got {item!r}."
@@ -304,10 +304,10 @@ def _numbers_or_word(text: str | None, flag: str):
     if text.strip() in ("home", "zero"):
         return text.strip()
     try:
-        values = [float(x) for x in text.split(",")]
+        values = [parse_number(x) for x in text.split(",")]
     except ValueError:
         raise InvalidParameterError(
-            f"{flag} needs a number or comma-separated numbers, got {text!r}."
+            f"{flag} needs a number or comma-separated numbers (finite), got {text!r}."
         ) from None
     return values[0] if len(values) == 1 else values
 
@@ -396,7 +396,7 @@ def _with_effects(scenario, args: argparse.Namespace):
 
         when, _, mass = str(spec).partition(":")
         try:
-            change = PayloadChange(t=float(when), mass=float(mass))
+            change = PayloadChange(t=parse_number(when), mass=parse_number(mass))
         except ValueError:
             raise InvalidParameterError(
                 f"--payload-change needs T:MASS ([s]:[kg], e.g. 1.5:0.5), got {spec!r}."
@@ -470,4 +470,25 @@ def _pairs(pairs: list[str], flag: str) -> dict:
             out[key] = json.loads(text)
         except json.JSONDecodeError:
             out[key] = text
+        except ValueError:  # an integer of more digits than Python converts
+            raise InvalidParameterError(f"{flag} {key}: the number is too long.") from None
+        check_numbers(out[key], f"{flag} {key}")
     return out
+
+
+def check_numbers(value, where: str) -> None:
+    """Refuse an integer no float can hold (JSON's integers are exact: 400 digits parse, and
+    fail later where the parameter becomes a float)."""
+    if isinstance(value, bool):
+        return
+    if isinstance(value, int):
+        if abs(value) > 2**1023:
+            raise InvalidParameterError(
+                f"{where}: an integer of {len(str(abs(value)))} digits is not a parameter value."
+            )
+    elif isinstance(value, list):
+        for v in value:
+            check_numbers(v, where)
+    elif isinstance(value, dict):
+        for k, v in value.items():
+            check_numbers(v, f"{where}.{k}")

@@ -106,6 +106,9 @@ def parse_params(
             data = data["params"]
         if not isinstance(data, dict):
             raise HoctlError(f"parameter file '{path}' must hold a JSON object of parameters.")
+        from hoctl.cli._scenario import check_numbers
+
+        check_numbers(data, f"parameter file '{path}'")
         params.update(data)
     params.update(_pairs(pairs, "--param"))
     return params

@@ -134,7 +134,7 @@ def parse_joint_offset(value, robot) -> np.ndarray | str:
 
 
 def _finite(v, what: str) -> float:
-    if not re.fullmatch(r"\s*[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?\s*", str(v)):
+    if not re.fullmatch(r"\s*[-+]?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?\s*", str(v), re.ASCII):
         raise InvalidParameterError(f"{what} must be a number, got {v!r}.")
     x = float(v)
     if not math.isfinite(x):
