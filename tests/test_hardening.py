@@ -241,3 +241,80 @@ def test_a_params_file_with_a_huge_integer_is_one_line(tmp_path, capsys):
     assert main(["simulate", "--controller", "pd", "--params", str(path), "--T", "0.1"]) == 2
     err = capsys.readouterr().err.strip()
     assert "4000 digits" in err and len(err.splitlines()) == 1
+
+
+# ---------------------------------------------------------------- W3, T5: scenario-file numbers
+@pytest.mark.parametrize(
+    ("data", "match"),
+    [
+        ({"late_start": float("inf")}, "late_start must be a finite number"),
+        ({"initial": {"error": 1e300}}, r"initial.error must be within ±10"),
+        ({"reference": {"type": "circle", "start_angle": float("inf")}},
+         "reference.start_angle must be a finite number"),
+        ({"T": 10**400}, "T is too large a number"),
+        ({"reference": {"type": "quintic", "goal": [0.1, float("nan"), 0.1]}},
+         "reference.goal must contain finite numbers only"),
+    ],
+)  # fmt: skip
+def test_scenario_file_numbers_are_finite_and_in_range(data, match):
+    from hoctl.scenario import scenario_from_dict
+
+    with pytest.raises(hoctl.InvalidParameterError, match=match):
+        scenario_from_dict(data, source="s.toml")
+
+
+def test_a_sampled_payload_is_bounded():
+    from hoctl.robustness import PlantDistribution
+
+    with pytest.raises(hoctl.InvalidParameterError, match="payload must be within"):
+        PlantDistribution(payload=(0.0, 1e300))
+
+
+# ---------------------------------------------------------------- W4, W5, C1: URDF numbers
+URDF = """<?xml version="1.0"?>
+<robot name="one">
+  <link name="base"/>
+  <link name="l1"><inertial><origin xyz="0.25 0 0"/><mass value="2.0"/>
+    <inertia ixx="0.01" iyy="0.05" izz="0.05" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 1 0"/>
+    <limit lower="{lo}" upper="{hi}" effort="100" velocity="5"/>
+    <dynamics damping="{damping}" friction="{friction}"/></joint>
+</robot>
+"""
+
+
+@pytest.mark.parametrize(
+    ("values", "match"),
+    [
+        ({"lo": 0.5, "hi": 0.5}, "lower = upper = 0.5 in its <limit>, so it cannot move"),
+        ({"damping": "-50"}, "a joint's damping is >= 0"),
+        ({"friction": "-1"}, "a joint's friction is >= 0"),
+        ({"damping": "nan"}, "contains a non-finite number"),
+        ({"damping": "1_0"}, "is not a list of numbers as URDF writes them"),
+        ({"friction": "inf"}, "contains a non-finite number"),
+    ],
+)
+def test_urdf_joint_numbers_are_refused_in_one_line(values, match, tmp_path, capsys):
+    path = tmp_path / "one.urdf"
+    path.write_text(URDF.format(**{"lo": -3, "hi": 3, "damping": 0, "friction": 0, **values}))
+    with pytest.raises(hoctl.URDFError, match=match):
+        hoctl.load_robot(str(path))
+    assert main(["info", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and match.split(" ")[0] in err, err
+
+
+# ---------------------------------------------------------------- W6: result arrays
+def test_a_result_with_boolean_positions_is_refused(tmp_path):
+    import numpy as np
+
+    from hoctl.sim import SimResult
+
+    arm = hoctl.load_robot("three_joint_arm")
+    res = hoctl.simulate(arm, hoctl.make_controller("pd", arm),
+                         hoctl.trajectories.paper_reference(), T=0.05)  # fmt: skip
+    bad = SimResult(**{**res.__dict__, "q": np.ones(res.q.shape, dtype=bool)})
+    bad.save(tmp_path / "b.npz")
+    with pytest.raises(hoctl.HoctlError, match="hold true/false values, not numbers"):
+        SimResult.load(tmp_path / "b.npz")
+    SimResult.load(res.save(tmp_path / "ok.npz"))  # its own flags are fine

@@ -411,7 +411,15 @@ def load_robot(
     continuous = tuple(n for n in selected if spec[n].type == "continuous")
     lower = np.array([spec[n].lower for n in selected], dtype=float)
     upper = np.array([spec[n].upper for n in selected], dtype=float)
-    # lower = upper (both default to 0 in URDF) means "no limits given", not a stuck joint
+    # lower = upper = 0 (URDF's defaults) means "no limits given"; equal elsewhere, a joint
+    # that cannot move
+    stuck = [n for n, lo, hi in zip(selected, lower, upper, strict=True) if lo == hi != 0]
+    if stuck:
+        j = stuck[0]
+        raise URDFError(
+            f"{where}: joint '{j}' has lower = upper = {spec[j].lower:g} in its <limit>, so it "
+            "cannot move; fix its limits, or lock it (leave it out of --joints)."
+        )
     unset = lower == upper
     lower[unset], upper[unset] = -np.inf, np.inf
     robot = Robot(

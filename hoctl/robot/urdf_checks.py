@@ -167,6 +167,22 @@ def check_numbers(root, where: str) -> None:
                 text = el.get(a)
                 if text is not None:
                     floats(text, 1, f"<{tag} {a}>", where)
+    for el in root.iter("mimic"):  # urdfdom's own parse error is C++ lines, not one of ours
+        for a in ("multiplier", "offset"):
+            if el.get(a) is not None:
+                floats(el.get(a), 1, f"<mimic {a}>", where)
+    for joint in root.findall("joint"):
+        for el in joint.findall("dynamics"):
+            for a in ("damping", "friction"):
+                text = el.get(a)
+                if text is None:
+                    continue
+                (value,) = floats(text, 1, f"<dynamics {a}>", where)
+                if value < 0:
+                    raise URDFError(
+                        f"{where}: joint '{joint.get('name')}' has <dynamics {a}=\"{text}\">; "
+                        f"a joint's {a} is >= 0 (a negative one feeds energy into the arm)."
+                    )
 
 
 def _suspicious(message: str, strict: bool) -> None:

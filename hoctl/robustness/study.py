@@ -42,10 +42,17 @@ OUTCOMES = {
 }  # fmt: skip
 
 
-def _range(value, what: str) -> tuple[float, float]:
-    lo, hi = (float(value), float(value)) if np.ndim(value) == 0 else map(float, value)
+def _range(value, what: str, limit: float = 1e6) -> tuple[float, float]:
+    try:
+        lo, hi = (float(value), float(value)) if np.ndim(value) == 0 else map(float, value)
+    except (TypeError, ValueError, OverflowError):
+        raise InvalidParameterError(
+            f"{what} must be a number or a range (lo, hi), got {value!r}."
+        ) from None
     if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
         raise InvalidParameterError(f"{what} must be a number or a range (lo, hi), got {value!r}.")
+    if max(abs(lo), abs(hi)) > limit:
+        raise InvalidParameterError(f"{what} must be within ±{limit:g}, got {value!r}.")
     return lo, hi
 
 
@@ -77,10 +84,10 @@ class PlantDistribution:
             v = getattr(self, what)
             if isinstance(v, bool) or not (isinstance(v, (int, float)) and 0 <= v < 1):
                 raise InvalidParameterError(f"{what} spread must be in [0, 1), got {v!r}.")
-        if _range(self.payload, "payload")[0] < 0:
+        if _range(self.payload, "payload", 1e4)[0] < 0:
             raise InvalidParameterError("payload must be >= 0 [kg].")
         _range(self.disturbance, "disturbance")
-        _range(self.initial_error, "initial_error")
+        _range(self.initial_error, "initial_error", 10.0)
 
     def sample(self, n_joints: int, n: int, seed: int) -> list[dict]:
         """``n`` plant variations, the same for the same seed (Latin hypercube sampling)."""
@@ -88,9 +95,9 @@ class PlantDistribution:
 
         u = qmc.LatinHypercube(d=3 * n_joints + 3, seed=np.random.default_rng(seed)).random(n)
         pl, dl, el = (
-            _range(self.payload, "payload"),
+            _range(self.payload, "payload", 1e4),
             _range(self.disturbance, "disturbance"),
-            _range(self.initial_error, "initial_error"),
+            _range(self.initial_error, "initial_error", 10.0),
         )
         out = []
         for k, row in enumerate(u):

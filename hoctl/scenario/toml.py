@@ -56,11 +56,20 @@ class _Reader:
             raise self.error(key, f"must be {what or _kinds_text(kinds)}, got {_type_name(value)}")
         return value
 
-    def number(self, key: str, default, *, positive: bool = False):
+    def number(self, key: str, default, *, positive: bool = False, limit: float | None = None):
         v = self.get(key, _NUM, default, what="a number")
-        if v is not None and positive and not v > 0:
-            raise self.error(key, f"must be > 0, got {v}")
-        return None if v is None else float(v)
+        if v is not None:
+            try:
+                v = float(v)
+            except OverflowError:  # an integer no float holds
+                raise self.error(key, "is too large a number") from None
+            if not math.isfinite(v):
+                raise self.error(key, f"must be a finite number, got {v}")
+            if positive and not v > 0:
+                raise self.error(key, f"must be > 0, got {v:g}")
+            if limit is not None and abs(v) > limit:
+                raise self.error(key, f"must be within ±{limit:g}, got {v:g}")
+        return v
 
     def numbers(self, key: str, default=None):
         v = self.get(key, (list, *_NUM), default, what="a number or an array of numbers")
@@ -68,7 +77,15 @@ class _Reader:
             flat = np.asarray(v, dtype=object).ravel()
             if not all(isinstance(x, _NUM) and not isinstance(x, bool) for x in flat):
                 raise self.error(key, "must contain numbers only")
-            return np.asarray(v, dtype=float)
+            try:
+                arr = np.asarray(v, dtype=float)
+            except OverflowError:
+                raise self.error(key, "holds too large a number") from None
+            if not np.all(np.isfinite(arr)):
+                raise self.error(key, "must contain finite numbers only")
+            return arr
+        if v is not None and not isinstance(v, bool):
+            return self.number(key, default)
         return v
 
     def table_of(self, key: str) -> _Reader:
@@ -294,7 +311,7 @@ def scenario_from_dict(
     reference = _reference_section(top.table_of("reference"), T)
 
     init = top.table_of("initial")
-    initial_error = init.number("error", 0.09)
+    initial_error = init.number("error", 0.09, limit=10.0)  # as --initial-error
     init.finish()
 
     sensor, actuator = _effects(top)

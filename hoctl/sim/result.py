@@ -244,6 +244,10 @@ def _read_result(path: Path) -> dict:
     text = sorted(k for k, v in numeric.items() if v.dtype.kind not in "biuf")
     if text:
         raise ValueError(f"arrays {text} do not hold real numbers")
+    flags = {"diverged", "limits_violated"}  # true/false by nature; the others are quantities
+    boolean = sorted(k for k, v in numeric.items() if v.dtype.kind == "b" and k not in flags)
+    if boolean:
+        raise ValueError(f"arrays {boolean} hold true/false values, not numbers")
     t, q = arrays["t"], arrays["q"]
     if t.ndim != 1 or q.ndim not in (2, 3) or q.shape[0] != t.size:
         raise ValueError(f"its time {t.shape} and positions {q.shape} do not match")
