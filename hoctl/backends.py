@@ -203,21 +203,57 @@ def _check_reachable(address: str, timeout: float) -> None:
 
     target = address.removeprefix("ray://").rsplit("/", 1)[0]
     host, sep, port = target.rpartition(":")
-    if not sep or not port.isdigit() or not host:
-        raise HoctlError(
-            f"Ray address {address!r} is not host:port (or ray://host:port, or 'auto'); "
-            "give the head node's address, e.g. 10.0.0.5:6379."
-        )
+    usage = (
+        f"Ray address {address!r} is not host:port (or ray://host:port, or 'auto'); give the "
+        "head node's address, e.g. 10.0.0.5:6379."
+    )
+    if not sep or not port.isascii() or not port.isdigit() or not host:
+        raise HoctlError(usage)
+    if not 1 <= int(port) <= 65535:
+        raise HoctlError(f"Ray address {address!r}: the port must be 1–65535, got {port}.")
     host = host.strip("[]")
     try:
-        with socket.create_connection((host, int(port)), timeout=timeout):
-            pass
+        with socket.create_connection((host, int(port)), timeout=timeout) as sock:
+            grpc = _answers_http2(sock, timeout)
+    except (UnicodeError, ValueError):  # a host name IDNA cannot encode (a..b, a long label)
+        raise HoctlError(usage) from None
     except OSError as exc:
         raise HoctlError(
             f"no Ray cluster answers at {address!r} within {timeout:g} s ({exc.strerror or exc}); "
             "check the address (ray status on the head node prints it), or omit --ray-address "
             "to start a local instance."
         ) from exc
+    if not grpc:
+        raise HoctlError(
+            f"something answers at {address!r}, but not a Ray cluster (it does not speak gRPC); "
+            "check the address (ray status on the head node prints it), or omit --ray-address "
+            "to start a local instance."
+        )
+
+
+#: HTTP/2's connection preface: a gRPC server (Ray's GCS and client server) answers it with its
+#: own SETTINGS frame.
+_H2_PREFACE = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + b"\x00\x00\x00\x04\x00\x00\x00\x00\x00"
+
+
+def _answers_http2(sock, timeout: float) -> bool:
+    """Whether the server on ``sock`` answers HTTP/2's preface with a SETTINGS frame (what any
+    gRPC server does at once), within ``timeout`` [s]."""
+    import time
+
+    deadline = time.monotonic() + timeout
+    try:
+        sock.sendall(_H2_PREFACE)
+        head = b""
+        while len(head) < 9 and time.monotonic() < deadline:
+            sock.settimeout(max(0.05, deadline - time.monotonic()))
+            chunk = sock.recv(9 - len(head))
+            if not chunk:
+                break
+            head += chunk
+    except OSError:
+        return False
+    return len(head) == 9 and head[3] == 0x04  # frame type SETTINGS
 
 
 class RayExecutor(Executor):

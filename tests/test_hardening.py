@@ -318,3 +318,65 @@ def test_a_result_with_boolean_positions_is_refused(tmp_path):
     with pytest.raises(hoctl.HoctlError, match="hold true/false values, not numbers"):
         SimResult.load(tmp_path / "b.npz")
     SimResult.load(res.save(tmp_path / "ok.npz"))  # its own flags are fine
+
+
+# ---------------------------------------------------------------- H3, T2: Ray addresses
+def test_a_listener_that_is_not_ray_is_refused_within_the_timeout():
+    import threading
+    import time
+
+    from hoctl.backends import _check_reachable
+
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen(5)
+    port = srv.getsockname()[1]
+    accepted = []
+    threading.Thread(target=lambda: accepted.append(srv.accept()), daemon=True).start()
+    try:
+        t0 = time.perf_counter()
+        with pytest.raises(hoctl.HoctlError, match="not a Ray cluster"):
+            _check_reachable(f"127.0.0.1:{port}", 2.0)
+        assert time.perf_counter() - t0 < 5.0  # not ray.init's minutes of retries
+    finally:
+        srv.close()
+
+
+@pytest.mark.parametrize(
+    ("address", "match"),
+    [
+        ("a..b:6379", "is not host:port"),
+        ("x" * 70 + ":6379", "is not host:port"),
+        ("127.0.0.1:71926", "the port must be 1–65535"),
+        ("127.0.0.1:６３７９", "is not host:port"),
+    ],
+)
+def test_malformed_ray_addresses_are_one_line(address, match, capsys):
+    pytest.importorskip("ray")
+    argv = ["tune", "--backend", "ray", "--ray-address", address, "--particles", "2",
+            "--iters", "1", "--horizon", "0.5", "--no-progress"]  # fmt: skip
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as folder:
+        assert main([*argv, "--out", str(Path(folder) / "o")]) in (1, 2)
+    err = capsys.readouterr().err.strip()
+    assert match in err and "Traceback" not in err, err
+
+
+# ---------------------------------------------------------------- H2: delays
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["--sensor-delay", "100000000"], "more than the 1,000,000 hoctl simulates"),
+        (["--sensor-delay", "100000"], "longer than the run"),
+        (["--actuator-delay", "1000000000"], "more than the 1,000,000"),
+    ],
+)
+def test_huge_delays_are_refused_at_once(argv, match, capsys):
+    import time
+
+    t0 = time.perf_counter()
+    assert main(["simulate", "--T", "0.5", *argv]) == 2
+    err = capsys.readouterr().err
+    assert match in err and time.perf_counter() - t0 < 10

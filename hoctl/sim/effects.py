@@ -38,9 +38,19 @@ __all__ = ["VELOCITIES", "Actuator", "PayloadChange", "Sensor"]
 VELOCITIES = ("true", "difference")
 
 
+#: Longest sensor or actuator delay [control periods] (1000 s at 1 kHz; each delayed period is a
+#: stored state).
+MAX_DELAY = 10**6
+
+
 def _nonneg_int(value, what: str) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
         raise InvalidParameterError(f"{what} must be a whole number of control periods >= 0.")
+    if value > MAX_DELAY:
+        raise InvalidParameterError(
+            f"{what} = {value:,} control periods is more than the {MAX_DELAY:,} hoctl simulates "
+            "(each delayed period is held in memory)."
+        )
     return int(value)
 
 

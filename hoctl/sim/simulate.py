@@ -469,6 +469,13 @@ def simulate(
                 )
             if value is not None:
                 setup.info[what] = dataclasses.asdict(value)
+        periods = setup.t.size - 1
+        for value, what in ((sensor, "sensor"), (actuator, "actuator")):
+            if value is not None and value.delay > periods:
+                raise InvalidParameterError(
+                    f"the {what} delay of {value.delay:,} control periods is longer than the run "
+                    f"({periods:,} periods of {setup.control_dt:g} s): nothing would arrive."
+                )
         setup.sensor, setup.actuator = sensor, actuator
     if progress:
         from hoctl.sim.progress import StepProgress
