@@ -380,3 +380,37 @@ def test_huge_delays_are_refused_at_once(argv, match, capsys):
     assert main(["simulate", "--T", "0.5", *argv]) == 2
     err = capsys.readouterr().err
     assert match in err and time.perf_counter() - t0 < 10
+
+
+# ---------------------------------------------------------------- T4: --plant-sample files
+@pytest.fixture(scope="module")
+def study_file(tmp_path_factory):
+    out = tmp_path_factory.mktemp("study")
+    assert main(["robustness", "--samples", "2", "--T", "0.2", "--controllers", "pd",
+                 "--out", str(out)]) == 0  # fmt: skip
+    return out / "study.json"
+
+
+@pytest.mark.parametrize(
+    ("edit", "match"),
+    [
+        (lambda d: d.update(samples=5), "its samples are not a list"),
+        (lambda d: d["samples"].__setitem__(0, {}), "lacks mass_scale"),
+        (lambda d: d["samples"].__setitem__(0, [1, 2]), "is not a table of plant values"),
+        (lambda d: d["samples"][0].update(mass_scale=["big", 1, 1]), "mass_scale must be a list"),
+        (lambda d: d["samples"][0].update(payload="heavy"), "payload must be a number"),
+        (lambda d: d["samples"][0].update(payload=-1.0), "out of range"),
+    ],
+)
+def test_edited_study_samples_are_one_line(study_file, edit, match, tmp_path, capsys):
+    import json
+
+    data = json.loads(study_file.read_text())
+    edit(data)
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps(data))
+    capsys.readouterr()
+    assert main(["simulate", "--T", "0.2", "--controller", "pd",
+                 "--plant-sample", f"{path}:0"]) == 2  # fmt: skip
+    err = capsys.readouterr().err.strip()
+    assert match in err and len(err.splitlines()) == 1 and "Traceback" not in err, err

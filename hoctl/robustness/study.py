@@ -29,6 +29,7 @@ __all__ = [
     "OUTCOMES",
     "PlantDistribution",
     "StudyResult",
+    "check_sample",
     "load_study",
     "plant_sample",
     "run_sample",
@@ -388,12 +389,45 @@ def plant_sample(spec: str) -> dict:
     if not sep or not index.isdigit():
         raise InvalidParameterError(f"--plant-sample needs STUDY.json:INDEX, got {spec!r}.")
     st = load_study(path)
+    if not isinstance(st.samples, list):
+        raise HoctlError(f"'{path}' is not a hoctl robustness study (its samples are not a list).")
     k = int(index)
     if not k < len(st.samples):
         raise InvalidParameterError(
             f"'{path}' has {len(st.samples)} samples (0 to {len(st.samples) - 1}), not {k}."
         )
-    return st.samples[k]
+    return check_sample(st.samples[k], f"'{path}' sample {k}")
+
+
+#: A sample's per-joint factors and its scalars, as :meth:`PlantDistribution.sample` writes them.
+_SAMPLE_LISTS = ("mass_scale", "friction_scale", "armature_scale")
+_SAMPLE_NUMBERS = ("payload", "disturbance_scale", "initial_error")
+
+
+def check_sample(sample, where: str) -> dict:
+    """A plant sample read from a file, checked: a table with finite positive factors per joint
+    and finite scalars (a payload ≥ 0)."""
+    if not isinstance(sample, dict):
+        raise HoctlError(f"{where} is not a table of plant values; was the study edited?")
+    missing = [k for k in ("mass_scale", *_SAMPLE_NUMBERS) if k not in sample]
+    if missing:
+        raise HoctlError(f"{where} lacks {', '.join(missing)}; was the study edited?")
+
+    def finite(v) -> bool:
+        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(float(v))
+
+    for key in _SAMPLE_LISTS:
+        if key not in sample:
+            continue
+        values = sample[key]
+        if not (isinstance(values, list) and values and all(finite(v) and v > 0 for v in values)):
+            raise HoctlError(f"{where}: {key} must be a list of numbers > 0, got {values!r}.")
+    for key in _SAMPLE_NUMBERS:
+        if not finite(sample[key]):
+            raise HoctlError(f"{where}: {key} must be a number, got {sample[key]!r}.")
+    if sample["payload"] < 0 or abs(sample["initial_error"]) > 10 or sample["payload"] > 1e4:
+        raise HoctlError(f"{where}: its payload or initial error is out of range.")
+    return sample
 
 
 def study(
