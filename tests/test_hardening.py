@@ -414,3 +414,16 @@ def test_edited_study_samples_are_one_line(study_file, edit, match, tmp_path, ca
                  "--plant-sample", f"{path}:0"]) == 2  # fmt: skip
     err = capsys.readouterr().err.strip()
     assert match in err and len(err.splitlines()) == 1 and "Traceback" not in err, err
+
+
+# ---------------------------------------------------------------- C2: an import cycle
+def test_a_scenario_import_cycle_is_said_once(tmp_path, capsys):
+    scenario = tmp_path / "s.toml"
+    (tmp_path / "e.py").write_text(
+        f"import hoctl\nhoctl.load_scenario({str(scenario)!r}, trust_imports=True)\n"
+    )
+    scenario.write_text('T = 0.5\nimport = ["e.py"]\n')
+    assert main(["simulate", "--scenario", str(scenario), "--trust-imports"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "imported again while it is being imported" in err
+    assert err.count("import entry") <= 1 and len(err.splitlines()) == 1, err

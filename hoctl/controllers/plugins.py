@@ -19,9 +19,20 @@ from pathlib import Path
 from hoctl.controllers.registry import ENTRY_POINT_GROUP, load_entry_points
 from hoctl.errors import HoctlError
 
-__all__ = ["ENTRY_POINT_GROUP", "import_controllers", "imported", "load_entry_points"]
+__all__ = [
+    "ENTRY_POINT_GROUP",
+    "ImportCycleError",
+    "import_controllers",
+    "imported",
+    "load_entry_points",
+]
 
 _IMPORTED: dict[str, list[str]] = {}
+_IN_PROGRESS: set[str] = set()
+
+
+class ImportCycleError(HoctlError):
+    """A module imported again while its own import runs (reported once, not at every level)."""
 
 
 def _is_path(spec: str) -> bool:
@@ -76,6 +87,19 @@ def import_controllers(spec: str, *, base: str | Path | None = None) -> list[str
         key = spec
         if key in _IMPORTED:
             return _IMPORTED[key]
+    if key in _IN_PROGRESS:
+        raise ImportCycleError(
+            f"'{spec}' is imported again while it is being imported (it loads a scenario that "
+            "imports it); a module of controllers should not load scenarios at import time."
+        )
+    _IN_PROGRESS.add(key)
+    try:
+        return _import(spec, key, path if _is_path(spec) else None, REGISTRY)
+    finally:
+        _IN_PROGRESS.discard(key)
+
+
+def _import(spec: str, key: str, path, REGISTRY) -> list[str]:
     before = dict(REGISTRY)
     try:
         if _is_path(spec):

@@ -255,7 +255,7 @@ def scenario_from_dict(
     """
     from hoctl.controllers import available_controllers
     from hoctl.controllers.knowledge import UNCERTAINTY_MODES
-    from hoctl.controllers.plugins import import_controllers
+    from hoctl.controllers.plugins import ImportCycleError, import_controllers
 
     top = _Reader(data, "", source)
     imports = top.get("import", list, [], what="an array of .py files or module names")
@@ -277,6 +277,8 @@ def scenario_from_dict(
     for spec in imports:
         try:
             import_controllers(spec, base=folder)
+        except ImportCycleError:
+            raise  # said once, where it happened
         except HoctlError as exc:
             raise top.error("import", f"entry {spec!r}: {exc}") from None
         as_path = Path(spec).expanduser()
