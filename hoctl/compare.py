@@ -109,6 +109,9 @@ def compare(
     names = list(controllers or scenario.controllers)
     if not names:
         raise HoctlError("no controllers to compare.")
+    from hoctl.controllers.registry import check_known
+
+    check_known(names)  # before the first progress line
     out_dir = Path(out) if out is not None else None
     if out_dir is None:
         return _compare(scenario, names, None, formats, playback, robot, progress, paper_figures)

@@ -427,3 +427,32 @@ def test_a_scenario_import_cycle_is_said_once(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert "imported again while it is being imported" in err
     assert err.count("import entry") <= 1 and len(err.splitlines()) == 1, err
+
+
+# ---------------------------------------------------------------- C1: one line, nothing before
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["compare", "--controllers", "nope", "--T", "0.1", "--no-playback"],
+        ["robustness", "--controllers", "nope", "--samples", "2", "--T", "0.1"],
+        ["simulate", "--controller", "hosmc", "--param", "k1=1e308", "--T", "0.1"],
+    ],
+)
+def test_a_refusal_is_the_only_line(argv, tmp_path, capsys):
+    import warnings
+
+    out = ["--out", str(tmp_path / "o")] if argv[0] != "simulate" else []
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # no NumPy warning on the way
+        assert main([*argv, *out]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith(f"hoctl {argv[0]}: error:"), err
+
+
+def test_a_dead_ray_address_is_the_only_line(tmp_path, capsys):
+    pytest.importorskip("ray")
+    argv = ["robustness", "--controllers", "pd", "--samples", "2", "--T", "0.1", "--backend",
+            "ray", "--ray-address", "127.0.0.1:1", "--out", str(tmp_path / "o")]  # fmt: skip
+    assert main(argv) in (1, 2)
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "no Ray cluster answers" in err, err

@@ -54,10 +54,11 @@ class GainRange:
         hi_ok = arr <= self.high if self.high_inclusive else arr < self.high
         if not np.all(np.isfinite(arr) & lo_ok & hi_ok):
             lb, hb = "[" if self.low_inclusive else "(", "]" if self.high_inclusive else ")"
+            shown = [float(f"{x:.6g}") for x in np.asarray(arr, dtype=float).reshape(-1)]
             raise InvalidParameterError(
                 f"{name} must be in {lb}{self.low:g}, {self.high:g}{hb}, "
-                f"got {np.round(arr, 6).tolist()}."
-            )
+                f"got {shown if np.ndim(arr) else shown[0]}."
+            )  # 6 digits shown without np.round, which overflows on 1e308
 
 
 def _as_float_array(value: Any, name: str) -> np.ndarray:

@@ -77,6 +77,15 @@ def unknown_controller(name: str) -> InvalidParameterError:
     )
 
 
+def check_known(names) -> None:
+    """Refuse an unknown controller name (:func:`unknown_controller`) before a command says or
+    runs anything."""
+    known = set(available_controllers())
+    for name in names:
+        if name not in known:
+            raise unknown_controller(name)
+
+
 def accepted_parameters(cls: type[Controller]) -> set[str]:
     """Keyword parameters a controller class accepts: its :attr:`~Controller.Params` fields and
     ``uncertainty`` (and, for a controller with its own keyword constructor, those keywords)."""

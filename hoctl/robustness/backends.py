@@ -35,10 +35,12 @@ def _job(job_and_shared, item):
 
 
 def run_jobs(job, args: list[tuple], backend: str, *, workers: int | None = None,
-             address: str | None = None, progress=None) -> list:  # fmt: skip
+             address: str | None = None, progress=None,
+             started: str | None = None) -> list:  # fmt: skip
     """``[job(*a) for a in args]`` on ``backend`` (:mod:`hoctl.backends`), in order (``job``: a
     module-level function; the first argument of every job is the same object, sent to each
-    worker once)."""
+    worker once); ``started``: a progress line said once the backend is up (a backend that
+    cannot start is then the only line)."""
     from hoctl.backends import make_executor
 
     if backend not in STUDY_BACKENDS:
@@ -56,4 +58,9 @@ def run_jobs(job, args: list[tuple], backend: str, *, workers: int | None = None
     options = {"serial": {}, "process": {"workers": workers, "hint": "try --backend serial"},
                "ray": {"address": address}}[backend]  # fmt: skip
     with make_executor(backend, **options) as executor:
+        if started is not None and progress is not None:
+            connect = getattr(executor, "connect", None)
+            if connect is not None:
+                connect()
+            progress(started)
         return executor.map(_job, [a[1:] for a in args], (job, shared), progress=progress)

@@ -465,6 +465,9 @@ def study(
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise InvalidParameterError(f"n must be a whole number >= 1, got {n!r}.")
     names = list(controllers or scenario.controllers)
+    from hoctl.controllers.registry import check_known
+
+    check_known(names)
     dist = distribution or PlantDistribution()
     robot = scenario.load_robot()
     samples = dist.sample(robot.nv, n, seed)
@@ -476,9 +479,10 @@ def study(
         for k in range(0, n, CHUNK):
             jobs.append((scenario, name, samples[k : k + CHUNK], late, float(success_bound)))
             owners.append(name)
-    if progress is not None:
-        progress(f"{len(names)} controllers × {n} plants, {len(jobs)} jobs on {backend}")
-    parts = run_jobs(run_job, jobs, backend, workers=workers, address=address, progress=progress)
+    parts = run_jobs(
+        run_job, jobs, backend, workers=workers, address=address, progress=progress,
+        started=f"{len(names)} controllers × {n} plants, {len(jobs)} jobs on {backend}",
+    )  # fmt: skip
     outcomes: dict[str, list[dict]] = {name: [] for name in names}
     for name, part in zip(owners, parts, strict=False):
         outcomes[name].extend(part)
