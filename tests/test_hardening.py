@@ -456,3 +456,39 @@ def test_a_dead_ray_address_is_the_only_line(tmp_path, capsys):
     assert main(argv) in (1, 2)
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "no Ray cluster answers" in err, err
+
+
+# ---------------------------------------------------------------- C3, C4: Ctrl-C
+def _interrupt_after(argv, seconds, cwd):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "hoctl.cli", *argv], cwd=cwd,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    time.sleep(seconds)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    return proc.returncode, out, err
+
+
+def test_ctrl_c_in_a_live_playback_exits_130(tmp_path):
+    pytest.importorskip("meshcat")
+    assert main(["simulate", "--T", "0.1", "--out", str(tmp_path / "r")]) == 0
+    port = socket.socket()
+    port.bind(("127.0.0.1", 0))
+    free = port.getsockname()[1]
+    port.close()
+    code, _, err = _interrupt_after(
+        ["play", str(tmp_path / "r" / "hosmc-nna.npz"), "--live", "--port", str(free),
+         "--timeout", "60"], 8.0, tmp_path,
+    )  # fmt: skip
+    assert code == 130, err[-1500:]
+    assert "Traceback" not in err
+
+
+def test_ctrl_c_in_bench_pso_leaves_no_empty_folder(tmp_path):
+    code, _, err = _interrupt_after(["bench-pso", "--runs", "50", "--out", "b"], 4.0, tmp_path)
+    assert code == 130, err[-1500:]
+    assert not (tmp_path / "b").exists() and "Traceback" not in err

@@ -87,10 +87,11 @@ def register(sub) -> None:
 
 
 def _prepare_out(folder: str) -> str:
+    from hoctl._io import make_folder
     from hoctl.errors import InvalidParameterError
 
     try:
-        os.makedirs(folder, exist_ok=True)
+        make_folder(folder)  # remembered: a command that fails or is interrupted removes it empty
     except OSError as exc:
         raise InvalidParameterError(
             f"--out {folder!r} cannot be created ({exc.strerror or exc}); choose a writable folder"

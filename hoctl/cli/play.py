@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from hoctl.cli._common import add_command, count, finite
 from hoctl.errors import HoctlError
@@ -182,6 +183,9 @@ def run(args: argparse.Namespace) -> int:
                 open_browser=args.open,
                 **common,
             )
-        except KeyboardInterrupt:
-            print("stopped")
+        except KeyboardInterrupt as exc:  # the documented exit: 130 (143 for SIGTERM)
+            from hoctl._signals import Interrupted
+
+            print("hoctl play: stopped", file=sys.stderr)
+            return exc.exit_code if isinstance(exc, Interrupted) else 130
     return 0
