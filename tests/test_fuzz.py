@@ -260,3 +260,89 @@ def test_result_damage_loads_or_raises_hoctl_error(result_bytes, data):
             return
     assert res.t.ndim == 1 and res.q.shape[0] == res.t.size
     assert np.asarray(res.q).dtype.kind == "f"
+
+
+# ---------------------------------------------------------------- checkpoints
+@pytest.fixture(scope="module")
+def checkpoint_parts(tmp_path_factory):
+    """A real tuning checkpoint's swarm state and metadata."""
+    from hoctl.tuning import TuningProblem, tune
+    from hoctl.tuning.tune import load_checkpoint
+
+    path = tmp_path_factory.mktemp("fuzz-ckpt") / "checkpoint.npz"
+    problem = TuningProblem(scenario=hoctl.paper_scenario(T=0.5), late_start=0.25)
+    tune(problem, n_particles=3, max_iter=2, seed=0, checkpoint=path)
+    return load_checkpoint(path)
+
+
+ARRAY_NAMES = ("bounds", "x", "v", "f", "pbest_x", "pbest_f", "gbest_x", "gbest_f", "nfev",
+               "n_nonfinite", "n_escapes", "hist_best", "hist_escaped")  # fmt: skip
+ODD_VALUES = st.sampled_from([0.0, -1e9, 1e300, -1e300, np.inf, -np.inf, np.nan, 5.0, -5.0])
+
+
+@FUZZ
+@given(data=st.data())
+def test_checkpoint_mutations_load_consistently_or_raise_hoctl_error(checkpoint_parts, data):
+    """An array of the swarm reshaped or given odd values: the checkpoint loads into a state
+    every check accepts, or is refused with a HoctlError (never another exception, never the
+    compiled swarm code on arrays that do not fit)."""
+    import dataclasses
+
+    from hoctl.optim import Swarm
+    from hoctl.optim.state import check_state
+    from hoctl.tuning.tune import _save_checkpoint, load_checkpoint
+
+    state, meta = checkpoint_parts
+    name = data.draw(st.sampled_from(ARRAY_NAMES))
+    arr = np.array(getattr(state, name), dtype=float)
+    how = data.draw(st.sampled_from(["value", "shape", "empty"]))
+    if how == "value" and arr.size:
+        flat = arr.reshape(-1).copy()
+        flat[data.draw(st.integers(0, flat.size - 1))] = data.draw(ODD_VALUES)
+        arr = flat.reshape(arr.shape)
+    elif how == "shape":
+        arr = np.zeros(tuple(data.draw(st.lists(st.integers(0, 4), min_size=1, max_size=3))))
+    else:
+        arr = np.zeros(0)
+    forged = dataclasses.replace(state, **{name: arr})
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "checkpoint.npz"
+        _save_checkpoint(path, forged, meta)
+        try:
+            loaded, _ = load_checkpoint(path)
+        except hoctl.HoctlError:
+            return
+        check_state(loaded)  # what loads is consistent ...
+        Swarm.from_state(loaded)  # ... and can be resumed
+
+
+# ---------------------------------------------------------------- command-line numbers
+NUMBERISH = st.one_of(
+    st.text(alphabet="0123456789.eE+-_ ٣３ⅷ\u00a0infa", max_size=10),
+    st.floats(allow_nan=True, allow_infinity=True).map(repr),
+    st.integers(-(10**30), 10**30).map(str),
+)
+
+
+@FUZZ
+@given(text=NUMBERISH)
+def test_cli_numbers_are_ascii_finite_or_refused(text):
+    import argparse
+    import math
+    import re
+
+    from hoctl.cli._common import count, finite
+
+    ascii_number = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?", re.ASCII)
+    try:
+        value = finite()(text)
+    except argparse.ArgumentTypeError:
+        pass
+    else:
+        assert ascii_number.fullmatch(text.strip()) and math.isfinite(value), text
+    try:
+        whole = count(minimum=-(10**30))(text)
+    except argparse.ArgumentTypeError:
+        pass
+    else:
+        assert re.fullmatch(r"[+-]?\d{1,18}", text.strip(), re.ASCII) and whole == int(text)
