@@ -4,10 +4,11 @@ The command line installs :func:`install` before anything heavy is imported. Pyt
 handler raises ``KeyboardInterrupt`` at the next bytecode, wherever that is: inside a module being
 imported, where a library catching ``BaseException`` swallows it (trimesh's optional-import
 guards) or a native extension's initialisation aborts the process on it (nanobind), or inside
-Numba's compilation, whose LLVM callbacks lose it. The handler here raises only outside imports
-and compilation: a signal that arrives there is recorded and sent again a few milliseconds later,
-until it lands in ordinary code. SIGTERM, which would otherwise
-kill the process without cleanup (temporary files, the tuner's checkpoint), takes the same path.
+Numba's compilation, whose LLVM callbacks lose it, or inside matplotlib's drawing, which turned it
+into another error. The handler here raises only outside those: a signal that arrives there is
+recorded and sent again a few milliseconds later, until it lands in ordinary code. SIGTERM, which
+would otherwise kill the process without cleanup (temporary files, the tuner's checkpoint), takes
+the same path.
 SIGXFSZ is ignored so a file-size limit makes a write fail with an ``OSError`` (reported as an
 error) instead of killing the process.
 """
@@ -47,8 +48,10 @@ _IMPORT_FILES = ("<frozen importlib._bootstrap>", "<frozen importlib._bootstrap_
 
 
 #: Packages whose Python code must not be interrupted by an exception: Numba compiling a kernel
-#: (its LLVM callbacks run through ctypes, where an exception is printed and lost).
-_CRITICAL = (f"{os.sep}numba{os.sep}", f"{os.sep}llvmlite{os.sep}")
+#: (its LLVM callbacks run through ctypes, where an exception is printed and lost), and
+#: matplotlib drawing a figure (an interrupt mid-layout surfaced as its "Invalid bounding box";
+#: a figure takes well under a second, so the signal lands just after it).
+_CRITICAL = (f"{os.sep}numba{os.sep}", f"{os.sep}llvmlite{os.sep}", f"{os.sep}matplotlib{os.sep}")
 
 
 def _importing(frame) -> bool:
