@@ -309,6 +309,15 @@ class RayExecutor(Executor):
             ray_constants.ENABLE_RAY_CLUSTER = False
         elif self.address != "auto":
             _check_reachable(self.address, self.connect_timeout)
+        options = {}
+        if self.address is None:  # a local instance's session files: ours, removed on close
+            import tempfile
+
+            # Ray's socket paths must stay under 107 bytes: a short base (/tmp, as Ray's own
+            # default /tmp/ray), not a long TMPDIR
+            base = "/tmp" if os.path.isdir("/tmp") and os.access("/tmp", os.W_OK) else None
+            self._session_dir = tempfile.mkdtemp(prefix="hoctl-ray-", dir=base)
+            options["_temp_dir"] = self._session_dir
         try:
             ray.init(
                 address=self.address,
@@ -316,10 +325,19 @@ class RayExecutor(Executor):
                 include_dashboard=False,
                 log_to_driver=False,
                 configure_logging=False,
+                **options,
             )
         except Exception as exc:  # ray raises ConnectionError, RuntimeError, ...
+            self._remove_session()
             raise HoctlError(f"cannot start or join Ray (address={self.address!r}): {exc}") from exc
         self._started = True
+
+    def _remove_session(self) -> None:
+        folder, self._session_dir = getattr(self, "_session_dir", None), None
+        if folder:
+            import shutil
+
+            shutil.rmtree(folder, ignore_errors=True)
 
     def cpus(self) -> int:
         """The cluster's CPUs (at least 1)."""
@@ -349,6 +367,7 @@ class RayExecutor(Executor):
         if self._started:
             self.ray.shutdown()
             self._started = False
+            self._remove_session()
         self._remotes, self._shared_ref, self._key = {}, None, None
 
 

@@ -492,3 +492,28 @@ def test_ctrl_c_in_bench_pso_leaves_no_empty_folder(tmp_path):
     code, _, err = _interrupt_after(["bench-pso", "--runs", "50", "--out", "b"], 4.0, tmp_path)
     assert code == 130, err[-1500:]
     assert not (tmp_path / "b").exists() and "Traceback" not in err
+
+
+# ---------------------------------------------------------------- Ray leftovers
+def test_a_local_ray_instance_leaves_no_session_behind(tmp_path, monkeypatch):
+    """Each local run left a /tmp/ray/session_* folder; a long TMPDIR must not break Ray (its
+    socket paths are limited to 107 bytes)."""
+    pytest.importorskip("ray")
+    from pathlib import Path
+
+    from hoctl.backends import make_executor
+
+    def ours():
+        return sorted(p.name for p in Path("/tmp").glob("hoctl-ray-*"))
+
+    monkeypatch.setenv("TMPDIR", str(tmp_path / ("long-" * 12)))
+    (tmp_path / ("long-" * 12)).mkdir()
+    before = ours()
+    import operator
+
+    from hoctl.robustness.backends import _job  # importable by Ray's workers
+
+    with make_executor("ray") as ex:
+        assert ex.map(_job, [(1,), (2,)], (operator.mul, -1)) == [-1, -2]
+        assert len(ours()) == len(before) + 1
+    assert ours() == before
