@@ -517,3 +517,14 @@ def test_a_local_ray_instance_leaves_no_session_behind(tmp_path, monkeypatch):
         assert ex.map(_job, [(1,), (2,)], (operator.mul, -1)) == [-1, -2]
         assert len(ours()) == len(before) + 1
     assert ours() == before
+
+
+def test_an_ebcdic_urdf_is_one_line(tmp_path, capsys):
+    text = URDF.format(lo=-3, hi=3, damping=0, friction=0).replace(
+        '<?xml version="1.0"?>', '<?xml version="1.0" encoding="cp500"?>'
+    )
+    path = tmp_path / "e.urdf"
+    path.write_bytes(text.encode("cp500"))
+    assert main(["info", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "not well-formed XML" in err, err

@@ -189,7 +189,8 @@ def _parse_xml(data: bytes, where: str):
     try:
         root = etree.fromstring(data, parser)
     except etree.XMLSyntaxError as exc:
-        raise URDFError(f"{where} is not well-formed XML: {exc}. Fix the file.") from exc
+        detail = " ".join(str(exc).split())  # libxml2's message may span lines
+        raise URDFError(f"{where} is not well-formed XML: {detail}. Fix the file.") from exc
     # the byte check above misses other encodings (UTF-16): check the parsed document too
     info = root.getroottree().docinfo
     has_entities = any(isinstance(el, etree._Entity) for el in root.iter())
