@@ -92,6 +92,7 @@ def test_two_commands_cannot_write_one_output_folder(tmp_path, capsys):
              "--backend", "serial", "--no-progress"],
             ["compare", "--T", "0.1", "--controllers", "pd", "--out", str(out), "--no-playback"],
             ["robustness", "--samples", "2", "--T", "0.1", "--controllers", "pd", "--out", str(out)],
+            ["simulate", "--T", "0.1", "--out", str(out)],
         ):  # fmt: skip
             t0 = time.perf_counter()
             assert main(argv) == 2, argv

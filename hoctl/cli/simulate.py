@@ -115,10 +115,7 @@ def parse_params(
 
 
 def run(args: argparse.Namespace) -> int:
-    from hoctl import metrics
     from hoctl.controllers import available_controllers
-    from hoctl.metrics import late_start_for
-    from hoctl.sim.plant import plant_summary
 
     if args.list:
         from hoctl.controllers.registry import controller_summary
@@ -130,10 +127,20 @@ def run(args: argparse.Namespace) -> int:
         return 0
     scenario = scenario_from_args(args)
     out_dir = Path(args.out) if args.out else None
-    if out_dir is not None:
-        from hoctl._io import output_folder
+    if out_dir is None:
+        return _simulate(args, scenario, None)
+    from hoctl._io import output_folder, output_lock
 
-        output_folder(out_dir)
+    output_folder(out_dir)
+    with output_lock(out_dir, "hoctl simulate (--out)"):
+        return _simulate(args, scenario, out_dir)
+
+
+def _simulate(args: argparse.Namespace, scenario, out_dir) -> int:
+    from hoctl import metrics
+    from hoctl.metrics import late_start_for
+    from hoctl.sim.plant import plant_summary
+
     robot = scenario.load_robot()
     from hoctl.cli.robots import gripper_note
 
