@@ -194,6 +194,9 @@ def crosscheck(
     names = list(controllers or scenario.controllers)
     if not names:
         raise HoctlError("no controllers to crosscheck.")
+    from hoctl.controllers.registry import check_known
+
+    check_known(names)  # before the first progress line
     mj_choice = plant or (scenario.plant if scenario.plant.kind == "mujoco" else None)
     mj_choice = mj_choice or PlantChoice(kind="mujoco")
     if not isinstance(mj_choice, PlantChoice) or mj_choice.kind != "mujoco":

@@ -529,3 +529,65 @@ def test_an_ebcdic_urdf_is_one_line(tmp_path, capsys):
     assert main(["info", str(path)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "not well-formed XML" in err, err
+
+
+# ---------------------------------------------------------------- a catalogue of our own
+@pytest.fixture
+def cat_files(tmp_path):
+    (tmp_path / "p1.toml").write_text('T = 0.5\n[plant]\ntype = "mujoco"\nmjcf = "nope.xml"\n')
+    (tmp_path / "p2.toml").write_text(
+        'T = 0.5\n[plant]\ntype = "mujoco"\njoint_offset = {joint1 = "x"}\n'
+    )
+    (tmp_path / "c1.toml").write_text('T = 0.5\n[reference]\ntype = "circle"\nradius = 1e300\n')
+    (tmp_path / "one.xml").write_text(
+        '<mujoco><worldbody><body><joint name="a"/><geom size=".1"/></body></worldbody></mujoco>'
+    )
+    (tmp_path / "empty").mkdir()
+    return tmp_path
+
+
+CATALOGUE = [
+    "simulate --scenario {d}/p1.toml",
+    "simulate --scenario {d}/p2.toml",
+    "simulate --scenario {d}/c1.toml",
+    "simulate --plant mujoco:{d}/one.xml",
+    "simulate --plant mujoco --mujoco-timestep 0.0003",
+    "simulate --plant mujoco --joint-offset joint1=nan",
+    "simulate --plant mujoco --joint-offset joint1=1e400",
+    "simulate --plant mujoco --joint-map joint1=a,joint1=b",
+    "crosscheck --plant pinocchio --T 0.1",
+    "crosscheck --bound -1 --T 0.1",
+    "crosscheck --bound nan --T 0.1",
+    "crosscheck --controllers nope --T 0.1",
+    "simulate --T 0.1 --controller pd --param kp=[1,2]",
+    "simulate --T 0.1 --controller pd --param kp=-1",
+    "simulate --T 0.1 --initial-error 1e9",
+    "simulate --T 0.1 --armature joint1=-1",
+    "simulate --T 0.1 --armature joint9=1",
+    "simulate --T 0.1 --encoder 0",
+    "simulate --T 0.1 --encoder ３",
+    "simulate --T 0.1 --sensor-delay -1",
+    "simulate --T 0.1 --control-dt 0.0015",
+    "simulate --T 0.1 --reference circle --reference-param radius=1e300",
+    "simulate --T 0.1 --reference-param x=1",
+    "play {d}/nothing.npz --html {d}/o.html",
+    "play {d}/one.xml --html {d}/o.html",
+    "info {d}/one.xml",
+    "tune --resume --out {d}/empty",
+    "robustness --samples 0",
+    "robustness --payload 2 1 --samples 2 --T 0.1 --out {d}/r",
+    "bench-pso --runs 0",
+    "design --controller nope",
+    "design --robot ur5 --controller hosmc --uncertainty psychic",
+]
+
+
+@pytest.mark.parametrize("line", CATALOGUE)
+def test_our_own_catalogue_is_one_line_each(line, cat_files, capsys):
+    import shlex
+
+    argv = shlex.split(line.format(d=cat_files))
+    assert main(argv) == 2, line
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err, (line, err)
+    assert not list((cat_files / "empty").iterdir())

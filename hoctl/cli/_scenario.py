@@ -7,7 +7,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from hoctl.cli._common import finite, parse_number
+from hoctl.cli._common import count, finite, parse_number
 from hoctl.errors import InvalidParameterError
 
 __all__ = [
@@ -114,14 +114,14 @@ def add_scenario_options(p: argparse.ArgumentParser) -> None:
     add_armature_option(p)
     p.add_argument(
         "--encoder",
-        type=int,
+        type=count(1),
         default=None,
         metavar="COUNTS",
         help="sensor: encoders of COUNTS per revolution (position quantisation 2 pi / COUNTS)",
     )
     p.add_argument(
         "--sensor-delay",
-        type=int,
+        type=count(0),
         default=None,
         metavar="K",
         help="sensor: measurement delay [control periods]",
@@ -134,7 +134,7 @@ def add_scenario_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--actuator-delay",
-        type=int,
+        type=count(0),
         default=None,
         metavar="K",
         help="actuator: delay [control periods]",

@@ -41,7 +41,13 @@ def register(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from hoctl.crosscheck import crosscheck
+    from hoctl.errors import InvalidParameterError
 
+    if args.plant is not None and args.plant.strip() == "pinocchio":
+        raise InvalidParameterError(
+            "hoctl crosscheck compares hoctl's Pinocchio plant with a MuJoCo plant: give "
+            "--plant mujoco (the default) or --plant mujoco:FILE.xml."
+        )
     scenario = scenario_from_args(args)
     if args.plant is None and scenario.plant.kind != "mujoco":
         from hoctl.scenario import PlantChoice
