@@ -45,6 +45,54 @@ if "NUMBA_CACHE_DIR" not in os.environ and not os.access(_PACKAGE, os.W_OK):
 import numba  # noqa: E402 - after the cache folder is chosen
 import numpy as np  # noqa: E402
 
+#: The lock file, in each cache folder, that makes Numba's cache safe for several processes.
+CACHE_LOCK = ".hoctl-numba.lock"
+
+
+def _lock_numba_cache() -> None:
+    """Serialise Numba's cache index and data across processes.
+
+    Numba saves a compiled version by reading its function's index, choosing a data file for
+    the new signature, writing the index, then the data file. Two processes compiling the same
+    function at once (the process pool's workers on a fresh install) can choose the same data
+    file, and the index of one is left pointing at the other's machine code: later runs load the
+    wrong code for a signature and compute silently wrong numbers (numba#4807). Each save is
+    made under an exclusive lock on the folder's :data:`CACHE_LOCK`, each load under a shared
+    one.
+    """
+    try:
+        import fcntl
+
+        from numba.core import caching
+    except ImportError:  # no flock (Windows), or a Numba without this class: as Numba does
+        return
+    cls = getattr(caching, "IndexDataCacheFile", None)
+    if cls is None or getattr(cls, "_hoctl_locked", False):
+        return
+
+    def locked(method, mode):
+        def wrapper(self, *args, **kwargs):
+            try:
+                fd = os.open(os.path.join(self._cache_path, CACHE_LOCK), os.O_RDWR | os.O_CREAT,
+                             0o666)  # fmt: skip
+            except (OSError, AttributeError):
+                return method(self, *args, **kwargs)
+            try:
+                fcntl.flock(fd, mode)
+                return method(self, *args, **kwargs)
+            finally:
+                os.close(fd)  # releases the lock
+
+        wrapper.__wrapped__ = method
+        return wrapper
+
+    cls.save = locked(cls.save, fcntl.LOCK_EX)
+    cls.load = locked(cls.load, fcntl.LOCK_SH)
+    cls._hoctl_locked = True
+
+
+_lock_numba_cache()
+
 #: ``@njit`` with hoctl's settings: compiled to machine code, cached on disk, no fast-math (the
 #: kernels must give the NumPy reference paths' results to the last bit).
 njit = numba.njit(cache=True, fastmath=False, nogil=True)

@@ -591,3 +591,39 @@ def test_our_own_catalogue_is_one_line_each(line, cat_files, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "Traceback" not in err, (line, err)
     assert not list((cat_files / "empty").iterdir())
+
+
+# ---------------------------------------------------------------- Numba's cache, shared safely
+def test_numba_cache_saves_wait_for_other_processes(tmp_path):
+    """Two processes compiling one function at once could leave its cache index pointing at the
+    other's machine code (silently wrong numbers later). Saves take an exclusive lock on the
+    cache folder, loads a shared one: a save waits while another process holds it."""
+    import subprocess
+    import sys
+    import threading
+    import time
+
+    from numba.core import caching
+
+    import hoctl._jit as jit
+
+    assert caching.IndexDataCacheFile._hoctl_locked
+    lock = tmp_path / jit.CACHE_LOCK
+    holder = subprocess.Popen(
+        [sys.executable, "-c",
+         "import fcntl, os, sys, time\n"
+         f"fd = os.open({str(lock)!r}, os.O_RDWR | os.O_CREAT)\n"
+         "fcntl.flock(fd, fcntl.LOCK_EX)\nprint('held', flush=True)\ntime.sleep(1.5)\n"],
+        stdout=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    assert holder.stdout.readline().strip() == "held"
+    cache = caching.IndexDataCacheFile(str(tmp_path), "f-1.py311", ("stamp", 1))
+    t0 = time.perf_counter()
+    done = []
+    worker = threading.Thread(target=lambda: done.append(cache.save(("sig",), b"data")))
+    worker.start()
+    worker.join(timeout=30)
+    waited = time.perf_counter() - t0
+    holder.wait()
+    assert done and waited > 0.5, waited  # it waited for the other process's lock
+    assert cache.load(("sig",)) == b"data"
