@@ -30,6 +30,7 @@ __all__ = [
     "reason",
     "remove_created",
     "remove_created_folders",
+    "unpacked_size",
     "write_bytes",
     "write_text",
 ]
@@ -293,6 +294,20 @@ def read_text(path: str | os.PathLike, what: str) -> str:
 
 #: Largest text file (parameters, scenarios) hoctl reads [bytes].
 MAX_TEXT_BYTES = 16 * 2**20
+
+
+def unpacked_size(source: str | os.PathLike | bytes) -> int:
+    """The total size [bytes] of a zip's members once unpacked (an ``.npz``: a file or its
+    bytes), read from its directory without unpacking anything.
+
+    Raises:
+        zipfile.BadZipFile: Not a zip (empty, truncated).
+    """
+    import io
+    import zipfile
+
+    with zipfile.ZipFile(io.BytesIO(source) if isinstance(source, bytes) else source) as zf:
+        return sum(info.file_size for info in zf.infolist())
 
 
 def read_json(path: str | os.PathLike, what: str) -> Any:

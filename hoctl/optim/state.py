@@ -62,14 +62,6 @@ def _decode(obj: Any) -> Any:
     return obj
 
 
-def _unpacked_size(data: bytes) -> int:
-    """The total size of a zip's members once unpacked (a state is an ``.npz``)."""
-    import zipfile
-
-    with zipfile.ZipFile(io.BytesIO(data)) as archive:
-        return sum(info.file_size for info in archive.infolist())
-
-
 def check_state(s: SwarmState) -> None:
     """Refuse a state whose arrays do not fit one another or its counters, or that no run
     could have reached (positions outside the box, velocities over the clamp, bests that are
@@ -275,7 +267,9 @@ class SwarmState:
                 format, a missing array, an invalid generator state).
         """
         try:
-            unpacked = _unpacked_size(data)
+            from hoctl._io import unpacked_size
+
+            unpacked = unpacked_size(data)
             if unpacked > MAX_STATE_BYTES:
                 raise ValueError(
                     f"it would unpack to {unpacked / 2**20:.0f} MiB, more than the "

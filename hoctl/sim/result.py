@@ -216,10 +216,9 @@ def _read_result(path: Path) -> dict:
     """The fields of a saved result, checked: a zip of ``.npy`` members within
     :data:`MAX_RESULT_BYTES`, a JSON header that is a table, numeric arrays of consistent
     shapes."""
-    import zipfile
+    from hoctl._io import unpacked_size
 
-    with zipfile.ZipFile(path) as archive:  # refuses an empty or truncated file
-        total = sum(info.file_size for info in archive.infolist())
+    total = unpacked_size(path)  # refuses an empty or truncated file
     if total > MAX_RESULT_BYTES:
         raise HoctlError(
             f"'{path}' would unpack to {total / 2**30:.1f} GiB, more than the "

@@ -151,12 +151,10 @@ def load_checkpoint(path: str | os.PathLike):
             f"no tuning checkpoint at '{path}' ({what}); run without --resume to start one."
         )
     try:
-        import zipfile
-
+        from hoctl._io import unpacked_size
         from hoctl.optim.state import MAX_STATE_BYTES
 
-        with zipfile.ZipFile(path) as archive:  # an inflating archive is refused unread
-            unpacked = sum(info.file_size for info in archive.infolist())
+        unpacked = unpacked_size(path)  # an inflating archive is refused unread
         if unpacked > MAX_STATE_BYTES:
             raise ValueError(
                 f"it would unpack to {unpacked / 2**20:.0f} MiB, more than the "

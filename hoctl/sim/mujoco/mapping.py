@@ -143,7 +143,7 @@ def _finite(v, what: str) -> float:
 
 
 # ---------------------------------------------------------------- the mapping
-def _mj_joints(model, mujoco) -> list[tuple[str, int]]:
+def _mj_joints(model) -> list[tuple[str, int]]:
     """``(name, type)`` of the model's joints."""
     return [(model.joint(i).name, int(model.jnt_type[i])) for i in range(model.njnt)]
 
@@ -158,7 +158,7 @@ def map_joints(spec, robot, joint_map: dict[str, str] | None, gripper_pattern) -
     import mujoco
 
     model = spec.compile()
-    joints = _mj_joints(model, mujoco)
+    joints = _mj_joints(model)
     names = [j for j, _ in joints]
     types = dict(joints)
     free = [j for j, t in joints if t in (mujoco.mjtJoint.mjJNT_FREE, mujoco.mjtJoint.mjJNT_BALL)]
@@ -229,20 +229,16 @@ def map_joints(spec, robot, joint_map: dict[str, str] | None, gripper_pattern) -
             + ", ".join(f"{a} = {b}" for a, b in pairs if a != b)
         )
     if rest:
-        _weld(spec, rest)
+        _weld(spec, model, rest)
         notes.append(f"MuJoCo joints welded at their zero (not the robot's): {', '.join(rest)}")
     return JointMap(pairs=tuple(pairs), how=how, welded=tuple(rest), notes=tuple(notes))
 
 
-def _weld(spec, joints: list[str]) -> None:
+def _weld(spec, model, joints: list[str]) -> None:
     """Delete ``joints`` from ``spec``, with the equality constraints, tendons, actuators,
-    sensors and keyframes that refer to them."""
+    sensors and keyframes that refer to them (``model``: ``spec`` compiled, which names a fixed
+    tendon's joints; the spec does not)."""
     gone = set(joints)
-    tendons = set()
-    for tendon in list(spec.tendons):
-        # a fixed tendon's joints are not exposed by the spec: compile to ask
-        tendons.add(tendon.name)
-    model = spec.compile()
     uses = {}
     for t in range(model.ntendon):
         adr, num = model.tendon_adr[t], model.tendon_num[t]

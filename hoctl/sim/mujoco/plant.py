@@ -442,7 +442,6 @@ class MujocoPlant(RobotPlant):
         mj_step, model, sub = self.mujoco.mj_step, self.model, self._sub
         n = self.nv
         force = np.reshape(tau - td[1], (-1, n))  # the disturbance at the step's middle
-        ok = True
         if not self._batched:
             d = self._datas[0]
             d.qfrc_applied[self._dof] = force[0]
@@ -461,7 +460,7 @@ class MujocoPlant(RobotPlant):
             q[b] = d.qpos[self._qadr] - self._offset
             dq[b] = d.qvel[self._dof]
         self._q, self._dq = q, dq
-        return ok
+        return True  # the loop tests each run's finiteness itself
 
     # -------------------------------------------------------------- compiled loop
     def compiled_step(self, w, td, alive, dt, batched):
