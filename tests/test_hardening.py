@@ -500,24 +500,21 @@ def test_a_local_ray_instance_leaves_no_session_behind(tmp_path, monkeypatch):
     """Each local run left a /tmp/ray/session_* folder; a long TMPDIR must not break Ray (its
     socket paths are limited to 107 bytes)."""
     pytest.importorskip("ray")
+    import operator
     from pathlib import Path
 
     from hoctl.backends import make_executor
-
-    def ours():
-        return sorted(p.name for p in Path("/tmp").glob("hoctl-ray-*"))
+    from hoctl.robustness.backends import _job  # importable by Ray's workers
 
     monkeypatch.setenv("TMPDIR", str(tmp_path / ("long-" * 12)))
     (tmp_path / ("long-" * 12)).mkdir()
-    before = ours()
-    import operator
-
-    from hoctl.robustness.backends import _job  # importable by Ray's workers
-
     with make_executor("ray") as ex:
         assert ex.map(_job, [(1,), (2,)], (operator.mul, -1)) == [-1, -2]
-        assert len(ours()) == len(before) + 1
-    assert ours() == before
+        session = getattr(ex, "_session_dir", None)
+        if session is None:  # Ray was already running in this process: not ours to make
+            pytest.skip("Ray already initialised by an earlier test")
+        assert Path(session).is_dir() and Path(session).parent == Path("/tmp")
+    assert not Path(session).exists()
 
 
 def test_an_ebcdic_urdf_is_one_line(tmp_path, capsys):
