@@ -624,3 +624,29 @@ def test_numba_cache_saves_wait_for_other_processes(tmp_path):
     holder.wait()
     assert done and waited > 0.5, waited  # it waited for the other process's lock
     assert cache.load(("sig",)) == b"data"
+
+
+def test_swarm_from_state_checks_a_hand_built_state_once_at_entry():
+    """A state built in Python (not read from a file) meets the same checks before the compiled
+    passes index it: a short history would otherwise be written past its end."""
+    import dataclasses
+
+    import numpy as np
+
+    from hoctl.errors import ShapeError
+    from hoctl.optim import IPSOOptions, Swarm, sphere
+
+    box = np.array([[-1.0, 1.0]] * 3)
+    sw = Swarm(box, n_particles=6, max_iter=8, options=IPSOOptions(), rng=0)
+    sw.step(sphere)
+    sw.step(sphere)
+    good = sw.state
+    assert Swarm.from_state(good).nit == sw.nit == 1  # the real state continues
+    for changes in (
+        {"hist_best": good.hist_best[:, :2]},
+        {"v": np.zeros((*good.x.shape[:2], 4))},
+        {"gbest_x": good.gbest_x[:, :-1]},
+        {"max_iter": 50},  # longer than the history
+    ):
+        with pytest.raises(ShapeError, match="inconsistent swarm state"):
+            Swarm.from_state(dataclasses.replace(good, **changes))

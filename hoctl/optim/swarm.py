@@ -35,7 +35,7 @@ from hoctl.optim._inputs import as_bounds, check_count, evaluate
 from hoctl.optim._move import move, passes, per_dimension, settle
 from hoctl.optim.options import FitnessStats, PSOOptions, PSORules
 from hoctl.optim.result import History, OptimizeResult
-from hoctl.optim.state import SwarmState, generator_from_state
+from hoctl.optim.state import SwarmState, check_state, generator_from_state
 
 __all__ = ["Swarm", "as_bounds", "evaluate"]
 
@@ -213,14 +213,10 @@ class Swarm:
         if not isinstance(state, SwarmState):
             raise InvalidParameterError(f"expected a SwarmState, got {type(state).__name__}")
         s = state.copy()
-        R, n, d = s.x.shape
-        if s.bounds.shape != (d, 2) or len(s.rng_states) != R or s.f.shape != (R, n):
-            raise ShapeError(
-                f"inconsistent swarm state: x {s.x.shape}, bounds {s.bounds.shape}, "
-                f"{len(s.rng_states)} rng states; was it edited by hand?"
-            )
-        if not 0 <= s.nit <= s.max_iter:
-            raise InvalidParameterError(f"state has nit={s.nit} outside [0, {s.max_iter}]")
+        try:  # once, at entry: the compiled passes index these arrays without bounds checks
+            check_state(s)
+        except ValueError as e:
+            raise ShapeError(f"inconsistent swarm state: {e}; was it edited by hand?") from None
         obj = cls.__new__(cls)
         obj._attach(s, [generator_from_state(st) for st in s.rng_states])
         return obj
