@@ -154,7 +154,13 @@ class ProcessExecutor(Executor):
             pool = self._get_pool(shared, key)
             try:
                 return list(pool.map(_worker_call, [fn] * len(items), items))
-            except BrokenProcessPool as exc:
+            except (BrokenProcessPool, ValueError, OSError) as exc:
+                # A worker killed while the pool is still spawning the others: the pool's
+                # manager thread closes the queues whose descriptors the next spawn is about to
+                # pass on, and that spawn fails with ValueError("bad value(s) in fds_to_keep")
+                # or EBADF instead of BrokenProcessPool. Only a pool marked broken is retried.
+                if not isinstance(exc, BrokenProcessPool) and not getattr(pool, "_broken", False):
+                    raise
                 _discard(pool)
                 self.pool = None
                 if attempt == 2:

@@ -650,3 +650,43 @@ def test_swarm_from_state_checks_a_hand_built_state_once_at_entry():
     ):
         with pytest.raises(ShapeError, match="inconsistent swarm state"):
             Swarm.from_state(dataclasses.replace(good, **changes))
+
+
+def test_a_signal_while_matplotlib_draws_lands_after_the_figure(tmp_path):
+    """T6: SIGINT mid-drawing surfaced inside matplotlib's layout as another error
+    ("Invalid bounding box"). It is held until the figure is written, then raised as
+    Interrupted (exit 130) in ordinary code."""
+    import signal
+    import time
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.artist import Artist
+
+    from hoctl import _signals
+
+    class Interrupting(Artist):  # drawn from inside matplotlib's own draw loop
+        def draw(self, renderer):
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)  # the handler runs here, with matplotlib's frames below
+
+    old = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    _signals.install()
+    try:
+        fig, ax = plt.subplots()
+        ax.plot([0, 1], [0, 1])
+        ax.add_artist(Interrupting())
+        path = tmp_path / "f.png"
+        fig.savefig(path)  # completes: the signal is not raised inside it
+        plt.close(fig)
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        with pytest.raises(_signals.Interrupted) as exc:
+            deadline = time.monotonic() + 2.0
+            while time.monotonic() < deadline:
+                time.sleep(0.005)
+        assert exc.value.exit_code == 130
+    finally:
+        signal.signal(signal.SIGINT, old[0])
+        signal.signal(signal.SIGTERM, old[1])

@@ -207,6 +207,43 @@ def test_a_pool_that_keeps_breaking_stops_with_a_true_resume_hint(tmp_path, monk
     assert load_checkpoint(ckpt)[0].nit == 1  # iterations 0 (the initial swarm) and 1
 
 
+class _Pool:
+    """A stand-in pool: ``map`` raises ``exc`` (marking itself broken or not) or works."""
+
+    def __init__(self, exc=None, broken=False):
+        self.exc, self._broken = exc, broken
+
+    def map(self, fn, *iterables):
+        if self.exc is not None:
+            raise self.exc
+        return map(fn, *iterables)
+
+    def shutdown(self, *args, **kwargs):
+        pass
+
+
+def _twice(exc, broken):
+    from hoctl.backends import ProcessExecutor
+
+    executor = ProcessExecutor(workers=1)
+    pools = iter([_Pool(exc, broken), _Pool()])
+    executor._get_pool = lambda shared, key: next(pools)
+    return executor.map(lambda shared, item: item * 2, [1, 2, 3])
+
+
+def test_a_spawn_failing_in_a_pool_broken_meanwhile_is_retried():
+    """A worker killed while the pool still spawns the others can surface as the next spawn's
+    ValueError (the manager thread closed the descriptors it was passing on): the pool is
+    marked broken, so a new pool takes the work, as for BrokenProcessPool."""
+    assert _twice(ValueError("bad value(s) in fds_to_keep"), broken=True) == [2, 4, 6]
+    assert _twice(OSError(9, "Bad file descriptor"), broken=True) == [2, 4, 6]
+
+
+def test_a_workers_own_value_error_is_not_retried():
+    with pytest.raises(ValueError, match="from the objective"):
+        _twice(ValueError("from the objective"), broken=False)
+
+
 def test_a_broken_worker_pool_exits_1_not_2(tmp_path, monkeypatch, capsys):
     """A pool that breaks is a failure of the machinery, not bad input: exit 1, one line."""
     from hoctl import backends
