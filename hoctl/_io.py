@@ -81,8 +81,10 @@ def remove_created() -> None:
     """Remove what this command created: its new files (but those kept with
     :func:`keep_on_failure`), then its folders that are left empty (deepest first).
 
-    The command line calls this when a command fails, so a failed run leaves no partial output
-    (a metrics file without its figures, a result without its metrics) and no empty folder.
+    The command line calls this when a command stops on an error or an interrupt, so it leaves
+    no partial set of derived files (a metrics file without its figures) and no empty folder.
+    Results (``.npz``) and checkpoints are kept (:func:`keep_on_failure`), and a command that
+    returns — a diverged run's exit 1 included — keeps everything it wrote.
     """
     while _WRITTEN:
         try:

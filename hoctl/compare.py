@@ -67,8 +67,15 @@ def metrics_table(comparison: Comparison, fmt: str = "md") -> str:
     cols = [f"{key} [{UNITS.get(key, '')}]" for key in TABLE_METRICS]
     head = "| controller | " + " | ".join(cols) + " |\n"
     head += "|---|" + "---:|" * len(cols) + "\n"
+
+    def label(name: str) -> str:
+        r = comparison.results[name]
+        if r.diverged:
+            return f"{name} **(diverged at t = {float(np.nanmin(r.diverged_at)):.4g} s)**"
+        return f"{name} **(left its joint limits)**" if r.limits_violated else name
+
     rows = "".join(
-        f"| {name} | "
+        f"| {label(name)} | "
         + " | ".join(
             f"{float(np.max(np.asarray(comparison.metrics[name][key]))):.4g}"
             for key in TABLE_METRICS

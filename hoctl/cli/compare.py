@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 
 from hoctl.cli._common import add_command, add_import_option, print_json
@@ -62,8 +63,10 @@ def run(args: argparse.Namespace) -> int:
         for kind, path in comp.files.items():
             if not kind.startswith("result:"):
                 print(f"wrote {path}")
-    diverged = [k for k, r in comp.results.items() if r.diverged]
-    if diverged:
-        print(f"hoctl compare: diverged: {', '.join(diverged)}", file=sys.stderr)
-        return 1
-    return 0
+    failed = {k: r for k, r in comp.results.items() if r.diverged or r.limits_violated}
+    for name, r in failed.items():
+        what = "diverged" if r.diverged else "left its joint limits"
+        path = comp.files.get(f"result:{name}")
+        replay = f"; replay: hoctl play {shlex.quote(str(path))}" if path else ""
+        print(f"hoctl compare: {name} {what} ({r.message}){replay}", file=sys.stderr)
+    return 1 if failed else 0

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import sys
 from pathlib import Path
 
@@ -194,9 +195,15 @@ def _simulate(args: argparse.Namespace, scenario, out_dir) -> int:
     if args.json:
         print_json(payload)
     else:
+        ran = float(result.t[-1])
+        why = (
+            f" (half of the {ran:g} s simulated; the late window starts at {late_start:g} s)"
+            if late < late_start
+            else ""
+        )
         print(
             f"{args.controller} on {robot.name}: T = {payload['T']:g} s, dt = {payload['dt']:g} s, "
-            f"uncertainty = {payload['uncertainty']}, late window t >= {late:g} s"
+            f"uncertainty = {payload['uncertainty']}, late window t >= {late:g} s{why}"
         )
         print(f"plant: {plant_summary(result.meta.get('plant'))}")
         for line in (result.meta.get("plant") or {}).get("notes", []):
@@ -204,6 +211,9 @@ def _simulate(args: argparse.Namespace, scenario, out_dir) -> int:
         print(f"plant friction: {friction_line(result.meta.get('friction'))}")
         for w in payload["design_warnings"]:
             print(f"design: {w}", file=sys.stderr)
+        if result.diverged or result.limits_violated:
+            what = "DIVERGED" if result.diverged else "LEFT ITS JOINT LIMITS"
+            print(f"** run {what} ** {result.message}; the metrics below cover t <= {ran:g} s")
         rows = [(f"{k} [{metrics.UNITS[k]}]", *[float(x) for x in summary[k]]) for k in CLI_METRICS]
         print(format_table(("metric", *robot.joint_names), rows))
         print(
@@ -212,10 +222,12 @@ def _simulate(args: argparse.Namespace, scenario, out_dir) -> int:
             f"{task['ee_orientation_rmse']:.4g} deg, late max "
             f"{task['ee_orientation_max_error_late']:.4g} deg"
         )
-        if result.message:
+        if result.message and not (result.diverged or result.limits_violated):
             print(f"note: {result.message}")
         for kind, f in files.items():
             print(f"wrote {kind}: {f}")
+        if "result" in files:
+            print(f"replay: hoctl play {shlex.quote(files['result'])}")
     return 1 if (result.diverged or result.limits_violated) else 0
 
 

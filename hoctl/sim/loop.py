@@ -206,7 +206,9 @@ def _what(plant, tau: np.ndarray, err: np.ndarray, bound) -> str:
     j = int(np.argmax(over))
     u = position_unit(plant, j)
     b = float(np.broadcast_to(bound, err.shape)[j])
-    return f"|e| = {err[j]:.3g} {u} > {b:.3g} {u} on joint {plant.joint_names[j]}"
+    e = float(err[j])
+    digits = next((d for d in range(3, 17) if f"{e:.{d}g}" != f"{b:.{d}g}"), 17)
+    return f"|e| = {e:.{digits}g} {u} > {b:.{digits}g} {u} on joint {plant.joint_names[j]}"
 
 
 def _zero_dead(x: np.ndarray, alive: np.ndarray, newly: np.ndarray | None) -> np.ndarray:

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from hoctl._io import atomic_write, jsonable
+from hoctl._io import atomic_write, jsonable, keep_on_failure
 from hoctl.errors import HoctlError
 
 __all__ = ["SimResult"]
@@ -169,7 +169,9 @@ class SimResult:
             with open(tmp, "wb") as fh:
                 np.savez_compressed(fh, **payload)
 
-        return atomic_write(path, write)
+        saved = atomic_write(path, write)
+        keep_on_failure(saved)  # once written, a result stays, whatever fails after it
+        return saved
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> SimResult:

@@ -208,15 +208,16 @@ def plot_results(
     if kind == "ee":
         robot = _robot_for(r0, robot)
     panels, panel_names, ylabel = _series(runs, kind, robot, frame)
+    rl = max(runs, key=lambda r: r.t.size)  # the longest run (a diverged one stops early)
     idx = list(range(len(panels))) if joints is None or len(panels) == 1 else list(joints)
     if not idx or any(not 0 <= int(j) < len(panels) for j in idx):
         raise InvalidParameterError(f"joints must be indices in [0, {len(panels)}), got {joints}.")
     is_error = kind in _ERRORS or kind == "sigma"
     if log is None:
-        log = is_error and _spans_decades([panels[j] for j in idx], r0.t, late_start)
+        log = is_error and _spans_decades([panels[j] for j in idx], rl.t, late_start)
     if zoom is None:
         zoom = not log
-    zoom = zoom and r0.t[-1] > late_start and axes is None
+    zoom = zoom and rl.t[-1] > late_start and axes is None
     fig, main, side = _layout(plt, len(idx), zoom, axes, len(names))
     floor = 1e-16
     for row, j in enumerate(idx):
@@ -229,22 +230,22 @@ def plot_results(
                 if a is not None:
                     a.plot(r.t[m], yy[m], color=cols[k], lw=lw, zorder=2 + k, label=names[k])
         if reference and kind in ("position", "velocity") and not log:
-            ref = (r0.q_ref if kind == "position" else r0.dq_ref)[:, j]
+            ref = (rl.q_ref if kind == "position" else rl.dq_ref)[:, j]
             for a in (ax, side[row] if zoom else None):
                 if a is not None:
-                    a.plot(r0.t, ref, "k--", lw=0.9, zorder=10, label="reference")
+                    a.plot(rl.t, ref, "k--", lw=0.9, zorder=10, label="reference")
         if zoom:
             late = [y[r.t >= late_start] for r, y in zip(runs, panels[j], strict=True)]
             if reference and kind in ("position", "velocity") and not log:
-                late.append(ref[r0.t >= late_start])
+                late.append(ref[rl.t >= late_start])
             _fit_y(side[row], late)
         if log:
             ax.set_yscale("log")
         ax.set_ylabel(f"{panel_names[j]}\n{'|' + ylabel + '|' if log else ylabel}", fontsize=8)
-        ax.set_xlim(r0.t[0], max(r.t[-1] for r in runs))
+        ax.set_xlim(rl.t[0], max(r.t[-1] for r in runs))
         ax.grid(alpha=0.3, which="both")
         if zoom:
-            side[row].set_xlim(late_start, r0.t[-1])
+            side[row].set_xlim(late_start, rl.t[-1])
             side[row].grid(alpha=0.3)
             side[row].tick_params(labelsize=7)
             if row == 0:
