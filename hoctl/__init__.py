@@ -25,6 +25,7 @@ from hoctl.errors import (
     InvalidParameterError,
     RobotNotFoundError,
     ShapeError,
+    UnknownModelError,
     URDFError,
 )
 
@@ -63,6 +64,7 @@ __all__ = [
     "ShapeError",
     "SimResult",
     "URDFError",
+    "UnknownModelError",
     "__version__",
     "list_robots",
     "load_robot",
@@ -106,7 +108,8 @@ def __getattr__(name: str) -> Any:
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+    """The public API and the subpackages (not this module's own imports)."""
+    return sorted(set(__all__) | set(_SUBMODULES))
 
 
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only

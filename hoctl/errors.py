@@ -15,6 +15,7 @@ __all__ = [
     "RobotNotFoundError",
     "ShapeError",
     "URDFError",
+    "UnknownModelError",
     "listed",
 ]
 
@@ -50,6 +51,11 @@ class ShapeError(HoctlError, ValueError):
 
 class InvalidParameterError(HoctlError, ValueError):
     """A parameter (gain, option, joint name, ...) is outside its valid range."""
+
+
+class UnknownModelError(HoctlError, AttributeError):
+    """A controller asked its :class:`~hoctl.Knowledge` for a part of the model its uncertainty
+    mode does not know (gravity in the paper's mode, which knows M(q) only)."""
 
 
 def listed(names, limit: int = 8) -> str:

@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
+import pytest
+
 from hoctl.cli import main
 
 #: PD with gains far too low for the paper's arm: it leaves its error bound at t ≈ 0.75 s.
@@ -59,3 +62,61 @@ def test_a_result_survives_a_later_failure_of_its_command(tmp_path):
     derived = _io.write_text(tmp_path / "new" / "derived.txt", "x")
     _io.remove_created()
     assert kept.is_file() and not derived.exists()
+
+
+def test_knowledge_refuses_what_its_mode_does_not_know():
+    """In the paper's mode a controller knows M(q) only: gravity and the bias raise instead of
+    returning zeros a "PD + gravity" would silently add; the other modes give the model's."""
+    import numpy as np
+    import pytest
+
+    from hoctl import UnknownModelError, load_robot
+    from hoctl.controllers import Knowledge
+
+    arm = load_robot("three_joint_arm")
+    q, dq = np.array([0.3, -0.2, 0.5]), np.array([0.1, 0.2, -0.3])
+    paper = Knowledge.paper(arm)
+    with pytest.raises(UnknownModelError, match=r"'paper' uncertainty mode.*--uncertainty nominal"):
+        paper.gravity(q)
+    with pytest.raises(UnknownModelError, match="C q̇ \\+ G"):
+        paper.bias(q, dq)
+    np.testing.assert_array_equal(paper.holding_torque(q, dq), np.zeros(3))  # no friction here
+    exact = Knowledge.exact(arm)
+    np.testing.assert_allclose(exact.gravity(q), arm.gravity(q), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(exact.bias(q, dq), arm.nonlinear_effects(q, dq), atol=1e-12)
+    assert np.abs(exact.gravity(q)).max() > 1.0  # a real gravity torque [N·m], not zeros
+    nominal = Knowledge.nominal(arm)
+    assert np.abs(nominal.gravity(q) - arm.gravity(q)).max() > 1e-3  # the nominal model's own
+
+
+def test_a_gravity_compensating_controller_fails_loudly_in_the_paper_mode():
+    from hoctl.controllers import Controller
+    from hoctl.paper import paper_scenario
+
+    class PG(Controller):
+        """P + known gravity."""
+
+        name = "pg-test"
+
+        def compute(self, t, q, dq, ref):
+            return -400.0 * (q - ref.q) - 40.0 * (dq - ref.dq) + self.knowledge.gravity(q)
+
+    paper = paper_scenario(T=0.5)
+    with pytest.raises(Exception, match="unknown in the 'paper' uncertainty mode"):
+        paper.run(PG(paper.load_robot()))
+
+    class P(PG):
+        """P alone."""
+
+        name = "p-test"
+
+        def compute(self, t, q, dq, ref):
+            return -400.0 * (q - ref.q) - 40.0 * (dq - ref.dq)
+
+    nominal = paper_scenario(T=1.0, uncertainty="nominal")
+    arm = nominal.load_robot()
+    held = nominal.run(PG(arm, uncertainty="nominal"), arm)
+    alone = nominal.run(P(arm, uncertainty="nominal"), arm)
+    late = held.t >= 0.5
+    e_held, e_alone = (np.abs(r.e[late]).max() for r in (held, alone))
+    assert e_held < 0.5 * e_alone, (e_held, e_alone)  # the known gravity was really added

@@ -259,7 +259,7 @@ def design_bounds(problem: DesignProblem) -> DesignBounds:
     zeros = np.zeros_like(Q)
     # the controller's torque for the desired acceleration a (its own model)
     tau_ctrl = kn.torque(Q, DQ, A) if Q.shape[0] else zeros
-    g_known = kn.gravity(Q)
+    g_known = kn.model.gravity(Q) if kn.knows_bias else zeros
     d = problem.disturbance
     fr = problem.friction
     known = kn.friction  # what the controller's torque compensates (in tau_ctrl)

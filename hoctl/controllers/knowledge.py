@@ -45,7 +45,7 @@ from typing import Any
 
 import numpy as np
 
-from hoctl.errors import InvalidParameterError
+from hoctl.errors import InvalidParameterError, UnknownModelError
 from hoctl.robot import Robot
 
 __all__ = ["UNCERTAINTY_MODES", "Knowledge", "KnownFriction", "as_knowledge"]
@@ -281,23 +281,42 @@ class Knowledge:
         return tau
 
     def holding_torque(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        """The known ``Ĝ(q) (+ τ_f(q̇))`` a torque-output law adds [N·m] (PD's model part)."""
-        g = self.gravity(q)
+        """What the model knows of the torque that holds the arm [N·m] (PD's model part): ``Ĝ(q)``
+        when the mode knows the bias, else nothing, plus the known friction ``τ_f(q̇)``.
+        Unlike :meth:`gravity`, it never raises: it is the model part a law adds *if known*."""
+        g = self.model.gravity(q) if self.knows_bias else np.zeros(np.shape(q))
         if self.friction is not None:
             g = g + self.friction.torque(dq)
         return g
 
     def bias(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        """The known ``Ĉ q̇ + Ĝ`` [N·m] (zero when the bias is unknown)."""
-        if self.knows_bias:
-            return self.model.nonlinear_effects(q, dq)
-        return np.zeros(np.shape(q))
+        """The known ``Ĉ q̇ + Ĝ`` [N·m].
+
+        Raises:
+            UnknownModelError: The mode does not know it (``"paper"``: M(q) only).
+        """
+        self._require_bias("bias(q, dq), the Coriolis and gravity torque C q̇ + G")
+        return self.model.nonlinear_effects(q, dq)
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
-        """The known gravity torque Ĝ(q) [N·m] (zero when the bias is unknown)."""
-        if self.knows_bias:
-            return self.model.gravity(q)
-        return np.zeros(np.shape(q))
+        """The known gravity torque Ĝ(q) [N·m].
+
+        Raises:
+            UnknownModelError: The mode does not know it (``"paper"``: M(q) only). A law that
+                adds gravity only where it is known uses :meth:`holding_torque`, or checks
+                :attr:`knows_bias` first.
+        """
+        self._require_bias("gravity(q)")
+        return self.model.gravity(q)
+
+    def _require_bias(self, what: str) -> None:
+        if not self.knows_bias:
+            raise UnknownModelError(
+                f"knowledge.{what} is unknown in the {self.mode!r} uncertainty mode, which knows "
+                "the inertia M(q) only (the paper's assumption); run with uncertainty 'nominal' "
+                "or 'exact' (--uncertainty nominal) for a model that knows it, or test "
+                "knowledge.knows_bias and leave the term out."
+            )
 
     def kernel_torque(self, q, dq, out, output: str, *, batched: bool, h: float = 0.0, motion=None):
         """The torque of a compiled law (:class:`~hoctl.controllers.LawKernel`) as a call made
