@@ -120,3 +120,72 @@ def test_a_gravity_compensating_controller_fails_loudly_in_the_paper_mode():
     late = held.t >= 0.5
     e_held, e_alone = (np.abs(r.e[late]).max() for r in (held, alone))
     assert e_held < 0.5 * e_alone, (e_held, e_alone)  # the known gravity was really added
+
+
+@pytest.fixture(scope="module")
+def small_problem():
+    from hoctl.paper import paper_scenario
+    from hoctl.tuning import TuningProblem
+
+    return TuningProblem(scenario=paper_scenario(T=0.3), late_start=0.1)
+
+
+def test_extending_a_run_whose_schedules_ignore_the_horizon_equals_the_longer_run(
+    small_problem, tmp_path
+):
+    from hoctl.optim import IPSOOptions
+    from hoctl.tuning import tune
+
+    opts = IPSOOptions(inertia="aiwf")  # no t/T anywhere: the horizon changes nothing
+    kw = {"n_particles": 4, "seed": 3, "options": opts}
+    ckpt = tmp_path / "c.npz"
+    tune(small_problem, max_iter=3, checkpoint=ckpt, **kw)
+    extended = tune(small_problem, max_iter=6, checkpoint=ckpt, resume=True, **kw)
+    straight = tune(small_problem, max_iter=6, **kw)
+    np.testing.assert_array_equal(extended.best_x, straight.best_x)
+    assert extended.history == straight.history and extended.nit == 6
+    assert extended.evaluations == straight.evaluations  # nothing scored twice
+    assert extended.horizons == [[0, 3], [3, 6]] and straight.horizons == [[0, 6]]
+
+
+def test_an_extension_is_reproducible_and_survives_an_interrupt(small_problem, tmp_path):
+    from hoctl.tuning import load_checkpoint, tune
+
+    kw = {"n_particles": 4, "seed": 5}
+
+    def extend(folder, interrupt_at=None):
+        ckpt = folder / "c.npz"
+        folder.mkdir()
+        tune(small_problem, max_iter=2, checkpoint=ckpt, **kw)
+        if interrupt_at is not None:
+
+            def stop(nit, best):
+                if nit == interrupt_at:
+                    raise KeyboardInterrupt
+
+            with pytest.raises(KeyboardInterrupt):
+                tune(small_problem, max_iter=5, checkpoint=ckpt, resume=True, callback=stop, **kw)
+            state, meta = load_checkpoint(ckpt)
+            assert state.nit == interrupt_at and meta["horizons"] == [[0, 2], [2, 5]]
+        return tune(small_problem, max_iter=5, checkpoint=ckpt, resume=True, **kw)
+
+    a, b = extend(tmp_path / "a"), extend(tmp_path / "b", interrupt_at=3)
+    np.testing.assert_array_equal(a.best_x, b.best_x)
+    assert a.history == b.history and a.horizons == b.horizons == [[0, 2], [2, 5]]
+    assert a.nit == 5 and a.best_fitness <= a.history[2]
+
+
+def test_tune_resume_names_what_differs_and_refuses_fewer_iterations(tmp_path, capsys):
+    base = ["tune", "--particles", "4", "--horizon", "0.3", "--no-progress", "--out",
+            str(tmp_path / "t")]  # fmt: skip
+    assert main([*base, "--iters", "2"]) == 0
+    capsys.readouterr()
+    assert main([*base, "--iters", "3", "--resume", "--particles", "5"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "(--particles 4 there, 5 here)" in err and "left untouched" in err
+    assert "{" not in err and "is saved in" not in err  # no dicts, no contradicting hint
+    assert main([*base, "--iters", "1", "--resume"]) == 2
+    assert "has done 2 iterations; --iters must be at least 2" in capsys.readouterr().err
+    assert main([*base, "--iters", "3", "--resume"]) == 0
+    data = json.loads((tmp_path / "t" / "hosmc-nn-ipso.json").read_text())
+    assert data["nit"] == 3 and data["horizons"] == [[0, 2], [2, 3]]

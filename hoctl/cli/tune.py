@@ -194,19 +194,21 @@ def _tune(args: argparse.Namespace, out) -> int:
                 progress=not args.no_progress,
             )
     except KeyboardInterrupt as exc:
-        print(f"\nhoctl tune: interrupted; {_resume_hint(ckpt, out, args.iters)}", file=sys.stderr)
+        print(f"\nhoctl tune: interrupted; {_resume_hint(ckpt, out)}", file=sys.stderr)
         return exc.exit_code if isinstance(exc, Interrupted) else 130
     except HoctlError as exc:
-        if not ckpt.is_file():
-            raise
-        raise HoctlError(f"{exc} {_resume_hint(ckpt, out, args.iters)}") from exc
+        from hoctl.tuning import CheckpointRefused
+
+        if isinstance(exc, CheckpointRefused) or not ckpt.is_file():
+            raise  # the message says what to do with the checkpoint it refused
+        raise HoctlError(f"{exc} {_resume_hint(ckpt, out)}") from exc
     command = "hoctl " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv else None
     legacy = args.controller == "hosmc-nna" and args.what == "weights"
     stem = f"hosmc-nn-{args.optimizer}" if legacy else f"{args.controller}-{args.optimizer}"
     try:
         result.save_params(out / f"{stem}.json", command=command)
     except HoctlError as exc:  # the run is complete in the checkpoint: --resume writes the file
-        raise HoctlError(f"{exc} {_resume_hint(ckpt, out, args.iters)}") from exc
+        raise HoctlError(f"{exc} {_resume_hint(ckpt, out)}") from exc
     if args.json:
         print_json(result.summary())
         return 0
@@ -237,7 +239,7 @@ def _tune(args: argparse.Namespace, out) -> int:
     return 0
 
 
-def _resume_hint(ckpt, out, iters: int) -> str:
+def _resume_hint(ckpt, out) -> str:
     """What is on disk after a run stopped early, and how to continue (true by construction: it
     names the checkpoint only if that file exists and loads)."""
     from hoctl.tuning import load_checkpoint
@@ -245,12 +247,13 @@ def _resume_hint(ckpt, out, iters: int) -> str:
     if not ckpt.is_file():
         return "no iteration was completed, so nothing was saved; run the command again."
     try:
-        nit = load_checkpoint(ckpt)[1].get("nit")
+        state, meta = load_checkpoint(ckpt)
     except HoctlError:
         return f"the checkpoint '{ckpt}' cannot be read; delete it or choose another --out."
     return (
-        f"iteration {nit} of {iters} is saved in '{ckpt}'. Continue with: hoctl tune --resume "
-        f"--out {shlex.quote(str(out))} (and the same options)."
+        f"iteration {meta.get('nit')} of {state.max_iter} is saved in '{ckpt}'. Continue with: "
+        f"hoctl tune --resume --out {shlex.quote(str(out))} (and the same options; a larger "
+        "--iters extends the run)."
     )
 
 

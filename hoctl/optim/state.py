@@ -214,6 +214,38 @@ class SwarmState:
             **arrays,
         )
 
+    def with_horizon(self, max_iter: int) -> SwarmState:
+        """A copy planned for ``max_iter`` iterations instead (at least those done): its history
+        arrays lengthened (NaN, not escaped) or cut to ``max_iter + 1`` entries. The schedules that
+        depend on the horizon (the inertia's and accelerations' ``t / T``) run over the new one
+        from the next iteration on; a run that does not use them continues as if planned so.
+
+        Raises:
+            InvalidParameterError: ``max_iter`` below the iterations done, or above the cap.
+        """
+        if (
+            isinstance(max_iter, bool)
+            or not isinstance(max_iter, (int, np.integer))
+            or not (max(self.nit, 1) <= max_iter <= MAX_ITER)
+        ):
+            raise InvalidParameterError(
+                f"a swarm at iteration {self.nit} can be planned for {max(self.nit, 1)} to "
+                f"{MAX_ITER} iterations, not {max_iter!r}"
+            )
+        H, keep = int(max_iter) + 1, min(int(max_iter), self.max_iter) + 1
+        arrays = {}
+        for name in _ARRAYS:
+            a = getattr(self, name)
+            if name.startswith("hist_"):
+                b = np.zeros((a.shape[0], H), dtype=a.dtype) if a.dtype == bool else np.full(
+                    (a.shape[0], H), np.nan)  # fmt: skip
+                b[:, :keep] = a[:, :keep]
+                a = b
+            arrays[name] = a.copy()
+        out = self._copy_with(arrays, [_decode(_encode(s)) for s in self.rng_states])
+        out.max_iter = int(max_iter)
+        return out
+
     def select(self, run: int) -> SwarmState:
         """The state of run ``run`` alone (``R = 1``), e.g. to continue one run of a batch."""
         if not -self.n_runs <= run < self.n_runs:

@@ -10,7 +10,13 @@ from hoctl.tuning.backends import (
     make_backend,
 )
 from hoctl.tuning.problem import DIVERGENCE_PENALTY, EXTRAS, Evaluation, TuningProblem
-from hoctl.tuning.tune import OPTIMIZERS, TuningResult, load_checkpoint, tune
+from hoctl.tuning.tune import (
+    OPTIMIZERS,
+    CheckpointRefused,
+    TuningResult,
+    load_checkpoint,
+    tune,
+)
 
 __all__ = [
     "BACKENDS",
@@ -19,6 +25,7 @@ __all__ = [
     "OPTIMIZERS",
     "Backend",
     "BatchedBackend",
+    "CheckpointRefused",
     "Evaluation",
     "ProcessBackend",
     "RayBackend",

@@ -3,6 +3,7 @@ resume, and the params files ``hoctl simulate --params`` reads."""
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import sys
@@ -15,11 +16,11 @@ from typing import Any
 import numpy as np
 
 from hoctl._signals import raise_pending
-from hoctl.errors import HoctlError, InvalidParameterError
+from hoctl.errors import InvalidParameterError
 from hoctl.tuning.backends import Backend, make_backend
 from hoctl.tuning.problem import TuningProblem
 
-__all__ = ["OPTIMIZERS", "TuningResult", "load_checkpoint", "tune"]
+__all__ = ["OPTIMIZERS", "CheckpointRefused", "TuningResult", "load_checkpoint", "tune"]
 
 #: Optimisers usable for tuning.
 OPTIMIZERS = ("ipso", "pso")
@@ -49,6 +50,8 @@ class TuningResult:
         problem: The problem's description.
         options: The optimiser's options.
         params_file: Where :meth:`save_params` wrote the parameters, if it did.
+        horizons: The planned iterations and where each plan started, ``[[0, 5], [5, 8]]`` for a
+            5-iteration run extended to 8 with ``--resume --iters 8``.
     """
 
     optimizer: str
@@ -69,6 +72,7 @@ class TuningResult:
     problem: dict[str, Any] = field(default_factory=dict)
     options: dict[str, Any] = field(default_factory=dict)
     params_file: str | None = None
+    horizons: list[list[int]] = field(default_factory=list)
 
     @property
     def improved(self) -> bool:
@@ -89,6 +93,8 @@ class TuningResult:
             baseline_fitness=self.baseline_fitness,
             evaluations=self.evaluations,
             nit=self.nit,
+            max_iter=self.max_iter,
+            horizons=self.horizons,
             n_particles=self.n_particles,
             seed=self.seed,
             options=self.options,
@@ -111,6 +117,7 @@ class TuningResult:
             "params_file": self.params_file,
             "improved": self.improved,
             "nit": self.nit,
+            "horizons": self.horizons,
             "n_particles": self.n_particles,
             "seed": self.seed,
             "backend": self.backend,
@@ -118,6 +125,11 @@ class TuningResult:
 
 
 # ---------------------------------------------------------------- checkpoints
+class CheckpointRefused(InvalidParameterError):
+    """A checkpoint that ``--resume`` will not continue (another run's, corrupted, forged, or
+    asked for fewer iterations than it has done); the file is left untouched."""
+
+
 def _save_checkpoint(path: Path, state, meta: dict) -> None:
     from hoctl._io import atomic_write, keep_on_failure
 
@@ -147,7 +159,7 @@ def load_checkpoint(path: str | os.PathLike):
     path = Path(path)
     if not path.is_file():
         what = "a folder" if path.is_dir() else "no file"
-        raise HoctlError(
+        raise CheckpointRefused(
             f"no tuning checkpoint at '{path}' ({what}); run without --resume to start one."
         )
     try:
@@ -176,11 +188,13 @@ def load_checkpoint(path: str | os.PathLike):
         state = SwarmState.from_bytes(blob, "its swarm")
         if state.nit != meta["nit"]:
             raise ValueError("its counters do not match its swarm")
+        if _planned(meta) != state.max_iter:
+            raise ValueError("its planned iterations do not match its swarm")
         Swarm.from_state(state)  # shapes and values consistent: it can be resumed
     except Exception as exc:  # zip, JSON, key and state errors alike
         from hoctl._io import reason
 
-        raise HoctlError(
+        raise CheckpointRefused(
             f"the tuning checkpoint '{path}' is corrupted or not a hoctl checkpoint "
             f"({reason(exc)}); "
             "it was left untouched: delete it or choose another output folder."
@@ -197,13 +211,13 @@ def _check_resumable(path, state, problem, n_particles: int, max_iter: int, engi
             "planned iterations": (state.max_iter, int(max_iter))}  # fmt: skip
     for what, (got, expected) in want.items():
         if got != expected:
-            raise HoctlError(
+            raise CheckpointRefused(
                 f"the tuning checkpoint '{path}' holds {got} {what} where this run has "
                 f"{expected}; it was left untouched: delete it or choose another output folder."
             )
     lo, hi = problem.bounds[:, 0], problem.bounds[:, 1]
     if not (np.allclose(state.bounds[:, 0], lo) and np.allclose(state.bounds[:, 1], hi)):
-        raise HoctlError(
+        raise CheckpointRefused(
             f"the tuning checkpoint '{path}' searches another box than this problem's; it was "
             "left untouched: delete it or choose another output folder."
         )
@@ -211,7 +225,7 @@ def _check_resumable(path, state, problem, n_particles: int, max_iter: int, engi
         again = float(engine.evaluate(problem, state.gbest_x[:1]).fitness[0])
         stored = float(state.gbest_f[0])
         if not np.isclose(again, stored, rtol=1e-9, atol=1e-12):
-            raise HoctlError(
+            raise CheckpointRefused(
                 f"the tuning checkpoint '{path}' claims a best fitness of {stored:.6g}, but its "
                 f"best position scores {again:.6g}: it was not written by this run (edited, or "
                 "another problem's); it was left untouched: delete it or choose another output "
@@ -328,7 +342,6 @@ def tune(
         "problem": problem.fingerprint(),
         "optimizer": optimizer,
         "n_particles": int(n_particles),
-        "max_iter": int(max_iter),
         "seed": int(seed),
         "include_baseline": bool(include_baseline),
     }
@@ -338,16 +351,21 @@ def tune(
         if ckpt is None:
             raise InvalidParameterError("resume=True needs the checkpoint file name.")
         state, meta = load_checkpoint(ckpt)
-        if meta.get("fingerprint") != fingerprint:
-            raise InvalidParameterError(
-                f"the checkpoint '{ckpt}' belongs to another tuning run "
-                f"({meta.get('fingerprint')}); "
-                f"this run is {fingerprint}. Use the same settings, or another output folder."
-            )
+        _check_same_run(ckpt, meta.get("fingerprint"), fingerprint)
+        horizons = _horizons(meta, state)
+        if int(max_iter) != state.max_iter:  # extended (or shortened) from the next iteration on
+            if int(max_iter) < max(state.nit, 1):
+                raise CheckpointRefused(
+                    f"the checkpoint '{ckpt}' has done {state.nit} iterations; --iters must be "
+                    f"at least {max(state.nit, 1)} to continue it, got {int(max_iter)}."
+                )
+            state = state.with_horizon(int(max_iter))
+            horizons.append([state.nit, int(max_iter)])
         _check_resumable(ckpt, state, problem, n_particles, max_iter, engine)
         swarm = Swarm.from_state(state)
         counters.update({k: meta[k] for k in counters})
     else:
+        horizons = [[0, int(max_iter)]]
         swarm = Swarm(
             problem.bounds, n_particles=n_particles, max_iter=max_iter, options=options, rng=seed
         )
@@ -361,6 +379,7 @@ def tune(
         if ckpt is not None and state is not None:
             meta = {
                 "fingerprint": fingerprint,
+                "horizons": horizons,
                 "evaluations": counters["evaluations"],
                 "diverged": counters["diverged"],
                 "wall_s": counters["wall_s"] + time.perf_counter() - t0,
@@ -417,7 +436,61 @@ def tune(
         backend=backend_name,
         problem=problem.describe(),
         options=_options_dict(swarm.options),
+        horizons=[list(h) for h in horizons],
     )
+
+
+#: The settings a resumed run must share with its checkpoint, as the command line names them.
+_SETTINGS = {"problem": "the problem (controller, scenario, horizon, fitness)",
+             "optimizer": "--optimizer", "n_particles": "--particles", "seed": "--seed",
+             "include_baseline": "the design as particle 0"}  # fmt: skip
+
+
+def _check_same_run(path, theirs, ours: dict) -> None:
+    """Refuse a checkpoint of another run, naming each setting that differs (the planned
+    iterations may differ: the run is then extended or shortened)."""
+    if not isinstance(theirs, dict):
+        raise CheckpointRefused(
+            f"the checkpoint '{path}' names no tuning run; it was left untouched: delete it or "
+            "choose another output folder."
+        )
+    differ = [
+        f"{label} {theirs.get(k)!r} there, {ours[k]!r} here"
+        for k, label in _SETTINGS.items()
+        if theirs.get(k) != ours[k]
+    ]
+    if differ:
+        raise CheckpointRefused(
+            f"the checkpoint '{path}' belongs to another tuning run ({'; '.join(differ)}); "
+            "resume with its settings, or give another output folder to start a new run. It was "
+            "left untouched."
+        )
+
+
+def _planned(meta: dict) -> int | None:
+    """The iterations a checkpoint's metadata plans: its last horizon's (or, in a checkpoint
+    written before runs could be extended, its fingerprint's ``max_iter``); ``None`` if
+    malformed."""
+    h = meta.get("horizons")
+    if h is None:
+        fp = meta.get("fingerprint")
+        value = fp.get("max_iter") if isinstance(fp, dict) else None
+        return value if type(value) is int else None
+    ok = (
+        isinstance(h, list)
+        and 0 < len(h) <= 10_000
+        and all(isinstance(e, list) and len(e) == 2 and all(type(v) is int for v in e) for e in h)
+        and h[0][0] == 0
+        and all(a[0] <= b[0] for a, b in itertools.pairwise(h))
+    )
+    return h[-1][1] if ok else None
+
+
+def _horizons(meta: dict, state) -> list[list[int]]:
+    """The checkpoint's planned horizons ``[[from_iteration, max_iter], ...]`` (one entry for a
+    run never extended; :func:`load_checkpoint` checked they end at the swarm's plan)."""
+    h = meta.get("horizons")
+    return [list(e) for e in h] if h is not None else [[0, state.max_iter]]
 
 
 def _options_dict(options) -> dict[str, Any]:
