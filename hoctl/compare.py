@@ -48,12 +48,15 @@ class Comparison:
 def metrics_table(comparison: Comparison, fmt: str = "md") -> str:
     """The metrics with their units: Markdown (``fmt="md"``) one row per controller and one
     column per metric, the largest value over the joints (the per-joint values are in the CSV and
-    the JSON); CSV one row per controller and metric, with its unit and a column per joint."""
-    from hoctl.metrics import UNITS
+    the JSON) — over the revolute and the prismatic joints separately, each in its unit, for an
+    arm that has both; CSV one row per controller and metric, with its unit (``rad;rad;m`` one
+    per joint when the joints' types give different ones) and a column per joint."""
+    from hoctl.metrics import joint_units, result_joint_types
 
     names = list(comparison.results)
     first = next(iter(comparison.results.values()))
     joints = first.meta.get("joint_names") or [f"joint{j + 1}" for j in range(first.n)]
+    types = result_joint_types(first)
     if fmt == "csv":
         buf = io.StringIO()
         w = csv.writer(buf)
@@ -62,11 +65,22 @@ def metrics_table(comparison: Comparison, fmt: str = "md") -> str:
             m = comparison.metrics[name]
             for key in TABLE_METRICS:
                 values = [float(v) for v in np.asarray(m[key]).ravel()]
-                w.writerow([name, key, UNITS.get(key, ""), *values])
+                units = list(dict.fromkeys(joint_units(key, types)))
+                unit = units[0] if len(units) == 1 else ";".join(joint_units(key, types))
+                w.writerow([name, key, unit, *values])
         return buf.getvalue()
-    cols = [f"{key} [{UNITS.get(key, '')}]" for key in TABLE_METRICS]
-    head = "| controller | " + " | ".join(cols) + " |\n"
-    head += "|---|" + "---:|" * len(cols) + "\n"
+    groups = {}  # joint kind -> the joints' indices
+    for j, jt in enumerate(types):
+        groups.setdefault("prismatic" if jt == "prismatic" else "revolute", []).append(j)
+    cols = [
+        (key, idx, joint_units(key, [kind])[0])
+        for key in TABLE_METRICS
+        for kind, idx in groups.items()
+    ]
+    merged = {}  # a metric whose unit is the same on every kind (s, 1): one column
+    for key, idx, unit in cols:
+        merged.setdefault((key, unit), []).extend(idx)
+    cols = [(key, idx, unit) for (key, unit), idx in merged.items()]
 
     def label(name: str) -> str:
         r = comparison.results[name]
@@ -74,18 +88,28 @@ def metrics_table(comparison: Comparison, fmt: str = "md") -> str:
             return f"{name} **(diverged at t = {float(np.nanmin(r.diverged_at)):.4g} s)**"
         return f"{name} **(left its joint limits)**" if r.limits_violated else name
 
+    head = "| controller | " + " | ".join(f"{k} [{u}]" for k, _, u in cols) + " |\n"
+    head += "|---|" + "---:|" * len(cols) + "\n"
     rows = "".join(
         f"| {label(name)} | "
         + " | ".join(
-            f"{float(np.max(np.asarray(comparison.metrics[name][key]))):.4g}"
-            for key in TABLE_METRICS
+            f"{float(np.max(np.asarray(comparison.metrics[name][key])[..., idx])):.4g}"
+            for key, idx, _ in cols
         )
         + " |\n"
         for name in names
     )
     from hoctl.sim.plant import plant_summary
 
-    note = f"\nlargest over the joints ({', '.join(joints)}); per joint: metrics.csv\n"
+    if len(groups) == 1:
+        note = f"\nlargest over the joints ({', '.join(joints)}); per joint: metrics.csv\n"
+    else:
+        over = " and ".join(
+            f"the {kind} joints ({', '.join(joints[j] for j in idx)}) in "
+            f"{joint_units('rmse', [kind])[0]}"
+            for kind, idx in groups.items()
+        )
+        note = f"\nlargest over {over}, each in its unit; per joint: metrics.csv\n"
     note += f"\nplant: {plant_summary(first.meta.get('plant'))}\n"
     return head + rows + note
 
@@ -175,8 +199,20 @@ def _compare(scenario, names, out_dir, formats, playback, robot, progress, paper
         html_bytes = _playback_bytes(runs, labels, robot)
     md = metrics_table(comp, "md")
     csv_text = metrics_table(comp, "csv")
+    from hoctl.metrics import UNITS, UNITS_PRISMATIC, joint_units, result_joint_types
+
+    types = result_joint_types(runs[0])
+    some = next(iter(summaries.values()))
+    _S = {"late_start": "s", "dt": "s"}
+    units = {  # per joint for the joint-space metrics, one for the tool's
+        k: joint_units(k, types) if k in UNITS_PRISMATIC else UNITS.get(k, _S.get(k, ""))
+        for k in some
+    }
+    units["joint_types"] = list(types)
     js = json.dumps(
-        jsonable({"scenario": comp.scenario, "metrics": summaries}), indent=2, allow_nan=False
+        jsonable({"scenario": comp.scenario, "metrics": summaries, "units": units}),
+        indent=2,
+        allow_nan=False,
     )
     files = comp.files
     for name, r in results.items():

@@ -21,7 +21,9 @@ from hoctl.errors import InvalidParameterError
 
 __all__ = [
     "LATE_START",
+    "QUANTITY_UNITS",
     "UNITS",
+    "UNITS_PRISMATIC",
     "control_effort",
     "convergence_time",
     "ee_errors",
@@ -34,23 +36,26 @@ __all__ = [
     "input_convergence_time",
     "ise",
     "itae",
+    "joint_units",
     "late_start_for",
     "max_abs_error",
     "mean_squared_derivative",
     "overshoot",
     "reference_torque",
+    "result_joint_types",
     "rmse",
     "settling_time",
     "sign_change_rate",
     "summary",
     "task_summary",
     "tv_rate",
+    "unit_label",
 ]
 
 #: Start of the late window [s].
 LATE_START = 2.0
-#: The unit of each metric of :func:`summary` and :func:`task_summary` (joint errors in rad; m
-#: for a prismatic joint).
+#: The unit of each metric of :func:`summary` and :func:`task_summary` on a revolute joint
+#: (:func:`joint_units` gives a prismatic joint's: m for rad, N for N·m).
 UNITS = {
     "rmse": "rad", "iae": "rad·s", "ise": "rad²·s", "itae": "rad·s²", "max_error_late": "rad",
     "settling_time": "s", "overshoot": "rad", "effort": "N²·m²·s", "tv_rate_late": "N·m/s",
@@ -58,6 +63,64 @@ UNITS = {
     "ee_rmse": "m", "ee_max_error_late": "m", "ee_orientation_rmse": "rad",
     "ee_orientation_max_error_late": "rad",
 }  # fmt: skip
+
+
+#: The unit of each joint-space metric on a prismatic joint.
+UNITS_PRISMATIC = {
+    "rmse": "m", "iae": "m·s", "ise": "m²·s", "itae": "m·s²", "max_error_late": "m",
+    "settling_time": "s", "overshoot": "m", "effort": "N²·s", "tv_rate_late": "N/s",
+    "msd_late": "N²/s²", "hf_ratio_late": "1", "sign_changes_late": "1/s",
+}  # fmt: skip
+
+#: Units of a joint's position, velocity, acceleration and generalised force (torque or force),
+#: by joint type.
+QUANTITY_UNITS = {
+    "revolute": {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s²",
+                 "force": "N·m"},
+    "prismatic": {"position": "m", "velocity": "m/s", "acceleration": "m/s²", "force": "N"},
+}  # fmt: skip
+
+
+def _kind(joint_type: str) -> str:
+    return "prismatic" if joint_type == "prismatic" else "revolute"  # continuous: rad
+
+
+def joint_units(key: str, joint_types) -> list[str]:
+    """The unit of metric ``key`` (a :data:`UNITS` key) or quantity (``"position"``,
+    ``"velocity"``, ``"acceleration"``, ``"force"``) on each joint, by its type (``"revolute"``,
+    ``"continuous"`` or ``"prismatic"``): ``joint_units("rmse", ("revolute", "prismatic"))`` is
+    ``["rad", "m"]``."""
+    out = []
+    for jt in joint_types:
+        kind = _kind(jt)
+        if key in QUANTITY_UNITS[kind]:
+            out.append(QUANTITY_UNITS[kind][key])
+        elif kind == "prismatic" and key in UNITS_PRISMATIC:
+            out.append(UNITS_PRISMATIC[key])
+        else:
+            out.append(UNITS.get(key, ""))
+    return out
+
+
+def result_joint_types(result) -> tuple[str, ...]:
+    """The joint types a result records (``meta["joint_types"]``); all revolute for a result
+    written before they were recorded, or by a plant that does not say."""
+    types = (getattr(result, "meta", None) or {}).get("joint_types")
+    n = int(np.shape(result.q)[-1])
+    if (
+        isinstance(types, (list, tuple))
+        and len(types) == n
+        and all(isinstance(t, str) for t in types)
+    ):
+        return tuple(types)
+    return ("revolute",) * n
+
+
+def unit_label(key: str, joint_types) -> str:
+    """One unit for a metric over several joints: the common one, or ``"rad | m"`` when the
+    joints' types give different ones (revolute first)."""
+    units = list(dict.fromkeys(joint_units(key, joint_types)))
+    return " | ".join(units)
 
 
 def late_start_for(T: float, late_start: float = LATE_START) -> float:

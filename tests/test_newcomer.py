@@ -189,3 +189,98 @@ def test_tune_resume_names_what_differs_and_refuses_fewer_iterations(tmp_path, c
     assert main([*base, "--iters", "3", "--resume"]) == 0
     data = json.loads((tmp_path / "t" / "hosmc-nn-ipso.json").read_text())
     assert data["nit"] == 3 and data["horizons"] == [[0, 2], [2, 3]]
+
+
+# ---------------------------------------------------------------- units per joint type
+SCARA = str(__import__("pathlib").Path(__file__).parent / "data" / "scara" / "scara_rrpr.urdf")
+
+
+def test_a_prismatic_joint_gets_metres_and_newtons_in_simulate(capsys):
+    assert main(["simulate", "--robot", SCARA, "--controller", "pd", "--T", "1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["joint_types"] == ["revolute", "revolute", "prismatic", "revolute"]
+    assert out["joint_units"]["rmse"] == ["rad", "rad", "m", "rad"]
+    assert out["joint_units"]["tv_rate_late"] == ["N·m/s", "N·m/s", "N/s", "N·m/s"]
+    assert out["joint_units"]["effort"][2] == "N²·s" and out["units"]["rmse"] == "rad | m"
+    assert main(["simulate", "--robot", SCARA, "--controller", "pd", "--T", "1"]) == 0
+    table = capsys.readouterr().out
+    row = next(line for line in table.splitlines() if line.startswith("rmse "))
+    assert row.split()[2::2] == ["rad", "rad", "m", "rad"]  # each cell carries its unit
+    assert "[rad]" not in row
+
+
+def test_compare_tables_split_revolute_and_prismatic_joints(tmp_path):
+    out = tmp_path / "c"
+    code = main(["compare", "--robot", SCARA, "--controllers", "pd", "hosmc", "--T", "1",
+                 "--out", str(out), "--no-playback"])  # fmt: skip
+    assert code == 0
+    md = (out / "metrics.md").read_text()
+    assert "| rmse [rad] | rmse [m] |" in md and "tv_rate_late [N/s]" in md
+    assert "the prismatic joints (quill) in m" in md
+    csv_rows = (out / "metrics.csv").read_text().splitlines()
+    assert csv_rows[1].startswith("pd,rmse,rad;rad;m;rad,")
+    units = json.loads((out / "metrics.json").read_text())["units"]
+    assert units["max_error_late"] == ["rad", "rad", "m", "rad"] and units["ee_rmse"] == "m"
+
+
+def test_plots_label_a_prismatic_joint_in_metres():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hoctl.scenario import Scenario
+    from hoctl.viz import plots
+
+    sc = Scenario.for_robot(SCARA, T=0.3)
+    r = sc.run("pd")
+    fig, axes = plots.plot_results([r], "error", log=False, zoom=False)
+    labels = [a.get_ylabel() for a in fig.axes if a.get_ylabel()]
+    assert labels[2].endswith("e = q − q_d [m]") and labels[0].endswith("[rad]")
+    plt.close(fig)
+    fig, _ = plots.plot_results([r], "torque")
+    assert [a.get_ylabel() for a in fig.axes if a.get_ylabel()][2].endswith("τ [N]")
+    plt.close(fig)
+    fig, _ = plots.plot_results([r], "error", log=True)
+    assert [a.get_ylabel() for a in fig.axes if a.get_ylabel()][0].endswith("|q − q_d| [rad]")
+    plt.close(fig)
+
+
+def test_sampled_initial_errors_are_scaled_per_joint_type_and_stay_inside_the_limits():
+    from hoctl import load_robot
+    from hoctl.robustness.study import PRISMATIC_PER_RAD, initial_error_for
+
+    arm = load_robot(SCARA)
+    lo, hi = arm.position_limits
+    qd0 = np.array([0.0, 0.0, -0.01, 2.95])  # the quill 1 cm from its top, the wrist near its
+    e = initial_error_for(arm, qd0, 0.15)
+    np.testing.assert_allclose(np.abs(e[:2]), 0.15)
+    assert e[2] == pytest.approx(-0.15 * PRISMATIC_PER_RAD)  # flipped: +3 cm would leave [-0.2, 0]
+    assert e[3] == pytest.approx(-0.15)  # flipped: 3.1 rad would leave [-3, 3]
+    assert np.all(qd0 + e >= lo) and np.all(qd0 + e <= hi)
+    tight = initial_error_for(arm, np.array([0.0, 0.0, -0.1, 0.0]), 1.0)  # 0.2 m fits neither way
+    assert -0.2 < -0.1 + tight[2] < 0.0
+
+
+def test_a_robustness_study_of_a_prismatic_arm_reports_metres_and_no_warning(tmp_path):
+    import warnings
+
+    from hoctl.robustness import study
+    from hoctl.scenario import Scenario
+
+    sc = Scenario.for_robot(SCARA, T=1.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = study(sc, n=3, controllers=["hosmc", "pd"], seed=1)
+    row = res.outcomes["hosmc"][0]
+    assert {"max_error_late_m", "peak_force", "rmse_m"} <= set(row)
+    from hoctl.robustness import run_sample
+
+    r = run_sample(sc, "pd", res.samples[0])  # the quill starts mm, not 0.03–0.15 "rad", away
+    e0 = r.q[0] - r.q_ref[0]
+    assert 0.03 * 0.2 - 1e-9 <= abs(e0[2]) <= 0.15 * 0.2 + 1e-9
+    assert abs(e0[0]) == pytest.approx(res.samples[0]["initial_error"])
+    report = res.report()
+    assert "0.002 m on a prismatic joint" in report and "median late max [m]" in report
+    assert "no joint friction (the model has none)" in report
+    assert "nan" not in report

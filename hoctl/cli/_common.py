@@ -16,6 +16,7 @@ __all__ = [
     "count",
     "finite",
     "format_table",
+    "metric_rows",
     "print_json",
 ]
 
@@ -159,6 +160,22 @@ def _fmt(x: Any) -> str:
             return "inf" if x > 0 else "-inf"
         return f"{x:.6g}"
     return str(x)
+
+
+def metric_rows(summary: dict, keys: Sequence[str], joint_types) -> list[tuple]:
+    """Rows ``(label, value per joint...)`` of a metrics table: the unit in the label when every
+    joint has the same (``rmse [rad]``), else in each cell (``0.012 rad``, ``0.0031 m``)."""
+    from hoctl.metrics import joint_units
+
+    rows = []
+    for k in keys:
+        units = joint_units(k, joint_types)
+        values = [float(x) for x in summary[k]]
+        if len(set(units)) <= 1:
+            rows.append((f"{k} [{units[0] if units else ''}]", *values))
+        else:
+            rows.append((k, *[f"{_fmt(v)} {u}" for v, u in zip(values, units, strict=True)]))
+    return rows
 
 
 def format_table(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:

@@ -135,6 +135,7 @@ def robot_summary(robot) -> dict:
         "joints": [
             {
                 "name": name,
+                "type": robot.joint_types[i],
                 "continuous": name in robot.description.continuous,
                 "lower": lo[i],
                 "upper": hi[i],
@@ -179,7 +180,8 @@ def run_info(args: argparse.Namespace) -> int:
     print()
     rows = [
         (
-            j["name"] + (" (continuous)" if j["continuous"] else ""),
+            j["name"],
+            j["type"],
             float(j["lower"]),
             float(j["upper"]),
             float(j["velocity_limit"]),
@@ -191,15 +193,22 @@ def run_info(args: argparse.Namespace) -> int:
         )
         for j in info["joints"]
     ]
+    prismatic = "prismatic" in robot.joint_types
+    revolute = any(t != "prismatic" for t in robot.joint_types)
+
+    def unit(rev: str, pri: str) -> str:  # the units the arm's joint types use
+        return f"[{rev} | {pri}]" if revolute and prismatic else f"[{pri if prismatic else rev}]"
+
     headers = (
         "joint",
-        "lower [rad|m]",
-        "upper [rad|m]",
-        "vel. limit",
-        "effort limit",
-        "armature [kg m^2]",
-        "damping [N m s/rad]",
-        "Coulomb [N m]",
+        "type",
+        f"lower {unit('rad', 'm')}",
+        f"upper {unit('rad', 'm')}",
+        f"vel. limit {unit('rad/s', 'm/s')}",
+        f"effort limit {unit('N·m', 'N')}",
+        f"armature {unit('kg·m²', 'kg')}",
+        f"damping {unit('N·m·s/rad', 'N·s/m')}",
+        f"Coulomb {unit('N·m', 'N')}",
         "body mass [kg]",
     )
     print(format_table(headers, rows))

@@ -10,7 +10,14 @@ from pathlib import Path
 
 import numpy as np
 
-from hoctl.cli._common import add_command, add_import_option, finite, format_table, print_json
+from hoctl.cli._common import (
+    add_command,
+    add_import_option,
+    finite,
+    format_table,
+    metric_rows,
+    print_json,
+)
 from hoctl.cli._scenario import _pairs, add_scenario_options, scenario_from_args
 from hoctl.errors import HoctlError
 
@@ -181,7 +188,9 @@ def _simulate(args: argparse.Namespace, scenario, out_dir) -> int:
         "plant": result.meta.get("plant"),
         "design_warnings": list(getattr(controller.design, "warnings", None) or []),
         "metrics": {k: summary[k] for k in CLI_METRICS},
-        "units": {k: metrics.UNITS[k] for k in CLI_METRICS},
+        "units": {k: metrics.unit_label(k, robot.joint_types) for k in CLI_METRICS},
+        "joint_units": {k: metrics.joint_units(k, robot.joint_types) for k in CLI_METRICS},
+        "joint_types": list(robot.joint_types),
         "task_space": task,
         "files": files,
     }
@@ -214,7 +223,7 @@ def _simulate(args: argparse.Namespace, scenario, out_dir) -> int:
         if result.diverged or result.limits_violated:
             what = "DIVERGED" if result.diverged else "LEFT ITS JOINT LIMITS"
             print(f"** run {what} ** {result.message}; the metrics below cover t <= {ran:g} s")
-        rows = [(f"{k} [{metrics.UNITS[k]}]", *[float(x) for x in summary[k]]) for k in CLI_METRICS]
+        rows = metric_rows(summary, CLI_METRICS, robot.joint_types)
         print(format_table(("metric", *robot.joint_names), rows))
         print(
             f"tool {task['frame']}: position error rmse {task['ee_rmse']:.4g} mm, late max "

@@ -27,20 +27,58 @@ from hoctl.errors import HoctlError, InvalidParameterError
 
 __all__ = [
     "OUTCOMES",
+    "OUTCOMES_PRISMATIC",
+    "PRISMATIC_PER_RAD",
     "PlantDistribution",
     "StudyResult",
     "check_sample",
+    "initial_error_for",
+    "joint_scales",
     "load_study",
     "plant_sample",
     "run_sample",
     "study",
 ]
 
-#: The per-sample values a study keeps, with their units.
+#: The per-sample values a study keeps, with their units: over the revolute joints; an arm with
+#: prismatic joints also gets ``rmse_m``, ``max_error_late_m``, ``tv_rate_late_m`` and
+#: ``peak_force`` over those (:data:`OUTCOMES_PRISMATIC`).
 OUTCOMES = {
     "rmse": "rad", "max_error_late": "rad", "tv_rate_late": "N·m/s", "peak_torque": "N·m",
     "saturated": "1",
 }  # fmt: skip
+#: The per-sample values over an arm's prismatic joints, with their units.
+OUTCOMES_PRISMATIC = {
+    "rmse_m": "m", "max_error_late_m": "m", "tv_rate_late_m": "N/s", "peak_force": "N",
+}  # fmt: skip
+
+#: A prismatic joint's scale against a revolute one [m per rad]: its sampled initial error and
+#: its success bound are the revolute ones × this (0.03–0.15 rad → 6–30 mm; 0.01 rad → 2 mm),
+#: the ratio of the default reference amplitudes of the two joint types.
+PRISMATIC_PER_RAD = 0.2
+
+
+def joint_scales(joint_types) -> np.ndarray:
+    """Per joint, 1 (revolute [rad]) or :data:`PRISMATIC_PER_RAD` (prismatic [m])."""
+    return np.array([PRISMATIC_PER_RAD if t == "prismatic" else 1.0 for t in joint_types])
+
+
+def initial_error_for(robot, q_d0: np.ndarray, value: float) -> np.ndarray:
+    """A sample's initial error ``value`` [rad] on each joint of ``robot``, ``(n,)`` [rad or m]:
+    scaled on a prismatic joint (:data:`PRISMATIC_PER_RAD`), and kept inside the joint's limits —
+    the opposite sign if ``q_d(0) + e`` would leave them, else as much as fits (1 % of the range
+    clear of the limit)."""
+    e = float(value) * joint_scales(robot.joint_types)
+    lo, hi = np.asarray(robot.position_limits, dtype=float)
+    margin = np.where(np.isfinite(hi - lo), 0.01 * (hi - lo), 0.0)
+    lo_ok, hi_ok = lo + margin, hi - margin
+    q = q_d0 + e
+    outside = (q < lo_ok) | (q > hi_ok)
+    flipped = q_d0 - e
+    use_flip = outside & (flipped >= lo_ok) & (flipped <= hi_ok)
+    e = np.where(use_flip, -e, e)
+    q = np.clip(q_d0 + e, np.minimum(lo_ok, q_d0), np.maximum(hi_ok, q_d0))
+    return q - q_d0
 
 
 def _range(value, what: str, limit: float = 1e6) -> tuple[float, float]:
@@ -139,9 +177,10 @@ def run_sample(scenario, controller, sample: dict, robot=None, **simulate_option
     controller) on the sampled plant. Returns the :class:`~hoctl.sim.SimResult`."""
     robot = scenario.load_robot() if robot is None else robot
     ctrl = scenario.controller(controller, robot) if isinstance(controller, str) else controller
-    sc = scenario.replace(initial_error=sample["initial_error"])
-    meta = {"scenario": sc.describe(), "plant_sample": sample}
     reference = scenario.build_reference(robot)  # built once per robot (IK)
+    error = initial_error_for(robot, reference(0.0)[0], sample["initial_error"])
+    sc = scenario.replace(initial_error=error)
+    meta = {"scenario": sc.describe(), "plant_sample": sample}
     if scenario.plant.kind == "mujoco":  # the MuJoCo model perturbed as hoctl's would be
         plant = scenario.make_plant(robot).perturbed(
             mass_scale=sample["mass_scale"], payload=sample["payload"],
@@ -199,18 +238,57 @@ def run_job(scenario, name: str, samples: list[dict], late: float, bound: float)
 
 
 def _outcome(result, late: float, bound: float) -> dict:
+    """A sample's :data:`OUTCOMES` (and :data:`OUTCOMES_PRISMATIC` on an arm with prismatic
+    joints): each the largest over the joints of one type, in that type's unit."""
     from hoctl import metrics
 
+    types = metrics.result_joint_types(result)
+    prismatic = np.array([t == "prismatic" for t in types])
     ok = not (bool(np.any(result.diverged)) or bool(np.any(result.limits_violated)))
-    late_max = float(np.max(metrics.max_abs_error(result, late))) if ok else math.inf
-    return {
-        "rmse": float(np.max(metrics.rmse(result))),
-        "max_error_late": late_max,
-        "tv_rate_late": float(np.max(metrics.tv_rate(result, late))) if ok else math.inf,
-        "peak_torque": float(np.max(np.abs(result.tau))),
-        "saturated": float(np.max(result.saturated_fraction)),
-        "success": bool(ok and late_max <= bound),
+    values = {
+        "rmse": metrics.rmse(result),
+        "max_error_late": metrics.max_abs_error(result, late) if ok else None,
+        "tv_rate_late": metrics.tv_rate(result, late) if ok else None,
+        "peak": np.max(np.abs(result.tau.reshape(-1, result.n)), axis=0),
     }
+
+    def largest(key, joints):
+        v = values[key]
+        if v is None:
+            return math.inf
+        return float(np.max(np.asarray(v)[..., joints])) if joints.any() else 0.0
+
+    out = {
+        "rmse": largest("rmse", ~prismatic),
+        "max_error_late": largest("max_error_late", ~prismatic),
+        "tv_rate_late": largest("tv_rate_late", ~prismatic),
+        "peak_torque": largest("peak", ~prismatic),
+        "saturated": float(np.max(result.saturated_fraction)),
+    }
+    success = ok and out["max_error_late"] <= bound
+    if prismatic.any():
+        out.update({
+            "rmse_m": largest("rmse", prismatic),
+            "max_error_late_m": largest("max_error_late", prismatic),
+            "tv_rate_late_m": largest("tv_rate_late", prismatic),
+            "peak_force": largest("peak", prismatic),
+        })  # fmt: skip
+        success = success and out["max_error_late_m"] <= bound * PRISMATIC_PER_RAD
+    out["success"] = bool(success)
+    return out
+
+
+def _p95(values: np.ndarray) -> float:
+    """The 95th percentile; inf (not NaN) when it falls among failed samples' inf."""
+    with np.errstate(invalid="ignore"):  # inf − inf between two failed samples
+        p = float(np.percentile(values, 95))
+    return math.inf if math.isnan(p) and np.isinf(values).any() else p
+
+
+def _late_score(row: dict) -> float:
+    """A sample's late error on one scale for ranking: rad, a prismatic joint's metres counted
+    as 1 rad per :data:`PRISMATIC_PER_RAD` (the scale of its initial error and success bound)."""
+    return max(row["max_error_late"], row.get("max_error_late_m", 0.0) / PRISMATIC_PER_RAD)
 
 
 @dataclass
@@ -240,17 +318,23 @@ class StudyResult:
             rows = self.outcomes[name]
             success = sum(r["success"] for r in rows)
             late = np.array([r["max_error_late"] for r in rows])
-            worst = int(np.argmax(np.where(np.isfinite(late), late, np.inf)))
+            score = np.array([_late_score(r) for r in rows])
+            worst = int(np.argmax(np.where(np.isfinite(score), score, np.inf)))
+            keys = ["rmse", "max_error_late", "tv_rate_late", "peak_torque"]
+            if all("max_error_late_m" in r for r in rows):
+                keys += ["rmse_m", "max_error_late_m", "tv_rate_late_m", "peak_force"]
             out[name] = {
                 "success": success,
                 "n": len(rows),
-                **{
-                    f"median_{k}": float(np.median([r[k] for r in rows]))
-                    for k in ("rmse", "max_error_late", "tv_rate_late", "peak_torque")
-                },
-                "p95_max_error_late": float(np.percentile(late, 95)),
+                **{f"median_{k}": float(np.median([r[k] for r in rows])) for k in keys},
+                "p95_max_error_late": _p95(late),
+                "median_late_score": float(np.median(score)),
                 "worst": worst,
             }
+            if "max_error_late_m" in keys:
+                out[name]["p95_max_error_late_m"] = _p95(
+                    np.array([r["max_error_late_m"] for r in rows])
+                )
         return out
 
     def ranking(self, summary: dict | None = None) -> list[str]:
@@ -258,24 +342,34 @@ class StudyResult:
         summ = self.summary() if summary is None else summary
         return sorted(
             self.controllers,
-            key=lambda c: (-summ[c]["success"], summ[c]["median_max_error_late"]),
+            key=lambda c: (-summ[c]["success"], summ[c]["median_late_score"]),
         )
 
     def ranking_table(self, summary: dict | None = None) -> str:
         """The Markdown table of the controllers, ranked: success, medians, 95th percentile of
         the late error, the worst sample."""
         summ = self.summary() if summary is None else summary
+        both = all("median_max_error_late_m" in v for v in summ.values())
+        rev = " (revolute joints)" if both else ""
+        extra = " median late max [m] | 95th pct late max [m] | median peak f [N] |" if both else ""
         lines = [
-            "| controller | success | median RMSE [rad] | median late max [rad] | 95th pct late "
-            "max [rad] | median TV [N·m/s] | median peak τ [N·m] | worst sample |",
-            "|---|---:|---:|---:|---:|---:|---:|---:|",
+            f"| controller | success | median RMSE [rad] | median late max [rad]{rev} | 95th "
+            "pct late max [rad] | median TV [N·m/s] | median peak τ [N·m] |"
+            f"{extra} worst sample |",
+            "|---|---:|---:|---:|---:|---:|---:|" + ("---:|" * 3 if both else "") + "---:|",
         ]
         for c in self.ranking(summ):
             s = summ[c]
+            more = (
+                f" {s['median_max_error_late_m']:.3g} | {s['p95_max_error_late_m']:.3g} | "
+                f"{s['median_peak_force']:.3g} |"
+                if both
+                else ""
+            )
             lines.append(
                 f"| {c} | {s['success']}/{s['n']} | {s['median_rmse']:.3g} | "
                 f"{s['median_max_error_late']:.3g} | {s['p95_max_error_late']:.3g} | "
-                f"{s['median_tv_rate_late']:.3g} | {s['median_peak_torque']:.3g} | "
+                f"{s['median_tv_rate_late']:.3g} | {s['median_peak_torque']:.3g} |{more} "
                 f"{s['worst']} |"
             )
         return "\n".join(lines)
@@ -286,11 +380,19 @@ class StudyResult:
         that re-run a sample)."""
         summ = self.summary()
         order = self.ranking(summ)
+        prismatic = any("max_error_late_m" in r for rows in self.outcomes.values() for r in rows)
+        k = PRISMATIC_PER_RAD
+        prismatic_note = (
+            f" (on a prismatic joint the initial error is × {k:g} m/rad, in m)" if prismatic else ""
+        )
+        bound_m = f" ({self.success_bound * k:g} m on a prismatic joint)" if prismatic else ""
+        applies = self.distribution.get("applies")
         lines = [
             f"# Robustness study: {len(self.samples)} plants, seed {self.seed}",
             "",
-            f"Plants: {_describe(self.distribution)}. Success: no divergence, no limit "
-            f"violation and max |e| ≤ {self.success_bound:g} rad for t ≥ {self.late_start:g} s.",
+            f"Plants: {_describe(self.distribution, prismatic_note)}. Success: no divergence, "
+            f"no limit violation and max |e| ≤ {self.success_bound:g} rad{bound_m} for t ≥ "
+            f"{self.late_start:g} s.",
             "",
             f"Simulated on: {_plant_text(self.scenario.get('plant'))}.",
             "",
@@ -304,9 +406,10 @@ class StudyResult:
                 f"- {c}, sample {w} (payload {smp['payload']:.3g} kg, disturbance "
                 f"×{smp['disturbance_scale']:.3g}, initial error {smp['initial_error']:.3g} rad, "
                 f"masses ×{', '.join(f'{m:.3g}' for m in smp['mass_scale'])}"
-                f"{_scales(smp, 'friction_scale', 'friction')}"
-                f"{_scales(smp, 'armature_scale', 'rotor inertias')}): late max "
-                f"{self.outcomes[c][w]['max_error_late']:.3g} rad — `hoctl simulate "
+                f"{_scales(smp, 'friction_scale', 'friction', applies)}"
+                f"{_scales(smp, 'armature_scale', 'rotor inertias', applies)}): late max "
+                f"{self.outcomes[c][w]['max_error_late']:.3g} rad"
+                f"{_metres(self.outcomes[c][w])} — `hoctl simulate "
                 f"{scenario_flags + ' ' if scenario_flags else ''}--plant-sample {path}:{w} "
                 f"--controller {c}`"
             )
@@ -348,15 +451,21 @@ class StudyResult:
         return write_text(Path(path), json.dumps(jsonable(asdict(self)), indent=1))
 
 
-def _scales(sample: dict, key: str, what: str) -> str:
-    """``", friction ×0.8–1.2"`` (the range of a sample's per-joint factors), or nothing."""
+def _scales(sample: dict, key: str, what: str, applies: dict | None = None) -> str:
+    """``", friction ×0.8–1.2"`` (the range of a sample's per-joint factors), or nothing (none
+    sampled, or the arm has none of it: ``applies``)."""
     v = sample.get(key)
-    if not v:
+    if not v or not (applies or {}).get(key.removesuffix("_scale"), True):
         return ""
     return f", {what} ×{min(v):.3g}–{max(v):.3g}"
 
 
-def _describe(d: dict) -> str:
+def _metres(row: dict) -> str:
+    m = row.get("max_error_late_m")
+    return "" if m is None else f", {m:.3g} m on the prismatic joints"
+
+
+def _describe(d: dict, prismatic_note: str = "") -> str:
     if not d:
         return "as sampled"
 
@@ -364,11 +473,22 @@ def _describe(d: dict) -> str:
         lo, hi = (v, v) if np.ndim(v) == 0 else v
         return f"{lo:g}{unit}" if lo == hi else f"{lo:g}–{hi:g}{unit}"
 
+    applies = d.get("applies") or {"friction": True, "armature": True}
+    friction = (
+        f"joint friction ±{100 * d.get('friction', 0):g} %"
+        if applies.get("friction", True)
+        else "no joint friction (the model has none)"
+    )
+    armature = (
+        f"rotor inertias ±{100 * d.get('armature', 0):g} %"
+        if applies.get("armature", True)
+        else "no rotor inertias (the model has none)"
+    )
     return (
         f"masses and inertias ±{100 * d['mass']:g} % per body, payload {rng(d['payload'], ' kg')}"
         f", disturbance ×{rng(d['disturbance'])}, initial error "
-        f"{rng(d['initial_error'], ' rad')}, joint friction ±{100 * d.get('friction', 0):g} %, "
-        f"rotor inertias ±{100 * d.get('armature', 0):g} % (Latin hypercube)"
+        f"{rng(d['initial_error'], ' rad')}{prismatic_note}, {friction}, {armature} (Latin "
+        "hypercube)"
     )
 
 
@@ -486,8 +606,13 @@ def study(
     outcomes: dict[str, list[dict]] = {name: [] for name in names}
     for name, part in zip(owners, parts, strict=False):
         outcomes[name].extend(part)
+    described = asdict(dist)
+    described["applies"] = {  # spreads of what the arm does not have change nothing: not said
+        "friction": scenario.plant_friction(robot) is not None,
+        "armature": bool(np.any(np.asarray(robot.armature) > 0)),
+    }
     return StudyResult(
         scenario=scenario.describe(), controllers=names, samples=samples, outcomes=outcomes,
         seed=int(seed), success_bound=float(success_bound), late_start=late,
-        distribution=asdict(dist),
+        distribution=described,
     )  # fmt: skip

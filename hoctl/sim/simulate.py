@@ -243,6 +243,7 @@ def _setup(
         "robot_source": robot_of.provenance() if isinstance(robot_of, Robot) else None,
         "plant": described,
         "joint_names": list(plant.joint_names),
+        "joint_types": list(plant.joint_types),
         "controller": controller.name,
         "controller_class": type(controller).__name__,
         "params": controller.rebuild_kwargs(),

@@ -134,6 +134,27 @@ def _series(runs, kind: str, robot, frame) -> tuple[list[list[np.ndarray]], list
     return [[d[:, j] for d in data] for j in range(cols)], names, kind
 
 
+#: A revolute joint's units in the y labels, and a prismatic joint's.
+_PRISMATIC_UNITS = (("[rad/s]", "[m/s]"), ("[rad]", "[m]"), ("[N·m]", "[N]"))
+
+
+def _ylabel(label: str, joint_type: str, log: bool) -> str:
+    """``label`` in the units of the joint's type, as a magnitude on a log axis
+    (``e = q − q_d [rad]`` becomes ``|q − q_d| [rad]``)."""
+    if joint_type == "prismatic":
+        for rad, m in _PRISMATIC_UNITS:
+            label = label.replace(rad, m)
+    if not log:
+        return label
+    text, bracket, unit = label.rpartition(" [")
+    text = text or label
+    if "=" in text:  # "e = q − q_d": the magnitude of the right-hand side
+        text = text.split("=", 1)[1].strip()
+    if not (text.startswith("|") or text.startswith("‖")):
+        text = f"|{text}|"
+    return f"{text} [{unit}" if bracket else text
+
+
 def _spans_decades(panels, t, late_start) -> bool:
     """Whether the errors fall by more than two decades from their peak to the late window."""
     late = t >= late_start if late_start < t[-1] else t >= t[-1] - 0.2 * (t[-1] - t[0])
@@ -208,6 +229,9 @@ def plot_results(
     if kind == "ee":
         robot = _robot_for(r0, robot)
     panels, panel_names, ylabel = _series(runs, kind, robot, frame)
+    from hoctl.metrics import result_joint_types
+
+    types = result_joint_types(r0)
     rl = max(runs, key=lambda r: r.t.size)  # the longest run (a diverged one stops early)
     idx = list(range(len(panels))) if joints is None or len(panels) == 1 else list(joints)
     if not idx or any(not 0 <= int(j) < len(panels) for j in idx):
@@ -241,7 +265,8 @@ def plot_results(
             _fit_y(side[row], late)
         if log:
             ax.set_yscale("log")
-        ax.set_ylabel(f"{panel_names[j]}\n{'|' + ylabel + '|' if log else ylabel}", fontsize=8)
+        jt = types[j] if len(panels) == len(types) else "revolute"
+        ax.set_ylabel(f"{panel_names[j]}\n{_ylabel(ylabel, jt, log)}", fontsize=8)
         ax.set_xlim(rl.t[0], max(r.t[-1] for r in runs))
         ax.grid(alpha=0.3, which="both")
         if zoom:
