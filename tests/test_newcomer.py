@@ -234,7 +234,7 @@ def test_plots_label_a_prismatic_joint_in_metres():
 
     sc = Scenario.for_robot(SCARA, T=0.3)
     r = sc.run("pd")
-    fig, axes = plots.plot_results([r], "error", log=False, zoom=False)
+    fig, _ = plots.plot_results([r], "error", log=False, zoom=False)
     labels = [a.get_ylabel() for a in fig.axes if a.get_ylabel()]
     assert labels[2].endswith("e = q − q_d [m]") and labels[0].endswith("[rad]")
     plt.close(fig)
@@ -242,7 +242,7 @@ def test_plots_label_a_prismatic_joint_in_metres():
     assert [a.get_ylabel() for a in fig.axes if a.get_ylabel()][2].endswith("τ [N]")
     plt.close(fig)
     fig, _ = plots.plot_results([r], "error", log=True)
-    assert [a.get_ylabel() for a in fig.axes if a.get_ylabel()][0].endswith("|q − q_d| [rad]")
+    assert next(a.get_ylabel() for a in fig.axes if a.get_ylabel()).endswith("|q − q_d| [rad]")
     plt.close(fig)
 
 
