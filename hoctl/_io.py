@@ -19,6 +19,7 @@ from hoctl.errors import HoctlError
 
 __all__ = [
     "atomic_write",
+    "check_writable",
     "forget_created",
     "jsonable",
     "keep_on_failure",
@@ -243,6 +244,16 @@ def _refuse_special(path: Path) -> None:
         f"cannot write '{path}': it is {kind}, which hoctl does not replace; give the name of "
         "a regular file."
     )
+
+
+def check_writable(path: str | os.PathLike) -> Path:
+    """Refuse, before any work, a file name :func:`atomic_write` could not write: a folder, a
+    device, FIFO or socket in its place (one line). Returns the path."""
+    path = Path(path)
+    if path.is_dir():
+        raise HoctlError(f"cannot write '{path}': it is a folder; give a file name.")
+    _refuse_special(path)
+    return path
 
 
 def _unlink_quietly(tmp: str) -> None:

@@ -344,7 +344,7 @@ CASES = [
         "out second file blocked",
         [*SIM, "--controller", "pd", "--out", "{A}/sim-blocked"],
         "it is a folder",
-    ),  # the first file (the result) is removed again
+    ),  # refused before the run: the result is not written either
     ("out name too long", [*SIM, "--controller", "pd", "--out", "x" * 300], "too long"),
 ]
 

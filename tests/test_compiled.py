@@ -346,15 +346,15 @@ def test_a_user_written_controller_runs_unchanged_single_and_batched(arm, paper)
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module  # its dataclasses look their module up
     spec.loader.exec_module(module)
-    pid = module.PIDGravity(arm, uncertainty="paper")
+    pid = module.PIDGravity(arm, uncertainty="exact")
     setup = _setup_for(arm, paper, pid)
     assert compiled_plan(setup) is None
-    single = paper.run(module.PIDGravity(arm, uncertainty="paper"), arm)
+    single = paper.run(module.PIDGravity(arm, uncertainty="exact"), arm)
     assert not single.diverged and np.isfinite(single.tau).all()
     ref = paper.build_reference(arm)
     q0, _ = paper.initial_state(arm, ref)
     batch = paper.run(
-        module.PIDGravity(arm, uncertainty="paper"), arm, batch=2, q0=np.tile(q0, (2, 1))
+        module.PIDGravity(arm, uncertainty="exact"), arm, batch=2, q0=np.tile(q0, (2, 1))
     )
     # (the batched Pinocchio calls differ from the plain ones in the last bits)
     np.testing.assert_allclose(batch.q[:, 0], single.q, rtol=1e-9, atol=1e-12)

@@ -353,6 +353,6 @@ def test_info_shows_the_urdf_friction(capsys):
     assert [j["friction"] for j in joints] == [1.0] * 7
     assert main(["info", "xarm7"]) == 0
     text = capsys.readouterr().out
-    assert "damping [N m s/rad]" in text and "the plant of every run applies them" in text
+    assert "damping [N·m·s/rad]" in text and "the plant of every run applies them" in text
     assert main(["info", "ur5"]) == 0
     assert "the plant of every run applies them" not in capsys.readouterr().out

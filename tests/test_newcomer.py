@@ -248,7 +248,7 @@ def test_plots_label_a_prismatic_joint_in_metres():
 
 def test_sampled_initial_errors_are_scaled_per_joint_type_and_stay_inside_the_limits():
     from hoctl import load_robot
-    from hoctl.robustness.study import PRISMATIC_PER_RAD, initial_error_for
+    from hoctl.robustness.outcomes import PRISMATIC_PER_RAD, initial_error_for
 
     arm = load_robot(SCARA)
     lo, hi = arm.position_limits

@@ -129,8 +129,8 @@ def _main(argv: Sequence[str] | None) -> int:
             for spec in args.imports:
                 import_controllers(spec)
         code = int(args.run(args) or EXIT_OK)
+        raise_pending()  # a signal held until the end still counts as an interrupt
         ok = True  # a command that returns wrote all it meant to: a diverged run's result stays
-        raise_pending()
         return code
     except BackendError as exc:  # the machinery failed, not the input
         print(f"hoctl {command}: error: {exc}", file=sys.stderr)

@@ -137,10 +137,12 @@ def run(args: argparse.Namespace) -> int:
     out_dir = Path(args.out) if args.out else None
     if out_dir is None:
         return _simulate(args, scenario, None)
-    from hoctl._io import output_folder, output_lock
+    from hoctl._io import check_writable, output_folder, output_lock
 
     output_folder(out_dir)
     with output_lock(out_dir, "hoctl simulate (--out)"):
+        for name in (f"{args.controller}.npz", f"{args.controller}_metrics.json"):
+            check_writable(out_dir / name)  # before the run: nothing written, then refused
         return _simulate(args, scenario, out_dir)
 
 
