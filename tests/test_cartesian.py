@@ -75,6 +75,7 @@ def test_the_reference_is_consistent_and_continuous(panda7):
     np.testing.assert_allclose(dq[0], 0.0, atol=1e-3)
 
 
+@pytest.mark.slow
 def test_the_posture_task_keeps_a_redundant_arm_near_its_start(panda7):
     """Panda's one redundant degree of freedom: the posture task's solution is nearer the start
     posture than the pure (no posture) one, which drifts along the self-motion."""

@@ -49,6 +49,7 @@ def test_reference_flags_need_a_reference(capsys):
     assert "--goal needs a number or comma-separated numbers" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_compare_on_another_robot(tmp_path, capsys):
     args = ["compare", "--robot", "ur5", "--T", "1", "--controllers", "pd", "computed-torque",
             "--out", str(tmp_path), "--no-playback", "--json"]  # fmt: skip

@@ -26,7 +26,13 @@ def test_every_example_has_a_fast_mode():
     assert set(EXAMPLES) == set(FAST)
 
 
-@pytest.mark.parametrize("name", EXAMPLES)
+#: Examples whose run repeats a slow test's (the quick reproduction) or starts Ray.
+SLOW = {"paper_reproduction.py", "tuning_on_ray.py"}
+
+
+@pytest.mark.parametrize(
+    "name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW else n for n in EXAMPLES]
+)
 def test_example_runs(name, tmp_path):
     if name == "tuning_on_ray.py":
         pytest.importorskip("ray")

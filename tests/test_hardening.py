@@ -474,6 +474,7 @@ def _interrupt_after(argv, seconds, cwd):
     return proc.returncode, out, err
 
 
+@pytest.mark.slow
 def test_ctrl_c_in_a_live_playback_exits_130(tmp_path):
     pytest.importorskip("meshcat")
     assert main(["simulate", "--T", "0.1", "--out", str(tmp_path / "r")]) == 0
@@ -489,6 +490,7 @@ def test_ctrl_c_in_a_live_playback_exits_130(tmp_path):
     assert "Traceback" not in err
 
 
+@pytest.mark.slow
 def test_ctrl_c_in_bench_pso_leaves_no_empty_folder(tmp_path):
     code, _, err = _interrupt_after(["bench-pso", "--runs", "50", "--out", "b"], 4.0, tmp_path)
     assert code == 130, err[-1500:]
@@ -496,6 +498,7 @@ def test_ctrl_c_in_bench_pso_leaves_no_empty_folder(tmp_path):
 
 
 # ---------------------------------------------------------------- Ray leftovers
+@pytest.mark.slow
 def test_a_local_ray_instance_leaves_no_session_behind(tmp_path, monkeypatch):
     """Each local run left a /tmp/ray/session_* folder; a long TMPDIR must not break Ray (its
     socket paths are limited to 107 bytes)."""

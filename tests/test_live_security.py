@@ -234,6 +234,7 @@ def _refused(answer: tuple[int, dict, bytes], header: str) -> None:
     assert b"<" not in body  # no page, no scene
 
 
+@pytest.mark.slow
 def test_live_viewer_serves_loopback_hosts_only(paper_run):
     with _live(paper_run, timeout=6) as (port, out):
         for host in (f"127.0.0.1:{port}", f"localhost:{port}", "localhost"):
@@ -262,6 +263,7 @@ def test_live_viewer_serves_loopback_hosts_only(paper_run):
     assert "no browser connected" in str(out.get("error")), out
 
 
+@pytest.mark.slow
 def test_live_viewer_opens_a_websocket_for_a_loopback_page(paper_run):
     with _live(paper_run, timeout=6) as (port, out):
         fields = (f"Host: 127.0.0.1:{port}", f"Origin: http://127.0.0.1:{port}")

@@ -222,6 +222,7 @@ def test_several_results_side_by_side_and_overlaid(paper_runs, tmp_path):
     assert offsets == [0, 1, 2, 3, 4]
 
 
+@pytest.mark.slow
 def test_mesh_robots_embed_each_mesh_file_once(panda_run, ur5_run, tmp_path):
     from hoctl.viz.meshcat.geometry import SIMPLIFY_TRIANGLES
 

@@ -13,6 +13,8 @@ import pytest
 import hoctl
 from hoctl.tuning import make_backend
 
+pytestmark = pytest.mark.slow  # each test starts a local Ray instance
+
 pytest.importorskip("ray")
 
 _PROBE = textwrap.dedent(

@@ -147,6 +147,7 @@ def test_the_process_backend_gives_the_same_numbers(rough):
     assert pool.outcomes == local.outcomes and pool.samples == local.samples
 
 
+@pytest.mark.slow
 def test_the_ray_backend_gives_the_same_numbers(short, result):
     pytest.importorskip("ray")
     on_ray = study(short, controllers=CONTROLLERS, n=50, seed=3, backend="ray")

@@ -60,7 +60,10 @@ def test_reference_kinds(arm):
     [
         ({"TT": 1.0}, "unknown key 'TT'"),
         ({"robot": {"nam": "ur5"}}, "unknown key 'robot.nam'"),
-        ({"reference": {"amplitude": "big"}}, "reference.amplitude must be a number, got a string"),
+        (
+            {"reference": {"amplitude": "big"}},
+            "reference.amplitude must be a number or an array, got a string",
+        ),
         ({"reference": {"type": "spiral"}}, "reference.type must be"),
         ({"reference": {"type": "via_points", "times": [0, 1]}}, "reference.times"),
         ({"T": -1.0}, "T must be > 0"),
@@ -71,7 +74,7 @@ def test_reference_kinds(arm):
         ({"params": {"smc": 3}}, "params.smc must be a table"),
         ({"robot": {"joints": [1, 2]}}, "robot.joints must be an array of joint names"),
         ({"disturbance": {"type": "storm"}}, "disturbance.type must be"),
-        ({"initial": {"error": [0.1]}}, "initial.error must be a number"),
+        ({"initial": {"error": "big"}}, "initial.error must be a number or an array"),
         ({"robot": "ur5"}, "robot must be a table, got a string"),
         ({"plant": {"type": "bullet"}}, r"\[plant\] the plant must be one of pinocchio, mujoco"),
         ({"plant": {"mjcf": "arm.xml"}}, "need the MuJoCo plant"),
@@ -108,6 +111,7 @@ _TOP_SAMPLES = {
     "name": "all keys", "T": 1.0, "dt": 0.001, "control_dt": 0.002, "integrator": "euler",
     "uncertainty": "exact", "late_start": 0.5, "design": False, "controllers": ["pd"],
     "import": [], "robot.name": "three_joint_arm", "robot.joints": ["joint1", "joint2", "joint3"],
+    "robot.fixed_base": False, "robot.armature": {"joint1": 0.01}, "disturbance.scale": 0.02,
     "reference.type": "sinusoid", "reference.offset": "zero", "initial.error": 0.05,
     "disturbance.type": "none", "params.NAME": {"kp": 100.0},
     "sensor.encoder_counts": 4096, "sensor.quantization": 0.001, "sensor.delay": 2,
@@ -167,6 +171,8 @@ def test_every_documented_key_is_read():
             data["params"] = {"pd": _TOP_SAMPLES[key]}
         elif table == "payload":  # a payload change needs both its time and its mass
             data[table] = {"t": 0.5, "mass": 0.3, name: _TOP_SAMPLES[key]}
+        elif key == "disturbance.scale":  # the effort disturbance's
+            data[table] = {"type": "effort", name: _TOP_SAMPLES[key]}
         elif table == "plant":  # the MuJoCo plant's options need the MuJoCo plant
             data[table] = {"type": "mujoco", name: _TOP_SAMPLES[key]}
         elif table:

@@ -81,10 +81,10 @@ def _resume_to_the_end(cwd: Path, out: str, reference: dict) -> None:
     ("signum", "fraction"),
     [
         (signal.SIGINT, 0.05),  # during start-up (imports, robot loading)
-        (signal.SIGTERM, 0.1),
+        pytest.param(signal.SIGTERM, 0.1, marks=pytest.mark.slow),
         (signal.SIGINT, 0.6),
-        (signal.SIGTERM, 0.75),
-        (signal.SIGINT, 0.9),
+        pytest.param(signal.SIGTERM, 0.75, marks=pytest.mark.slow),
+        pytest.param(signal.SIGINT, 0.9, marks=pytest.mark.slow),
     ],
 )
 def test_signal_at_any_moment_then_resume(tmp_path, reference, signum, fraction):

@@ -12,6 +12,8 @@ import pytest
 import hoctl
 from hoctl.cli import main
 
+pytestmark = pytest.mark.slow  # a real browser records the frames
+
 HAVE_CHROMIUM = shutil.which("chromium") is not None and shutil.which("chromedriver") is not None
 needs_chromium = pytest.mark.skipif(
     not HAVE_CHROMIUM,

@@ -312,6 +312,34 @@ def _numbers_or_word(text: str | None, flag: str):
     return values[0] if len(values) == 1 else values
 
 
+def add_save_scenario_option(p: argparse.ArgumentParser) -> None:
+    """``--save-scenario FILE``: write the scenario the command runs as a scenario file."""
+    p.add_argument(
+        "--save-scenario",
+        metavar="FILE",
+        help="also write the scenario this command runs (its flags and parameters included) as "
+        "a scenario file; --scenario FILE runs it again with the same numbers",
+    )
+
+
+def save_ran(scenario, args: argparse.Namespace, params: dict | None = None):
+    """Write ``scenario`` — with the command line's controller ``params`` (``{name: {...}}``)
+    over its own — to ``args.save_scenario``; the path."""
+    import shlex
+    import sys
+
+    from hoctl.scenario.save import save_scenario
+
+    merged = {k: dict(v) for k, v in scenario.controller_params.items()}
+    for name, given in (params or {}).items():
+        if given:
+            merged[name] = {**merged.get(name, {}), **given}
+    command = "hoctl " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else ""
+    comment = "The scenario of" + (f": {command}" if command else " a hoctl command")
+    return save_scenario(scenario.replace(controller_params=merged), args.save_scenario,
+                         comment=comment)  # fmt: skip
+
+
 def scenario_from_args(args: argparse.Namespace):
     """The scenario of ``--scenario FILE``; else the paper's on the paper's arm and the
     robot-aware one (:meth:`hoctl.Scenario.for_robot`) on any other robot; with the explicit

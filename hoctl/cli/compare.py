@@ -7,7 +7,12 @@ import shlex
 import sys
 
 from hoctl.cli._common import add_command, add_import_option, print_json
-from hoctl.cli._scenario import add_scenario_options, scenario_from_args
+from hoctl.cli._scenario import (
+    add_save_scenario_option,
+    add_scenario_options,
+    save_ran,
+    scenario_from_args,
+)
 from hoctl.errors import InvalidParameterError
 
 __all__ = ["register"]
@@ -31,6 +36,7 @@ def register(sub) -> None:
     p.add_argument("--svg", action="store_true", help="also write the figures as SVG")
     p.add_argument("--no-playback", action="store_true", help="skip the playback HTML")
     p.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
+    add_save_scenario_option(p)
     add_import_option(p)
     p.set_defaults(run=run)
 
@@ -43,6 +49,10 @@ def run(args: argparse.Namespace) -> int:
     if twice:
         raise InvalidParameterError(f"--controllers lists {twice} more than once.")
     scenario = scenario_from_args(args)
+    if args.save_scenario:
+        from hoctl._io import check_writable
+
+        check_writable(args.save_scenario)
 
     def progress(msg: str) -> None:
         if not args.json:
@@ -56,6 +66,9 @@ def run(args: argparse.Namespace) -> int:
         playback=not args.no_playback,
         progress=progress,
     )
+    if args.save_scenario:
+        ran = scenario.replace(controllers=tuple(comp.results))  # --controllers included
+        comp.files["scenario"] = str(save_ran(ran, args))
     if args.json:
         print_json({"scenario": comp.scenario, "metrics": comp.metrics, "files": comp.files})
     else:

@@ -18,7 +18,13 @@ from hoctl.cli._common import (
     metric_rows,
     print_json,
 )
-from hoctl.cli._scenario import _pairs, add_scenario_options, scenario_from_args
+from hoctl.cli._scenario import (
+    _pairs,
+    add_save_scenario_option,
+    add_scenario_options,
+    save_ran,
+    scenario_from_args,
+)
 from hoctl.errors import HoctlError
 
 __all__ = ["register"]
@@ -65,6 +71,7 @@ def register(sub) -> None:
     p.add_argument(
         "--quiet", action="store_true", help="no progress bar (shown on a terminal after 2 s)"
     )
+    add_save_scenario_option(p)
     p.add_argument(
         "--plant-sample",
         metavar="STUDY.json:K",
@@ -134,6 +141,15 @@ def run(args: argparse.Namespace) -> int:
             print(f"{name:{width}s}  {controller_summary(name)}".rstrip())
         return 0
     scenario = scenario_from_args(args)
+    if args.save_scenario:
+        if args.plant_sample:
+            raise HoctlError(
+                "--save-scenario with --plant-sample: a study's sampled plant is not part of a "
+                "scenario; save the scenario without it (the study re-creates the sample)."
+            )
+        from hoctl._io import check_writable
+
+        check_writable(args.save_scenario)
     out_dir = Path(args.out) if args.out else None
     if out_dir is None:
         return _simulate(args, scenario, None)
@@ -157,9 +173,8 @@ def _simulate(args: argparse.Namespace, scenario, out_dir) -> int:
     note = gripper_note(robot)
     if note and not args.json:
         print(f"note: {note}", file=sys.stderr)
-    controller = scenario.controller(
-        args.controller, robot, **parse_params(args.param, args.params, robot, args.controller)
-    )
+    given = parse_params(args.param, args.params, robot, args.controller)
+    controller = scenario.controller(args.controller, robot, **given)
     options = {"saturate": not args.no_saturation, "progress": not (args.quiet or args.json)}
     if args.plant_sample:
         from hoctl.robustness import plant_sample, run_sample
@@ -174,6 +189,8 @@ def _simulate(args: argparse.Namespace, scenario, out_dir) -> int:
     files = {}
     if out_dir is not None:
         files["result"] = str(result.save(out_dir / f"{args.controller}.npz"))
+    if args.save_scenario:
+        files["scenario"] = str(save_ran(scenario, args, {args.controller: given}))
     payload = {
         "robot": robot.name,
         "controller": args.controller,

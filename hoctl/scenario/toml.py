@@ -121,8 +121,11 @@ def _reference_section(ref: _Reader, T: float):
     if isinstance(offset, list):
         offset = ref.numbers("offset")
     if kind == "sinusoid":
+        amplitude = ref.get("amplitude", (list, *_NUM), 0.1, what="a number or an array")
+        amplitude = ref.numbers("amplitude") if isinstance(amplitude, list) else ref.number(
+            "amplitude", 0.1)  # fmt: skip
         reference = SinusoidSection(
-            offset=offset, amplitude=ref.number("amplitude", 0.1), omega=ref.number("omega", 1.0)
+            offset=offset, amplitude=amplitude, omega=ref.number("omega", 1.0)
         )
     elif kind == "quintic":
         reference = QuinticSection(
@@ -308,12 +311,19 @@ def scenario_from_dict(
     joints = rob.get("joints", list, None)
     if joints is not None and not all(isinstance(j, str) for j in joints):
         raise rob.error("joints", "must be an array of joint names (strings)")
+    fixed_base = rob.get("fixed_base", bool, False, what="true or false")
+    armature = _joint_numbers(rob, "armature")
     rob.finish()
 
     reference = _reference_section(top.table_of("reference"), T)
 
     init = top.table_of("initial")
-    initial_error = init.number("error", 0.09, limit=10.0)  # as --initial-error
+    error = init.get("error", (list, *_NUM), 0.09, what="a number or an array (one per joint)")
+    initial_error = (
+        init.numbers("error") if isinstance(error, list) else init.number("error", 0.09, limit=10.0)
+    )  # as --initial-error
+    if isinstance(initial_error, np.ndarray) and np.any(np.abs(initial_error) > 10.0):
+        raise init.error("error", "must be within ±10 [rad or m]")
     init.finish()
 
     sensor, actuator = _effects(top)
@@ -338,8 +348,12 @@ def scenario_from_dict(
 
     dist = top.table_of("disturbance")
     disturbance = dist.get("type", str, "paper")
-    if disturbance not in ("paper", "none"):
-        raise dist.error("type", f"must be 'paper' or 'none', got {disturbance!r}")
+    if disturbance not in ("paper", "effort", "none"):
+        raise dist.error("type", f"must be 'paper', 'effort' or 'none', got {disturbance!r}")
+    scale = dist.number("scale", None, positive=True)
+    if scale is not None and (disturbance != "effort" or scale > 1.0):
+        raise dist.error("scale", "is the 'effort' disturbance's fraction of the effort limits, "
+                         "in (0, 1]")  # fmt: skip
     dist.finish()
 
     names = top.get(
@@ -366,6 +380,9 @@ def scenario_from_dict(
         reference=reference,
         initial_error=initial_error,
         disturbance=disturbance,
+        **({} if scale is None else {"disturbance_scale": scale}),
+        fixed_base=fixed_base,
+        armature=armature,
         uncertainty=uncertainty,
         T=T,
         dt=dt,
