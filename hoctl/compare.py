@@ -14,7 +14,7 @@ import numpy as np
 
 from hoctl.errors import HoctlError
 
-__all__ = ["Comparison", "compare", "metrics_table"]
+__all__ = ["FIGURE_NAMES", "Comparison", "compare", "metrics_table"]
 
 #: Metrics of the comparison table (per joint).
 TABLE_METRICS = (
@@ -43,6 +43,11 @@ class Comparison:
     results: dict[str, Any]
     metrics: dict[str, dict[str, Any]]
     files: dict[str, str] = field(default_factory=dict)
+
+
+#: The file names of :func:`compare`'s joint figures (without ``paper_figures``), by kind.
+FIGURE_NAMES = {"position": "joint_positions", "error": "joint_errors",
+                "velocity": "joint_velocities", "torque": "joint_torques"}  # fmt: skip
 
 
 def metrics_table(comparison: Comparison, fmt: str = "md") -> str:
@@ -88,13 +93,25 @@ def metrics_table(comparison: Comparison, fmt: str = "md") -> str:
             return f"{name} **(diverged at t = {float(np.nanmin(r.diverged_at)):.4g} s)**"
         return f"{name} **(left its joint limits)**" if r.limits_violated else name
 
-    head = "| controller | " + " | ".join(f"{k} [{u}]" for k, _, u in cols) + " |\n"
-    head += "|---|" + "---:|" * len(cols) + "\n"
+    # a path of the tool (circle, line): its error leads the table, in mm and degrees
+    cartesian = (comparison.scenario or {}).get("reference_kind") in ("circle", "line")
+    tool = [("tool rmse [mm]", "ee_rmse", 1e3), ("tool late max [mm]", "ee_max_error_late", 1e3),
+            ("tool orientation late max [deg]", "ee_orientation_max_error_late",
+             180.0 / np.pi)] if cartesian else []  # fmt: skip
+    head = (
+        "| controller | "
+        + " | ".join([t for t, _, _ in tool] + [f"{k} [{u}]" for k, _, u in cols])
+        + " |\n"
+    )
+    head += "|---|" + "---:|" * (len(tool) + len(cols)) + "\n"
     rows = "".join(
         f"| {label(name)} | "
         + " | ".join(
-            f"{float(np.max(np.asarray(comparison.metrics[name][key])[..., idx])):.4g}"
-            for key, idx, _ in cols
+            [f"{float(np.max(comparison.metrics[name][k])) * f:.4g}" for _, k, f in tool]
+            + [
+                f"{float(np.max(np.asarray(comparison.metrics[name][key])[..., idx])):.4g}"
+                for key, idx, _ in cols
+            ]
         )
         + " |\n"
         for name in names
@@ -126,9 +143,10 @@ def compare(
     paper_figures: bool = False,
 ) -> Comparison:
     """Run ``controllers`` (default: the scenario's) on ``scenario``; with ``out``, write the
-    results (``results/NAME.npz``), the figures — ``figure4``–``figure7`` (positions, errors,
-    velocities, torques; titled as the paper's Figures 4–7 with ``paper_figures``, else by quantity
-    and robot), ``tool_error`` and ``tool_path`` (the tool frame's position error and path) —,
+    results (``results/NAME.npz``), the figures — ``joint_positions``, ``joint_errors``,
+    ``joint_velocities``, ``joint_torques`` titled by quantity and robot (with ``paper_figures``,
+    the paper's Figures 4–7 as ``figure4``–``figure7``), ``tool_error`` and ``tool_path`` (the
+    tool frame's position error and path) —,
     ``metrics.md``/``.csv``/``.json`` and ``playback.html``.
 
     Everything is computed first and written last, each file atomically: a failure leaves no
@@ -183,12 +201,13 @@ def _compare(scenario, names, out_dir, formats, playback, robot, progress, paper
     runs = [results[k] for k in labels]
     late = scenario.late_window(float(runs[0].t[-1]))
     for number in sorted(plots.FIGURES):
+        kind = plots.FIGURES[number][0]
         if paper_figures:
             fig, _ = plots.plot_paper_figure(runs, number, labels=labels, late_start=late)
-        else:
-            kind = plots.FIGURES[number][0]
+            figures.append((f"figure{number}", fig))
+        else:  # named by what they show: the paper's numbers are for the paper's figures
             fig, _ = plots.plot_results(runs, kind, labels=labels, late_start=late)
-        figures.append((f"figure{number}", fig))
+            figures.append((FIGURE_NAMES[kind], fig))
     for name, kind in (("tool_error", "ee"), ("tool_path", "ee_path")):
         fig, _ = plots.plot_results(runs, kind, labels=labels, late_start=late, robot=robot)
         figures.append((name, fig))

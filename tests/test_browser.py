@@ -480,3 +480,31 @@ def test_gltf_arm_renders(browser, tmp_path):
     assert "l3 drawn with their collision geometry" in legend
     _hidden_arms_change(browser, 2000)
     _no_errors(browser)
+
+
+def test_video_frames_film_no_control_and_keep_the_arm_clear_of_the_strip(
+    browser, two_controllers, tmp_path
+):
+    """The layout a GIF/MP4 is filmed in: the time bar, meshcat's panel and the status line
+    hidden; the error strip on the bottom edge with the 3-D view above it, not under it."""
+    from hoctl.viz.meshcat import export_html
+    from hoctl.viz.meshcat.video import _FILM_LAYOUT
+
+    page = export_html(two_controllers, tmp_path / "film.html", autoplay=False)
+    _open(browser, page.as_uri())
+    assert browser.execute_script("return !document.getElementById('hoctl-strip-box').hidden")
+    browser.execute_script(_FILM_LAYOUT)
+    shown = browser.execute_script(
+        "return ['hoctl-bar', 'hoctl-status'].map(id => getComputedStyle("
+        "document.getElementById(id)).display)"
+        ".concat([...document.querySelectorAll('.dg.main')].map(e => getComputedStyle(e).display))"
+    )
+    assert set(shown) == {"none"}, shown
+    strip, pane, height = browser.execute_script(
+        "const s = document.getElementById('hoctl-strip-box').getBoundingClientRect();"
+        "const p = document.getElementById('meshcat-pane').getBoundingClientRect();"
+        "return [[s.top, s.bottom], [p.top, p.bottom], window.innerHeight]"
+    )
+    assert strip[1] == pytest.approx(height, abs=1)  # the strip on the bottom edge
+    assert pane[1] <= strip[0] + 1  # the 3-D view ends where the strip begins
+    _no_errors(browser)

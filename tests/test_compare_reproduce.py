@@ -56,10 +56,10 @@ def test_compare_writes_every_artefact(tmp_path):
         paper_scenario(T=2.0), controllers=["smc", "hosmc-nna"], out=tmp_path, playback=False
     )
     for name in (
-        "figure4.png",
-        "figure5.png",
-        "figure6.png",
-        "figure7.png",
+        "joint_positions.png",
+        "joint_errors.png",
+        "joint_velocities.png",
+        "joint_torques.png",
         "tool_error.png",
         "tool_path.png",
         "metrics.md",

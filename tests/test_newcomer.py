@@ -284,3 +284,45 @@ def test_a_robustness_study_of_a_prismatic_arm_reports_metres_and_no_warning(tmp
     assert "0.002 m on a prismatic joint" in report and "median late max [m]" in report
     assert "no joint friction (the model has none)" in report
     assert "nan" not in report
+
+
+def test_video_export_names_everything_it_lacks_at_once(monkeypatch, tmp_path, capsys):
+    import sys
+
+    from hoctl.viz.meshcat import video
+
+    monkeypatch.setitem(sys.modules, "selenium", None)
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)
+    monkeypatch.setenv("HOCTL_CHROMIUM", str(tmp_path / "none"))
+    monkeypatch.setenv("HOCTL_CHROMEDRIVER", str(tmp_path / "none"))
+    with pytest.raises(Exception) as exc:
+        video.check_prerequisites("mp4")
+    msg = str(exc.value)
+    for what in ("selenium", "imageio-ffmpeg", "pip install 'hoctl[video]'", "Chromium and "
+                 "chromedriver", "apt-get install chromium chromium-driver"):  # fmt: skip
+        assert what in msg, (what, msg)
+    assert "pillow" not in msg  # installed here: not asked for
+    assert main(["simulate", "--T", "0.1", "--out", str(tmp_path / "r")]) == 0
+    capsys.readouterr()
+    out = tmp_path / "v.gif"
+    assert main(["play", str(tmp_path / "r" / "hosmc-nna.npz"), "--gif", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "selenium" in err[0] and "Chromium" in err[0] and not out.exists()
+
+
+def test_a_tool_path_comparison_leads_with_the_tool_error_and_names_figures_by_quantity(
+    tmp_path, capsys
+):
+    out = tmp_path / "c"
+    code = main(["compare", "--robot", "ur5", "--reference", "circle", "--T", "1.5",
+                 "--controllers", "computed-torque", "--out", str(out), "--no-playback"])  # fmt: skip
+    assert code == 0
+    printed = capsys.readouterr().out
+    head = next(line for line in printed.splitlines() if line.startswith("| controller"))
+    assert head.startswith("| controller | tool rmse [mm] | tool late max [mm] |"), head
+    row = next(line for line in printed.splitlines() if line.startswith("| computed-torque"))
+    metrics = json.loads((out / "metrics.json").read_text())["metrics"]["computed-torque"]
+    assert row.split("|")[2].strip() == f"{metrics['ee_rmse'] * 1e3:.4g}"  # in mm
+    names = sorted(p.name for p in out.glob("*.png"))
+    assert names == ["joint_errors.png", "joint_positions.png", "joint_torques.png",
+                     "joint_velocities.png", "tool_error.png", "tool_path.png"]  # fmt: skip

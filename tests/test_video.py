@@ -69,7 +69,7 @@ def test_without_a_renderer_one_clear_line(result_files, tmp_path, capsys, monke
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
     # Chromium alone missing, or (a machine without chromedriver either) both named at once
-    missing = "Chromium is not found" in err or "Chromium and chromedriver are not found" in err
+    missing = "lacks Chromium (" in err or "lacks Chromium and chromedriver (" in err
     assert missing and "apt-get install chromium chromium-driver" in err, err
     assert not out.exists() and not list(tmp_path.iterdir())
 
@@ -77,7 +77,7 @@ def test_without_a_renderer_one_clear_line(result_files, tmp_path, capsys, monke
 def test_without_selenium_says_what_to_install(result_files, tmp_path, monkeypatch):
     from hoctl.viz.meshcat import video
 
-    monkeypatch.setattr(video, "find_renderer", lambda: ("/bin/true", "/bin/true"))
+    monkeypatch.setattr(video, "_renderer", lambda: ("/bin/true", "/bin/true", []))
     monkeypatch.setitem(sys.modules, "selenium", None)
     with pytest.raises(hoctl.HoctlError, match=r"pip install 'hoctl\[video\]'"):
         video.export_gif(result_files[0], tmp_path / "x.gif")

@@ -52,23 +52,34 @@ def run(args: argparse.Namespace) -> int:
         f"T = {scenario.T:g} s of the scenario's reference"
     )
     b = out["bounds"]
-    rows = [(k, *b[k]) for k in ("unknown", "unknown_rate", "torque_needed", "initial_error")]
-    rows.append(("effort_limit", *robot.effort_limits.tolist()))
+
+    units = {  # by the joints' types: rad or m
+        "unknown": ("rad/s²", "m/s²"), "unknown_rate": ("rad/s³", "m/s³"),
+        "torque_needed": ("N·m", "N"), "initial_error": ("rad", "m"), "effort_limit": ("N·m", "N"),
+    }  # fmt: skip
+    types = robot.joint_types
+
+    def unit(key: str) -> str:
+        rev, pri = units[key]
+        kinds = {"prismatic" if t == "prismatic" else "revolute" for t in types}
+        return " | ".join(u for k, u in (("revolute", rev), ("prismatic", pri)) if k in kinds)
+
+    rows = [(k, unit(k), *b[k]) for k in ("unknown", "unknown_rate", "torque_needed",
+                                          "initial_error")]  # fmt: skip
+    rows.append(("effort_limit", unit("effort_limit"), *robot.effort_limits.tolist()))
     print("\nbounds (per joint):")
-    print(format_table(("bound", *robot.joint_names), rows))
-    print("\ndesigned parameters:")
+    print(format_table(("bound", "unit", *robot.joint_names), rows))
+    print("\ndesigned parameters (one value for every joint, or one per joint):")
     prow = []
     for key, value in out["params"].items():
         arr = np.asarray(value, dtype=float)
         if arr.size == 1:
-            prow.append((key, float(arr.reshape(-1)[0])))
+            prow.append((key, float(arr.reshape(-1)[0]), *[""] * robot.nv))
         elif arr.shape == (robot.nv,):
-            prow.append((key, *arr.tolist()))
+            prow.append((key, "", *arr.tolist()))
         else:
-            prow.append((key, np.round(arr, 4).tolist()))
-    width = max(len(r) for r in prow)
-    prow = [(*r, *([""] * (width - len(r)))) for r in prow]
-    print(format_table(("parameter", *robot.joint_names[: width - 1]), prow))
+            prow.append((key, str(np.round(arr, 4).tolist()), *[""] * robot.nv))
+    print(format_table(("parameter", "every joint", *robot.joint_names), prow))
     for w in out["warnings"]:
         print(f"warning: {w}")
     return 0

@@ -144,7 +144,7 @@ def run(args: argparse.Namespace) -> int:
         if flag:
             from hoctl.viz.meshcat import video
 
-            video.find_renderer()  # one clear line before any work when there is none
+            video.check_prerequisites(name)  # all that is missing, in one line, before any work
             export = video.export_gif if name == "gif" else video.export_mp4
             fps = args.video_fps or (10.0 if name == "gif" else 30.0)
             scene = {k: v for k, v in common.items() if k != "fps"}  # the page's own rate

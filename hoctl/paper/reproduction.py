@@ -212,11 +212,15 @@ def _robustness(report: Report, out: Path, params_files: dict, plants: int, prog
     params = {name: {"params_file": path} for name, path in params_files.items()}
     scenario = scenario.replace(controller_params={**scenario.controller_params, **params})
     backend = "process" if (os.cpu_count() or 1) > 1 else "serial"
+
+    def said(msg: str) -> None:  # the study's own lines ("3/8 jobs"), named as this step's
+        progress(f"robustness: {msg}")
+
     try:
-        res = study(scenario, n=plants, seed=0, backend=backend)
+        res = study(scenario, n=plants, seed=0, backend=backend, progress=said)
     except HoctlError as exc:  # a pool that cannot start (e.g. called from an unguarded script)
         progress(f"robustness: {exc}; running on this process")
-        res = study(scenario, n=plants, seed=0)
+        res = study(scenario, n=plants, seed=0, progress=said)
     files = res.write(out / "robustness", "--scenario scenarios/robustness.toml")
     report.files["robustness study"] = str(files["study"])
     report.files["robustness report"] = str(files["report"])

@@ -378,7 +378,10 @@ def load_robot(
         allow_mesh_dirs=allow_mesh_dirs,
     )
     model = _build_model(doc.xml, where)
-    model.name = src.name
+    # a URDF file's robot is called what its <robot name> says (a bundled or example-robot-data
+    # one by the name it is loaded by); the file's path stays its provenance
+    display = doc.name if src.origin == "urdf" and doc.name else src.name
+    model.name = display
     _check_model_matches(model, doc, where)
     arm = np.array(model.armature, dtype=float)
     for name, value in doc.armature.items():
@@ -405,7 +408,7 @@ def load_robot(
     )
     if locked_ids:
         model = pin.buildReducedModel(model, locked_ids, q_ref)
-        model.name = src.name
+        model.name = display
 
     spec = doc.joint_map
     continuous = tuple(n for n in selected if spec[n].type == "continuous")
@@ -424,7 +427,7 @@ def load_robot(
     lower[unset], upper[unset] = -np.inf, np.inf
     robot = Robot(
         model,
-        name=src.name,
+        name=display,
         position_limits=np.vstack([lower, upper]),
         velocity_limits=np.array([spec[n].velocity for n in selected]),
         effort_limits=np.array([spec[n].effort for n in selected]),

@@ -244,9 +244,11 @@ class _Progress:
             from tqdm import tqdm
         except ImportError:  # pragma: no cover - tqdm is a dependency
             tqdm = None
-        if tqdm is not None:
+        self.tty = sys.stderr.isatty()
+        if tqdm is not None and self.tty:  # a bar on a terminal; a log gets plain lines
             self.bar = tqdm(total=total, initial=initial, desc="tune", unit="it", file=sys.stderr)
         self.t0, self.start, self.total = time.perf_counter(), initial, total
+        self.said = initial
 
     def update(self, nit: int, best: float) -> None:
         if not self.enabled:
@@ -254,14 +256,15 @@ class _Progress:
         if self.bar is not None:
             self.bar.set_postfix(best=f"{best:.5g}")
             self.bar.update(nit - self.bar.n)
-        else:  # pragma: no cover
+            return
+        step = max(1, self.total // 10)  # not a terminal: a line per tenth of the run
+        if nit - self.said >= step or nit == self.total:
             done = nit - self.start
             eta = (time.perf_counter() - self.t0) / max(done, 1) * (self.total - nit)
-            print(
-                f"\rtune {nit}/{self.total} best {best:.5g} ETA {eta:.0f} s",
-                end="",
-                file=sys.stderr,
-            )
+            end = "\r" if self.tty else "\n"
+            print(f"tune {nit}/{self.total} best {best:.5g} ETA {eta:.0f} s", end=end,
+                  file=sys.stderr, flush=True)  # fmt: skip
+            self.said = nit
 
     def close(self) -> None:
         if self.bar is not None:

@@ -22,7 +22,14 @@ from typing import Any
 
 from hoctl.errors import HoctlError, InvalidParameterError
 
-__all__ = ["BROWSERS", "export_gif", "export_mp4", "find_renderer", "render_frames"]
+__all__ = [
+    "BROWSERS",
+    "check_prerequisites",
+    "export_gif",
+    "export_mp4",
+    "find_renderer",
+    "render_frames",
+]
 
 #: Chromium executables looked for on ``PATH``, in order.
 BROWSERS = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
@@ -38,6 +45,17 @@ def find_renderer() -> tuple[str, str]:
     Raises:
         HoctlError: One is missing (the message says what to install).
     """
+    browser, driver, missing = _renderer()
+    if missing:
+        raise HoctlError(
+            f"video export renders the playback in headless Chromium, and {' and '.join(missing)} "
+            f"{'is' if len(missing) == 1 else 'are'} not found: {_INSTALL}."
+        )
+    return str(browser), str(driver)
+
+
+def _renderer() -> tuple[str | None, str | None, list[str]]:
+    """The Chromium and chromedriver found, and the names of those missing."""
     browser = os.environ.get("HOCTL_CHROMIUM") or next(
         (p for p in map(shutil.which, BROWSERS) if p), None
     )
@@ -47,12 +65,55 @@ def find_renderer() -> tuple[str, str]:
         for what, path in (("Chromium", browser), ("chromedriver", driver))
         if not (path and Path(path).is_file() and os.access(path, os.X_OK))
     ]
-    if missing:
-        raise HoctlError(
-            f"video export renders the playback in headless Chromium, and {' and '.join(missing)} "
-            f"{'is' if len(missing) == 1 else 'are'} not found: {_INSTALL}."
+    return browser, driver, missing
+
+
+def check_prerequisites(kind: str = "gif") -> None:
+    """Refuse, in one message, video export without everything it needs: selenium and Pillow
+    (``hoctl[video]``), imageio-ffmpeg for ``"mp4"``, Chromium and chromedriver.
+
+    Raises:
+        HoctlError: Something is missing; the message lists all of it and how to install it.
+    """
+    import importlib.util
+
+    packages = [("selenium", "selenium"), ("PIL", "pillow")]
+    if kind == "mp4":
+        packages.append(("imageio_ffmpeg", "imageio-ffmpeg"))
+    missing_py = [pip for mod, pip in packages if importlib.util.find_spec(mod) is None]
+    missing_sys = _renderer()[2]
+    if not (missing_py or missing_sys):
+        return
+    needs = []
+    if missing_py:
+        needs.append(f"{' and '.join(missing_py)} (pip install 'hoctl[video]')")
+    if missing_sys:
+        needs.append(
+            f"{' and '.join(missing_sys)} (Debian/Ubuntu: apt-get install chromium "
+            "chromium-driver; or name them in HOCTL_CHROMIUM and HOCTL_CHROMEDRIVER)"
         )
-    return str(browser), str(driver)
+    raise HoctlError(
+        f"{kind.upper()} export renders the playback in headless Chromium and lacks "
+        f"{'; and '.join(needs)}."
+    )
+
+
+#: Run in the page before the frames: the controls (the time bar, meshcat's panel, the status
+#: line) hidden, the error strip moved to the bottom edge and the 3-D view shrunk above it, so
+#: that no control is filmed and the strip covers none of the arm.
+_FILM_LAYOUT = """
+for (const id of ['hoctl-bar', 'hoctl-status']) {
+  const e = document.getElementById(id); if (e) e.style.display = 'none';
+}
+document.querySelectorAll('.dg.ac, .dg.main').forEach(e => { e.style.display = 'none'; });
+const strip = document.getElementById('hoctl-strip-box');
+const pane = document.getElementById('meshcat-pane');
+if (strip && !strip.hidden) {
+  strip.style.bottom = '0px';
+  pane.style.height = 'calc(100vh - ' + strip.offsetHeight + 'px)';
+}
+window.dispatchEvent(new Event('resize'));
+"""
 
 
 def _driver(size: tuple[int, int]):
@@ -102,7 +163,12 @@ def _driver(size: tuple[int, int]):
 
 
 def render_frames(
-    results: Any, *, fps: float = 10.0, size: tuple[int, int] = (960, 600), **page_options: Any
+    results: Any,
+    *,
+    fps: float = 10.0,
+    size: tuple[int, int] = (960, 600),
+    progress: bool = True,
+    **page_options: Any,
 ) -> Iterator[Any]:
     """The playback's frames as PIL images: the page rendered at ``t = 0, 1/fps, ...`` up to
     the end of the motion.
@@ -111,6 +177,7 @@ def render_frames(
         results: As for :func:`~hoctl.viz.meshcat.render_html`.
         fps: Frames per second of the video, in (0, 60].
         size: ``(width, height)`` of a frame [px].
+        progress: A bar over the frames on stderr (on a terminal only).
         **page_options: Options of :func:`~hoctl.viz.meshcat.render_html`.
 
     Yields:
@@ -124,7 +191,7 @@ def render_frames(
     width, height = (int(x) for x in size)
     if not (64 <= width <= 4096 and 64 <= height <= 4096):
         raise InvalidParameterError(f"size must be within 64-4096 px, got {size!r}.")
-    find_renderer()  # before any work
+    check_prerequisites("gif")  # before any work
     from io import BytesIO
 
     from PIL import Image
@@ -137,6 +204,7 @@ def render_frames(
         page = Path(tmp) / "page.html"
         page.write_text(html, encoding="utf-8")
         d, profile = _driver((width, height))
+        bar = None
         try:
             d.get(page.as_uri())
             deadline = time.monotonic() + 120
@@ -153,7 +221,14 @@ def render_frames(
                 raise HoctlError(f"the playback page did not load in Chromium: {why}.")
             duration = float(d.execute_script("return hoctlPlayer.duration"))
             n = math.floor(duration * fps + 1e-9) + 1
+            d.execute_script(_FILM_LAYOUT)
+            if progress:
+                from tqdm import tqdm
+
+                bar = tqdm(total=n, desc="frames", unit="frame", leave=False, disable=None)
             for k in range(n):
+                if bar is not None:
+                    bar.update(1)
                 d.execute_script("hoctlPlayer.seek(arguments[0]); hoctlPlayer.render();", k / fps)
                 # two animation frames: the strip's cursor and the labels follow the time
                 d.execute_async_script(
@@ -163,6 +238,8 @@ def render_frames(
                 png = d.get_screenshot_as_png()
                 yield Image.open(BytesIO(png)).convert("RGB")
         finally:
+            if bar is not None:
+                bar.close()
             d.quit()
             shutil.rmtree(profile, ignore_errors=True)
 
@@ -201,18 +278,13 @@ def export_mp4(results: Any, path: str | os.PathLike, *, fps: float = 30.0, **op
     Returns:
         The path written.
     """
-    try:
-        import imageio_ffmpeg
-    except ImportError as exc:
-        raise HoctlError(
-            "MP4 export needs imageio-ffmpeg (it brings ffmpeg): pip install 'hoctl[video]'."
-        ) from exc
+    check_prerequisites("mp4")
+    import imageio_ffmpeg
     import numpy as np
 
     from hoctl._io import atomic_write
 
     path = Path(path)
-    find_renderer()
 
     def write(tmp):
         writer = None
