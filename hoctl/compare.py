@@ -178,10 +178,12 @@ def _compare(scenario, names, out_dir, formats, playback, robot, progress, paper
 
     robot = scenario.load_robot() if robot is None else robot
     results, summaries = {}, {}
+    # every controller built first: a bad parameter is refused before the first run
+    controllers = {name: scenario.controller(name, robot) for name in names}
     for name in names:
         if progress is not None:
             progress(f"simulating {name}")
-        r = scenario.run(name, robot=robot)
+        r = scenario.run(controllers[name], robot=robot)
         results[name] = r
         late = scenario.late_window(float(r.t[-1]))
         summaries[name] = metrics.summary(r, late_start=late)

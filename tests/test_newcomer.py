@@ -326,3 +326,23 @@ def test_a_tool_path_comparison_leads_with_the_tool_error_and_names_figures_by_q
     names = sorted(p.name for p in out.glob("*.png"))
     assert names == ["joint_errors.png", "joint_positions.png", "joint_torques.png",
                      "joint_velocities.png", "tool_error.png", "tool_path.png"]  # fmt: skip
+
+
+def test_compare_takes_controller_parameters_and_refuses_bad_ones_before_running(tmp_path, capsys):
+    out = tmp_path / "c"
+    args = ["compare", "--T", "0.5", "--controllers", "pd", "smc", "--no-playback", "--json"]
+    assert main([*args, "--param", "pd.kp=10", "--param", "smc.epsilon=3",
+                 "--out", str(out)]) == 0  # fmt: skip
+    with_params = json.loads(capsys.readouterr().out)["metrics"]
+    assert main([*args, "--out", str(tmp_path / "d")]) == 0
+    default = json.loads(capsys.readouterr().out)["metrics"]
+    assert with_params["pd"]["rmse"] != default["pd"]["rmse"]
+    from hoctl.sim.result import SimResult
+
+    assert SimResult.load(out / "results" / "smc.npz").meta["params"]["epsilon"] == 3
+    for bad, says in (("foo.x=1", "names no controller"), ("smcx=1", "needs NAME.KEY=VALUE"),
+                      ("smc.nope=1", "unknown parameter(s) ['nope']")):  # fmt: skip
+        assert main([*args, "--param", bad, "--out", str(tmp_path / "e")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and says in err[0], err  # no "simulating" line before it
+        assert not (tmp_path / "e").exists()

@@ -36,9 +36,34 @@ def register(sub) -> None:
     p.add_argument("--svg", action="store_true", help="also write the figures as SVG")
     p.add_argument("--no-playback", action="store_true", help="skip the playback HTML")
     p.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
+    p.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME.KEY=VALUE",
+        help="a parameter of controller NAME (JSON value), e.g. --param smc.epsilon=5; as a "
+        "scenario file's [params.NAME]",
+    )
     add_save_scenario_option(p)
     add_import_option(p)
     p.set_defaults(run=run)
+
+
+def _controller_params(scenario, pairs: list[str]) -> dict:
+    """The scenario's ``controller_params`` with ``--param NAME.KEY=VALUE`` over them."""
+    from hoctl.cli._scenario import _pairs
+    from hoctl.controllers import available_controllers
+
+    known = set(available_controllers())
+    out = {k: dict(v) for k, v in scenario.controller_params.items()}
+    for pair in pairs:
+        name, dot, rest = pair.partition(".")
+        if not dot or "=" not in rest or name not in known:
+            why = (f"names no controller ({name!r} is not one; see hoctl simulate --list)"
+                   if dot and "=" in rest else "needs NAME.KEY=VALUE")  # fmt: skip
+            raise InvalidParameterError(f"--param {pair!r} {why}, e.g. --param smc.epsilon=5.")
+        out.setdefault(name, {}).update(_pairs([rest], f"--param {name}"))
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
@@ -49,6 +74,8 @@ def run(args: argparse.Namespace) -> int:
     if twice:
         raise InvalidParameterError(f"--controllers lists {twice} more than once.")
     scenario = scenario_from_args(args)
+    if args.param:
+        scenario = scenario.replace(controller_params=_controller_params(scenario, args.param))
     if args.save_scenario:
         from hoctl._io import check_writable
 
