@@ -26,13 +26,8 @@ def test_every_example_has_a_fast_mode():
     assert set(EXAMPLES) == set(FAST)
 
 
-#: Examples whose run repeats a slow test's (the quick reproduction) or starts Ray.
-SLOW = {"paper_reproduction.py", "tuning_on_ray.py"}
-
-
-@pytest.mark.parametrize(
-    "name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW else n for n in EXAMPLES]
-)
+@pytest.mark.slow  # end-to-end runs of whole scripts (one repeats the quick reproduction)
+@pytest.mark.parametrize("name", EXAMPLES)
 def test_example_runs(name, tmp_path):
     if name == "tuning_on_ray.py":
         pytest.importorskip("ray")

@@ -164,7 +164,7 @@ if __name__ == "__main__":  # pragma: no cover
 def _allow_mesh_dirs(dirs) -> None:
     """``--allow-mesh-dir``: the folders go to the environment every robot loader reads (worker
     processes included)."""
-    from hoctl.robot.urdf import MESH_DIRS_ENV
+    from hoctl.robot.meshes import MESH_DIRS_ENV
 
     _prepend_folders(MESH_DIRS_ENV, dirs, "--allow-mesh-dir", absolute=False)
 

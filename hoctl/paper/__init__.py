@@ -7,15 +7,10 @@ This wing only imports downward (robot, controllers, simulation, optimisers, tun
 below it imports it.
 """
 
-from hoctl.paper.report import Claim, Report
-from hoctl.paper.reproduction import reproduce
-from hoctl.paper.scenario import (
-    PAPER_CONTROLLERS,
-    PAPER_SMC_EPSILON,
-    paper_scenario,
-    robustness_scenario,
-)
-from hoctl.paper.table2 import PAPER_TABLE2, Table2Protocol, Table2Result, run_table2
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
 
 __all__ = [
     "PAPER_CONTROLLERS",
@@ -30,3 +25,44 @@ __all__ = [
     "robustness_scenario",
     "run_table2",
 ]
+
+#: Names and their modules, imported on first use: ``paper_scenario`` does not import the
+#: reproduction, Table 2 or the optimisers.
+_LAZY = {
+    "Claim": "hoctl.paper.report",
+    "Report": "hoctl.paper.report",
+    "reproduce": "hoctl.paper.reproduction",
+    "PAPER_CONTROLLERS": "hoctl.paper.scenario",
+    "PAPER_SMC_EPSILON": "hoctl.paper.scenario",
+    "paper_scenario": "hoctl.paper.scenario",
+    "robustness_scenario": "hoctl.paper.scenario",
+    "PAPER_TABLE2": "hoctl.paper.table2",
+    "Table2Protocol": "hoctl.paper.table2",
+    "Table2Result": "hoctl.paper.table2",
+    "run_table2": "hoctl.paper.table2",
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'hoctl.paper' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
+
+
+if TYPE_CHECKING:  # pragma: no cover
+    from hoctl.paper.report import Claim, Report
+    from hoctl.paper.reproduction import reproduce
+    from hoctl.paper.scenario import (
+        PAPER_CONTROLLERS,
+        PAPER_SMC_EPSILON,
+        paper_scenario,
+        robustness_scenario,
+    )
+    from hoctl.paper.table2 import PAPER_TABLE2, Table2Protocol, Table2Result, run_table2

@@ -44,15 +44,24 @@ def cache_enabled() -> bool:
 @cache
 def _code_digest() -> str:
     """The versions and validating source the entries depend on."""
+    import importlib.util
     from importlib import metadata
 
     from hoctl import __version__
 
     digest = hashlib.sha256(f"{_SCHEMA} {__version__}".encode())
-    try:
-        digest.update(metadata.version("yourdfpy").encode())
-    except metadata.PackageNotFoundError:  # pragma: no cover - a dependency
-        pass
+    # yourdfpy's installed version, by its module file (path, size, mtime): what a reinstall
+    # changes, read in microseconds (importlib.metadata scans every distribution: ~0.1 s)
+    spec = importlib.util.find_spec("yourdfpy")
+    origin = getattr(spec, "origin", None)
+    if origin:
+        st = os.stat(origin)
+        digest.update(f"{origin} {st.st_size} {st.st_mtime_ns}".encode())
+    else:  # pragma: no cover - a dependency
+        try:
+            digest.update(metadata.version("yourdfpy").encode())
+        except metadata.PackageNotFoundError:
+            pass
     here = Path(__file__).resolve().parent
     for module in ("urdf.py", "urdf_checks.py", "_checks.py", "urdf_cache.py"):
         try:

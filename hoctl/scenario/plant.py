@@ -44,7 +44,7 @@ class PlantChoice:
     timestep: float | None = None
 
     def __post_init__(self) -> None:
-        from hoctl.sim.mujoco.plant import MUJOCO_INTEGRATORS
+        from hoctl.sim.mujoco import MUJOCO_INTEGRATORS
 
         if self.kind not in PLANT_KINDS:
             raise InvalidParameterError(

@@ -5,8 +5,38 @@ reader, or from an MJCF file of the same arm — under hoctl's controllers. Impo
 does not import ``mujoco``; building a plant does.
 """
 
-from hoctl.sim.mujoco.build import require_mujoco
-from hoctl.sim.mujoco.mapping import JointMap
-from hoctl.sim.mujoco.plant import MUJOCO_INTEGRATORS, MujocoPlant
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+#: MuJoCo's integrators a plant may use (the first is the default).
+MUJOCO_INTEGRATORS = ("rk4", "implicitfast", "implicit", "euler")
 
 __all__ = ["MUJOCO_INTEGRATORS", "JointMap", "MujocoPlant", "require_mujoco"]
+
+#: Names and their modules, imported on first use (a run on hoctl's plant imports none).
+_LAZY = {
+    "JointMap": "hoctl.sim.mujoco.mapping",
+    "MujocoPlant": "hoctl.sim.mujoco.plant",
+    "require_mujoco": "hoctl.sim.mujoco.build",
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'hoctl.sim.mujoco' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
+
+
+if TYPE_CHECKING:  # pragma: no cover
+    from hoctl.sim.mujoco.build import require_mujoco
+    from hoctl.sim.mujoco.mapping import JointMap
+    from hoctl.sim.mujoco.plant import MujocoPlant

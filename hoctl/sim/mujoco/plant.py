@@ -16,6 +16,7 @@ import numpy as np
 
 from hoctl.errors import InvalidParameterError, ShapeError
 from hoctl.robot import Robot
+from hoctl.sim.mujoco import MUJOCO_INTEGRATORS
 from hoctl.sim.mujoco.build import TINY_INERTIA as TINY
 from hoctl.sim.mujoco.build import from_mjcf, from_robot, require_mujoco
 from hoctl.sim.mujoco.mapping import (
@@ -28,9 +29,6 @@ from hoctl.sim.mujoco.mapping import (
 from hoctl.sim.plant import RobotPlant
 
 __all__ = ["MUJOCO_INTEGRATORS", "MujocoPlant"]
-
-#: MuJoCo's integrators by the names hoctl takes.
-MUJOCO_INTEGRATORS = ("rk4", "implicitfast", "implicit", "euler")
 
 
 def _contiguous(idx: np.ndarray) -> bool:
