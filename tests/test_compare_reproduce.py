@@ -31,8 +31,10 @@ def test_paper_figures(runs, number):
     assert fig._suptitle.get_text().startswith(f"Figure {number}.")
     if number == 5:  # errors falling from 1e-1 to 1e-10: a log scale, no zoom needed
         assert axes[0].get_yscale() == "log" and len(fig.axes) == 3
-    else:  # a late-window panel beside each panel, not over the data
-        assert len(fig.axes) == 6 and fig.axes[1].get_xlim()[0] == pytest.approx(2.0)
+    else:  # a zoom panel beside each panel, not over the data: positions' and velocities'
+        # on the transient (t ≤ 1 s), the torques' on the late window (t ≥ 2 s)
+        start = 2.0 if number == 7 else 0.0
+        assert len(fig.axes) == 6 and fig.axes[1].get_xlim()[0] == pytest.approx(start)
         assert not axes[0].child_axes
 
 

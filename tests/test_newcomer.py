@@ -346,3 +346,23 @@ def test_compare_takes_controller_parameters_and_refuses_bad_ones_before_running
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and says in err[0], err  # no "simulating" line before it
         assert not (tmp_path / "e").exists()
+
+
+def test_position_zooms_show_the_transient_and_torque_zooms_the_late_window():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hoctl.paper import paper_scenario
+    from hoctl.viz import plots
+
+    r = paper_scenario(T=4.0).run("smc")
+    for kind, xlim, title in (("position", (0.0, 1.0), "t ≤ 1 s"),
+                              ("velocity", (0.0, 1.0), "t ≤ 1 s"),
+                              ("torque", (2.0, 4.0), "t ≥ 2 s")):  # fmt: skip
+        fig, _ = plots.plot_results([r], kind)
+        side = [a for a in fig.axes if a.get_title() == title]
+        assert side, (kind, [a.get_title() for a in fig.axes])
+        assert side[0].get_xlim() == pytest.approx(xlim), kind
+        plt.close(fig)

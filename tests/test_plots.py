@@ -78,7 +78,7 @@ def test_layout_keeps_the_data_visible(paper, arm, single):
         assert legend.y0 >= box.y1 - 1  # above every panel
     main, side = fig.axes[0], fig.axes[1]
     assert side.get_window_extent(renderer).x0 > main.get_window_extent(renderer).x1
-    assert side.get_xlim() == pytest.approx((2.0, 3.0))
+    assert side.get_xlim() == pytest.approx((0.0, 1.0))  # a position zoom: the transient
     title = fig._suptitle.get_text()
     assert title == "Joint positions — three_joint_arm" and "Figure" not in title
 

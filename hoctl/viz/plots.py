@@ -2,10 +2,11 @@
 path and error, the paper's Figures 4–7, convergence curves.
 
 :func:`plot_results` is the one plotting function of results (``SimResult.plot`` calls it): one
-row of panels per joint, each with a zoom panel on the late window beside it (never over the
-data), the legend above the panels, the same colour for a controller in every plot and in the
-playback (:func:`hoctl.viz.colors.assign_colors`), errors spanning decades on a log scale, titles
-naming the quantity and the robot. Every function returns the figure and its axes.
+row of panels per joint, each with a zoom panel beside it (never over the data: the transient of
+positions and velocities, the late window of errors and torques), the legend above the panels,
+the same colour for a controller in every plot and in the playback
+(:func:`hoctl.viz.colors.assign_colors`), errors spanning decades on a log scale, titles naming
+the quantity and the robot. Every function returns the figure and its axes.
 """
 
 from __future__ import annotations
@@ -197,7 +198,9 @@ def plot_results(
         joints: Joint indices to draw (default: all).
         log: Plot ``|y|`` on a log scale (default: for errors that fall by more than two
             decades, which a linear scale would show as a flat zero).
-        zoom: A panel on ``t >= late_start`` beside each panel (default: on linear scales).
+        zoom: A zoom panel beside each panel (default: on linear scales): the transient
+            ``t ≤ min(1, late_start / 2)`` of positions and velocities, the late window
+            ``t >= late_start`` of the other kinds.
         late_start: Start of the late window [s].
         robot: The robot (``"ee"``/``"ee_path"``; default: loaded from the result's record).
         frame: The tool frame (default: the result's, else the robot's tool frame).
@@ -242,6 +245,19 @@ def plot_results(
     if zoom is None:
         zoom = not log
     zoom = zoom and rl.t[-1] > late_start and axes is None
+    # positions and velocities: the zoom shows the transient, where the controllers differ
+    # (their late curves lie on the reference, as the main panel shows); errors and torques:
+    # the late window, where the error's size and the torque's chattering are read
+    if kind in ("position", "velocity"):
+        w0, w1 = float(rl.t[0]), float(rl.t[0]) + min(1.0, 0.5 * late_start)
+        zoom_title = f"t ≤ {w1:g} s"
+    else:
+        w0, w1 = late_start, float(rl.t[-1])
+        zoom_title = f"t ≥ {late_start:g} s"
+
+    def window(t: np.ndarray) -> np.ndarray:
+        return (t >= w0 - 1e-12) & (t <= w1 + 1e-12)
+
     fig, main, side = _layout(plt, len(idx), zoom, axes, len(names))
     floor = 1e-16
     for row, j in enumerate(idx):
@@ -250,7 +266,7 @@ def plot_results(
             yy = np.maximum(np.abs(y), floor) if log else y
             # thick lines first, thin ones over them: coinciding curves stay visible
             lw = max(0.7, 1.8 - 0.3 * k)
-            for a, m in ((ax, slice(None)), (side[row] if zoom else None, r.t >= late_start)):
+            for a, m in ((ax, slice(None)), (side[row] if zoom else None, window(r.t))):
                 if a is not None:
                     a.plot(r.t[m], yy[m], color=cols[k], lw=lw, zorder=2 + k, label=names[k])
         if reference and kind in ("position", "velocity") and not log:
@@ -259,9 +275,9 @@ def plot_results(
                 if a is not None:
                     a.plot(rl.t, ref, "k--", lw=0.9, zorder=10, label="reference")
         if zoom:
-            late = [y[r.t >= late_start] for r, y in zip(runs, panels[j], strict=True)]
+            late = [y[window(r.t)] for r, y in zip(runs, panels[j], strict=True)]
             if reference and kind in ("position", "velocity") and not log:
-                late.append(ref[rl.t >= late_start])
+                late.append(ref[window(rl.t)])
             _fit_y(side[row], late)
         if log:
             ax.set_yscale("log")
@@ -270,11 +286,11 @@ def plot_results(
         ax.set_xlim(rl.t[0], max(r.t[-1] for r in runs))
         ax.grid(alpha=0.3, which="both")
         if zoom:
-            side[row].set_xlim(late_start, rl.t[-1])
+            side[row].set_xlim(w0, w1)
             side[row].grid(alpha=0.3)
             side[row].tick_params(labelsize=7)
             if row == 0:
-                side[row].set_title(f"t ≥ {late_start:g} s", fontsize=8)
+                side[row].set_title(zoom_title, fontsize=8)
     if axes is None:
         for a in [*main[:-1], *(side[:-1] if zoom else [])]:
             a.tick_params(labelbottom=False)
