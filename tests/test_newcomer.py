@@ -366,3 +366,20 @@ def test_position_zooms_show_the_transient_and_torque_zooms_the_late_window():
         assert side, (kind, [a.get_title() for a in fig.axes])
         assert side[0].get_xlim() == pytest.approx(xlim), kind
         plt.close(fig)
+
+
+def test_a_robustness_report_says_which_controllers_run_at_their_effort_limit():
+    from hoctl.paper import robustness_scenario
+    from hoctl.robustness import study
+
+    res = study(robustness_scenario().replace(T=1.0), n=3, controllers=["smc", "hosmc-nna"], seed=0)
+    summ = res.summary()
+    for c in ("smc", "hosmc-nna"):
+        hit = sum(r["saturated"] > 0 for r in res.outcomes[c])
+        assert summ[c]["saturated_plants"] == hit
+    report = res.report()
+    assert "| at the effort limit |" in report
+    limited = [c for c in ("smc", "hosmc-nna") if summ[c]["saturated_plants"]]
+    assert limited, "the robustness scenario drives these laws to their limits"
+    for c in limited:
+        assert f"{c} reaches its effort limit on {summ[c]['saturated_plants']} of 3" in report

@@ -240,6 +240,8 @@ class StudyResult:
                 "p95_max_error_late": _p95(late),
                 "median_late_score": float(np.median(score)),
                 "worst": worst,
+                "saturated_plants": sum(r.get("saturated", 0.0) > 0 for r in rows),
+                "median_saturated": float(np.median([r.get("saturated", 0.0) for r in rows])),
             }
             if "max_error_late_m" in keys:
                 out[name]["p95_max_error_late_m"] = _p95(
@@ -265,8 +267,8 @@ class StudyResult:
         lines = [
             f"| controller | success | median RMSE [rad] | median late max [rad]{rev} | 95th "
             "pct late max [rad] | median TV [N·m/s] | median peak τ [N·m] |"
-            f"{extra} worst sample |",
-            "|---|---:|---:|---:|---:|---:|---:|" + ("---:|" * 3 if both else "") + "---:|",
+            f"{extra} at the effort limit | worst sample |",
+            "|---|---:|---:|---:|---:|---:|---:|" + ("---:|" * 3 if both else "") + "---:|---:|",
         ]
         for c in self.ranking(summ):
             s = summ[c]
@@ -280,7 +282,7 @@ class StudyResult:
                 f"| {c} | {s['success']}/{s['n']} | {s['median_rmse']:.3g} | "
                 f"{s['median_max_error_late']:.3g} | {s['p95_max_error_late']:.3g} | "
                 f"{s['median_tv_rate_late']:.3g} | {s['median_peak_torque']:.3g} |{more} "
-                f"{s['worst']} |"
+                f"{s['saturated_plants']}/{s['n']} plants | {s['worst']} |"
             )
         return "\n".join(lines)
 
@@ -308,6 +310,16 @@ class StudyResult:
             "",
             self.ranking_table(summ),
         ]
+        limited = [c for c in order if summ[c]["saturated_plants"]]
+        if limited:
+            each = "; ".join(
+                f"{c} reaches its effort limit on {summ[c]['saturated_plants']} of "
+                f"{summ[c]['n']} plants (a median {100 * summ[c]['median_saturated']:.3g} % of "
+                "the control steps on its most saturated joint)"
+                for c in limited
+            )
+            lines += ["", f"Saturation: {each}. On those plants the errors are a saturated "
+                      "loop's, not the law's alone."]  # fmt: skip
         lines += ["", "Worst samples, each re-run alone by its command:", ""]
         for c in order:
             w = summ[c]["worst"]
