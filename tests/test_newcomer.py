@@ -383,3 +383,21 @@ def test_a_robustness_report_says_which_controllers_run_at_their_effort_limit():
     assert limited, "the robustness scenario drives these laws to their limits"
     for c in limited:
         assert f"{c} reaches its effort limit on {summ[c]['saturated_plants']} of 3" in report
+
+
+def test_home_keeps_every_joint_inside_its_limits(tmp_path):
+    from hoctl.scenario import load_scenario
+
+    path = tmp_path / "s.toml"
+    path.write_text(f'T = 1\nuncertainty = "exact"\ndesign = true\n[robot]\nname = "{SCARA}"\n'
+                    '[reference]\namplitude = 0.01\n[initial]\nerror = 0.0\n')  # fmt: skip
+    sc = load_scenario(path)
+    arm = sc.load_robot()
+    home = sc.home(arm)
+    np.testing.assert_array_equal(home, [0.0, 0.0, -0.1, 0.0])  # the quill's top stop is 0
+    r = sc.run("computed-torque", arm)
+    assert not r.limits_violated and not r.diverged
+    zero = load_scenario(path).replace(
+        reference=sc.reference.__class__(offset="zero", amplitude=0.01)
+    )
+    assert zero.home(arm)[2] == 0.0  # "zero" is taken as given

@@ -43,7 +43,7 @@ class ReferenceSection(ABC):
             if self.offset == "zero":
                 return np.zeros(robot.nv)
             if self.offset == "home":
-                return _home_posture(robot)
+                return inside_limits(robot, _home_posture(robot))
             raise InvalidParameterError(
                 f"offset must be 'home', 'zero' or n positions, got {self.offset!r}."
             )
@@ -176,6 +176,21 @@ def _numbers(value, key: str) -> np.ndarray:
 REFERENCE_SECTIONS: dict[str, type[ReferenceSection]] = {
     cls.kind: cls for cls in (SinusoidSection, QuinticSection, ViaPointsSection)
 }
+
+
+#: How far inside its limits a joint's "home" must be, as a fraction of its range.
+HOME_MARGIN = 0.05
+
+
+def inside_limits(robot, q: np.ndarray) -> np.ndarray:
+    """``q`` with each joint that lies outside its limits, or within :data:`HOME_MARGIN` of its
+    range from one, moved to the middle of its range (a prismatic quill whose zero is its top
+    stop, a Panda elbow whose zero is outside [-3.07, -0.07]); the other joints unchanged."""
+    lo, hi = np.asarray(robot.position_limits, dtype=float)
+    finite = np.isfinite(lo) & np.isfinite(hi)
+    margin = np.where(finite, HOME_MARGIN * (hi - lo), 0.0)
+    out = (q < lo + margin) | (q > hi - margin)
+    return np.where(finite & out, 0.5 * (lo + hi), q)
 
 
 def _home_posture(robot) -> np.ndarray:
