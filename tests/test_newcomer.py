@@ -401,3 +401,16 @@ def test_home_keeps_every_joint_inside_its_limits(tmp_path):
         reference=sc.reference.__class__(offset="zero", amplitude=0.01)
     )
     assert zero.home(arm)[2] == 0.0  # "zero" is taken as given
+
+
+def test_a_scenario_file_can_let_a_reference_leave_the_limits(tmp_path):
+    from hoctl.errors import HoctlError
+    from hoctl.scenario import load_scenario
+
+    text = 'T = 2\n[reference]\noffset = "zero"\namplitude = 3.0\n'  # beyond joint 2's ±1.57
+    (tmp_path / "a.toml").write_text(text)
+    (tmp_path / "b.toml").write_text("check_limits = false\n" + text)
+    with pytest.raises(HoctlError, match="limit"):
+        load_scenario(tmp_path / "a.toml").run("pd")
+    r = load_scenario(tmp_path / "b.toml").run("pd")  # runs, and says it left them
+    assert r.limits_violated or r.diverged

@@ -110,6 +110,7 @@ def test_quintic_end_points_of_the_wrong_length(arm):
 _TOP_SAMPLES = {
     "name": "all keys", "T": 1.0, "dt": 0.001, "control_dt": 0.002, "integrator": "euler",
     "uncertainty": "exact", "late_start": 0.5, "design": False, "controllers": ["pd"],
+    "check_limits": False,
     "import": [], "robot.name": "three_joint_arm", "robot.joints": ["joint1", "joint2", "joint3"],
     "robot.fixed_base": False, "robot.armature": {"joint1": 0.01}, "disturbance.scale": 0.02,
     "reference.type": "sinusoid", "reference.offset": "zero", "initial.error": 0.05,

@@ -32,7 +32,7 @@ def _scenarios():
         actuator=Actuator(delay=1, lag=0.003), payload_change=PayloadChange(t=0.2, mass=0.4),
         friction=Friction(damping={"joint1": 0.5}, coulomb=0.1, velocity_scale=0.02),
         friction_compensation="off", controller_params={"smc": {"epsilon": [5.0, 6.0, 7.0]}},
-        controllers=("smc", "pd"), name='a "quoted" name',
+        controllers=("smc", "pd"), name='a "quoted" name', check_limits=False,
     )  # fmt: skip
     yield (
         "a circle on the panda",

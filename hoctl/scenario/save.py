@@ -102,6 +102,8 @@ def scenario_toml(scenario, *, comment: str | None = None) -> str:
         "design": bool(s.design),
         "controllers": list(s.controllers),
     }
+    if not s.check_limits:
+        top["check_limits"] = False
     if s.imports:
         top["import"] = list(s.imports)
     lines += [f"{_key(k)} = {_value(v, k)}" for k, v in top.items() if v is not None]

@@ -91,6 +91,9 @@ class Scenario:
         plant: The plant the runs step (:class:`~hoctl.scenario.plant.PlantChoice`): hoctl's
             Pinocchio plant of the robot (default), or MuJoCo's model of its URDF or of an MJCF
             file. The controllers are designed on the robot either way.
+        check_limits: Refuse, before a run, a reference that leaves the URDF's position limits
+            (``simulate(check_limits=...)``); ``False`` runs it (the run is still flagged when
+            the arm leaves them).
     """
 
     robot: str = "three_joint_arm"
@@ -118,6 +121,7 @@ class Scenario:
     friction: Any = "urdf"
     friction_compensation: str = "on"
     plant: PlantChoice = field(default_factory=PlantChoice)
+    check_limits: bool = True
 
     def __post_init__(self) -> None:
         self._import_controllers()
@@ -399,6 +403,7 @@ class Scenario:
             "T": self.T,
             "dt": self.dt,
             "control_dt": self.control_dt,
+            "check_limits": self.check_limits,
             "disturbance": self.disturbance_for(robot),
             "q0": q0,
             "dq0": dq0,

@@ -305,6 +305,7 @@ def scenario_from_dict(
         )
     late_start = top.number("late_start", 2.0)
     design = top.get("design", bool, False, what="true or false")
+    check_limits = top.get("check_limits", bool, True, what="true or false")
 
     rob = top.table_of("robot")
     robot = rob.get("name", str, "three_joint_arm")
@@ -400,6 +401,7 @@ def scenario_from_dict(
         friction=friction,
         friction_compensation=compensation,
         plant=plant,
+        check_limits=check_limits,
     )
 
 
