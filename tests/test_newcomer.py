@@ -414,3 +414,13 @@ def test_a_scenario_file_can_let_a_reference_leave_the_limits(tmp_path):
         load_scenario(tmp_path / "a.toml").run("pd")
     r = load_scenario(tmp_path / "b.toml").run("pd")  # runs, and says it left them
     assert r.limits_violated or r.diverged
+
+
+def test_pd_is_not_drawn_pure_black_in_3d():
+    from hoctl.viz.colors import assign_colors, parse_color, shaded
+
+    black = parse_color(assign_colors(["pd", "smc"])[0])
+    assert black == (0.0, 0.0, 0.0)  # the plots' PD
+    assert shaded(black) == pytest.approx((0.3, 0.3, 0.3))  # its arm: a lit dark grey
+    orange = parse_color("orange")
+    assert shaded(orange) == orange

@@ -28,6 +28,7 @@ __all__ = [
     "css_color",
     "hex_color",
     "parse_color",
+    "shaded",
 ]
 
 #: Arm colours of several results, in order (Okabe–Ito, distinguishable with colour blindness).
@@ -114,6 +115,15 @@ OWN_COLORS = ("own", "urdf", "robot")
 
 def _rgb(v: int) -> tuple[float, float, float]:
     return ((v >> 16) / 255.0, ((v >> 8) & 255) / 255.0, (v & 255) / 255.0)
+
+
+def shaded(rgb: tuple[float, float, float] | None) -> tuple[float, float, float] | None:
+    """``rgb`` as a 3-D arm's tint: a colour too dark to show shading (black, PD's in the plots:
+    every channel below 0.25) is lifted to a dark grey of the same hue, so that the lit links of
+    the arm stay visible against the background; other colours unchanged."""
+    if rgb is None or max(rgb) >= 0.25:
+        return rgb
+    return tuple(0.3 + 0.7 * c for c in rgb)
 
 
 def parse_color(spec: Any) -> tuple[float, float, float] | None:

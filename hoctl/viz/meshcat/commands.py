@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from hoctl.errors import HoctlError
-from hoctl.viz.colors import GHOST_COLOR, GHOST_OPACITY, css_color, hex_color
+from hoctl.viz.colors import GHOST_COLOR, GHOST_OPACITY, css_color, hex_color, shaded
 from hoctl.viz.meshcat.geometry import (
     EXT_FLOAT32,
     positions_attribute,
@@ -54,8 +54,8 @@ def _colmajor(m: np.ndarray) -> list[float]:
 
 
 def _arm_materials(arm: Arm, g: int) -> dict:
-    if arm.color is not None:
-        return _material(arm.color, arm.opacity, arm.layer)
+    if arm.color is not None:  # black (PD's) lit as a dark grey, or its links show no shading
+        return _material(shaded(arm.color), arm.opacity, arm.layer)
     rgba = arm.visual.colors[g]
     return _material(rgba[:3], min(arm.opacity, rgba[3] if len(rgba) > 3 else 1.0), arm.layer)
 
