@@ -424,3 +424,21 @@ def test_pd_is_not_drawn_pure_black_in_3d():
     assert shaded(black) == pytest.approx((0.3, 0.3, 0.3))  # its arm: a lit dark grey
     orange = parse_color("orange")
     assert shaded(orange) == orange
+
+
+def test_a_chattering_torque_is_drawn_translucent_under_the_others():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hoctl.paper import paper_scenario
+    from hoctl.viz import plots
+
+    sc = paper_scenario(T=3.0)
+    runs = [sc.run("smc"), sc.run("hosmc-nna")]
+    fig, axes = plots.plot_results(runs, "torque", labels=["smc", "hosmc-nna"])
+    lines = {ln.get_label(): ln for ln in axes[0].get_lines()}
+    assert lines["smc"].get_alpha() == pytest.approx(0.45) and lines["smc"].get_zorder() == 1
+    assert lines["hosmc-nna"].get_alpha() is None and lines["hosmc-nna"].get_zorder() > 1
+    plt.close(fig)

@@ -135,6 +135,20 @@ def _series(runs, kind: str, robot, frame) -> tuple[list[list[np.ndarray]], list
     return [[d[:, j] for d in data] for j in range(cols)], names, kind
 
 
+def _chattering(runs, series, late_start: float) -> set[int]:
+    """The runs whose torque chatters next to the others: a late total variation rate more
+    than 10× the smallest of the runs' (with two runs or more)."""
+    if len(runs) < 2:
+        return set()
+    tv = []
+    for r, y in zip(runs, series, strict=True):
+        m = r.t >= late_start
+        span = float(r.t[m][-1] - r.t[m][0]) if m.sum() > 1 else 0.0
+        tv.append(float(np.abs(np.diff(y[m])).sum()) / span if span > 0 else 0.0)
+    low = min(tv)
+    return {k for k, v in enumerate(tv) if v > 10.0 * low and v > 0}
+
+
 #: A revolute joint's units in the y labels, and a prismatic joint's.
 _PRISMATIC_UNITS = (("[rad/s]", "[m/s]"), ("[rad]", "[m]"), ("[N·m]", "[N]"))
 
@@ -262,13 +276,16 @@ def plot_results(
     floor = 1e-16
     for row, j in enumerate(idx):
         ax = main[row]
+        chatter = _chattering(runs, panels[j], late_start) if kind == "torque" else set()
         for k, (r, y) in enumerate(zip(runs, panels[j], strict=True)):
             yy = np.maximum(np.abs(y), floor) if log else y
-            # thick lines first, thin ones over them: coinciding curves stay visible
+            # thick lines first, thin ones over them: coinciding curves stay visible; a
+            # chattering torque's band is drawn translucent, under the others
             lw = max(0.7, 1.8 - 0.3 * k)
+            style = {"alpha": 0.45, "zorder": 1} if k in chatter else {"zorder": 2 + k}
             for a, m in ((ax, slice(None)), (side[row] if zoom else None, window(r.t))):
                 if a is not None:
-                    a.plot(r.t[m], yy[m], color=cols[k], lw=lw, zorder=2 + k, label=names[k])
+                    a.plot(r.t[m], yy[m], color=cols[k], lw=lw, label=names[k], **style)
         if reference and kind in ("position", "velocity") and not log:
             ref = (rl.q_ref if kind == "position" else rl.dq_ref)[:, j]
             for a in (ax, side[row] if zoom else None):
