@@ -11,7 +11,8 @@ __all__ = ["STYLE", "markdown_html"]
 #: The reports' CSS.
 STYLE = (
     "body{font-family:sans-serif;max-width:1100px;margin:2em auto}td,th{border:1px solid #ccc;"
-    "padding:4px;vertical-align:top}table{border-collapse:collapse}"
+    "padding:4px;vertical-align:top}table{border-collapse:collapse;display:block;max-width:100%;"
+    "overflow-x:auto}"
     "tr.ok td:first-child{color:#080}tr.no td:first-child{color:#b00;font-weight:bold}"
     "img{max-width:100%}pre{white-space:pre-wrap}td.mj-ok{color:#080}td.mj-no{color:#b00}"
 )

@@ -138,6 +138,8 @@ def test_reproduce_quick(tmp_path, capsys):
         else:
             assert c["mujoco"] is None, text
     md = (out / "report.md").read_text()
+    for name in ("report.md", "comparison/metrics.md", "robustness/report.md"):
+        assert gfm_table_problems((out / name).read_text()) == [], name  # valid GitHub tables
     assert "| | paper | claim | measured by hoctl | on MuJoCo |" in md
     assert "9 of 9 verdicts are the same on both simulators" in md
     assert "on MuJoCo: holds (9 of 9 cases)" in printed
@@ -148,3 +150,52 @@ def test_reproduce_quick(tmp_path, capsys):
     assert html.count("data:image/png;base64,") >= 5
     assert "reproduced" in (out / "report.md").read_text()
     assert not [p for p in Path(out).rglob(".*tmp")]
+
+
+def gfm_table_problems(markdown: str) -> list[str]:
+    """What would break GitHub's rendering of the Markdown's pipe tables: a row whose cell count
+    (split on unescaped ``|``; a pipe inside a code span splits a cell too) differs from its
+    header's, or a header without its delimiter row."""
+    import re
+
+    problems, block = [], []
+
+    def cells(row: str) -> int:
+        row = row.strip()
+        row = row[1:] if row.startswith("|") else row
+        row = row[:-1] if row.endswith("|") and not row.endswith("\\|") else row
+        return len(re.split(r"(?<!\\)\|", row))
+
+    def check(rows):
+        if len(rows) < 2 or not re.fullmatch(r"\|?(\s*:?-+:?\s*\|)+\s*:?-*:?\s*\|?", rows[1]):
+            problems.append(f"no delimiter row under {rows[0][:60]!r}")
+            return
+        want = cells(rows[0])
+        for r in rows[1:]:
+            if cells(r) != want:
+                problems.append(f"{cells(r)} cells where the header has {want}: {r[:80]!r}")
+
+    for line in [*markdown.splitlines(), ""]:
+        if line.lstrip().startswith("|"):
+            block.append(line)
+        elif block:
+            check(block)
+            block = []
+    return problems
+
+
+def test_the_table_checker_finds_an_unescaped_pipe():
+    good = "| a | b |\n|---|---:|\n| max \\|e\\| | 1 |\n"
+    bad = "| a | b |\n|---|---:|\n| max |e| | 1 |\n"
+    assert gfm_table_problems(good) == [] and len(gfm_table_problems(bad)) == 1
+
+
+def test_every_markdown_table_hoctl_writes_renders_on_github(tmp_path):
+    from hoctl.robustness import study
+
+    comp = compare(paper_scenario(T=1.0), controllers=["smc", "pd"], out=tmp_path / "c",
+                   playback=False)  # fmt: skip
+    assert gfm_table_problems((tmp_path / "c" / "metrics.md").read_text()) == []
+    res = study(paper_scenario(T=0.5), n=2, controllers=["smc"], seed=0)
+    assert gfm_table_problems(res.report()) == []
+    assert comp.files
