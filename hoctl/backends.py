@@ -153,7 +153,12 @@ class ProcessExecutor(Executor):
         for attempt in (1, 2):
             pool = self._get_pool(shared, key)
             try:
-                return list(pool.map(_worker_call, [fn] * len(items), items))
+                out = []
+                for k, value in enumerate(pool.map(_worker_call, [fn] * len(items), items)):
+                    out.append(value)
+                    if progress is not None:  # in order: a line as each job's result arrives
+                        progress(f"{k + 1}/{len(items)} jobs")
+                return out
             except (BrokenProcessPool, ValueError, OSError) as exc:
                 # A worker killed while the pool is still spawning the others: the pool's
                 # manager thread closes the queues whose descriptors the next spawn is about to
@@ -361,7 +366,14 @@ class RayExecutor(Executor):
             if self._shared_ref is None or self._key != key:
                 self._shared_ref, self._key = ray.put(shared), key
             # a top-level ObjectRef argument arrives resolved
-            return ray.get([remote.remote(self._shared_ref, item) for item in items])
+            refs = [remote.remote(self._shared_ref, item) for item in items]
+            if progress is None:
+                return ray.get(refs)
+            out = []
+            for k, ref in enumerate(refs):  # in order: a line as each job's result arrives
+                out.append(ray.get(ref))
+                progress(f"{k + 1}/{len(items)} jobs")
+            return out
         except ray.exceptions.RayError as exc:
             raise BackendError(
                 f"the Ray cluster failed during the work ({type(exc).__name__}: "

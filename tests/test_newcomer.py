@@ -442,3 +442,14 @@ def test_a_chattering_torque_is_drawn_translucent_under_the_others():
     assert lines["smc"].get_alpha() == pytest.approx(0.45) and lines["smc"].get_zorder() == 1
     assert lines["hosmc-nna"].get_alpha() is None and lines["hosmc-nna"].get_zorder() > 1
     plt.close(fig)
+
+
+def test_a_study_on_worker_processes_says_its_progress_job_by_job():
+    from hoctl.paper import paper_scenario
+    from hoctl.robustness import study
+
+    said = []
+    study(paper_scenario(T=0.3), n=2, controllers=["smc", "pd"], seed=0, backend="process",
+          workers=2, progress=said.append)  # fmt: skip
+    jobs = [m for m in said if m.endswith(" jobs")]
+    assert jobs[-1] == f"{len(jobs)}/{len(jobs)} jobs" and len(jobs) >= 2, said
