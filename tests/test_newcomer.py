@@ -453,3 +453,17 @@ def test_a_study_on_worker_processes_says_its_progress_job_by_job():
           workers=2, progress=said.append)  # fmt: skip
     jobs = [m for m in said if m.endswith(" jobs")]
     assert jobs[-1] == f"{len(jobs)}/{len(jobs)} jobs" and len(jobs) >= 2, said
+
+
+def test_design_gives_units_and_a_column_for_values_of_every_joint(capsys):
+    assert main(["design", "--robot", SCARA, "--controller", "hosmc-nna", "--T", "2"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    head = next(line for line in lines if line.startswith("bound "))
+    assert head.split()[:2] == ["bound", "unit"]
+    unknown = next(line for line in lines if line.startswith("unknown "))
+    assert "rad/s² | m/s²" in unknown
+    params = next(line for line in lines if line.startswith("parameter "))
+    assert "every joint" in params
+    k1 = next(line for line in lines if line.startswith("k1 "))
+    col = params.index("every joint")
+    assert k1[col:].split()[0] == "0.5"  # under "every joint", not under the first joint
