@@ -16,9 +16,9 @@ imported only when the feature that needs them is first used.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from hoctl._lazy import lazy_names
 from hoctl.errors import (
     HoctlError,
     HoctlWarning,
@@ -94,22 +94,8 @@ _SUBMODULES = (
 )
 
 
-def __getattr__(name: str) -> Any:
-    if name in _SUBMODULES:
-        module = importlib.import_module(f"hoctl.{name}")
-        globals()[name] = module
-        return module
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'hoctl' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    """The public API and the subpackages (not this module's own imports)."""
-    return sorted(set(__all__) | set(_SUBMODULES))
+#: ``__dir__``: the public API and the subpackages (not this module's own imports).
+__getattr__, __dir__ = lazy_names(__name__, _LAZY, __all__, _SUBMODULES)
 
 
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only

@@ -149,6 +149,7 @@ LAYERS = (
         "hoctl._jit",
         "hoctl._numpy_loops",
         "hoctl._markdown",
+        "hoctl._lazy",
         "hoctl.data",
     ),
     ("hoctl.robot", "hoctl.trajectories", "hoctl.metrics", "hoctl.optim"),

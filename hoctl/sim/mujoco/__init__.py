@@ -7,8 +7,9 @@ does not import ``mujoco``; building a plant does.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from hoctl._lazy import lazy_names
 
 #: MuJoCo's integrators a plant may use (the first is the default).
 MUJOCO_INTEGRATORS = ("rk4", "implicitfast", "implicit", "euler")
@@ -23,17 +24,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'hoctl.sim.mujoco' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(__all__)
+__getattr__, __dir__ = lazy_names(__name__, _LAZY, __all__)
 
 
 if TYPE_CHECKING:  # pragma: no cover
