@@ -467,3 +467,37 @@ def test_design_gives_units_and_a_column_for_values_of_every_joint(capsys):
     k1 = next(line for line in lines if line.startswith("k1 "))
     col = params.index("every joint")
     assert k1[col:].split()[0] == "0.5"  # under "every joint", not under the first joint
+
+
+def test_the_default_tool_circle_on_a_scara_is_drawn_where_the_arm_reaches():
+    from hoctl.errors import HoctlWarning
+    from hoctl.scenario import Scenario
+    from hoctl.scenario.cartesian import CircleSection
+
+    sc = Scenario.for_robot(SCARA, T=5.0, reference=CircleSection(), uncertainty="exact")
+    arm = sc.load_robot()
+    with pytest.warns(HoctlWarning, match="drawn on the side facing the base"):
+        ref = sc.build_reference(arm)
+    r = sc.run("computed-torque", arm, reference=ref)
+    assert not r.diverged and not r.limits_violated, r.message
+    p = np.array([arm.frame_position(q, None) for q in r.q_ref[::25]])[:, :2]
+    diameter = max(np.linalg.norm(p - x, axis=1).max() for x in p)
+    assert diameter == pytest.approx(0.2, abs=0.005)  # a whole 10 cm circle [m]
+    assert np.linalg.norm(p, axis=1).max() < 0.45  # inside the SCARA's reach, 0.25 + 0.2 m
+    # a circle given in full is the user's: no other side is tried
+    given = sc.replace(reference=CircleSection(centre=[0.6, 0.0, 0.19]))
+    with pytest.raises(Exception, match="reachable workspace"):
+        given.build_reference(arm)
+
+
+def test_an_initial_error_that_would_start_beyond_a_limit_starts_on_the_other_side():
+    from hoctl.scenario import Scenario
+    from hoctl.scenario.references import SinusoidSection
+
+    sc = Scenario.for_robot(SCARA, T=0.5).replace(
+        reference=SinusoidSection(offset=[0.0, 0.0, -0.005, 0.0], amplitude=0.0),
+        initial_error=[0.09, 0.09, 0.018, 0.09],
+    )
+    arm = sc.load_robot()
+    q0, _ = sc.initial_state(arm, sc.build_reference(arm))
+    np.testing.assert_allclose(q0, [0.09, 0.09, -0.023, 0.09])  # the quill: -0.005 − 0.018

@@ -11,6 +11,9 @@ IK runs once, not once per controller).
 
 from __future__ import annotations
 
+import dataclasses
+import math
+import warnings
 import weakref
 from abc import abstractmethod
 from dataclasses import dataclass
@@ -18,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from hoctl.errors import InvalidParameterError
+from hoctl.errors import HoctlError, HoctlWarning, InvalidParameterError
 from hoctl.scenario.references import REFERENCE_SECTIONS, ReferenceSection, _numbers
 
 __all__ = ["ORIENTATIONS", "CartesianSection", "CircleSection", "LineSection"]
@@ -77,9 +80,28 @@ class CartesianSection(ReferenceSection):
         cache = self._built.setdefault(robot, {})
         if float(T) not in cache:
             q0 = self.start_posture(robot)
-            path = self._path(robot.frame_position(q0, self.frame))
-            cache[float(T)] = CartesianReference(robot, path, T, q_start=q0, frame=self.frame)
+            p0 = robot.frame_position(q0, self.frame)
+            try:
+                ref = CartesianReference(robot, self._path(p0), T, q_start=q0, frame=self.frame)
+            except HoctlError as exc:
+                other = self._inward(p0)
+                if other is None:
+                    raise
+                section, why = other
+                try:
+                    ref = CartesianReference(
+                        robot, section._path(p0), T, q_start=q0, frame=self.frame
+                    )
+                except HoctlError:
+                    raise exc from None
+                warnings.warn(HoctlWarning(f"{why}."), stacklevel=2)
+            cache[float(T)] = ref
         return cache[float(T)]
+
+    def _inward(self, p0: np.ndarray):
+        """Another path of this default kind when the default leaves the workspace, and why:
+        ``None`` (a path given in full is the user's; only a circle's default side can move)."""
+        return None
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)
@@ -100,6 +122,28 @@ class CircleSection(CartesianSection):
     period: float = 4.0
     ramp: float = 0.5
     start_angle: float = 0.0
+
+    def _inward(self, p0: np.ndarray):
+        """The default circle on the side of the tool's start that faces the robot's base axis
+        (a stretched arm cannot reach the outer side), when the centre is not given."""
+        if self.centre is not None:
+            return None
+        from hoctl.trajectories.task_paths import plane_axes
+
+        plane = self.plane if isinstance(self.plane, str) else _numbers(self.plane, "plane")
+        u, v = plane_axes(plane)
+        du, dv = float(np.dot(p0, u)), float(np.dot(p0, v))
+        if math.hypot(du, dv) < 1e-9:  # the start on the base axis: no inward side
+            return None
+        angle = math.atan2(dv, du)
+        if abs(math.remainder(angle - float(self.start_angle), 2 * math.pi)) < 1e-9:
+            return None
+        why = (
+            f"the default circle through the tool's start leaves the workspace; it is drawn on "
+            f"the side facing the base instead (start_angle = {angle:.4g} rad; give "
+            "reference.centre or start_angle to choose)"
+        )
+        return dataclasses.replace(self, start_angle=angle), why
 
     def _path(self, p0):
         from hoctl.trajectories import Circle

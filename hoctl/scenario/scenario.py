@@ -254,7 +254,13 @@ class Scenario:
             raise InvalidParameterError(
                 f"initial_error must be a number or {robot.nv} values, got {err.size}."
             )
-        return q_d0 + err, np.zeros(robot.nv)
+        err = np.broadcast_to(err, (robot.nv,))
+        # a joint the error would start outside its limits (a reference at a stop) starts on
+        # the other side of the reference instead
+        lo, hi = np.asarray(robot.position_limits, dtype=float)
+        q0 = q_d0 + err
+        flip = ((q0 < lo) | (q0 > hi)) & (q_d0 - err >= lo) & (q_d0 - err <= hi)
+        return np.where(flip, q_d0 - err, q0), np.zeros(robot.nv)
 
     def _import_controllers(self) -> None:
         """Import the scenario's own controllers (before any controller name is used)."""
