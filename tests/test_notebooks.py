@@ -25,6 +25,7 @@ def test_the_notebooks_are_there():
     assert {p.name for p in NOTEBOOKS} == {"quickstart.ipynb", "own_controller.ipynb"}
 
 
+@pytest.mark.slow  # a Jupyter kernel runs each notebook end to end
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
 def test_notebook_runs_and_shows_a_plot(path, tmp_path):
     outputs = _run(path, tmp_path)

@@ -108,6 +108,7 @@ def test_signal_at_any_moment_then_resume(tmp_path, reference, signum, fraction)
     _resume_to_the_end(tmp_path, "run", ref)
 
 
+@pytest.mark.slow  # subprocess runs under a file-size limit, then a resume
 def test_full_disk_stops_cleanly_and_resumes(tmp_path, reference):
     """Once a few checkpoints are on disk, the running process's file-size limit drops below a
     checkpoint's size (``prlimit``, as a disk filling up): the next checkpoint cannot be written;
