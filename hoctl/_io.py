@@ -191,9 +191,7 @@ def atomic_write(path: str | os.PathLike, write: Callable[[str], Any]) -> Path:
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
     try:
-        if path.is_dir():
-            raise HoctlError(f"cannot write '{path}': it is a folder; give a file name.")
-        _refuse_special(path)
+        check_writable(path)
         make_folder(folder)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
     except OSError as exc:

@@ -76,8 +76,9 @@ UNITS_PRISMATIC = {
 #: by joint type.
 QUANTITY_UNITS = {
     "revolute": {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s²",
-                 "force": "N·m"},
-    "prismatic": {"position": "m", "velocity": "m/s", "acceleration": "m/s²", "force": "N"},
+                 "jerk": "rad/s³", "force": "N·m"},
+    "prismatic": {"position": "m", "velocity": "m/s", "acceleration": "m/s²", "jerk": "m/s³",
+                  "force": "N"},
 }  # fmt: skip
 
 
@@ -87,9 +88,9 @@ def _kind(joint_type: str) -> str:
 
 def joint_units(key: str, joint_types) -> list[str]:
     """The unit of metric ``key`` (a :data:`UNITS` key) or quantity (``"position"``,
-    ``"velocity"``, ``"acceleration"``, ``"force"``) on each joint, by its type (``"revolute"``,
-    ``"continuous"`` or ``"prismatic"``): ``joint_units("rmse", ("revolute", "prismatic"))`` is
-    ``["rad", "m"]``."""
+    ``"velocity"``, ``"acceleration"``, ``"jerk"``, ``"force"``) on each joint, by its type
+    (``"revolute"``, ``"continuous"`` or ``"prismatic"``): ``joint_units("rmse", ("revolute",
+    "prismatic"))`` is ``["rad", "m"]``."""
     out = []
     for jt in joint_types:
         kind = _kind(jt)
@@ -119,8 +120,8 @@ def result_joint_types(result) -> tuple[str, ...]:
 def unit_label(key: str, joint_types) -> str:
     """One unit for a metric over several joints: the common one, or ``"rad | m"`` when the
     joints' types give different ones (revolute first)."""
-    units = list(dict.fromkeys(joint_units(key, joint_types)))
-    return " | ".join(units)
+    kinds = sorted({_kind(t) for t in joint_types}, key=("revolute", "prismatic").index)
+    return " | ".join(dict.fromkeys(joint_units(key, kinds)))
 
 
 def late_start_for(T: float, late_start: float = LATE_START) -> float:

@@ -53,16 +53,13 @@ def run(args: argparse.Namespace) -> int:
     )
     b = out["bounds"]
 
-    units = {  # by the joints' types: rad or m
-        "unknown": ("rad/s²", "m/s²"), "unknown_rate": ("rad/s³", "m/s³"),
-        "torque_needed": ("N·m", "N"), "initial_error": ("rad", "m"), "effort_limit": ("N·m", "N"),
-    }  # fmt: skip
-    types = robot.joint_types
+    from hoctl.metrics import unit_label
 
-    def unit(key: str) -> str:
-        rev, pri = units[key]
-        kinds = {"prismatic" if t == "prismatic" else "revolute" for t in types}
-        return " | ".join(u for k, u in (("revolute", rev), ("prismatic", pri)) if k in kinds)
+    quantity = {"unknown": "acceleration", "unknown_rate": "jerk", "torque_needed": "force",
+                "initial_error": "position", "effort_limit": "force"}  # fmt: skip
+
+    def unit(key: str) -> str:  # by the joints' types: rad or m, N·m or N
+        return unit_label(quantity[key], robot.joint_types)
 
     rows = [(k, unit(k), *b[k]) for k in ("unknown", "unknown_rate", "torque_needed",
                                           "initial_error")]  # fmt: skip

@@ -135,16 +135,20 @@ def _series(runs, kind: str, robot, frame) -> tuple[list[list[np.ndarray]], list
     return [[d[:, j] for d in data] for j in range(cols)], names, kind
 
 
-def _chattering(runs, series, late_start: float) -> set[int]:
-    """The runs whose torque chatters next to the others: a late total variation rate more
-    than 10× the smallest of the runs' (with two runs or more)."""
+def _chattering(runs, joint: int, late_start: float) -> set[int]:
+    """The runs whose torque on ``joint`` chatters next to the others: a late total variation
+    rate (:func:`hoctl.metrics.tv_rate`) more than 10× the smallest of the runs' (with two runs
+    or more; a run that stopped before the late window counts as 0)."""
     if len(runs) < 2:
         return set()
+    from hoctl.metrics import tv_rate
+
     tv = []
-    for r, y in zip(runs, series, strict=True):
-        m = r.t >= late_start
-        span = float(r.t[m][-1] - r.t[m][0]) if m.sum() > 1 else 0.0
-        tv.append(float(np.abs(np.diff(y[m])).sum()) / span if span > 0 else 0.0)
+    for r in runs:
+        try:
+            tv.append(float(tv_rate(r, late_start)[joint]))
+        except InvalidParameterError:  # fewer than two samples in its late window
+            tv.append(0.0)
     low = min(tv)
     return {k for k, v in enumerate(tv) if v > 10.0 * low and v > 0}
 
@@ -276,7 +280,7 @@ def plot_results(
     floor = 1e-16
     for row, j in enumerate(idx):
         ax = main[row]
-        chatter = _chattering(runs, panels[j], late_start) if kind == "torque" else set()
+        chatter = _chattering(runs, j, late_start) if kind == "torque" else set()
         for k, (r, y) in enumerate(zip(runs, panels[j], strict=True)):
             yy = np.maximum(np.abs(y), floor) if log else y
             # thick lines first, thin ones over them: coinciding curves stay visible; a
