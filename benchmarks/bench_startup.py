@@ -5,9 +5,17 @@ Pinocchio in the same run (the machines are noisy: ratios are printed).
   -c "import pinocchio"``;
 - ``hoctl bench-pso``'s start-up before its first iteration: the time of ``--runs 1 --iters 1``
   minus the time one iteration takes (measured as the difference to ``--iters 2``);
-- the first run with joint friction after an install: ``hoctl simulate --robot xarm7 --T 1`` with
-  ``NUMBA_CACHE_DIR`` pointing at an empty folder (every kernel compiled), against the same run
-  warm: the compile time.
+- the first run with joint friction after an install: ``hoctl simulate --robot xarm7`` (10 s
+  simulated, long enough to run compiled) with ``NUMBA_CACHE_DIR`` pointing at an empty folder
+  (every kernel compiled), against the same run warm: the compile time. The same with ``--T 1``,
+  which runs the NumPy loop. Before the simulation kernels are compiled, a run of fewer than
+  10⁵ steps runs the NumPy loop (compiling only the friction solver both loops share); the
+  compilation of every kernel a compiled friction run needs (``HOCTL_COMPILED=1``) is printed
+  too.
+
+Every command runs as a user's would: Python writes and reuses its bytecode
+(``PYTHONDONTWRITEBYTECODE`` is removed from the commands' environment), and each is run once
+before it is timed.
 
 Run: ``python benchmarks/bench_startup.py [--repeat 5]``.
 """
@@ -21,8 +29,11 @@ import sys
 import tempfile
 import time
 
+ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
 
 def run(args: list[str], env=None) -> float:
+    env = ENV if env is None else env
     t0 = time.perf_counter()
     subprocess.run(args, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                    env=env, cwd=tempfile.gettempdir())  # fmt: skip
@@ -38,7 +49,8 @@ def main(argv=None) -> int:
     parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args(argv)
     py, hoctl = sys.executable, [sys.executable, "-m", "hoctl.cli"]
-    run([*hoctl, "simulate", "--T", "1", "--quiet"])  # warm the kernel cache
+    run([py, "-c", "import pinocchio"])  # bytecode written
+    run([*hoctl, "simulate", "--T", "1", "--quiet"])
     pin = best([py, "-c", "import pinocchio"], args.repeat)
     sim = best([*hoctl, "simulate", "--T", "1", "--quiet"], args.repeat)
     print(f"import pinocchio                 {pin:6.2f} s")
@@ -46,17 +58,25 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         pso = [*hoctl, "bench-pso", "--runs", "1", "--no-plot", "--out", tmp, "--functions",
                "sphere"]  # fmt: skip
+        run([*pso, "--iters", "1"])
         one = best([*pso, "--iters", "1"], args.repeat)
         two = best([*pso, "--iters", "2"], args.repeat)
     print(f"hoctl bench-pso start-up          {one - (two - one):6.2f} s   (goal ≤ 0.5 s)")
-    xarm = [*hoctl, "simulate", "--robot", "xarm7", "--T", "1", "--quiet"]
-    warm = best(xarm, 2)
+    for T in ("10", "1"):
+        xarm = [*hoctl, "simulate", "--robot", "xarm7", "--T", T, "--quiet"]
+        warm = best(xarm, 2)
+        with tempfile.TemporaryDirectory() as cache:
+            cold = run(xarm, {**ENV, "NUMBA_CACHE_DIR": cache})
+        print(
+            f"first friction run, T = {T:>2} s   {cold:6.2f} s   compile {cold - warm:5.1f} s "
+            "(goal ≤ 15 s)"
+        )
+    forced = {**ENV, "HOCTL_COMPILED": "1"}
+    xarm = [*hoctl, "simulate", "--robot", "xarm7", "--T", "10", "--quiet"]
+    warm = best(xarm, 2, forced)
     with tempfile.TemporaryDirectory() as cache:
-        cold = run(xarm, {**os.environ, "NUMBA_CACHE_DIR": cache})
-    print(
-        f"first friction run (cold kernels) {cold:6.2f} s   compile {cold - warm:5.1f} s "
-        "(goal ≤ 15 s)"
-    )
+        cold = run(xarm, {**forced, "NUMBA_CACHE_DIR": cache})
+    print(f"every kernel compiled (HOCTL_COMPILED=1) {cold:6.2f} s   compile {cold - warm:5.1f} s")
     return 0
 
 

@@ -4,8 +4,8 @@
 Kernels are compiled on first use and cached on disk (``cache=True``): beside the package when it
 is writable, else under the user's cache folder (``$XDG_CACHE_HOME/hoctl/numba``, by default
 ``~/.cache/hoctl/numba``), so a read-only install caches too. The first compilation is announced
-once on stderr. ``HOCTL_COMPILED=0`` turns the compiled paths off everywhere (the NumPy reference
-paths run instead).
+once on stderr. Whether a loop runs compiled at all is :mod:`hoctl._engine`'s rule
+(``HOCTL_COMPILED``).
 """
 
 from __future__ import annotations
@@ -13,6 +13,9 @@ from __future__ import annotations
 import os
 import sys
 from pathlib import Path
+
+from hoctl._engine import compiled_enabled, marker
+from hoctl._engine import user_cache_folder as cache_folder
 
 __all__ = [
     "announce_compilation",
@@ -24,19 +27,6 @@ __all__ = [
 ]
 
 _PACKAGE = Path(__file__).resolve().parent
-
-
-def cache_folder() -> Path:
-    """Where hoctl keeps its own cache (the compile marker; numba's cache when the package
-    folder is read-only)."""
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "hoctl"
-
-
-def compiled_enabled() -> bool:
-    """False when ``HOCTL_COMPILED`` is ``0``/``false``/``no``/``off`` (Numba is one of hoctl's
-    dependencies: the compiled paths are always available otherwise)."""
-    return os.environ.get("HOCTL_COMPILED", "1").strip().lower() not in ("0", "false", "no", "off")
 
 
 if "NUMBA_CACHE_DIR" not in os.environ and not os.access(_PACKAGE, os.W_OK):
@@ -112,11 +102,10 @@ def bound(kernel, *args):
 
 
 def announce_compilation(what: str) -> None:
-    """Say once per installed version, on stderr, that the kernels are being compiled."""
-    from hoctl import __version__
-
-    marker = cache_folder() / f"compiled-{__version__}-numba-{numba.__version__}-{what}"
-    if marker.exists():
+    """Say once per installed version and kernel cache, on stderr, that the ``what`` kernels
+    are being compiled, and leave the marker :func:`hoctl._engine.kernels_cached` reads."""
+    path = marker(what)
+    if path.exists():
         return
     print(
         f"hoctl: compiling the {what} kernels (once; cached for later runs)...",
@@ -124,9 +113,9 @@ def announce_compilation(what: str) -> None:
         flush=True,
     )
     try:
-        marker.parent.mkdir(parents=True, exist_ok=True)
-        marker.touch()
-    except OSError:  # a read-only home: the message may repeat, nothing else changes
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.touch()
+    except OSError:  # a read-only cache: the message may repeat, nothing else changes
         pass
 
 

@@ -139,7 +139,7 @@ class ControllerStep:
         if self._compiled is False or not has_own_kernel(self.controller):
             return False
         if self._compiled is None:
-            from hoctl._jit import compiled_enabled
+            from hoctl._engine import compiled_enabled
 
             return compiled_enabled()
         return True

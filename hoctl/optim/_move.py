@@ -1,23 +1,49 @@
 """The swarm's move, ``v' = w v + c1 r1 (p − x) + c2 r2 (g − x)`` (clamped), ``x' = x + v'``: one
 compiled pass over every run, particle and coordinate (Numba), or its NumPy form — the same
-operations in the same order, so both give the same numbers to the last bit. The compiled pass
-is used unless ``HOCTL_COMPILED=0`` (or Numba is missing).
+operations in the same order, so both give the same numbers to the last bit. A swarm runs the
+compiled passes when :func:`wanted` says so for its size (:mod:`hoctl._engine`'s rule).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["move", "passes", "per_dimension", "settle"]
+__all__ = [
+    "COMPILED_FROM",
+    "COMPILED_FROM_COLD",
+    "move",
+    "passes",
+    "per_dimension",
+    "settle",
+    "wanted",
+]
+
+#: Coordinate updates (runs × particles × dimensions × iterations) from which a swarm runs its
+#: compiled passes in a process that has not loaded Numba yet. The passes save 15–25 % of the
+#: NumPy passes' time (docs/performance.md), about 0.1 s per 10⁷ updates, against about a second
+#: of Numba's start-up: the default ``hoctl bench-pso`` (5·10⁶ per optimiser and function) runs
+#: faster without them.
+COMPILED_FROM = 1e8
+#: The same before the swarm's kernels are first compiled (a few seconds of compilation).
+COMPILED_FROM_COLD = 1e9
 
 _KERNEL = None
 _SETTLE = None
 
 
+def wanted(work: float) -> bool:
+    """Whether a swarm of ``work`` coordinate updates runs the compiled passes (and Numba is
+    there to run them)."""
+    from hoctl._engine import worth_compiling
+
+    return worth_compiling(work, COMPILED_FROM, "swarm", COMPILED_FROM_COLD) and bool(_kernel())
+
+
 def _kernel():
     global _KERNEL
     if _KERNEL is None:
-        from hoctl._jit import announce_compilation, compiled_enabled
+        from hoctl._engine import compiled_enabled
+        from hoctl._jit import announce_compilation
 
         if not compiled_enabled():
             _KERNEL = False
@@ -47,17 +73,17 @@ def _kernel():
     return _KERNEL
 
 
-def passes():
-    """The compiled bookkeeping passes (:mod:`hoctl.optim._kernels`) when the compiled passes
-    are on, else ``None`` (the NumPy forms run)."""
-    if not _kernel():
+def passes(compiled: bool = True):
+    """The compiled bookkeeping passes (:mod:`hoctl.optim._kernels`) when ``compiled`` and the
+    compiled passes are on, else ``None`` (the NumPy forms run)."""
+    if not compiled or not _kernel():
         return None
     import hoctl.optim._kernels as kernels
 
     return kernels
 
 
-def move(x, v, pbest, gbest, r1, r2, c1, c2, w, vmax, neg_vmax, xn, vn, tmp) -> None:
+def move(x, v, pbest, gbest, r1, r2, c1, c2, w, vmax, neg_vmax, xn, vn, tmp, compiled=True) -> None:
     """Write the next velocities ``vn`` and positions ``xn`` ``(R, n, d)``.
 
     Args:
@@ -68,8 +94,9 @@ def move(x, v, pbest, gbest, r1, r2, c1, c2, w, vmax, neg_vmax, xn, vn, tmp) -> 
         w: Inertia: a float or an array broadcasting against ``(R, n, 1)``.
         vmax, neg_vmax: Velocity clamp (a float or ``(d,)``), or ``None``.
         xn, vn, tmp: Output and scratch arrays ``(R, n, d)``.
+        compiled: Use the compiled pass (when there is one).
     """
-    kernel = _kernel()
+    kernel = _kernel() if compiled else None
     if kernel:
         R, n, d = x.shape
         if isinstance(w, np.ndarray) and w.shape == (R, n, 1):  # per particle (IPSO's)
@@ -135,13 +162,13 @@ def _settle_kernel():
     return _SETTLE
 
 
-def settle(xn, vn, lo, hi, reflect: bool, inv_width):
+def settle(xn, vn, lo, hi, reflect: bool, inv_width, compiled: bool = True):
     """Put the moved particles back inside the box (``clip``: on the bound, velocity zero;
     ``reflect``: mirrored, velocity reversed, then clipped) and return their diversity ``(R,)``
     (RMS distance from their centre, in box widths) in one compiled pass, or ``None`` when the
-    compiled passes are off (the caller then does both with NumPy). Both give the NumPy values
-    exactly (the sums in NumPy's order)."""
-    kernel = _settle_kernel()
+    compiled passes are off or not ``compiled`` (the caller then does both with NumPy). Both give
+    the NumPy values exactly (the sums in NumPy's order)."""
+    kernel = _settle_kernel() if compiled else None
     if not kernel:
         return None
     R, n, d = xn.shape

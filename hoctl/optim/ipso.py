@@ -23,7 +23,7 @@ import numpy as np
 
 from hoctl.errors import InvalidParameterError
 from hoctl.optim._driver import Callback, Objective, minimize, minimize_batch
-from hoctl.optim._move import passes, per_dimension
+from hoctl.optim._move import per_dimension
 from hoctl.optim.options import (
     FitnessStats,
     PSOOptions,
@@ -205,7 +205,6 @@ class IPSORules(PSORules):
         self._eta = np.empty((len(self.gens), dim))
         # One bound method and one output row per run: the mutation draws, in run order.
         self._normal_draws = [(g.standard_normal, self._eta[r]) for r, g in enumerate(self.gens)]
-        self._k = passes()  # the compiled forms of the inertia and the mutation, or None
         self._lo_d, self._hi_d = per_dimension(lo, dim), per_dimension(hi, dim)
 
     def initial_positions(self, gen: np.random.Generator, n: int, d: int) -> np.ndarray:

@@ -187,6 +187,9 @@ class PSORules:
 
     #: Uniform numbers per particle that :meth:`inertia` takes from each move's block.
     inertia_draws: int = 0
+    #: The compiled bookkeeping passes (:mod:`hoctl.optim._kernels`) the swarm runs, or ``None``
+    #: (the NumPy forms); set by :meth:`use_passes`.
+    _k = None
 
     def __init__(
         self,
@@ -203,6 +206,11 @@ class PSORules:
         self.dim = dim
         self.lo = lo
         self.hi = hi
+
+    def use_passes(self, passes) -> None:
+        """Called by the swarm with the compiled passes it runs (``None``: the NumPy forms), so
+        that a rule with a compiled form of its own takes the same engine."""
+        self._k = passes
 
     def initial_positions(self, gen: np.random.Generator, n: int, d: int) -> np.ndarray:
         """Initial positions of one run as fractions of the box, shape ``(n, d)``, in ``[0, 1]``

@@ -32,7 +32,7 @@ import numpy as np
 
 from hoctl.errors import InvalidParameterError, ShapeError
 from hoctl.optim._inputs import as_bounds, check_count, evaluate
-from hoctl.optim._move import move, passes, per_dimension, settle
+from hoctl.optim._move import move, passes, per_dimension, settle, wanted
 from hoctl.optim.options import FitnessStats, PSOOptions, PSORules
 from hoctl.optim.result import History, OptimizeResult
 from hoctl.optim.state import SwarmState, check_state, generator_from_state
@@ -200,7 +200,11 @@ class Swarm:
         # One bound method and one output row per run: the draws of a move, in run order.
         self._draws = [(g.random, self._ubuf[r]) for r, g in enumerate(gens)]
         # The compiled bookkeeping (None: the NumPy forms), with its (d,) bounds and scratch.
-        self._k = passes()
+        # The compiled passes when the run is long enough to repay Numba's start-up (None: the
+        # NumPy forms; the numbers are the same).
+        self._compiled = wanted(R * n * d * max(1, state.max_iter - state.nit))
+        self._k = passes(self._compiled)
+        self._rules.use_passes(self._k)
         self._lo_d, self._hi_d = per_dimension(self._lo, d), per_dimension(self._hi, d)
         self._inv_width_d = per_dimension(self._inv_width, d)
         self._vmax_d = None if self._vmax is None else per_dimension(self._vmax, d)
@@ -495,14 +499,16 @@ class Swarm:
         xn, vn, tmp = self._xbuf, self._vbuf, self._tmp
         # v' = w v + c1 r1 (p - x) + c2 r2 (g - x), clamped; x' = x + v' (compiled when it can)
         vmax = self._vmax if self._k is None else self._vmax_d
-        move(x, v, s.pbest_x, gbest, r1, r2, c1, c2, w, vmax, self._neg_vmax, xn, vn, tmp)
+        move(x, v, s.pbest_x, gbest, r1, r2, c1, c2, w, vmax, self._neg_vmax, xn, vn, tmp,
+             self._compiled)  # fmt: skip
 
         gate = self._gate(rules.gate(stats), R)
         runs = np.flatnonzero(gate) if gate.any() else None
         if runs is not None:
             rules.gated_move(runs, x, v, gbest, xn, vn)
         reflect = self._s.options.boundary != "clip"
-        diversity = settle(xn, vn, self._lo_d, self._hi_d, reflect, self._inv_width_d)
+        diversity = settle(xn, vn, self._lo_d, self._hi_d, reflect, self._inv_width_d,
+                           self._compiled)  # fmt: skip
         if diversity is None:  # the NumPy passes
             self._apply_boundary(xn, vn)
             diversity = self._diversity(xn)  # recorded at tell(); computed while xn is in cache

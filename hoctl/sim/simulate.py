@@ -285,17 +285,24 @@ def _setup(
     )
 
 
+def _wants_compiled(setup: _Setup, compiled: bool | None) -> bool:
+    """``compiled`` when given, else :mod:`hoctl._engine`'s rule on the run's plant steps."""
+    if compiled is not None:
+        return bool(compiled)
+    from hoctl._engine import COMPILED_FROM_STEPS, COMPILED_FROM_STEPS_COLD, worth_compiling
+
+    steps = (len(setup.t) - 1) * setup.sub * (1 if setup.batch is None else setup.batch)
+    return worth_compiling(steps, COMPILED_FROM_STEPS, "simulation", COMPILED_FROM_STEPS_COLD)
+
+
 def _loop(setup: _Setup, compiled: bool | None):
     """The compiled loop when it applies (and is wanted), else the NumPy loop."""
-    if compiled is None or compiled:
-        from hoctl._jit import compiled_enabled
+    if _wants_compiled(setup, compiled):
+        from hoctl.sim.compiled import compiled_plan, run_compiled
 
-        if compiled or compiled_enabled():
-            from hoctl.sim.compiled import compiled_plan, run_compiled
-
-            plan = compiled_plan(setup)
-            if plan is not None:
-                return run_compiled(setup, plan)
+        plan = compiled_plan(setup)
+        if plan is not None:
+            return run_compiled(setup, plan)
     return run_loop(setup)
 
 
@@ -411,8 +418,11 @@ def simulate(
         compiled: Run the compiled loop (Numba kernels for the controller's law and the
             integrator; the same numbers as the NumPy loop) when the controller has a kernel
             (:meth:`~hoctl.controllers.Controller.kernel`) and the run allows it (a single run
-            without sensor noise). ``None`` (default): yes unless ``HOCTL_COMPILED=0``;
-            ``False``: always the NumPy loop.
+            without sensor noise). ``None`` (default): when the run is long enough to repay
+            Numba's start-up — 5000 plant steps over its runs — or Numba is already loaded,
+            and before the kernels are first compiled, when it is long enough to repay the
+            compilation (10⁵ steps); ``HOCTL_COMPILED`` overrides (``0``: never, ``1``:
+            always). The numbers are the same either way. ``False``: always the NumPy loop.
         progress: Show a progress bar on stderr (a terminal only) once the run has taken 2 s.
         sensor: A :class:`~hoctl.sim.effects.Sensor` (encoder quantisation, a measurement delay,
             velocity from positions), applied after ``noise``; ``None``: the true state.
