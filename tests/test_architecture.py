@@ -146,6 +146,7 @@ LAYERS = (
         "hoctl.backends",
         "hoctl._io",
         "hoctl._signals",
+        "hoctl._engine",
         "hoctl._jit",
         "hoctl._numpy_loops",
         "hoctl._markdown",
