@@ -2,9 +2,13 @@
 
 The core is a scipy.optimize-like function over a vectorised objective::
 
-    from hoctl.optim import ipso, sphere
+    from hoctl.optim import ipso, minimize, sphere
     res = ipso(sphere, [(-100, 100)] * 10, rng=1)
     res.x, res.fun, res.nit, res.nfev, res.history.best
+    minimize(sphere, [(-100, 100)] * 10, method="cma", rng=1)   # pso, ipso, ipso-paper, cma, de
+
+:func:`minimize` drives every registered method (:data:`METHODS`, :func:`register_method`)
+through one ask/tell interface (:class:`AskTell`), the one ``hoctl tune --optimizer`` uses.
 
 ``fun`` receives all particles at once, shape ``(m, dim)``, and returns ``(m,)``. Randomness comes
 only from ``rng``. ``ipso`` defaults to the variant that beats standard PSO on the paper's Table 2
@@ -30,6 +34,16 @@ from hoctl.optim.functions import (
     sphere,
 )
 from hoctl.optim.ipso import IPSOOptions, IPSORules, ipso, ipso_batch
+from hoctl.optim.methods import (
+    METHODS,
+    AskTell,
+    Method,
+    ReplayMismatch,
+    get_method,
+    make_optimizer,
+    register_method,
+)
+from hoctl.optim.minimize import minimize
 from hoctl.optim.options import PSOOptions, PSORules
 from hoctl.optim.pso import pso, pso_batch, resume
 from hoctl.optim.result import History, OptimizeResult
@@ -38,23 +52,31 @@ from hoctl.optim.swarm import Swarm
 
 __all__ = [
     "BENCHMARKS",
+    "METHODS",
+    "AskTell",
     "BenchmarkFunction",
     "History",
     "IPSOOptions",
     "IPSORules",
+    "Method",
     "OptimizeResult",
     "PSOOptions",
     "PSORules",
+    "ReplayMismatch",
     "Swarm",
     "SwarmState",
     "ackley",
     "get_benchmark",
+    "get_method",
     "ipso",
     "ipso_batch",
+    "make_optimizer",
+    "minimize",
     "noncontinuous_rastrigin",
     "pso",
     "pso_batch",
     "rastrigin",
+    "register_method",
     "resume",
     "rosenbrock",
     "sphere",
