@@ -46,6 +46,10 @@ __all__ = [
 ]
 
 
+#: The fitness a library is told for a non-finite value.
+_WORST = 1e150
+
+
 class ReplayMismatch(HoctlError):
     """A replay log that the optimiser does not reproduce (another version of the library, other
     options or another seed)."""
@@ -221,7 +225,9 @@ class SwarmOptimizer(AskTell):
         self.swarm.stop()
 
     def result(self) -> OptimizeResult:
-        return self.swarm.result()
+        import dataclasses
+
+        return dataclasses.replace(self.swarm.result(), method=self.method)
 
 
 def _swarm_method(name: str, options: Callable[[], Any]) -> Callable[..., AskTell]:
@@ -254,8 +260,9 @@ class ReplayOptimizer(AskTell):
     finished) and :meth:`_learn` (its fitness back).
 
     Iteration 0 is the initial evaluation: the ``x0`` rows when given (the design), else the
-    library's first population. A non-finite fitness is told to the library as a value worse
-    than any finite one seen (``1e300``), and counted.
+    library's first population. A non-finite fitness is told to the library as ``1e150`` (worse
+    than any fitness a problem should give, and still squared without overflow by the
+    libraries' statistics), and counted.
     """
 
     def __init__(self, bounds, max_iter: int, x0, settings: dict[str, Any]) -> None:
@@ -317,7 +324,7 @@ class ReplayOptimizer(AskTell):
                 self._best_f, self._best_x = float(f[i]), rows[i].copy()
         self._pending = None
         if self._from_library:
-            self._learn(np.where(finite, f, 1e300))
+            self._learn(np.where(finite, f, _WORST))
         self._nit += 1
         self._hist_best.append(self._best_f)
         self._hist_mean.append(float(np.mean(f[finite])) if finite.any() else math.nan)
@@ -445,9 +452,10 @@ class DEOptimizer(ReplayOptimizer):
         from scipy.stats import qmc
 
         init = lo + qmc.LatinHypercube(d=lo.size, rng=gen).random(int(popsize)) * (hi - lo)
+        self._design = None
         if x0 is not None:
             k = min(len(x0), int(popsize))
-            init[:k] = x0[:k]
+            init[:k] = self._design = x0[:k]
         if int(popsize) < 5:
             raise InvalidParameterError(f"de needs a population of at least 5, got {popsize}.")
         self._to_thread: queue.Queue = queue.Queue()
@@ -497,6 +505,11 @@ class DEOptimizer(ReplayOptimizer):
 
     def _propose(self):
         rows, self._next = self._next, None
+        if self._design is not None and rows is not None:  # SciPy keeps its population scaled
+            k = len(self._design)  # to [0, 1]: the first rows are the design to round-off;
+            rows = rows.copy()  # the design itself is evaluated
+            rows[:k] = self._design
+            self._design = None
         return rows
 
     def _learn(self, fitness) -> None:
