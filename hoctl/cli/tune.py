@@ -22,7 +22,8 @@ def register(sub) -> None:
     p = add_command(
         sub,
         "tune",
-        "Tune a controller with IPSO or PSO on batched closed-loop simulations: HOSMC-NNA's "
+        "Tune a controller with IPSO, PSO, CMA-ES or differential evolution on batched "
+        "closed-loop simulations: HOSMC-NNA's "
         "initial RBF weights (default: the paper scenario, 5 s horizon), the gains of smc, hosmc "
         "or hosmc-nna around their designed values, or both; checkpoints, resumes, writes a "
         "params file.",
@@ -30,9 +31,18 @@ def register(sub) -> None:
         "  hoctl simulate --controller hosmc-nn-ipso --params tune-quick/hosmc-nn-ipso.json\n"
         "  hoctl tune --robot ur5 --controller hosmc-nna --what all --particles 20 --iters 20",
     )
-    p.add_argument("--optimizer", default="ipso", help="ipso (default) or pso")
     p.add_argument(
-        "--particles", type=count(2, MAX_PARTICLES), default=50, help="swarm size (default 50)"
+        "--optimizer",
+        default="ipso",
+        help="ipso (default), pso, ipso-paper (the paper's IPSO), cma (CMA-ES; pip install "
+        "'hoctl[cma]'), de (SciPy's differential evolution)",
+    )
+    p.add_argument(
+        "--particles",
+        type=count(2, MAX_PARTICLES),
+        default=None,
+        help="population per iteration: particles, CMA-ES's lambda, DE's individuals (default "
+        "50; 4 + 3 ln(dim) for cma)",
     )
     p.add_argument("--iters", type=count(1, 10**6), default=200, help="iterations (default 200)")
     p.add_argument(
@@ -107,11 +117,12 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from hoctl.tuning import BACKENDS, OPTIMIZERS
+    from hoctl.optim import METHODS
+    from hoctl.tuning import BACKENDS
 
-    if args.optimizer not in OPTIMIZERS:
+    if args.optimizer not in METHODS:
         raise InvalidParameterError(
-            f"unknown optimizer {args.optimizer!r}; choose one of {list(OPTIMIZERS)}."
+            f"unknown optimizer {args.optimizer!r}; choose one of {sorted(METHODS)}."
         )
     if args.backend not in BACKENDS and args.backend != "auto":
         raise InvalidParameterError(
@@ -169,8 +180,11 @@ def _tune(args: argparse.Namespace, out) -> int:
     )
     backend_options = {}
     if args.backend == "auto":
+        from hoctl.optim import METHODS
         from hoctl.tuning.backends import auto_backend
 
+        if args.particles is None:
+            args.particles = METHODS[args.optimizer].popsize(problem.dim)
         args.backend, backend_options = auto_backend(problem, args.particles)
     if args.backend == "process" and args.workers:
         backend_options["workers"] = args.workers
@@ -231,7 +245,8 @@ def _tune(args: argparse.Namespace, out) -> int:
         robot += " --joints " + " ".join(shlex.quote(j) for j in args.joints)
     if args.fixed_base:
         robot += " --fixed-base"
-    name = f"hosmc-nn-{args.optimizer}" if legacy and not robot else args.controller
+    paper_name = legacy and not robot and args.optimizer in ("ipso", "pso")
+    name = f"hosmc-nn-{args.optimizer}" if paper_name else args.controller
     print(
         f"use it: hoctl simulate{robot} --controller {name} --uncertainty {args.uncertainty} "
         f"--params {shlex.quote(result.params_file)}"
@@ -242,16 +257,16 @@ def _tune(args: argparse.Namespace, out) -> int:
 def _resume_hint(ckpt, out) -> str:
     """What is on disk after a run stopped early, and how to continue (true by construction: it
     names the checkpoint only if that file exists and loads)."""
-    from hoctl.tuning import load_checkpoint
-
     if not ckpt.is_file():
         return "no iteration was completed, so nothing was saved; run the command again."
+    from hoctl.tuning.checkpoints import checkpoint_progress
+
     try:
-        state, meta = load_checkpoint(ckpt)
+        nit, planned = checkpoint_progress(ckpt)
     except HoctlError:
         return f"the checkpoint '{ckpt}' cannot be read; delete it or choose another --out."
     return (
-        f"iteration {meta.get('nit')} of {state.max_iter} is saved in '{ckpt}'. Continue with: "
+        f"iteration {nit} of {planned} is saved in '{ckpt}'. Continue with: "
         f"hoctl tune --resume --out {shlex.quote(str(out))} (and the same options; a larger "
         "--iters extends the run)."
     )

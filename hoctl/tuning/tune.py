@@ -3,7 +3,6 @@ resume, and the params files ``hoctl simulate --params`` reads."""
 
 from __future__ import annotations
 
-import itertools
 import json
 import os
 import sys
@@ -18,13 +17,27 @@ import numpy as np
 from hoctl._signals import raise_pending
 from hoctl.errors import InvalidParameterError
 from hoctl.tuning.backends import Backend, make_backend
+from hoctl.tuning.checkpoints import (
+    _REPLAY_FORMAT,
+    CheckpointRefused,
+    _check_resumable,
+    _check_same_run,
+    _checkpoint_format,
+    _horizons,
+    _load_replay,
+    _save_checkpoint,
+    _save_replay,
+    load_checkpoint,
+)
 from hoctl.tuning.problem import TuningProblem
 
 __all__ = ["OPTIMIZERS", "CheckpointRefused", "TuningResult", "load_checkpoint", "tune"]
 
-#: Optimisers usable for tuning.
-OPTIMIZERS = ("ipso", "pso")
-_CKPT_FORMAT = "hoctl.tuning.checkpoint/1"
+#: Optimisers usable for tuning: the swarms (checkpointed as their state) and the methods driven
+#: through their library's ask/tell (checkpointed as a replay log); any method registered with
+#: :func:`hoctl.optim.register_method` is accepted too.
+OPTIMIZERS = ("ipso", "pso", "ipso-paper", "cma", "de")
+_SWARMS = ("ipso", "pso", "ipso-paper")
 
 
 @dataclass
@@ -124,115 +137,6 @@ class TuningResult:
         }
 
 
-# ---------------------------------------------------------------- checkpoints
-class CheckpointRefused(InvalidParameterError):
-    """A checkpoint that ``--resume`` will not continue (another run's, corrupted, forged, or
-    asked for fewer iterations than it has done); the file is left untouched."""
-
-
-def _save_checkpoint(path: Path, state, meta: dict) -> None:
-    from hoctl._io import atomic_write, keep_on_failure
-
-    blob = np.frombuffer(state.to_bytes(), dtype=np.uint8)
-
-    def write(tmp_path):
-        with open(tmp_path, "wb") as fh:
-            np.savez(fh, swarm=blob, meta=np.array(json.dumps({"format": _CKPT_FORMAT, **meta})))
-
-    atomic_write(path, write)
-    keep_on_failure(path)  # --resume continues it, whatever fails later
-
-
-#: Counters a checkpoint's metadata must carry, with their types.
-_CKPT_COUNTERS = {"evaluations": int, "diverged": int, "wall_s": float, "nit": int}
-
-
-def load_checkpoint(path: str | os.PathLike):
-    """``(SwarmState, meta)`` of a tuning checkpoint.
-
-    Raises:
-        HoctlError: The file is missing, truncated or not a hoctl tuning checkpoint (it is never
-            modified).
-    """
-    from hoctl.optim import Swarm, SwarmState
-
-    path = Path(path)
-    if not path.is_file():
-        what = "a folder" if path.is_dir() else "no file"
-        raise CheckpointRefused(
-            f"no tuning checkpoint at '{path}' ({what}); run without --resume to start one."
-        )
-    try:
-        from hoctl._io import unpacked_size
-        from hoctl.optim.state import MAX_STATE_BYTES
-
-        unpacked = unpacked_size(path)  # an inflating archive is refused unread
-        if unpacked > MAX_STATE_BYTES:
-            raise ValueError(
-                f"it would unpack to {unpacked / 2**20:.0f} MiB, more than the "
-                f"{MAX_STATE_BYTES // 2**20} MiB a checkpoint may take"
-            )
-        with np.load(path, allow_pickle=False) as data:
-            meta = json.loads(str(data["meta"]))
-            blob = np.array(data["swarm"], dtype=np.uint8).tobytes()
-        if not isinstance(meta, dict) or meta.get("format") != _CKPT_FORMAT:
-            raise ValueError("it is not a hoctl tuning checkpoint")
-        for key, kind in _CKPT_COUNTERS.items():
-            value = meta.get(key)
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, (int, float) if kind is float else int)
-                or value < 0
-            ):
-                raise ValueError(f"its counter {key!r} is missing or invalid")
-        state = SwarmState.from_bytes(blob, "its swarm")
-        if state.nit != meta["nit"]:
-            raise ValueError("its counters do not match its swarm")
-        if _planned(meta) != state.max_iter:
-            raise ValueError("its planned iterations do not match its swarm")
-        Swarm.from_state(state)  # shapes and values consistent: it can be resumed
-    except Exception as exc:  # zip, JSON, key and state errors alike
-        from hoctl._io import reason
-
-        raise CheckpointRefused(
-            f"the tuning checkpoint '{path}' is corrupted or not a hoctl checkpoint "
-            f"({reason(exc)}); "
-            "it was left untouched: delete it or choose another output folder."
-        ) from exc
-    return state, meta
-
-
-def _check_resumable(path, state, problem, n_particles: int, max_iter: int, engine) -> None:
-    """A checkpoint's swarm is this run's (its sizes are the settings the fingerprint names)
-    and its best is what it claims: the best position is evaluated again and must give the
-    stored fitness. Checked before anything is written or the swarm's kernels run."""
-    R, n, d = state.x.shape
-    want = {"runs": (R, 1), "particles": (n, int(n_particles)), "dimensions": (d, problem.dim),
-            "planned iterations": (state.max_iter, int(max_iter))}  # fmt: skip
-    for what, (got, expected) in want.items():
-        if got != expected:
-            raise CheckpointRefused(
-                f"the tuning checkpoint '{path}' holds {got} {what} where this run has "
-                f"{expected}; it was left untouched: delete it or choose another output folder."
-            )
-    lo, hi = problem.bounds[:, 0], problem.bounds[:, 1]
-    if not (np.allclose(state.bounds[:, 0], lo) and np.allclose(state.bounds[:, 1], hi)):
-        raise CheckpointRefused(
-            f"the tuning checkpoint '{path}' searches another box than this problem's; it was "
-            "left untouched: delete it or choose another output folder."
-        )
-    if state.started and np.isfinite(state.gbest_f[0]):
-        again = float(engine.evaluate(problem, state.gbest_x[:1]).fitness[0])
-        stored = float(state.gbest_f[0])
-        if not np.isclose(again, stored, rtol=1e-9, atol=1e-12):
-            raise CheckpointRefused(
-                f"the tuning checkpoint '{path}' claims a best fitness of {stored:.6g}, but its "
-                f"best position scores {again:.6g}: it was not written by this run (edited, or "
-                "another problem's); it was left untouched: delete it or choose another output "
-                "folder."
-            )
-
-
 # ---------------------------------------------------------------- progress
 class _Progress:
     def __init__(self, total: int, initial: int, enabled: bool) -> None:
@@ -276,7 +180,7 @@ def tune(
     problem: TuningProblem | None = None,
     *,
     optimizer: str = "ipso",
-    n_particles: int = 50,
+    n_particles: int | None = None,
     max_iter: int = 200,
     seed: int = 0,
     backend: str | Backend = "batched",
@@ -291,22 +195,31 @@ def tune(
 ) -> TuningResult:
     """Tune ``problem`` (default: HOSMC-NNA's Ŵ(0) on the paper scenario, 5 s horizon).
 
-    Each iteration scores every particle with one call of the backend (one batched closed-loop
+    Any registered optimiser runs through the same ask/tell loop. Each iteration scores every
+    particle with one call of the backend (one batched closed-loop
     simulation by default). With ``checkpoint``, the swarm (and the run's counters) is written
     atomically after every ``checkpoint_every`` iterations (default: every iteration, so a crash
     loses at most one) and whenever the run stops early (an interrupt, a failing backend); with
     ``resume=True`` the run continues from that file and reaches the same result as an
-    uninterrupted run with the same seed.
+    uninterrupted run with the same seed. A swarm's checkpoint is its state; a method driven
+    through its library (``cma``, ``de``) is checkpointed as its replay log — the populations it
+    asked and their fitness, plain arrays — and rebuilt on resume from its seed, told the logged
+    fitness again (each population checked against the log; no simulation repeated).
 
     Args:
         problem: The :class:`~hoctl.tuning.TuningProblem`.
-        optimizer: ``"ipso"`` (default) or ``"pso"``.
-        n_particles: Swarm size (≥ 2).
+        optimizer: ``"ipso"`` (default), ``"pso"``, ``"ipso-paper"``, ``"cma"`` (pycma),
+            ``"de"`` (SciPy's differential evolution) or a method registered with
+            :func:`hoctl.optim.register_method`.
+        n_particles: Population per iteration (≥ 2): the swarm's particles, CMA-ES's λ, DE's
+            individuals; ``None``: the method's default (50 for the swarms and DE, ``4 + 3 ln
+            dim`` for CMA-ES).
         max_iter: Iterations (≥ 1).
         seed: Seed of the optimiser (the only randomness).
         backend: ``"serial"``, ``"batched"``, ``"process"``, ``"ray"`` or a :class:`Backend`.
         backend_options: Keyword arguments of the backend (``workers=``, ``address=``, ``tasks=``).
-        options: :class:`~hoctl.optim.PSOOptions` / :class:`~hoctl.optim.IPSOOptions`.
+        options: :class:`~hoctl.optim.PSOOptions` / :class:`~hoctl.optim.IPSOOptions` for the
+            swarms; a dict of the method's own options for the others (``{"sigma0": 0.2}``).
         checkpoint: Checkpoint file (``.npz``).
         checkpoint_every: Iterations between checkpoints (≥ 1).
         resume: Continue from ``checkpoint``.
@@ -327,16 +240,28 @@ def tune(
     """
     from hoctl.optim import IPSOOptions, PSOOptions, Swarm
     from hoctl.optim._driver import with_initial_particles
+    from hoctl.optim.methods import METHODS, SwarmOptimizer, make_optimizer, replay
 
     problem = TuningProblem() if problem is None else problem
-    if optimizer not in OPTIMIZERS:
+    if optimizer not in METHODS:
         raise InvalidParameterError(
-            f"unknown optimizer {optimizer!r}; choose one of {list(OPTIMIZERS)}."
+            f"unknown optimizer {optimizer!r}; choose one of {sorted(METHODS)}."
         )
     if int(checkpoint_every) < 1:
         raise InvalidParameterError(f"checkpoint_every must be >= 1, got {checkpoint_every}.")
-    if options is None:
-        options = IPSOOptions() if optimizer == "ipso" else PSOOptions()
+    swarm_method = optimizer in _SWARMS
+    if n_particles is None:
+        n_particles = METHODS[optimizer].popsize(problem.dim)
+    if swarm_method and options is None:
+        options = {"ipso": IPSOOptions, "pso": PSOOptions, "ipso-paper": IPSOOptions.paper}[
+            optimizer
+        ]()
+    if not swarm_method and options is not None and not isinstance(options, dict):
+        raise InvalidParameterError(
+            f"options for {optimizer!r} are a dict of its own options, got "
+            f"{type(options).__name__}."
+        )
+    method_options = {} if swarm_method or options is None else dict(options)
     engine = (
         make_backend(backend, **(backend_options or {})) if isinstance(backend, str) else backend
     )
@@ -348,35 +273,75 @@ def tune(
         "seed": int(seed),
         "include_baseline": bool(include_baseline),
     }
+    if method_options:
+        fingerprint["options"] = json.loads(json.dumps(method_options, default=str))
     ckpt = Path(checkpoint) if checkpoint is not None else None
     counters = {"evaluations": 0, "diverged": 0, "wall_s": 0.0}
+    x0 = problem.default_vector()[None, :] if include_baseline else None
+
+    def fresh(iterations: int):
+        return make_optimizer(optimizer, problem.bounds, rng=seed, max_iter=iterations,
+                              popsize=n_particles, x0=x0, **method_options)  # fmt: skip
+
     if resume:
         if ckpt is None:
             raise InvalidParameterError("resume=True needs the checkpoint file name.")
-        state, meta = load_checkpoint(ckpt)
-        _check_same_run(ckpt, meta.get("fingerprint"), fingerprint)
-        horizons = _horizons(meta, state)
-        if int(max_iter) != state.max_iter:  # extended (or shortened) from the next iteration on
-            if int(max_iter) < max(state.nit, 1):
+        if ckpt.is_file() and _checkpoint_format(ckpt) == _REPLAY_FORMAT:
+            logged_rows, logged_fit, meta = _load_replay(ckpt, problem.dim)
+            _check_same_run(ckpt, meta.get("fingerprint"), fingerprint)  # a swarm: refused
+            horizons = _horizons(meta, None)
+            done_iters = int(meta["nit"])
+            if int(max_iter) < max(done_iters, 1):
                 raise CheckpointRefused(
-                    f"the checkpoint '{ckpt}' has done {state.nit} iterations; --iters must be "
-                    f"at least {max(state.nit, 1)} to continue it, got {int(max_iter)}."
+                    f"the checkpoint '{ckpt}' has done {done_iters} iterations; --iters must be "
+                    f"at least {max(done_iters, 1)} to continue it, got {int(max_iter)}."
                 )
-            state = state.with_horizon(int(max_iter))
-            horizons.append([state.nit, int(max_iter)])
-        _check_resumable(ckpt, state, problem, n_particles, max_iter, engine)
-        swarm = Swarm.from_state(state)
+            if int(max_iter) != horizons[-1][1]:
+                horizons.append([done_iters, int(max_iter)])
+            from hoctl.optim.methods import ReplayMismatch
+
+            try:  # the optimiser is rebuilt from its seed and told the logged fitness again
+                opt = replay(fresh(int(max_iter)), logged_rows, logged_fit)
+            except ReplayMismatch as exc:
+                raise CheckpointRefused(
+                    f"the tuning checkpoint '{ckpt}' cannot be continued: {exc} It was left "
+                    "untouched: delete it or choose another output folder."
+                ) from exc
+        else:
+            state, meta = load_checkpoint(ckpt)
+            _check_same_run(ckpt, meta.get("fingerprint"), fingerprint)
+            horizons = _horizons(meta, state)
+            if int(max_iter) != state.max_iter:  # extended (or shortened) from the next one on
+                if int(max_iter) < max(state.nit, 1):
+                    raise CheckpointRefused(
+                        f"the checkpoint '{ckpt}' has done {state.nit} iterations; --iters must "
+                        f"be at least {max(state.nit, 1)} to continue it, got {int(max_iter)}."
+                    )
+                state = state.with_horizon(int(max_iter))
+                horizons.append([state.nit, int(max_iter)])
+            _check_resumable(ckpt, state, problem, n_particles, max_iter, engine)
+            opt = SwarmOptimizer(Swarm.from_state(state), optimizer)
         counters.update({k: meta[k] for k in counters})
     else:
         horizons = [[0, int(max_iter)]]
-        swarm = Swarm(
-            problem.bounds, n_particles=n_particles, max_iter=max_iter, options=options, rng=seed
-        )
-        if include_baseline:  # the untuned (designed) controller is particle 0
-            swarm = with_initial_particles(swarm, problem.default_vector()[None, :])
+        if swarm_method:
+            swarm = Swarm(problem.bounds, n_particles=n_particles, max_iter=max_iter,
+                          options=options, rng=seed)  # fmt: skip
+            if include_baseline:  # the untuned (designed) controller is particle 0
+                swarm = with_initial_particles(swarm, x0)
+            opt = SwarmOptimizer(swarm, optimizer)
+        else:
+            opt = fresh(int(max_iter))
     t0 = time.perf_counter()
-    bar = _Progress(int(max_iter), swarm.nit, progress)
-    last_state = swarm.state if swarm.nit > 0 or resume else None
+    bar = _Progress(int(max_iter), opt.nit, progress)
+
+    def snapshot():
+        """What a checkpoint of the run so far holds (taken after each complete iteration)."""
+        if swarm_method:
+            return opt.swarm.state
+        return len(opt.log.rows)
+
+    last_state = snapshot() if opt.nit > 0 or resume else None
 
     def save(state) -> None:
         if ckpt is not None and state is not None:
@@ -386,30 +351,40 @@ def tune(
                 "evaluations": counters["evaluations"],
                 "diverged": counters["diverged"],
                 "wall_s": counters["wall_s"] + time.perf_counter() - t0,
-                "nit": state.nit,
             }
-            _save_checkpoint(ckpt, state, meta)
-            saved["nit"] = state.nit
+            if swarm_method:
+                _save_checkpoint(ckpt, state, {**meta, "nit": state.nit})
+                saved["nit"] = state.nit
+            else:
+                _save_replay(ckpt, opt.log, state, {**meta, "nit": state - 1})
+                saved["nit"] = state - 1
 
-    saved = {"nit": swarm.nit if resume else None}
+    def nit_of(state) -> int:
+        return state.nit if swarm_method else state - 1
+
+    saved = {"nit": opt.nit if resume else None}
     try:
         problem.baseline  # noqa: B018 - fail early if the untuned controller diverges
-        while not swarm.done:
+        while not opt.done:
             raise_pending()
-            rows = swarm.ask()
+            rows = opt.ask()
             ev = engine.evaluate(problem, rows)
             counters["evaluations"] += rows.shape[0]
             counters["diverged"] += int(np.sum(ev.diverged))
-            swarm.tell(ev.fitness)
-            last_state = swarm.state
-            best = float(swarm.result(with_state=False).fun)
-            bar.update(swarm.nit, best)
-            if swarm.nit % int(checkpoint_every) == 0 or swarm.done:
+            opt.tell(ev.fitness)
+            last_state = snapshot()
+            best = (
+                float(opt.result().fun)
+                if not swarm_method
+                else float(opt.swarm.result(with_state=False).fun)
+            )
+            bar.update(opt.nit, best)
+            if opt.nit % int(checkpoint_every) == 0 or opt.done:
                 save(last_state)
-            if callback is not None and callback(swarm.nit, best):
-                swarm.stop()
+            if callback is not None and callback(opt.nit, best):
+                opt.stop()
     except BaseException:
-        if last_state is not None and saved["nit"] != last_state.nit:
+        if last_state is not None and saved["nit"] != nit_of(last_state):
             try:  # keep the last complete iteration; the error that stopped the run wins
                 save(last_state)
             except BaseException:
@@ -417,9 +392,10 @@ def tune(
         raise
     finally:
         bar.close()
+        opt.close()
         if isinstance(backend, str):
             engine.close()
-    res = swarm.result(with_state=False)
+    res = opt.swarm.result(with_state=False) if swarm_method else opt.result()
     hist = res.history
     return TuningResult(
         optimizer=optimizer,
@@ -438,62 +414,9 @@ def tune(
         seed=int(seed),
         backend=backend_name,
         problem=problem.describe(),
-        options=_options_dict(swarm.options),
+        options=_options_dict(opt.swarm.options) if swarm_method else dict(opt.settings),
         horizons=[list(h) for h in horizons],
     )
-
-
-#: The settings a resumed run must share with its checkpoint, as the command line names them.
-_SETTINGS = {"problem": "the problem (controller, scenario, horizon, fitness)",
-             "optimizer": "--optimizer", "n_particles": "--particles", "seed": "--seed",
-             "include_baseline": "the design as particle 0"}  # fmt: skip
-
-
-def _check_same_run(path, theirs, ours: dict) -> None:
-    """Refuse a checkpoint of another run, naming each setting that differs (the planned
-    iterations may differ: the run is then extended or shortened)."""
-    if not isinstance(theirs, dict):
-        raise CheckpointRefused(
-            f"the checkpoint '{path}' names no tuning run; it was left untouched: delete it or "
-            "choose another output folder."
-        )
-    differ = [
-        f"{label} {theirs.get(k)!r} there, {ours[k]!r} here"
-        for k, label in _SETTINGS.items()
-        if theirs.get(k) != ours[k]
-    ]
-    if differ:
-        raise CheckpointRefused(
-            f"the checkpoint '{path}' belongs to another tuning run ({'; '.join(differ)}); "
-            "resume with its settings, or give another output folder to start a new run. It was "
-            "left untouched."
-        )
-
-
-def _planned(meta: dict) -> int | None:
-    """The iterations a checkpoint's metadata plans: its last horizon's (or, in a checkpoint
-    written before runs could be extended, its fingerprint's ``max_iter``); ``None`` if
-    malformed."""
-    h = meta.get("horizons")
-    if h is None:
-        fp = meta.get("fingerprint")
-        value = fp.get("max_iter") if isinstance(fp, dict) else None
-        return value if type(value) is int else None
-    ok = (
-        isinstance(h, list)
-        and 0 < len(h) <= 10_000
-        and all(isinstance(e, list) and len(e) == 2 and all(type(v) is int for v in e) for e in h)
-        and h[0][0] == 0
-        and all(a[0] <= b[0] for a, b in itertools.pairwise(h))
-    )
-    return h[-1][1] if ok else None
-
-
-def _horizons(meta: dict, state) -> list[list[int]]:
-    """The checkpoint's planned horizons ``[[from_iteration, max_iter], ...]`` (one entry for a
-    run never extended; :func:`load_checkpoint` checked they end at the swarm's plan)."""
-    h = meta.get("horizons")
-    return [list(e) for e in h] if h is not None else [[0, state.max_iter]]
 
 
 def _options_dict(options) -> dict[str, Any]:
