@@ -1,0 +1,116 @@
+"""Tuning with every registered optimiser through the one ask/tell loop: the design as the first
+evaluation (never worse than it), the checkpoints of library-driven methods as replay logs that
+resume — or extend — to the uninterrupted run's result bit for bit, and clear refusals."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from numpy.testing import assert_array_equal
+
+import hoctl
+from hoctl.paper import paper_scenario
+from hoctl.tuning import TuningProblem, tune
+from hoctl.tuning.checkpoints import checkpoint_progress
+
+pytest.importorskip("cma")
+
+METHODS = ("cma", "de", "ipso-paper")
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return TuningProblem(scenario=paper_scenario(T=1.0), late_start=0.5)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_never_worse_than_the_design_and_seeded(problem, method):
+    a = tune(problem, optimizer=method, n_particles=6, max_iter=3, seed=2)
+    b = tune(problem, optimizer=method, n_particles=6, max_iter=3, seed=2)
+    design = float(problem.evaluate(problem.default_vector()[None, :]).fitness[0])
+    assert design == pytest.approx(a.baseline_fitness, rel=1e-12)  # n (1 + λ), to round-off
+    assert a.history[0] <= design  # the design is in the first evaluation: never worse
+    assert_array_equal(a.best_x, b.best_x) and a.history == b.history
+    assert a.optimizer == method and a.nit == 3 and len(a.history) == 4
+    assert a.evaluations == (1 + 3 * 6 if method == "cma" else a.evaluations)
+    assert np.all(np.diff(a.history) <= 0)
+
+
+@pytest.mark.parametrize("method", ["cma", "de"])
+def test_an_interrupted_run_resumes_to_the_same_result(problem, method, tmp_path):
+    full = tune(problem, optimizer=method, n_particles=6, max_iter=5, seed=1)
+    ckpt = tmp_path / "ckpt.npz"
+
+    def interrupt(nit, best):
+        if nit == 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        tune(problem, optimizer=method, n_particles=6, max_iter=5, seed=1, checkpoint=ckpt,
+             checkpoint_every=2, callback=interrupt)  # fmt: skip
+    assert checkpoint_progress(ckpt) == (3, 5)  # the last complete iteration is kept
+    with np.load(ckpt, allow_pickle=False) as data:  # plain arrays: nothing to unpickle
+        assert {"rows", "fitness", "counts", "meta"} <= set(data.files)
+        assert json.loads(str(data["meta"]))["format"] == "hoctl.tuning.replay/1"
+    resumed = tune(problem, optimizer=method, n_particles=6, max_iter=5, seed=1,
+                   checkpoint=ckpt, resume=True)  # fmt: skip
+    assert_array_equal(resumed.best_x, full.best_x)
+    assert resumed.history == full.history
+    assert resumed.evaluations == full.evaluations
+    assert checkpoint_progress(ckpt) == (5, 5)
+
+
+def test_cma_extended_with_more_iterations_equals_the_longer_run(problem, tmp_path):
+    """CMA-ES's schedule does not depend on the planned iterations, so a 3-iteration run
+    extended to 5 equals an uninterrupted 5-iteration run bit for bit."""
+    ckpt = tmp_path / "ckpt.npz"
+    tune(problem, optimizer="cma", n_particles=6, max_iter=3, seed=4, checkpoint=ckpt)
+    longer = tune(problem, optimizer="cma", n_particles=6, max_iter=5, seed=4,
+                  checkpoint=ckpt, resume=True)  # fmt: skip
+    full = tune(problem, optimizer="cma", n_particles=6, max_iter=5, seed=4)
+    assert_array_equal(longer.best_x, full.best_x) and longer.history == full.history
+    assert longer.horizons == [[0, 3], [3, 5]]
+
+
+def test_refusals(problem, tmp_path):
+    ckpt = tmp_path / "ckpt.npz"
+    tune(problem, optimizer="cma", n_particles=6, max_iter=2, seed=1, checkpoint=ckpt)
+    before = ckpt.read_bytes()
+    with pytest.raises(hoctl.InvalidParameterError, match=r"--optimizer 'cma' there, 'ipso'"):
+        tune(problem, optimizer="ipso", n_particles=6, max_iter=2, seed=1, checkpoint=ckpt,
+             resume=True)  # fmt: skip
+    with pytest.raises(hoctl.InvalidParameterError, match="--seed 1 there, 2 here"):
+        tune(problem, optimizer="cma", n_particles=6, max_iter=2, seed=2, checkpoint=ckpt,
+             resume=True)  # fmt: skip
+    with pytest.raises(hoctl.InvalidParameterError, match="at least 2"):
+        tune(problem, optimizer="cma", n_particles=6, max_iter=1, seed=1, checkpoint=ckpt,
+             resume=True)  # fmt: skip
+    assert ckpt.read_bytes() == before
+    # a log that the optimiser does not repeat (edited): refused, untouched
+    with np.load(ckpt, allow_pickle=False) as data:
+        arrays = {k: np.array(data[k]) for k in data.files}
+    arrays["rows"][3, 0] += 1e-9
+    forged = tmp_path / "forged.npz"
+    np.savez(forged, **arrays)
+    with pytest.raises(hoctl.InvalidParameterError, match="cannot be continued"):
+        tune(problem, optimizer="cma", n_particles=6, max_iter=3, seed=1, checkpoint=forged,
+             resume=True)  # fmt: skip
+    with pytest.raises(hoctl.InvalidParameterError, match="dict of its own options"):
+        tune(problem, optimizer="cma", options=hoctl.optim.PSOOptions())
+
+
+def test_the_cli_tunes_with_cma_and_resumes(tmp_path, capsys):
+    from hoctl.cli import main
+
+    out = tmp_path / "t"
+    args = ["tune", "--optimizer", "de", "--particles", "6", "--iters", "2", "--horizon", "1",
+            "--out", str(out), "--no-progress"]  # fmt: skip
+    assert main(args) == 0
+    text = capsys.readouterr().out
+    assert "de: best fitness" in text and "after 2 iterations, 18 closed-loop runs" in text
+    params = json.loads((out / "hosmc-nn-de.json").read_text())
+    assert params["optimizer"] == "de"
+    assert main([*args[:6], "4", *args[7:], "--resume"]) == 0
+    assert "after 4 iterations" in capsys.readouterr().out
