@@ -392,8 +392,10 @@ def test_swarm_passes_identical(monkeypatch, boundary):
             for r in out
         ]  # fmt: skip
 
+    monkeypatch.setenv("HOCTL_COMPILED", "1")  # these swarms are too small for the default rule
     compiled = run()
     assert move_mod._KERNEL and move_mod._SETTLE  # the compiled passes ran
+    monkeypatch.setenv("HOCTL_COMPILED", "0")
     monkeypatch.setattr(move_mod, "_KERNEL", False)
     monkeypatch.setattr(move_mod, "_SETTLE", False)
     plain = run()
