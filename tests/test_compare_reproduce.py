@@ -116,6 +116,8 @@ def test_reproduce_quick(tmp_path, capsys):
         "robustness/report.md",
         "robustness/report.html",
         "robustness/study.png",
+        "tuners/tuners.md",
+        "tuners/tuners.json",
     ):
         assert (out / name).is_file(), name
     report = json.loads((out / "report.json").read_text())
@@ -138,7 +140,14 @@ def test_reproduce_quick(tmp_path, capsys):
         else:
             assert c["mujoco"] is None, text
     md = (out / "report.md").read_text()
-    for name in ("report.md", "comparison/metrics.md", "robustness/report.md"):
+    assert "## Beyond the paper: IPSO against CMA-ES and differential evolution" in md
+    tuners = json.loads((out / "tuners/tuners.json").read_text())
+    assert tuners["seeds"] == 2 and tuners["budget"] == 150 and tuners["function_runs"] == 3
+    assert {r["arm"] for r in tuners["runs"]} == {"three_joint_arm", "ur5", "xarm7"}
+    assert {r["method"] for r in tuners["runs"]} == {"ipso", "ipso-paper", "pso", "cma", "de"}
+    assert all(r["evaluations"] <= 150 and r["best"] <= r["design"] for r in tuners["runs"])
+    assert "**What the numbers say.**" in md
+    for name in ("report.md", "comparison/metrics.md", "robustness/report.md", "tuners/tuners.md"):
         assert gfm_table_problems((out / name).read_text()) == [], name  # valid GitHub tables
     assert "| | paper | claim | measured by hoctl | on MuJoCo |" in md
     assert "9 of 9 verdicts are the same on both simulators" in md

@@ -26,6 +26,7 @@ COMMANDS: tuple[str, ...] = (
     "hoctl.cli.robustness",
     "hoctl.cli.reproduce",
     "hoctl.cli.bench_pso",
+    "hoctl.cli.bench_tuners",
     "hoctl.cli.play",
 )
 

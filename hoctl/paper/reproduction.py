@@ -236,6 +236,23 @@ def _robustness(report: Report, out: Path, params_files: dict, plants: int, prog
     report.claims.append(claims.robustness_claim(res))
 
 
+#: The optimiser comparison of :func:`reproduce`: (seeds, budget, runs per function).
+TUNERS_FULL, TUNERS_QUICK = (5, 600, 10), (2, 150, 3)
+
+
+def _tuners(report: Report, out: Path, quick: bool, progress) -> None:
+    """Beyond the paper: IPSO against PSO, CMA-ES and DE (:mod:`hoctl.tuning.tuners`)."""
+    from hoctl.tuning.tuners import compare_tuners
+
+    seeds, budget, runs = TUNERS_QUICK if quick else TUNERS_FULL
+    res = compare_tuners(seeds=seeds, budget=budget, function_runs=runs, progress=progress)
+    files = res.write(out / "tuners")
+    report.files["optimiser comparison"] = str(files["markdown"])
+    report.sections.append(
+        ("Beyond the paper: IPSO against CMA-ES and differential evolution", res.markdown())
+    )
+
+
 def reproduce(
     out: str | os.PathLike = "hoctl-paper",
     *,
@@ -245,13 +262,15 @@ def reproduce(
 ) -> Report:
     """Reproduce the paper: dynamics check, Table 2, the IPSO tuning (shipped parameters unless
     ``retune``), the four-controller comparison, figures, playback, a robustness study over
-    sampled plants, and ``report.md``/``.html``.
+    sampled plants, IPSO against PSO, CMA-ES and differential evolution (tuning at equal
+    budgets on three arms, and the benchmark functions), and ``report.md``/``.html``.
 
     Args:
         out: Output folder.
         quick: Smaller protocols (Table 2 with 10 runs; a 20 × 20 retune; 3 tuning seeds × 3
             initial errors for the comparative verdicts instead of 5 × 5; 12 plants in the
-            robustness study instead of 40) — a few minutes at most.
+            robustness study instead of 40; the optimiser comparison with 2 seeds × 150
+            evaluations and 3 runs per function instead of 5 × 600 and 10) — a few minutes.
         retune: Re-run the PSO and IPSO tuning instead of using the shipped parameters.
         progress: Called with a message before each long step.
 
@@ -286,6 +305,7 @@ def reproduce(
             "robustness study",
             lambda: _robustness(report, out, tuned, 12 if quick else 40, progress),
         ),
+        ("optimisers beyond the paper", lambda: _tuners(report, out, quick, progress)),
         ("report", lambda: write_report(report, out, quick=quick)),
     ]
     with output_lock(out, "hoctl reproduce (--out)"):
