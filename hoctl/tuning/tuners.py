@@ -180,6 +180,17 @@ class TunerComparison:
                 + "."
             )
             out.append(text)
+        if {"ipso", "pso"} <= set(self.methods):
+            ahead = [
+                arm for arm in self.arms
+                if self._cell(arm, "ipso") and np.mean([r.best for r in self._cell(arm, "ipso")])
+                < np.mean([r.best for r in self._cell(arm, "pso")])
+            ]  # fmt: skip
+            listed = f" ({', '.join(ahead)})" if ahead else ""
+            out.append(
+                "Against standard PSO (the paper's comparison), hoctl's IPSO tuned better on "
+                f"{len(ahead)} of {len(self.arms)} arms{listed}."
+            )
         if self.functions:
             names = list(dict.fromkeys(r.function for r in self.functions))
             wins: dict[str, int] = {}
@@ -346,6 +357,8 @@ def compare_tuners(
                           function_runs=int(function_runs))  # fmt: skip
     problems = {arm: _problem(arm, horizon) for arm in arms}  # a bad arm refused up front
     for arm, problem in problems.items():
+        # one untimed batch first: the arm's kernels bound, its design's baseline computed
+        problem.evaluate(np.repeat(problem.default_vector()[None, :], TUNING_POPSIZE, axis=0))
         for method in methods:
             popsize = None if method == "cma" else TUNING_POPSIZE
             iters = _iterations(method, int(budget), popsize, problem.dim)
