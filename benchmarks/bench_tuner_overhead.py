@@ -3,6 +3,8 @@ paper's HOSMC-NNA Ŵ(0) problem (2 s horizon, the batched backend, a checkpoint 
 every iteration, as ``hoctl tune`` does), with the backend's ``evaluate`` timed; everything
 else — the optimiser's ask/tell (pycma's, SciPy's thread hand-over, the swarm's passes), the
 bookkeeping, the checkpoint writes — is the overhead. Goal: ≤ 5 % of the simulation's time.
+A method's first use in a process (importing pycma, loading the swarm's compiled passes) is a
+one-time cost, measured apart in a 1-iteration run before the timed one.
 
 Run: ``python benchmarks/bench_tuner_overhead.py [--iters 10] [--methods ipso cma ...]``.
 """
@@ -47,6 +49,13 @@ def main(argv=None) -> int:
     print(f"{'method':<11} {'evaluations':>11} {'wall [s]':>9} {'simulating [s]':>15} "
           f"{'overhead/eval [ms]':>19} {'overhead / simulation':>22}")  # fmt: skip
     for method in args.methods:
+        # its first use in the process — importing pycma, loading the swarm's kernels — is a
+        # one-time cost, paid once per command: measured apart, then the run itself
+        once = TimedBackend()
+        t0 = time.perf_counter()
+        tune(problem, optimizer=method, n_particles=None if method == "cma" else 20, max_iter=1,
+             seed=0, backend=once)  # fmt: skip
+        first_use = time.perf_counter() - t0 - once.seconds
         backend = TimedBackend()
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
@@ -57,7 +66,8 @@ def main(argv=None) -> int:
         over = wall - backend.seconds
         print(f"{method:<11} {res.evaluations:>11} {wall:>9.2f} {backend.seconds:>15.2f} "
               f"{1e3 * over / res.evaluations:>19.3f} "
-              f"{100 * over / backend.seconds:>20.2f} %  (goal ≤ 5 %)")  # fmt: skip
+              f"{100 * over / backend.seconds:>20.2f} %  (goal ≤ 5 %); first use "
+              f"{first_use:.2f} s")  # fmt: skip
     return 0
 
 
