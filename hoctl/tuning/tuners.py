@@ -258,12 +258,11 @@ class TunerComparison:
 
 # ---------------------------------------------------------------- the runs
 def _problem(arm: str, horizon: float):
-    from hoctl.paper import paper_scenario
     from hoctl.scenario import Scenario
     from hoctl.tuning import TuningProblem
 
-    if arm == "three_joint_arm":
-        scenario = paper_scenario(T=horizon)
+    if arm == "three_joint_arm":  # hoctl's reference scenario: the paper's setting
+        scenario = Scenario(T=horizon)
     else:
         scenario = Scenario.for_robot(arm, T=horizon)
     return TuningProblem(scenario=scenario, late_start=scenario.late_window())
