@@ -143,7 +143,7 @@ def test_reproduce_quick(tmp_path, capsys):
     assert "## Beyond the paper: IPSO against CMA-ES and differential evolution" in md
     tuners = json.loads((out / "tuners/tuners.json").read_text())
     assert tuners["seeds"] == 2 and tuners["budget"] == 150 and tuners["function_runs"] == 3
-    assert {r["arm"] for r in tuners["runs"]} == {"three_joint_arm", "ur5", "xarm7"}
+    assert {r["arm"] for r in tuners["runs"]} == {"three_joint_arm"}
     assert {r["method"] for r in tuners["runs"]} == {"ipso", "ipso-paper", "pso", "cma", "de"}
     assert all(r["evaluations"] <= 150 and r["best"] <= r["design"] for r in tuners["runs"])
     assert "**What the numbers say.**" in md

@@ -236,20 +236,35 @@ def _robustness(report: Report, out: Path, params_files: dict, plants: int, prog
     report.claims.append(claims.robustness_claim(res))
 
 
-#: The optimiser comparison of :func:`reproduce`: (seeds, budget, runs per function).
-TUNERS_FULL, TUNERS_QUICK = (5, 600, 10), (2, 150, 3)
+#: The optimiser comparison of :func:`reproduce`, on the paper's arm: (seeds, budget, runs per
+#: function). The three-arm comparison is ``hoctl bench-tuners``.
+TUNERS_FULL, TUNERS_QUICK = (5, 300, 10), (2, 150, 3)
 
 
 def _tuners(report: Report, out: Path, quick: bool, progress) -> None:
     """Beyond the paper: IPSO against PSO, CMA-ES and DE (:mod:`hoctl.tuning.tuners`)."""
-    from hoctl.tuning.tuners import compare_tuners
+    import importlib.util
+
+    from hoctl.tuning.tuners import DEFAULT_METHODS, compare_tuners
 
     seeds, budget, runs = TUNERS_QUICK if quick else TUNERS_FULL
-    res = compare_tuners(seeds=seeds, budget=budget, function_runs=runs, progress=progress)
+    methods = list(DEFAULT_METHODS)
+    note = ""
+    if importlib.util.find_spec("cma") is None:
+        methods.remove("cma")
+        note = " CMA-ES is left out: pycma is not installed (`pip install 'hoctl[cma]'`)."
+        progress("optimisers: pycma is not installed; CMA-ES left out")
+    res = compare_tuners(arms=("three_joint_arm",), methods=methods, seeds=seeds, budget=budget,
+                         function_runs=runs, progress=progress)  # fmt: skip
     files = res.write(out / "tuners")
     report.files["optimiser comparison"] = str(files["markdown"])
     report.sections.append(
-        ("Beyond the paper: IPSO against CMA-ES and differential evolution", res.markdown())
+        (
+            "Beyond the paper: IPSO against CMA-ES and differential evolution",
+            res.markdown()
+            + "\n\nThe same on UR5 and a friction arm (xArm7), with more seeds: `hoctl "
+            "bench-tuners` (its last measurement is in docs/performance.md)." + note,
+        )
     )
 
 
@@ -269,8 +284,9 @@ def reproduce(
         out: Output folder.
         quick: Smaller protocols (Table 2 with 10 runs; a 20 × 20 retune; 3 tuning seeds × 3
             initial errors for the comparative verdicts instead of 5 × 5; 12 plants in the
-            robustness study instead of 40; the optimiser comparison with 2 seeds × 150
-            evaluations and 3 runs per function instead of 5 × 600 and 10) — a few minutes.
+            robustness study instead of 40; the optimiser comparison on the paper's arm with
+            2 seeds × 150 evaluations and 3 runs per function instead of 5 × 300 and 10) — a
+            few minutes at most.
         retune: Re-run the PSO and IPSO tuning instead of using the shipped parameters.
         progress: Called with a message before each long step.
 
