@@ -97,6 +97,12 @@ def test_refusals(problem, tmp_path):
     with pytest.raises(hoctl.InvalidParameterError, match="cannot be continued"):
         tune(problem, optimizer="cma", n_particles=6, max_iter=3, seed=1, checkpoint=forged,
              resume=True)  # fmt: skip
+    arrays = {k: np.array(v) for k, v in np.load(ckpt, allow_pickle=False).items()}
+    arrays["fitness"][np.argmin(arrays["fitness"])] -= 0.5  # a better best than it is
+    np.savez(forged, **arrays)
+    with pytest.raises(hoctl.InvalidParameterError, match="logs a best fitness"):
+        tune(problem, optimizer="cma", n_particles=6, max_iter=3, seed=1, checkpoint=forged,
+             resume=True)  # fmt: skip
     with pytest.raises(hoctl.InvalidParameterError, match="dict of its own options"):
         tune(problem, optimizer="cma", options=hoctl.optim.PSOOptions())
 

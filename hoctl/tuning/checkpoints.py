@@ -267,3 +267,21 @@ def checkpoint_progress(path: str | os.PathLike) -> tuple[int, int]:
         return meta["nit"], planned
     state, meta = load_checkpoint(path)
     return int(meta["nit"]), int(state.max_iter)
+
+
+def _check_logged_best(path, rows, fitness, problem, engine) -> None:
+    """A replay log's best row, evaluated again, must score its logged fitness (another
+    problem's log, or edited fitness values, are refused before anything is written)."""
+    flat = np.concatenate(fitness)
+    finite = np.isfinite(flat)
+    if not finite.any():
+        return
+    k = int(np.argmin(np.where(finite, flat, np.inf)))
+    row = np.concatenate(rows)[k : k + 1]
+    again = float(engine.evaluate(problem, row).fitness[0])
+    if not np.isclose(again, flat[k], rtol=1e-9, atol=1e-12):
+        raise CheckpointRefused(
+            f"the tuning checkpoint '{path}' logs a best fitness of {flat[k]:.6g}, but that row "
+            f"scores {again:.6g}: it was not written by this run (edited, or another problem's); "
+            "it was left untouched: delete it or choose another output folder."
+        )

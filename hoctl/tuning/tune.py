@@ -20,6 +20,7 @@ from hoctl.tuning.backends import Backend, make_backend
 from hoctl.tuning.checkpoints import (
     _REPLAY_FORMAT,
     CheckpointRefused,
+    _check_logged_best,
     _check_resumable,
     _check_same_run,
     _checkpoint_format,
@@ -289,6 +290,7 @@ def tune(
         if ckpt.is_file() and _checkpoint_format(ckpt) == _REPLAY_FORMAT:
             logged_rows, logged_fit, meta = _load_replay(ckpt, problem.dim)
             _check_same_run(ckpt, meta.get("fingerprint"), fingerprint)  # a swarm: refused
+            _check_logged_best(ckpt, logged_rows, logged_fit, problem, engine)
             horizons = _horizons(meta, None)
             done_iters = int(meta["nit"])
             if int(max_iter) < max(done_iters, 1):
