@@ -4,10 +4,14 @@ Both give the same numbers to the last bit (tests/test_compiled.py); they differ
 compiled kernels are several times faster per step, but the first use of Numba in a process
 costs about a second (its import and the initialisation of its CPU target, even with every
 kernel cached), and the first use after an install compiles them (10–20 s). So, unless told
-otherwise, a loop runs compiled only when it is long enough to repay that, or when Numba is
+otherwise, a loop runs compiled only when the work is enough to repay that, or when Numba is
 already loaded in the process (a command that has paid the start-up once); while its kernels
-have not been compiled yet (no marker in the kernel cache, :func:`kernels_cached`), only when it
-is long enough to repay the compilation. ``HOCTL_COMPILED`` chooses:
+have not been compiled yet (no marker in the kernel cache, :func:`kernels_cached`), only when
+the work is enough to repay the compilation. "The work" is the loop's own plus what this process
+has already run in the NumPy forms of the same kernels: a command made of many short loops (a
+study, a tuning run) pays the NumPy price until it has spent about what compiling costs, then
+compiles once — the rule of renting until the rent paid equals the price, which never costs more
+than twice the better choice made in hindsight. ``HOCTL_COMPILED`` chooses:
 
 - unset or ``auto``: that rule;
 - ``1``/``on``/``true``/``yes``: compiled wherever a kernel applies;
@@ -31,6 +35,7 @@ __all__ = [
     "kernels_cached",
     "marker",
     "numba_loaded",
+    "reset_spent",
     "worth_compiling",
 ]
 
@@ -42,6 +47,9 @@ COMPILED_FROM_STEPS = 5000
 #: The same before the simulation kernels are compiled: compiling them takes 10–20 s, what
 #: about 10⁵ steps of the NumPy loop take (a tuning batch, a robustness study).
 COMPILED_FROM_STEPS_COLD = 100_000
+
+#: Work each set of kernels has run in its NumPy forms in this process (:func:`worth_compiling`).
+_SPENT: dict[str, float] = {}
 
 _ON = ("1", "on", "true", "yes")
 _OFF = ("0", "off", "false", "no")
@@ -63,13 +71,26 @@ def worth_compiling(
 ) -> bool:
     """Whether a loop of ``work`` units runs compiled: always with ``HOCTL_COMPILED=1``, never
     with ``0``; otherwise, once the ``kernels`` are compiled (or ``kernels`` is ``None``), when
-    Numba is already loaded or ``work >= threshold``, and before, when ``work >= cold``."""
+    Numba is already loaded or the work reaches ``threshold``, and before, when it reaches
+    ``cold``. The work counted is ``work`` plus what this process has run of the same kernels
+    in their NumPy forms; a loop for which this returns False is counted so."""
     mode = compiled_mode()
     if mode != "auto":
         return mode == "on"
+    key = kernels or ""
+    total = _SPENT.get(key, 0.0) + float(work)
     if kernels is not None and not kernels_cached(kernels):
-        return work >= cold
-    return numba_loaded() or work >= threshold
+        go = total >= cold
+    else:
+        go = numba_loaded() or total >= threshold
+    if not go:
+        _SPENT[key] = total
+    return go
+
+
+def reset_spent() -> None:
+    """Forget the NumPy work counted by :func:`worth_compiling` (for tests)."""
+    _SPENT.clear()
 
 
 def user_cache_folder() -> Path:

@@ -13,6 +13,14 @@ import hoctl._engine as engine
 from hoctl._engine import COMPILED_FROM_STEPS, compiled_mode, worth_compiling
 
 
+@pytest.fixture(autouse=True)
+def _no_work_counted():
+    """Each test starts with no NumPy work counted in this process."""
+    engine.reset_spent()
+    yield
+    engine.reset_spent()
+
+
 @pytest.mark.parametrize(
     ("value", "mode"),
     [(None, "auto"), ("auto", "auto"), ("1", "on"), ("ON", "on"), ("yes", "on"),
@@ -45,8 +53,10 @@ def test_rule_before_the_kernels_are_compiled(monkeypatch, tmp_path):
     assert engine.kernel_cache_folder() == tmp_path
     assert not engine.kernels_cached("simulation")
     for loaded in (False, True):
+        engine.reset_spent()
         monkeypatch.setattr(engine, "numba_loaded", lambda loaded=loaded: loaded)
         assert not worth_compiling(99_999, 5000, "simulation", 100_000)
+        engine.reset_spent()
         assert worth_compiling(100_000, 5000, "simulation", 100_000)
     from hoctl._jit import announce_compilation
 
@@ -54,6 +64,27 @@ def test_rule_before_the_kernels_are_compiled(monkeypatch, tmp_path):
     assert engine.kernels_cached("simulation") and engine.marker("simulation").parent == tmp_path
     assert worth_compiling(5000, 5000, "simulation", 100_000)
     assert not engine.kernels_cached("swarm")
+
+
+def test_short_loops_add_up_to_the_price(monkeypatch, tmp_path):
+    """Many loops each too short to repay compiling: the NumPy work they run is counted, per set
+    of kernels, and the loop that brings it to the threshold runs compiled (and is not counted);
+    HOCTL_COMPILED=0 counts nothing."""
+    monkeypatch.delenv("HOCTL_COMPILED", raising=False)
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(engine, "numba_loaded", lambda: False)
+    runs = [worth_compiling(30_000, 5000, "simulation", 100_000) for _ in range(5)]
+    assert runs == [False, False, False, True, True]
+    assert engine._SPENT["simulation"] == 90_000
+    # another set of kernels keeps its own count; the warm rule counts the same way
+    assert not worth_compiling(4000, 5000, "swarm", 1e9)
+    assert not engine.kernels_cached("swarm")
+    engine.marker("swarm").touch()
+    assert worth_compiling(1000, 5000, "swarm", 1e9)
+    monkeypatch.setenv("HOCTL_COMPILED", "0")
+    engine.reset_spent()
+    assert not worth_compiling(1e12, 5000, "simulation", 100_000)
+    assert engine._SPENT == {}
 
 
 def test_rule_with_numba_loaded(monkeypatch):

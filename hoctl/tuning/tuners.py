@@ -274,7 +274,7 @@ def _iterations(method: str, budget: int, popsize: int | None, dim: int) -> int:
     from hoctl.optim import make_optimizer
 
     box = np.tile([-1.0, 1.0], (dim, 1))
-    opt = make_optimizer(method, box, rng=0, max_iter=10**6, popsize=popsize,
+    opt = make_optimizer(method, box, rng=0, max_iter=4, popsize=popsize,
                          x0=np.zeros((1, dim)))  # fmt: skip
     try:
         sizes = []
