@@ -19,6 +19,7 @@ import time
 import numpy as np
 
 import hoctl
+from hoctl.scenario import PlantChoice
 
 
 def main() -> None:
@@ -30,8 +31,12 @@ def main() -> None:
 
     import mujoco  # pip install 'hoctl[mujoco]'
 
-    # what the controller is designed on, and the reference it tracks
-    scenario = hoctl.Scenario.for_robot(args.robot, T=args.T, disturbance="none")
+    # what the controller is designed on, and the reference it tracks; the plant named is
+    # MuJoCo's, so that the controllers leave out a Coulomb compensation MuJoCo's frictionloss
+    # (a constraint) would turn into a negative damping (docs/controllers.md, "Joint friction")
+    scenario = hoctl.Scenario.for_robot(
+        args.robot, T=args.T, disturbance="none", plant=PlantChoice(kind="mujoco")
+    )
     robot = scenario.load_robot()
     reference = scenario.build_reference(robot)
     q0, dq0 = scenario.initial_state(robot, reference)

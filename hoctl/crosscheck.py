@@ -221,10 +221,22 @@ def _crosscheck(scenario, names, mj_choice, out_dir, bound, progress) -> CrossCh
     from hoctl import metrics as m
     from hoctl.scenario import PlantChoice
 
-    ours = scenario.replace(plant=PlantChoice())
-    theirs = scenario.replace(plant=mj_choice)
     robot = scenario.load_robot()
+    theirs = scenario.replace(plant=mj_choice)
+    same = None
+    if scenario.friction_compensation == "auto":
+        # one controller on both plants: the compensation MuJoCo's friction admits
+        same = "on" if theirs.compensates_friction(robot) else "off"
+        theirs = theirs.replace(friction_compensation=same)
+    ours = theirs.replace(plant=PlantChoice())
     mujoco_plant = theirs.make_plant(robot)
+    notes = list(mujoco_plant.notes)
+    if same == "off" and scenario.coulomb_constraint(robot) != ours.coulomb_constraint(robot):
+        notes.append(
+            "friction compensation: off on both plants (auto: MuJoCo's frictionloss is a "
+            "constraint, against which the smooth compensation's slope at rest is a negative "
+            "damping; the same controllers run on both sides)"
+        )
     results, summaries, difference = {}, {}, {}
     for name in names:
         pair = []
@@ -244,7 +256,7 @@ def _crosscheck(scenario, names, mj_choice, out_dir, bound, progress) -> CrossCh
         metrics=summaries,
         difference=difference,
         verdicts=_verdicts(names, summaries, results, bound),
-        notes=list(mujoco_plant.notes),
+        notes=notes,
     )
     if out_dir is not None:
         _write(check, out_dir, robot, mujoco_plant, progress)

@@ -144,3 +144,17 @@ def test_design_takes_the_robot_and_scenario_options_of_simulate(capsys):
     four = designed("--joints", "joint1", "joint2", "joint3", "joint4")
     assert four["joint_names"] == ["joint1", "joint2", "joint3", "joint4"]
     assert len(four["params"]["kp"]) == 4
+
+
+def test_the_table_of_a_friction_arm_shows_per_joint_gain_floors(capsys):
+    """On a friction arm the adapted gains' lower bounds are per joint and the upper ones
+    common: the table shows them on two rows (the command used to crash on the mixed pair)."""
+    from hoctl.cli import main
+
+    assert main(["design", "--robot", "xarm7", "--controller", "hosmc", "--T", "2"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    lower = next(line for line in lines if line.startswith("alpha_bounds (lower)"))
+    upper = next(line for line in lines if line.startswith("alpha_bounds (upper)"))
+    assert len(lower.split()) == 2 + 7  # the name's two words, then one value per joint
+    assert len(upper.split()) == 2 + 1  # one common value
+    assert any(line.startswith("beta_bounds (lower)") for line in lines)

@@ -101,7 +101,7 @@ def test_bad_known_friction_is_refused():
     with pytest.raises(HoctlError, match="carries its own known friction"):
         as_knowledge(kn, None, friction="none")
     with pytest.raises(HoctlError, match="friction_compensation"):
-        Scenario(friction_compensation="auto")
+        Scenario(friction_compensation="sometimes")
 
 
 def _same(a, b):
@@ -182,6 +182,10 @@ def test_the_option_from_the_command_line_and_a_scenario_file(tmp_path):
     path = tmp_path / "s.toml"
     path.write_text('[robot]\nname = "z1"\n[friction]\ncompensation = "off"\n')
     assert load_scenario(path).friction_compensation == "off"
+    path.write_text('[robot]\nname = "z1"\n[friction]\ncompensation = "auto"\n')
+    assert load_scenario(path).friction_compensation == "auto"
+    path.write_text('[robot]\nname = "z1"\n')
+    assert load_scenario(path).friction_compensation == "auto"
     path.write_text('[robot]\nname = "z1"\n[friction]\ncompensation = "always"\n')
     with pytest.raises(HoctlError, match="compensation"):
         load_scenario(path)
@@ -190,3 +194,69 @@ def test_the_option_from_the_command_line_and_a_scenario_file(tmp_path):
     r = hoctl.sim.SimResult.load(tmp_path / "pd.npz")
     assert r.meta["params"]["known_friction"] == "none"
     assert r.meta["scenario"]["friction_compensation"] == "off"
+
+
+def test_auto_leaves_the_compensation_out_against_a_constraint(tmp_path):
+    """friction_compensation="auto" (the default): on against hoctl's smooth law; off against a
+    Coulomb friction that is a constraint (hoctl's stick-slip law, a MuJoCo plant), since there
+    the compensation's slope f_c / v_s at rest is a negative damping; a viscous-only friction is
+    the same law on every plant and stays compensated; "on"/"off" decide outright."""
+    from hoctl.scenario import PlantChoice
+    from hoctl.sim import Friction
+
+    z1 = hoctl.load_robot("z1")
+    smooth = Scenario.for_robot(z1)
+    assert smooth.friction_compensation == "auto" and not smooth.coulomb_constraint(z1)
+    assert smooth.compensates_friction(z1) and smooth.known_friction(z1) == "urdf"
+    assert "(auto)" in smooth.compensation_line(z1)
+    stick = smooth.replace(friction="stick-slip")
+    mj = smooth.replace(plant=PlantChoice(kind="mujoco"))
+    for sc in (stick, mj):
+        assert sc.coulomb_constraint(z1) and not sc.compensates_friction(z1)
+        assert sc.known_friction(z1) == "none"
+        assert sc.controller("hosmc", z1).knowledge.friction is None
+        assert "auto:" in sc.compensation_line(z1) and "is a constraint" in sc.compensation_line(z1)
+        forced = sc.replace(friction_compensation="on")
+        assert forced.compensates_friction(z1)
+        assert forced.controller("hosmc", z1).knowledge.friction is not None
+        assert not sc.replace(friction_compensation="off").compensates_friction(z1)
+    viscous = mj.replace(friction=Friction(coulomb=0.0))
+    assert not viscous.coulomb_constraint(z1) and viscous.compensates_friction(z1)
+    assert not smooth.replace(friction="none").coulomb_constraint(z1)
+    assert smooth.replace(friction="none").compensation_line(z1).startswith("nothing")
+
+
+def test_forced_compensation_against_a_constraint_is_named_by_the_design():
+    """Forced on against a constraint, the design names, in one warning, each joint whose
+    velocity the compensation's negative damping f_c / v_s grows e-fold (m v_s / f_c) within the
+    control period; auto gives no such warning and counts the whole Coulomb friction as
+    unknown (a larger bound than the smooth plant's, where the compensation cancels it)."""
+    z1 = hoctl.load_robot("z1")
+    stick = Scenario.for_robot(z1, friction="stick-slip", T=2.0)
+    forced = stick.replace(friction_compensation="on").design_controller("hosmc", z1)
+    warned = [w for w in forced.warnings if "is a constraint" in w]
+    assert len(warned) == 1 and "will likely diverge" in warned[0]
+    kn = stick.replace(friction_compensation="on").controller("hosmc", z1).knowledge.friction
+    fold = forced.bounds.inertia_min * kn.velocity_scale / kn.coulomb
+    named = [n for n, f in zip(z1.joint_names, fold, strict=True) if f < 1e-3]
+    assert named and all(f"{n} (" in warned[0] for n in named)
+    assert all(f"{n} (" not in warned[0] for n in z1.joint_names if n not in named)
+    auto = stick.design_controller("hosmc", z1)
+    assert not any("is a constraint" in w for w in auto.warnings)
+    smooth = Scenario.for_robot(z1, T=2.0).design_controller("hosmc", z1)
+    assert np.all(auto.bounds.unknown >= smooth.bounds.unknown)
+
+
+def test_the_compensation_is_printed_and_in_the_json(capsys):
+    import json
+
+    from hoctl.cli import main
+
+    args = ["simulate", "--robot", "z1", "--controller", "pd", "--T", "0.05"]
+    assert main([*args, "--friction-model", "stick-slip", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["friction_compensation"]["setting"] == "auto"
+    assert data["friction_compensation"]["on"] is False
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "friction compensation: the plant's friction, smooth law v_s = 0.01 (auto)" in out

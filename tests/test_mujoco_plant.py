@@ -353,20 +353,31 @@ def test_hosmc_nna_designed_on_the_urdf_tracks_on_mujoco(name):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["unitree_z1.urdf", "xarm7_gripper.urdf"])
-def test_friction_compensation_fails_on_dry_friction_and_tracking_without_it_holds(name):
-    """A finding (docs/mujoco.md): the Coulomb compensation f_c tanh(v / v_s) cancels hoctl's
-    smooth friction law, slope f_c / v_s at rest included; on MuJoCo's frictionloss (a
-    constraint, no such slope) it is a negative damping the light wrist cannot take, and the run
-    diverges. Without compensation hosmc-nna tracks within the any-arm bound on MuJoCo."""
+def test_coulomb_compensation_is_left_out_against_frictionloss(name):
+    """The Coulomb compensation f_c tanh(v / v_s) cancels hoctl's smooth friction law, slope
+    f_c / v_s at rest included; on MuJoCo's frictionloss (a constraint, no such slope) it is a
+    negative damping the light wrist cannot take (docs/controllers.md, "Joint friction"). By
+    default (auto) the controllers compensate no friction on MuJoCo and hosmc-nna tracks within
+    the any-arm bound, as with --friction-compensation off; forced on, the design names the
+    joints and the run diverges, as it did when on was the default."""
     robot = str(CORPUS / name)
     base = ("simulate", "--robot", robot, "--plant", "mujoco", "--T", "5", "--json")
-    code, out, _ = _cli(*base)
+    for extra in ((), ("--friction-compensation", "off")):
+        code, out, err = _cli(*base, *extra)
+        data = json.loads(out)
+        assert code == 0 and not data["diverged"], err[-1000:]
+        assert max(data["metrics"]["max_error_late"]) <= 1e-3
+        assert data["friction_compensation"]["on"] is False
+    assert (
+        "auto: MuJoCo's frictionloss is a constraint"
+        in json.loads(_cli(*base)[1])["friction_compensation"]["what"]
+    )
+    code, out, _ = _cli(*base, "--friction-compensation", "on")
     data = json.loads(out)
     assert code == 1 and data["diverged"], data["message"]
-    code, out, err = _cli(*base, "--friction-compensation", "off")
-    data = json.loads(out)
-    assert code == 0 and not data["diverged"], err[-1000:]
-    assert max(data["metrics"]["max_error_late"]) <= 1e-3
+    assert data["friction_compensation"]["on"] is True
+    warned = [w for w in data["design_warnings"] if "is a constraint" in w]
+    assert len(warned) == 1 and "will likely diverge" in warned[0]
 
 
 @pytest.mark.slow

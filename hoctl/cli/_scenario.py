@@ -167,9 +167,11 @@ def add_scenario_options(p: argparse.ArgumentParser) -> None:
         help="Coulomb friction [N m] of JOINT, or of every joint, over the URDF's",
     )  # fmt: skip
     p.add_argument(
-        "--friction-compensation", choices=("on", "off"), default=None,
-        help="whether the controllers compensate the plant's joint friction (default on, in "
-        "every --uncertainty mode; off: they are blind to it)",
+        "--friction-compensation", choices=("auto", "on", "off"), default=None,
+        help="whether the controllers compensate the plant's joint friction, in every "
+        "--uncertainty mode (default auto: on, unless the plant's Coulomb friction is a "
+        "constraint, MuJoCo's frictionloss or --friction-model stick-slip; off: they are "
+        "blind to it)",
     )  # fmt: skip
     add_plant_options(p)
 

@@ -68,14 +68,23 @@ def run(args: argparse.Namespace) -> int:
     print(format_table(("bound", "unit", *robot.joint_names), rows))
     print("\ndesigned parameters (one value for every joint, or one per joint):")
     prow = []
-    for key, value in out["params"].items():
-        arr = np.asarray(value, dtype=float)
+
+    def add(key, value) -> None:
+        try:
+            arr = np.asarray(value, dtype=float)
+        except ValueError:  # a pair of a per-joint and a common value: (lower, upper) bounds
+            for part, v in zip(("lower", "upper"), value, strict=False):
+                add(f"{key} ({part})", v)
+            return
         if arr.size == 1:
             prow.append((key, float(arr.reshape(-1)[0]), *[""] * robot.nv))
         elif arr.shape == (robot.nv,):
             prow.append((key, "", *arr.tolist()))
         else:
             prow.append((key, str(np.round(arr, 4).tolist()), *[""] * robot.nv))
+
+    for key, value in out["params"].items():
+        add(key, value)
     print(format_table(("parameter", "every joint", *robot.joint_names), prow))
     for w in out["warnings"]:
         print(f"warning: {w}")

@@ -204,6 +204,11 @@ def _simulate(args: argparse.Namespace, scenario, out_dir) -> int:
         "saturated": result.saturated,
         "message": result.message,
         "friction": result.meta.get("friction"),
+        "friction_compensation": {
+            "setting": scenario.friction_compensation,
+            "on": scenario.compensates_friction(robot),
+            "what": scenario.compensation_line(robot),
+        },
         "plant": result.meta.get("plant"),
         "design_warnings": list(getattr(controller.design, "warnings", None) or []),
         "metrics": {k: summary[k] for k in CLI_METRICS},
@@ -237,6 +242,8 @@ def _simulate(args: argparse.Namespace, scenario, out_dir) -> int:
         for line in (result.meta.get("plant") or {}).get("notes", []):
             print(f"plant note: {line}", file=sys.stderr)
         print(f"plant friction: {friction_line(result.meta.get('friction'))}")
+        if result.meta.get("friction"):
+            print(f"friction compensation: {payload['friction_compensation']['what']}")
         for w in payload["design_warnings"]:
             print(f"design: {w}", file=sys.stderr)
         if result.diverged or result.limits_violated:

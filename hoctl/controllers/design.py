@@ -113,6 +113,11 @@ class DesignProblem:
             (``None``: frictionless): its viscous torque is evaluated along the tube, its
             Coulomb friction is added to the disturbance bound.
         control_dt: Control period [s].
+        coulomb_constraint: The plant's Coulomb friction is a constraint (MuJoCo's
+            ``frictionloss``, hoctl's stick-slip law) rather than the smooth law the
+            controllers compensate with: it is then all left to reject, and a compensation of
+            it is named when its slope at rest is a negative damping faster than the control
+            period.
         bandwidth: Design bandwidth ω of the error dynamics [rad/s].
         tolerance: Steady tracking error aimed at by PD and computed torque [rad or m] (the
             sliding-mode laws reject a bounded uncertainty exactly).
@@ -129,6 +134,7 @@ class DesignProblem:
     disturbance_omega: float = 1.0
     friction: Any = None
     control_dt: float = 1e-3
+    coulomb_constraint: bool = False
     bandwidth: float = 10.0
     tolerance: float = 2e-3
     samples: int = 200
@@ -271,7 +277,8 @@ def design_bounds(problem: DesignProblem) -> DesignBounds:
         # the plant's viscous torque on the tube, its Coulomb friction of the worst sign
         viscous = np.where(on, fr.torque(DQ), -fr.damping * DQ)
         kc = 0.0 if known is None else known.coulomb
-        left = np.abs(fr.coulomb - kc) if fr.model == "smooth" else fr.coulomb
+        smooth = fr.model == "smooth" and not problem.coulomb_constraint
+        left = np.abs(fr.coulomb - kc) if smooth else fr.coulomb
         coulomb = np.where(on, left, fr.coulomb)
     d_all = d + coulomb
     unknown = np.zeros(n)
@@ -351,14 +358,41 @@ def _friction_warnings(problem: DesignProblem, b: DesignBounds, names, warnings)
         return
     known = problem.knowledge.friction
     on = np.zeros(len(names), bool) if known is None else (known.damping > 0)
+    let = (
+        "" if problem.coulomb_constraint and np.any(fr.coulomb > 0)
+        else "let it (--friction-compensation on), "
+    )  # fmt: skip
     for j in np.flatnonzero((fr.damping * problem.control_dt > b.inertia_min) & ~on):
         warnings.append(
             f"joint {names[j]}: its friction (b = {fr.damping[j]:.3g}, f_c = {fr.coulomb[j]:.3g}) "
             f"dominates its inertia ({b.inertia_min[j]:.3g}: time constant "
             f"{b.inertia_min[j] / fr.damping[j] * 1e3:.2g} ms, below the control period) and "
-            "the controller does not compensate it: let it (--friction-compensation on), give "
-            "the rotors' inertia if the URDF leaves it out (--armature), or run without "
-            "friction (--no-friction)."
+            f"the controller does not compensate it: {let}give the rotors' inertia if the URDF "
+            "leaves it out (--armature), or run without friction (--no-friction)."
+        )
+
+
+def _constraint_warnings(problem: DesignProblem, b: DesignBounds, names, warnings) -> None:
+    """Name the joints whose Coulomb compensation ``f_c tanh(v / v_s)`` meets a plant whose
+    Coulomb friction is a constraint, where its slope ``f_c / v_s`` at rest is a negative
+    damping: one that grows the joint's velocity e-fold within a control period (``m v_s /
+    f_c < h``) outruns any discrete loop (measured: every such arm of the corpus diverges on
+    MuJoCo within 1.5 s)."""
+    known = problem.knowledge.friction
+    if not problem.coulomb_constraint or known is None:
+        return
+    slope = known.coulomb / known.velocity_scale
+    fold = b.inertia_min / np.maximum(slope, 1e-300)  # e-fold time [s]
+    h = problem.control_dt
+    fast = np.flatnonzero((known.coulomb > 0) & (fold < h))
+    if fast.size:
+        listed = ", ".join(f"{names[j]} ({fold[j] * 1e3:.2g} ms)" for j in fast)
+        warnings.append(
+            f"the plant's Coulomb friction is a constraint (no slope at rest); against it the "
+            f"compensation f_c tanh(v / v_s) (v_s = {known.velocity_scale:g}) is a negative "
+            f"damping that grows the velocity e-fold within the {h * 1e3:g} ms control period "
+            f"on joints {listed}: the run will likely diverge. --friction-compensation auto "
+            "(or off) leaves the friction to the robust terms."
         )
 
 
@@ -378,6 +412,7 @@ def design(name: str, problem: DesignProblem) -> Design:
     w, tol, dt = problem.bandwidth, problem.tolerance, problem.control_dt
     warnings: list[str] = []
     _friction_warnings(problem, b, names, warnings)
+    _constraint_warnings(problem, b, names, warnings)
     params: dict[str, Any]
     if name == "smc":
         # reach the surface s = c e + ė (|s(0)| = c e₀) within t_reach against the worst

@@ -76,7 +76,7 @@ def _friction(scenario) -> dict[str, Any] | None:
             "velocity_scale": float(f.velocity_scale),
             "compensation": comp,
         }
-    if f == "urdf" and comp == "on":
+    if f == "urdf" and comp == "auto":
         return None
     return {"model": f, "compensation": comp}
 

@@ -39,7 +39,7 @@ __all__ = [
 #: Controllers a scenario compares unless it names its own.
 DEFAULT_CONTROLLERS = ("smc", "hosmc-nna", "hosmc-nn-pso", "hosmc-nn-ipso")
 #: Values of :attr:`Scenario.friction_compensation`.
-FRICTION_COMPENSATION = ("on", "off")
+FRICTION_COMPENSATION = ("auto", "on", "off")
 
 
 # ---------------------------------------------------------------- the scenario
@@ -84,10 +84,13 @@ class Scenario:
             designed gains account for it (its viscous torque on the tube, its Coulomb friction
             in the disturbance bound).
         friction_compensation: Whether the controllers compensate the plant's joint friction
-            (:mod:`hoctl.controllers.knowledge`): ``"on"`` (default, in every uncertainty mode:
-            the URDF states the friction as it states M(q)) or ``"off"`` (the controllers are
-            blind to it). A compensating controller knows the friction the plant has
-            (``friction``).
+            (:mod:`hoctl.controllers.knowledge`): ``"on"`` (in every uncertainty mode: the URDF
+            states the friction as it states M(q)), ``"off"`` (the controllers are blind to it)
+            or ``"auto"`` (default): on, unless the plant's Coulomb friction is a constraint —
+            MuJoCo's ``frictionloss``, hoctl's ``"stick-slip"`` law — against which the
+            compensation's smooth law is a negative damping at rest
+            (:meth:`compensates_friction`). A compensating controller knows the friction the
+            plant has (``friction``).
         plant: The plant the runs step (:class:`~hoctl.scenario.plant.PlantChoice`): hoctl's
             Pinocchio plant of the robot (default), or MuJoCo's model of its URDF or of an MJCF
             file. The controllers are designed on the robot either way.
@@ -119,7 +122,7 @@ class Scenario:
     actuator: Any = None
     payload_change: Any = None
     friction: Any = "urdf"
-    friction_compensation: str = "on"
+    friction_compensation: str = "auto"
     plant: PlantChoice = field(default_factory=PlantChoice)
     check_limits: bool = True
 
@@ -316,12 +319,49 @@ class Scenario:
         ctrl.design = designed
         return ctrl
 
+    def coulomb_constraint(self, robot) -> bool:
+        """Whether the plant's Coulomb friction on ``robot`` is a constraint (it holds a joint
+        at rest with whatever torque up to ``f_c`` it takes, with no slope ``f_c / v_s``):
+        MuJoCo's ``frictionloss`` (a MuJoCo plant) or hoctl's ``"stick-slip"`` law — and the
+        friction has a Coulomb part."""
+        fr = self.plant_friction(robot)
+        if fr is None or not np.any(fr.coulomb > 0):
+            return False
+        return self.plant.kind == "mujoco" or fr.model != "smooth"
+
+    def compensates_friction(self, robot) -> bool:
+        """Whether this scenario's controllers compensate the plant's friction on ``robot``:
+        :attr:`friction_compensation` ``"on"``/``"off"``, or, for ``"auto"``, unless
+        :meth:`coulomb_constraint`. The compensation ``b v + f_c tanh(v / v_s)`` cancels the
+        smooth law exactly, its slope ``f_c / v_s`` at rest included; a constraint has no
+        such slope, so against it that slope is a negative damping, which on a light joint
+        outgrows the control period (docs/controllers.md, "Joint friction")."""
+        if self.friction_compensation != "auto":
+            return self.friction_compensation == "on"
+        return not self.coulomb_constraint(robot)
+
+    def compensation_line(self, robot) -> str:
+        """What the controllers compensate on ``robot``, in one line (the CLI prints it)."""
+        fr = self.plant_friction(robot)
+        if fr is None:
+            return "nothing (a frictionless plant)"
+        if self.compensates_friction(robot):
+            how = "" if self.friction_compensation == "on" else " (auto)"
+            return f"the plant's friction, smooth law v_s = {fr.velocity_scale:g}{how}"
+        if self.friction_compensation == "off":
+            return "none (--friction-compensation off)"
+        law = "MuJoCo's frictionloss" if self.plant.kind == "mujoco" else "the stick-slip law"
+        return (
+            f"none (auto: {law} is a constraint, against which the smooth compensation's slope "
+            "at rest is a negative damping; --friction-compensation on forces it)"
+        )
+
     def known_friction(self, robot, uncertainty=None):
         """The joint friction a controller of this scenario compensates on ``robot``: the
-        plant's (:meth:`plant_friction`; ``"urdf"`` when that is the URDF's) unless
-        :attr:`friction_compensation` is ``"off"`` (then ``"none"``). ``uncertainty`` is
-        accepted for symmetry with :meth:`design_problem`: every mode knows it."""
-        if self.friction_compensation == "off":
+        plant's (:meth:`plant_friction`; ``"urdf"`` when that is the URDF's) when it
+        :meth:`compensates_friction`, else ``"none"``. ``uncertainty`` is accepted for
+        symmetry with :meth:`design_problem`: every mode knows it."""
+        if not self.compensates_friction(robot):
             return "none"
         if isinstance(self.friction, str) and self.friction == "urdf":
             return "urdf"  # the URDF's friction, the plant's too
@@ -357,6 +397,7 @@ class Scenario:
             disturbance=bound,
             friction=self.plant_friction(robot),
             control_dt=self.control_dt or self.dt,
+            coulomb_constraint=self.coulomb_constraint(robot),
         )
 
     def plant_friction(self, robot):

@@ -426,7 +426,7 @@ def _friction(top: _Reader):
     """The ``[friction]`` table (docs/scenarios.md): the plant's joint friction and whether the
     controllers compensate it, as ``(friction, compensation)``."""
     if "friction" not in top.table:
-        return "urdf", "on"
+        return "urdf", "auto"
     from hoctl.scenario.scenario import FRICTION_COMPENSATION
     from hoctl.sim import Friction
 
@@ -434,7 +434,7 @@ def _friction(top: _Reader):
     model = t.get("model", str, "urdf")
     damping, coulomb = _joint_numbers(t, "damping"), _joint_numbers(t, "coulomb")
     vs = t.number("velocity_scale", None, positive=True)
-    compensation = t.get("compensation", str, "on")
+    compensation = t.get("compensation", str, "auto")
     t.finish()
     if compensation not in FRICTION_COMPENSATION:
         raise t.error(
