@@ -231,7 +231,7 @@ def _crosscheck(scenario, names, mj_choice, out_dir, bound, progress) -> CrossCh
     ours = theirs.replace(plant=PlantChoice())
     mujoco_plant = theirs.make_plant(robot)
     notes = list(mujoco_plant.notes)
-    if same == "off" and scenario.coulomb_constraint(robot) != ours.coulomb_constraint(robot):
+    if same == "off" and scenario.replace(plant=PlantChoice()).compensates_friction(robot):
         notes.append(
             "friction compensation: off on both plants (auto: MuJoCo's frictionloss is a "
             "constraint, against which the smooth compensation's slope at rest is a negative "
@@ -245,8 +245,10 @@ def _crosscheck(scenario, names, mj_choice, out_dir, bound, progress) -> CrossCh
                 progress(f"simulating {name} on {label}")
             pair.append(sc.run(name, robot=robot))
         results[name] = tuple(pair)
-        late = scenario.late_window(float(pair[0].t[-1]))
-        summaries[name] = tuple(m.summary(r, late_start=late) for r in pair)
+        # each run's own late window (a run that diverged ends early: half of what it ran)
+        summaries[name] = tuple(
+            m.summary(r, late_start=scenario.late_window(float(r.t[-1]))) for r in pair
+        )
         k = min(pair[0].t.size, pair[1].t.size)
         difference[name] = np.abs(pair[0].q[:k] - pair[1].q[:k]).max(axis=0)
     check = CrossCheck(

@@ -82,3 +82,20 @@ def test_cli_crosscheck_with_an_mjcf(tmp_path, capsys):
     assert data["plants"] == ["pinocchio", "mujoco:ur5_offsets.xml"]
     assert data["mujoco_plant"]["joint_map"]["how"] == "order"
     np.testing.assert_allclose(data["mujoco_plant"]["joint_map"]["offset"][1], np.pi / 2, atol=1e-5)
+
+
+def test_a_friction_arm_runs_one_controller_on_both_plants_and_a_divergence_is_a_verdict():
+    """xArm7 (Coulomb friction): with the default compensation (auto), MuJoCo's frictionloss
+    rules it out, and the crosscheck leaves it out on hoctl's plant too — the same controllers on
+    both sides, said in a note. SMC diverges on MuJoCo within a few steps: its metrics cover
+    what it ran (its own late window) and the verdict says so, instead of an error."""
+    sc = Scenario.for_robot("xarm7", T=0.3)
+    check = crosscheck(sc, controllers=["hosmc-nna", "smc"])
+    _, theirs = check.results["smc"]
+    assert theirs.diverged and theirs.t[-1] < 0.05
+    for a, b in check.results.values():
+        assert a.meta["params"]["known_friction"] == b.meta["params"]["known_friction"] == "none"
+    assert any("off on both plants" in n for n in check.notes)
+    fails = [v for v in check.verdicts if not v.holds]
+    assert any("smc on MuJoCo" in v.measured for v in fails)
+    assert np.isfinite(check.metrics["smc"][1]["max_error_late"]).all()
