@@ -113,14 +113,14 @@ def _ranking(values: dict[str, float]) -> str:
     return " < ".join(sorted(values, key=values.get))
 
 
-def _verdicts(names, metrics, results, bound) -> list[Verdict]:
+def _verdicts(names, metrics, results, bound, unit: str = "rad") -> list[Verdict]:
     out = []
     for name in names:
         b = tracking_bound(name) if bound is None else bound
         pin, mj = (_late(m) for m in metrics[name])
         out.append(
             Verdict(
-                f"{name} stays within {b:g} rad on both plants",
+                f"{name} stays within {b:g} {unit} on both plants",
                 pin <= b and mj <= b,
                 f"late max error {pin:.3g} (hoctl) and {mj:.3g} (MuJoCo)",
             )
@@ -257,7 +257,9 @@ def _crosscheck(scenario, names, mj_choice, out_dir, bound, progress) -> CrossCh
         results=results,
         metrics=summaries,
         difference=difference,
-        verdicts=_verdicts(names, summaries, results, bound),
+        verdicts=_verdicts(
+            names, summaries, results, bound, m.unit_label("max_error_late", robot.joint_types)
+        ),
         notes=notes,
     )
     if out_dir is not None:
@@ -302,7 +304,8 @@ def _markdown(check: CrossCheck, plant_line: str) -> str:
     for v in check.verdicts:
         mark = "holds" if v.holds else "does not hold"
         measured = v.measured.replace("|", "\\|")
-        lines.append(f"| {mark} | {v.claim} | {measured} |")
+        claim = v.claim.replace("|", "\\|")
+        lines.append(f"| {mark} | {claim} | {measured} |")
     lines += ["", "## Metrics (largest over the joints, units of the joints)", "", _table_md(check)]
     if check.notes:
         lines += ["## The MuJoCo model", ""] + [f"- {n}" for n in check.notes] + [""]
@@ -340,7 +343,7 @@ def _html(md: str, figures: list[tuple[str, Path]]) -> str:
     )
 
 
-def _figures(check: CrossCheck, plt):
+def _figures(check: CrossCheck, plt, unit: str = "rad"):
     from hoctl.viz.colors import assign_colors
 
     names = list(check.results)
@@ -356,9 +359,9 @@ def _figures(check: CrossCheck, plt):
         k = min(a.t.size, b.t.size)
         diff = np.abs(a.q[:k] - b.q[:k]).max(axis=1)
         ax2.semilogy(a.t[:k], np.maximum(diff, 1e-16), color=colors[name], lw=1.2, label=name)
-    ax1.set(xlabel="t [s]", ylabel="max_j |q_j − q_d,j| [rad]",
+    ax1.set(xlabel="t [s]", ylabel=f"max_j |q_j − q_d,j| [{unit}]",
             title="Tracking error: hoctl's plant (solid) and MuJoCo (dashed)")  # fmt: skip
-    ax2.set(xlabel="t [s]", ylabel="max_j |q_hoctl − q_MuJoCo| [rad]",
+    ax2.set(xlabel="t [s]", ylabel=f"max_j |q_hoctl − q_MuJoCo| [{unit}]",
             title="Difference of the joint trajectories between the two plants")  # fmt: skip
     for ax in (ax1, ax2):
         ax.grid(True, which="both", alpha=0.3)
@@ -377,7 +380,9 @@ def _write(check: CrossCheck, out: Path, robot, mujoco_plant, progress) -> None:
     if progress is not None:
         progress("plotting the figures")
     plt = plots._pyplot()
-    figures = _figures(check, plt)
+    from hoctl.metrics import unit_label
+
+    figures = _figures(check, plt, unit_label("max_error_late", robot.joint_types))
     md = _markdown(check, plant_summary(mujoco_plant.describe()))
     data = {
         "scenario": check.scenario,

@@ -99,3 +99,15 @@ def test_a_friction_arm_runs_one_controller_on_both_plants_and_a_divergence_is_a
     fails = [v for v in check.verdicts if not v.holds]
     assert any("smc on MuJoCo" in v.measured for v in fails)
     assert np.isfinite(check.metrics["smc"][1]["max_error_late"]).all()
+
+
+def test_a_prismatic_arm_is_crosschecked_with_its_units(tmp_path):
+    """The SCARA-like RRPR arm on both plants (its quill a MuJoCo slide joint): the bound reads
+    "rad | m", the report's tables stay valid GitHub tables, and the two plants agree."""
+    from tests.test_compare_reproduce import gfm_table_problems
+
+    urdf = Path(__file__).parent / "data" / "scara" / "scara_rrpr.urdf"
+    check = crosscheck(Scenario.for_robot(str(urdf), T=0.5), controllers=["pd"], out=tmp_path)
+    assert check.verdicts[0].claim == "pd stays within 0.01 rad | m on both plants"
+    assert float(np.max(check.difference["pd"])) < 1e-6
+    assert gfm_table_problems((tmp_path / "crosscheck.md").read_text()) == []

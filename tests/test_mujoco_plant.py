@@ -88,6 +88,26 @@ def test_free_motion_agrees_with_pinocchio(name, kinova):
     assert np.abs(q_mj - q_pin).max() < 1e-4, np.abs(q_mj - q_pin).max()
 
 
+def test_a_prismatic_joint_maps_and_falls_as_on_pinocchio():
+    """The SCARA-like RRPR arm: MuJoCo's anchor of a slide joint is where its body sits before
+    the slide's own travel (Pinocchio's placement includes it); the chains then agree at every
+    posture, and the quill falls under gravity on both plants alike (0.1 s, zero torque)."""
+    robot = hoctl.load_robot(str(Path(__file__).parent / "data" / "scara" / "scara_rrpr.urdf"))
+    plant = MujocoPlant(robot, friction="none", integrator="rk4")
+    assert plant.joint_map.how == "name" and not np.any(plant.joint_map.offset)
+    n, td = robot.nv, np.zeros((3, robot.nv))
+    q0 = np.array([0.3, -0.5, -0.05, 0.2])
+    pin_plant = PinocchioPlant(robot, friction="none")
+    for p in (plant, pin_plant):
+        p.reset(q0, np.zeros(n))
+    for _ in range(1000):
+        plant.step(1e-4, np.zeros(n), td)
+        pin_plant.step(1e-4, np.zeros(n), td)
+    q_mj, q_pin = plant.state[0], pin_plant.state[0]
+    np.testing.assert_allclose(q_pin[2], -0.05 - 0.5 * 9.81 * 0.1**2, atol=1e-6)  # free fall
+    assert np.abs(q_mj - q_pin).max() < 1e-6
+
+
 def test_urdf_damping_agrees_and_coulomb_friction_differs_by_the_documented_amount():
     z1 = hoctl.load_robot(str(CORPUS / "unitree_z1.urdf"), check_meshes="none")
     damping_only = Friction(coulomb=0.0)

@@ -312,7 +312,13 @@ class _Kinematics:
         for j in range(1, n + 1):
             J = pin.getJointJacobian(m, d, j, pin.LOCAL_WORLD_ALIGNED)
             col = J[:, m.joints[j].idx_v]
-            axes[j - 1] = col[:3] if self.robot.joint_types[j - 1] == "prismatic" else col[3:]
+            if self.robot.joint_types[j - 1] == "prismatic":
+                axes[j - 1] = col[:3]
+                # MuJoCo's anchor of a slide joint is where its body sits before the slide's
+                # own travel; Pinocchio's joint placement includes it
+                anchors[j - 1] -= col[:3] * q[m.joints[j].idx_q]
+            else:
+                axes[j - 1] = col[3:]
         return anchors, axes, coms, moved
 
 
