@@ -555,3 +555,28 @@ def test_studies_on_mujoco_run_the_same_on_every_backend(backend):
     late = [o["max_error_late"] for o in serial.outcomes["pd"]]
     assert late == [o["max_error_late"] for o in other.outcomes["pd"]]
     assert serial.scenario["plant"]["type"] == "mujoco"
+
+
+def test_a_light_wrist_with_heavy_friction_on_mujoco(tmp_path, capsys):
+    """The SCARA-like arm with a light wrist held by friction (b = 0.05, f_c = 0.3 N·m on
+    2e-4 kg·m²), on MuJoCo: by default the controllers leave the compensation out and hosmc-nna
+    tracks (late error below 1e-3 on every joint); forced on, the design foretells the divergence
+    on the wrist before the run, and the run diverges there."""
+    from hoctl.cli import main
+
+    text = (Path(__file__).parent / "data" / "scara" / "scara_rrpr.urdf").read_text()
+    wrist = '<limit lower="-3.0" upper="3.0" effort="10" velocity="8"/>'
+    assert wrist in text
+    text = text.replace(wrist, wrist + '<dynamics damping="0.05" friction="0.3"/>')
+    urdf = tmp_path / "scara_friction.urdf"
+    urdf.write_text(text.replace('izz="0.0001"', 'izz="0.0002"'))
+    base = ["simulate", "--robot", str(urdf), "--plant", "mujoco", "--T", "1.5", "--json"]
+    assert main(base) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert not data["diverged"] and max(data["metrics"]["max_error_late"]) < 1e-3
+    assert data["friction_compensation"]["on"] is False
+    assert main([*base, "--friction-compensation", "on"]) == 1
+    data = json.loads(capsys.readouterr().out)
+    assert data["diverged"] and "on joint wrist" in data["message"]
+    warned = [w for w in data["design_warnings"] if "is a constraint" in w]
+    assert len(warned) == 1 and "joints wrist (" in warned[0]
