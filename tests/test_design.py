@@ -158,3 +158,21 @@ def test_the_table_of_a_friction_arm_shows_per_joint_gain_floors(capsys):
     assert len(lower.split()) == 2 + 7  # the name's two words, then one value per joint
     assert len(upper.split()) == 2 + 1  # one common value
     assert any(line.startswith("beta_bounds (lower)") for line in lines)
+
+
+def test_a_sign_law_band_beyond_the_divergence_bound_foretells_the_divergence():
+    """SMC on xArm7 against MuJoCo's frictionloss: the light wrist's switching gain makes the
+    quasi-sliding band ε h / c larger than the bound at which a run counts as diverged (|e(0)| +
+    1 rad); the design says the run will likely diverge, and it does, on that joint."""
+    from hoctl.scenario import PlantChoice, Scenario
+
+    sc = Scenario.for_robot("xarm7", T=0.5, plant=PlantChoice(kind="mujoco"))
+    robot = sc.load_robot()
+    d = sc.design_controller("smc", robot)
+    doomed = [w for w in d.warnings if "will likely diverge" in w]
+    assert len(doomed) == 1 and doomed[0].startswith("joint joint7:")
+    assert "beyond the 1.09 rad" in doomed[0]
+    others = [w for w in d.warnings if "ε h / c" in w and w not in doomed]
+    assert others and all("above the 0.002 aimed at" in w for w in others)
+    result = sc.run("smc", robot)
+    assert result.diverged and "on joint joint7" in result.message

@@ -25,7 +25,8 @@ sizes each controller's gains from those bounds:
      ``1.02 Δ̄ + 0.05``) while the switching torques ``Σ_k |M_jk| ε_k`` would exceed 95 % of the
      effort limits — the joints that then reach later are named — and ``c = ω``; a joint
      whose quasi-sliding band ``ε h / c`` (the sign law switched once per period) exceeds the
-     tolerance is named too;
+     tolerance is named too (and said to diverge when the band exceeds the divergence bound,
+     ``|e(0)|`` + 1 rad);
    - ``computed-torque``: ``Kp = max(ω², Δ̄ / tol)``, ``Kd = 2 √Kp``;
    - ``pd``: ``Kp = max(m̄ ω², Ū / tol)``, ``Kd = 2 √(Kp m̄)`` (``m̄`` the largest ``M_jj``,
      ``Ū`` the torque left to the feedback), ``Kd ≤ 0.5 m_min / h``;
@@ -432,12 +433,23 @@ def design(name: str, problem: DesignProblem) -> Design:
         # switched once per control period, the sign law holds |s| only to about ε h: the
         # error |e| ≈ ε h / c stays that far off
         band = eps * dt / w
+        from hoctl.sim.limits import divergence_bound, position_unit
+
+        lost = np.broadcast_to(
+            divergence_bound(robot, None, float(np.max(b.initial_error))), band.shape
+        )
         for j in np.flatnonzero(band > tol):
+            unit = position_unit(robot, j)
+            verdict = (
+                f"beyond the {lost[j]:.3g} {unit} at which a run counts as diverged: the run "
+                "will likely diverge; "
+                if band[j] > lost[j]
+                else f"above the {tol:g} aimed at; "
+            )
             warnings.append(
                 f"joint {names[j]}: switched once per {dt * 1e3:g} ms period, the sign law keeps "
-                f"the error within about ε h / c = {band[j]:.2g} rad (ε = {eps[j]:.3g}), above "
-                f"the {tol:g} aimed at; a boundary layer (smc boundary_layer=...) or hosmc tracks "
-                "closer."
+                f"the error within about ε h / c = {band[j]:.2g} {unit} (ε = {eps[j]:.3g}), "
+                f"{verdict}a boundary layer (smc boundary_layer=...) or hosmc tracks closer."
             )
         slow = np.flatnonzero(eps < reach * (1 - 1e-9))
         if slow.size:
