@@ -433,7 +433,7 @@ def design(name: str, problem: DesignProblem) -> Design:
         # switched once per control period, the sign law holds |s| only to about ε h: the
         # error |e| ≈ ε h / c stays that far off
         band = eps * dt / w
-        from hoctl.sim.limits import divergence_bound, position_unit
+        from hoctl.robot.limits import divergence_bound, position_unit
 
         lost = np.broadcast_to(
             divergence_bound(robot, None, float(np.max(b.initial_error))), band.shape
