@@ -30,7 +30,7 @@ def test_never_worse_than_the_design_and_seeded(problem, method):
     a = tune(problem, optimizer=method, n_particles=6, max_iter=3, seed=2)
     b = tune(problem, optimizer=method, n_particles=6, max_iter=3, seed=2)
     design = float(problem.evaluate(problem.default_vector()[None, :]).fitness[0])
-    assert design == pytest.approx(a.baseline_fitness, rel=1e-12)  # n (1 + λ), to round-off
+    assert design == a.baseline_fitness  # n + λ n, bit for bit: the design is never worse
     assert a.history[0] <= design  # the design is in the first evaluation: never worse
     assert_array_equal(a.best_x, b.best_x) and a.history == b.history
     assert a.optimizer == method and a.nit == 3 and len(a.history) == 4

@@ -445,7 +445,7 @@ def test_the_designed_controller_is_particle_zero(tmp_path):
     )
     assert problem.dim == 5 and np.all(problem.default_vector() == 0.0)
     res = tune(problem, n_particles=4, max_iter=1, seed=3)
-    assert res.best_fitness <= res.baseline_fitness + 1e-12
+    assert res.best_fitness <= res.baseline_fitness  # the design is evaluated: never worse
     with_it = tune(problem, n_particles=4, max_iter=1, seed=3)
     assert with_it.history == res.history  # deterministic
 

@@ -357,7 +357,10 @@ class TuningProblem:
                     "the untuned controller diverges (or leaves the joint limits) on the tuning "
                     "scenario; nothing to normalise by."
                 )
-            fit = np.array([self.n_joints * (1.0 + self.lam)]) + self.saturation_weight * sat
+            # n + λ n: what fitness_from_scores gives the design (n ratios of 1 summed, in
+            # the same order), so the design's evaluated fitness equals it bit for bit
+            n = float(self.n_joints)
+            fit = np.array([n + self.lam * n]) + self.saturation_weight * sat
             self._baseline = Evaluation(fit, div, itae, tv, sat)
         return self._baseline
 

@@ -50,7 +50,7 @@ class TuningResult:
         best_x: ``(dim,)`` best particle.
         best_params: Controller keyword arguments of the best particle (``W0`` as lists).
         best_fitness: Its fitness.
-        baseline_fitness: Fitness of the untuned controller (``n (1 + λ)``).
+        baseline_fitness: Fitness of the untuned controller (``n + λ n``).
         history: Best fitness so far, per iteration (entry 0: the initial swarm).
         mean_history: Mean fitness of the swarm per iteration.
         evaluations: Closed-loop simulations run (particles scored; the baseline not included).
