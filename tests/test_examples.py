@@ -14,6 +14,7 @@ FAST = {
     "cartesian_circle.py": ["--T", "2", "--out", "figures"],
     "custom_controller.py": ["--T", "3"],
     "mujoco_own_loop.py": ["--T", "2"],
+    "own_optimizer.py": [],
     "own_plant.py": ["--T", "2"],
     "paper_reproduction.py": ["--quick"],
     "robustness_study.py": ["--samples", "4", "--T", "1", "--out", "study"],
@@ -51,5 +52,7 @@ def test_example_runs(name, tmp_path):
     if name == "mujoco_own_loop.py":  # the own loop is hoctl.simulate on the MuJoCo plant
         line = next(x for x in out.stdout.splitlines() if "own loop vs hoctl.simulate" in x)
         assert float(line.split("=")[1].split()[0]) <= 1e-12, line
+    if name == "own_optimizer.py":
+        assert out.stdout.startswith("local-random: f = ")
     if name == "robustness_study.py":
         assert "| pd | " in out.stdout and (tmp_path / "study" / "study.png").is_file()

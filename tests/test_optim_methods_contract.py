@@ -7,10 +7,12 @@ replay log continues a run exactly."""
 from __future__ import annotations
 
 import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from hoctl.controllers.plugins import import_controllers
 from hoctl.errors import HoctlError, InvalidParameterError, ShapeError
 from hoctl.optim import (
     METHODS,
@@ -27,6 +29,11 @@ from hoctl.optim.methods import CMAOptimizer, ReplayOptimizer, replay
 pytest.importorskip("cma")
 
 BUILTIN = ("pso", "ipso", "ipso-paper", "cma", "de")
+#: The built-in methods and examples/own_optimizer.py's, registered when its file is imported
+#: as a user's would be (hoctl tune --import FILE): one contract for all.
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "own_optimizer.py"
+import_controllers(str(EXAMPLE))
+EVERY = (*BUILTIN, "local-random")
 BOX = np.array([[-5.0, 5.0], [-1.0, 3.0], [0.0, 10.0], [-2.0, -1.0]])
 CENTRE = np.array([1.0, 0.5, 7.0, -1.2])  # the minimum, inside the box
 
@@ -45,10 +52,10 @@ class Recorder:
 
 
 def test_the_builtin_methods_are_registered():
-    assert set(BUILTIN) <= set(METHODS)
+    assert set(BUILTIN) <= set(METHODS) and "local-random" in METHODS
 
 
-@pytest.mark.parametrize("method", BUILTIN)
+@pytest.mark.parametrize("method", EVERY)
 def test_populations_inside_the_box_and_vectorised(method):
     rec = Recorder()
     res = minimize(rec, BOX, method=method, rng=3, maxiter=15)
@@ -59,7 +66,7 @@ def test_populations_inside_the_box_and_vectorised(method):
     assert res.nfev == sum(r.shape[0] for r in rec.calls)
 
 
-@pytest.mark.parametrize("method", BUILTIN)
+@pytest.mark.parametrize("method", EVERY)
 def test_same_seed_same_result_other_seed_other_result(method):
     a = minimize(shifted, BOX, method=method, rng=11, maxiter=10)
     b = minimize(shifted, BOX, method=method, rng=11, maxiter=10)
@@ -70,7 +77,7 @@ def test_same_seed_same_result_other_seed_other_result(method):
     assert not np.array_equal(a.x, c.x)
 
 
-@pytest.mark.parametrize("method", BUILTIN)
+@pytest.mark.parametrize("method", EVERY)
 def test_result_fields(method):
     rec = Recorder()
     res = minimize(rec, BOX, method=method, rng=0, maxiter=12)
@@ -84,14 +91,14 @@ def test_result_fields(method):
     assert res.n_nonfinite == 0
 
 
-@pytest.mark.parametrize("method", BUILTIN)
+@pytest.mark.parametrize("method", EVERY)
 def test_solves_a_smooth_problem(method):
     res = minimize(shifted, BOX, method=method, rng=1, maxiter=150)
     assert res.fun < 1e-3
     np.testing.assert_allclose(res.x, CENTRE, atol=0.05)
 
 
-@pytest.mark.parametrize("method", BUILTIN)
+@pytest.mark.parametrize("method", EVERY)
 def test_the_design_as_x0_is_never_beaten_and_is_evaluated_first(method):
     design = CENTRE + 0.01
     rec = Recorder()
@@ -100,7 +107,7 @@ def test_the_design_as_x0_is_never_beaten_and_is_evaluated_first(method):
     assert res.fun <= shifted(design[None])[0]
 
 
-@pytest.mark.parametrize("method", BUILTIN)
+@pytest.mark.parametrize("method", EVERY)
 def test_callback_stops_the_run(method):
     seen = []
 
@@ -112,7 +119,7 @@ def test_callback_stops_the_run(method):
     assert seen == [1, 2, 3] and res.nit == 3 and res.status == 1
 
 
-@pytest.mark.parametrize("method", BUILTIN)
+@pytest.mark.parametrize("method", EVERY)
 def test_nonfinite_values_count_as_the_worst(method):
     def holes(x):
         f = shifted(x)
@@ -123,7 +130,7 @@ def test_nonfinite_values_count_as_the_worst(method):
     assert res.n_nonfinite > 0 and np.isfinite(res.fun) and res.x[0] <= 2.0
 
 
-@pytest.mark.parametrize("method", BUILTIN)
+@pytest.mark.parametrize("method", EVERY)
 def test_bad_inputs(method):
     with pytest.raises(ShapeError):
         minimize(shifted, [[1.0, 2.0, 3.0]], method=method)

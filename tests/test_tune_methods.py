@@ -120,3 +120,33 @@ def test_the_cli_tunes_with_cma_and_resumes(tmp_path, capsys):
     assert params["optimizer"] == "de"
     assert main([*args[:6], "4", *args[7:], "--resume"]) == 0
     assert "after 4 iterations" in capsys.readouterr().out
+
+
+def test_an_optimiser_of_ones_own_tunes_from_the_cli_and_extends_like_the_built_in_ones(
+    tmp_path, capsys
+):
+    """examples/own_optimizer.py, given with --import: hoctl tune runs it through the same loop
+    (the design first, a replay log), and extends a 2-iteration run to the uninterrupted
+    4-iteration one's result (its schedule does not depend on the planned iterations)."""
+    from pathlib import Path
+
+    from hoctl.cli import main
+
+    example = str(Path(__file__).resolve().parents[1] / "examples" / "own_optimizer.py")
+    base = ["tune", "--optimizer", "local-random", "--particles", "4", "--horizon", "1",
+            "--no-progress", "--json"]  # fmt: skip
+    assert main([*base, "--iters", "2", "--out", str(tmp_path / "short")]) == 2  # not imported
+    err = capsys.readouterr().err
+    assert "unknown optimizer 'local-random'" in err and "--import FILE" in err
+    imp = ["--import", example]
+    assert main([*base, *imp, "--iters", "2", "--out", str(tmp_path / "ext")]) == 0
+    capsys.readouterr()
+    assert main([*base, *imp, "--iters", "4", "--out", str(tmp_path / "ext"), "--resume"]) == 0
+    extended = json.loads(capsys.readouterr().out)
+    assert main([*base, *imp, "--iters", "4", "--out", str(tmp_path / "full")]) == 0
+    full = json.loads(capsys.readouterr().out)
+    assert extended["optimizer"] == full["optimizer"] == "local-random"
+    assert extended["best_fitness"] == full["best_fitness"] <= full["baseline_fitness"]
+    assert extended["history"] == full["history"] and extended["evaluations"] == 1 + 4 * 4
+    with np.load(tmp_path / "ext" / "checkpoint.npz", allow_pickle=False) as data:
+        assert json.loads(str(data["meta"]))["format"] == "hoctl.tuning.replay/1"

@@ -35,7 +35,8 @@ def register(sub) -> None:
         "--optimizer",
         default="ipso",
         help="ipso (default), pso, ipso-paper (the paper's IPSO), cma (CMA-ES; pip install "
-        "'hoctl[cma]'), de (SciPy's differential evolution)",
+        "'hoctl[cma]'), de (SciPy's differential evolution), or one an --import file registers "
+        "(docs/optim.md)",
     )
     p.add_argument(
         "--particles",
@@ -122,7 +123,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.optimizer not in METHODS:
         raise InvalidParameterError(
-            f"unknown optimizer {args.optimizer!r}; choose one of {sorted(METHODS)}."
+            f"unknown optimizer {args.optimizer!r}; choose one of {', '.join(sorted(METHODS))}, "
+            "or register your own in a file given with --import FILE (docs/optim.md)."
         )
     if args.backend not in BACKENDS and args.backend != "auto":
         raise InvalidParameterError(

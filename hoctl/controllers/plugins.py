@@ -1,5 +1,7 @@
 """Controllers from outside hoctl: a user's module or ``.py`` file (``--import``, a scenario
 file's ``import = [...]``) and installed packages (the ``hoctl.controllers`` entry point group).
+An imported module may register optimisers instead, or as well (:func:`hoctl.optim.register_method`:
+``hoctl tune --import FILE --optimizer NAME``).
 
 A module registers its controllers when it is imported (``@hoctl.controllers.register`` on each
 class). An entry point names a module (imported) or a controller class (registered)::
@@ -62,11 +64,12 @@ def import_controllers(spec: str, *, base: str | Path | None = None) -> list[str
     once.
 
     Returns:
-        The controller names the import registered (those it registered the first time).
+        The controller names the import registered (those it registered the first time), then
+        the optimiser names it registered.
 
     Raises:
         HoctlError: The file or module is missing, fails to import (the error and its line are
-            named), or registers no controller.
+            named), or registers neither a controller nor an optimiser.
     """
     from hoctl.controllers.registry import REGISTRY
 
@@ -100,7 +103,10 @@ def import_controllers(spec: str, *, base: str | Path | None = None) -> list[str
 
 
 def _import(spec: str, key: str, path, REGISTRY) -> list[str]:
+    from hoctl.optim.methods import METHODS
+
     before = dict(REGISTRY)
+    methods_before = dict(METHODS)
     try:
         if _is_path(spec):
             digest = hashlib.sha256(key.encode()).hexdigest()[:10]
@@ -142,10 +148,12 @@ def _import(spec: str, key: str, path, REGISTRY) -> list[str]:
             f"cannot import controllers from '{spec}': {type(exc).__name__}{where}: {exc}"
         ) from None
     added = sorted(n for n in REGISTRY if before.get(n) is not REGISTRY[n])
+    added += sorted(n for n in METHODS if methods_before.get(n) is not METHODS[n])
     if not added:
         raise HoctlError(
             f"'{spec}' registered no controller: decorate each controller class with "
-            "@hoctl.controllers.register (docs/controllers.md, 'Writing your own')."
+            "@hoctl.controllers.register (docs/controllers.md, 'Writing your own'), or "
+            "register an optimiser with hoctl.optim.register_method (docs/optim.md)."
         )
     _IMPORTED[key] = added
     return added
