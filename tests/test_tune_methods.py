@@ -123,16 +123,21 @@ def test_the_cli_tunes_with_cma_and_resumes(tmp_path, capsys):
 
 
 def test_an_optimiser_of_ones_own_tunes_from_the_cli_and_extends_like_the_built_in_ones(
-    tmp_path, capsys
+    tmp_path, capsys, monkeypatch
 ):
     """examples/own_optimizer.py, given with --import: hoctl tune runs it through the same loop
     (the design first, a replay log), and extends a 2-iteration run to the uninterrupted
     4-iteration one's result (its schedule does not depend on the planned iterations)."""
     from pathlib import Path
 
+    import hoctl.controllers.plugins as plugins
     from hoctl.cli import main
+    from hoctl.optim import METHODS
 
     example = str(Path(__file__).resolve().parents[1] / "examples" / "own_optimizer.py")
+    # as in a fresh process (another test module of this worker may have imported it)
+    monkeypatch.delitem(METHODS, "local-random", raising=False)
+    monkeypatch.delitem(plugins._IMPORTED, str(Path(example).resolve()), raising=False)
     base = ["tune", "--optimizer", "local-random", "--particles", "4", "--horizon", "1",
             "--no-progress", "--json"]  # fmt: skip
     assert main([*base, "--iters", "2", "--out", str(tmp_path / "short")]) == 2  # not imported
