@@ -98,6 +98,7 @@ def test_paper_arm_identical(arm, paper, name, params):
     _assert_same(numpy_run, compiled_run)
 
 
+@pytest.mark.slow  # the any-arm matrix: the paper's arm above covers every law in the default run
 @pytest.mark.parametrize(("name", "params"), [law for law in LAWS if "-nn-" not in law[0]])
 def test_seven_joint_arm_identical(panda7, panda_scenario, name, params):
     """(The shipped tuned weights are the paper arm's: they refuse a 7-joint arm.)"""

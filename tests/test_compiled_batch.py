@@ -81,6 +81,7 @@ def test_batch_options_identical(arm, paper, kwargs):
     _assert_same(numpy_run, compiled_run)
 
 
+@pytest.mark.slow  # the any-arm matrix (the paper arm's batches run in the default run)
 @pytest.mark.parametrize("name", ["pd", "smc", "hosmc", "hosmc-nna"])
 def test_seven_joint_batch_identical(panda7, panda_scenario, name):
     numpy_run, compiled_run = _batch(panda_scenario, panda7, name, B=3)

@@ -94,3 +94,23 @@ def test_the_command(tmp_path, capsys):
     assert {r["method"] for r in data["runs"]} == {"pso", "de"} and data["functions"] == []
     assert (tmp_path / "tuners.md").is_file()
     assert main(["bench-tuners", "--methods", "nope"]) == 2
+
+
+def test_an_optimiser_of_ones_own_is_compared_beside_the_built_in_ones(tmp_path, capsys):
+    """--import examples/own_optimizer.py: its method runs at the same budget, with the design
+    first, and appears in the table and the JSON."""
+    from pathlib import Path
+
+    from hoctl.cli import main
+
+    example = str(Path(__file__).resolve().parents[1] / "examples" / "own_optimizer.py")
+    assert main(["bench-tuners", "--import", example, "--robots", "three_joint_arm",
+                 "--methods", "pso", "local-random", "--seeds", "1", "--budget", "30",
+                 "--horizon", "0.6", "--function-runs", "1", "--out", str(tmp_path),
+                 "--json"]) == 0  # fmt: skip
+    data = json.loads(capsys.readouterr().out)
+    own = [r for r in data["runs"] if r["method"] == "local-random"]
+    assert len(own) == 1 and 20 <= own[0]["evaluations"] <= 30
+    assert own[0]["best"] <= own[0]["design"]
+    assert {r["method"] for r in data["functions"]} == {"pso", "local-random"}
+    assert "| three_joint_arm | local-random |" in (tmp_path / "tuners.md").read_text()

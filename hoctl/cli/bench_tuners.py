@@ -7,7 +7,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from hoctl.cli._common import add_command, count, finite, print_json
+from hoctl.cli._common import add_command, add_import_option, count, finite, print_json
 
 __all__ = ["register", "run"]
 
@@ -24,12 +24,14 @@ def register(sub) -> None:
         "to 0.95 × the design's fitness, wall time — and on the Table 2 benchmark functions; "
         "writes tuners.md and tuners.json.",
         "hoctl bench-tuners --seeds 5 --budget 600 --out results/\n"
-        "  hoctl bench-tuners --robots three_joint_arm --methods ipso cma --seeds 2 --budget 150",
+        "  hoctl bench-tuners --robots three_joint_arm --methods ipso cma --seeds 2 --budget 150\n"
+        "  hoctl bench-tuners --import examples/own_optimizer.py --methods ipso cma local-random",
     )
     p.add_argument("--robots", nargs="+", default=list(DEFAULT_ARMS), metavar="ROBOT",
                    help=f"arms to tune on (default: {' '.join(DEFAULT_ARMS)})")  # fmt: skip
     p.add_argument("--methods", nargs="+", default=list(DEFAULT_METHODS), metavar="METHOD",
-                   help=f"optimisers (default: {' '.join(DEFAULT_METHODS)})")  # fmt: skip
+                   help=f"optimisers (default: {' '.join(DEFAULT_METHODS)}; one of your own "
+                   "with --import FILE)")  # fmt: skip
     p.add_argument("--seeds", type=count(1, 1000), default=5, help="seeds per arm and method "
                    "(default 5)")  # fmt: skip
     p.add_argument("--budget", type=count(10, 10**7), default=600,
@@ -41,6 +43,7 @@ def register(sub) -> None:
                    "10; 0: none)")  # fmt: skip
     p.add_argument("--out", default=".", help="folder for tuners.md and tuners.json")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_import_option(p)
     p.set_defaults(run=run)
 
 

@@ -347,7 +347,10 @@ def compare_tuners(
 
     for m in methods:
         if m not in METHODS:
-            raise InvalidParameterError(f"unknown method {m!r}; choose from {sorted(METHODS)}.")
+            raise InvalidParameterError(
+                f"unknown method {m!r}; choose from {', '.join(sorted(METHODS))}, or register "
+                "your own (hoctl.optim.register_method; on the command line, --import FILE)."
+            )
     if int(seeds) < 1 or int(budget) < 10:
         raise InvalidParameterError("seeds must be >= 1 and budget >= 10 evaluations.")
     say = progress or (lambda msg: None)
