@@ -155,3 +155,27 @@ def test_an_optimiser_of_ones_own_tunes_from_the_cli_and_extends_like_the_built_
     assert extended["history"] == full["history"] and extended["evaluations"] == 1 + 4 * 4
     with np.load(tmp_path / "ext" / "checkpoint.npz", allow_pickle=False) as data:
         assert json.loads(str(data["meta"]))["format"] == "hoctl.tuning.replay/1"
+
+
+def test_the_suggested_command_replays_on_the_plant_and_meshes_tuned_on(tmp_path, capsys):
+    """Tuned on MuJoCo (a manufacturer's URDF whose meshes are not here): the 'use it' line
+    names the same plant, MuJoCo options and mesh flags, and runs as printed."""
+    import shlex
+    from pathlib import Path
+
+    from hoctl.cli import main
+
+    pytest.importorskip("mujoco")
+    urdf = Path(__file__).parent / "data" / "real_urdfs" / "abb_irb1200_5_90.urdf"
+    out = tmp_path / "t"
+    assert main(["tune", "--robot", str(urdf), "--no-meshes", "--plant", "mujoco",
+                 "--mujoco-integrator", "implicitfast", "--optimizer", "cma", "--particles", "8",
+                 "--iters", "3", "--horizon", "1", "--out", str(out), "--no-progress"]) == 0  # fmt: skip
+    line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("use it: "))
+    argv = shlex.split(line.removeprefix("use it: "))
+    assert argv[:2] == ["hoctl", "simulate"]
+    assert "--no-meshes" in argv and argv[argv.index("--plant") + 1] == "mujoco"
+    assert argv[argv.index("--mujoco-integrator") + 1] == "implicitfast"
+    assert main([*argv[1:], "--T", "1", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["plant"]["type"] == "mujoco" and not data["diverged"]

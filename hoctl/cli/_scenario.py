@@ -15,6 +15,7 @@ __all__ = [
     "add_plant_options",
     "add_scenario_options",
     "armature_values",
+    "plant_flags",
     "scenario_from_args",
     "with_plant",
 ]
@@ -207,6 +208,24 @@ def add_plant_options(p: argparse.ArgumentParser) -> None:
         "--mujoco-timestep", type=finite(0.0, 0.1, open_min=True), default=None, metavar="S",
         help="MuJoCo plant: MuJoCo's step [s] (default: --dt; must divide it)",
     )  # fmt: skip
+
+
+def plant_flags(args: argparse.Namespace) -> str:
+    """The ``--plant`` and MuJoCo options ``args`` were given, as command-line text (for the
+    command a result suggests next: ``" --plant mujoco --contacts"``, or ``""``)."""
+    import shlex
+
+    out = []
+    for flag, attr in (("--plant", "plant"), ("--joint-map", "joint_map"),
+                       ("--joint-offset", "joint_offset"),
+                       ("--mujoco-integrator", "mujoco_integrator"),
+                       ("--mujoco-timestep", "mujoco_timestep")):  # fmt: skip
+        value = getattr(args, attr, None)
+        if value is not None:
+            out.append(f"{flag} {shlex.quote(str(value))}")
+    if getattr(args, "contacts", False):
+        out.append("--contacts")
+    return "".join(" " + x for x in out)
 
 
 def with_plant(scenario, args: argparse.Namespace):

@@ -9,7 +9,7 @@ import shlex
 import sys
 
 from hoctl.cli._common import add_command, add_import_option, count, finite, print_json
-from hoctl.cli._scenario import add_plant_options, with_plant
+from hoctl.cli._scenario import add_plant_options, plant_flags, with_plant
 from hoctl.errors import HoctlError, InvalidParameterError
 
 __all__ = ["register"]
@@ -249,9 +249,13 @@ def _tune(args: argparse.Namespace, out) -> int:
         robot += " --fixed-base"
     paper_name = legacy and not robot and args.optimizer in ("ipso", "pso")
     name = f"hosmc-nn-{args.optimizer}" if paper_name else args.controller
+    meshes = "".join(f" --package-dir {shlex.quote(d)}" for d in args.package_dir or ())
+    meshes += "".join(f" --allow-mesh-dir {shlex.quote(d)}" for d in args.allow_mesh_dir or ())
+    meshes += " --no-meshes" if args.no_meshes else ""
+    # the command replays the tuned controller on the arm and plant it was tuned on
     print(
-        f"use it: hoctl simulate{robot} --controller {name} --uncertainty {args.uncertainty} "
-        f"--params {shlex.quote(result.params_file)}"
+        f"use it: hoctl simulate{robot}{meshes} --controller {name} --uncertainty "
+        f"{args.uncertainty} --params {shlex.quote(result.params_file)}{plant_flags(args)}"
     )
     return 0
 
