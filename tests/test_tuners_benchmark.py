@@ -72,6 +72,10 @@ def test_the_verdict_follows_the_numbers():
     assert "hoctl's IPSO tuned better on 1 of 1 arms (a)." in vs
     none = _fake({"ipso": [3.6, 3.6], "cma": [3.6, 3.6]}).verdict()
     assert "no method beat the design within 100 evaluations" in none
+    one = _fake({"ipso": [3.0], "cma": [3.3]})
+    one.seeds = 1  # no spread: a gap is never called clear
+    assert "ahead of cma (3.3000) in one seed, too few to judge by" in one.verdict()
+    assert "clearly" not in one.verdict() and "over 1 seed)" in one.tuning_table()
 
 
 def test_bad_input_is_refused_before_any_simulation():

@@ -105,7 +105,7 @@ class TunerComparison:
         """Markdown: per arm and method, best fitness mean ± std (relative to the design),
         evaluations to ``TARGET`` × the design, wall time."""
         lines = [
-            f"| arm | method | best fitness (mean ± std over {self.seeds} seeds) | "
+            f"| arm | method | best fitness (mean ± std over {_seeds(self.seeds)}) | "
             f"best / design | evaluations to {TARGET:g} × design (median; reached) | "
             "wall time per run [s] | of which simulating |",
             "|---|---|---|---|---|---|---|",
@@ -168,14 +168,18 @@ class TunerComparison:
             first, second = order[0], order[1] if len(order) > 1 else None
             clear = second is not None and means[second] - means[first] > stds[first] + stds[second]
             ipso_rank = order.index("ipso") + 1 if "ipso" in order else None
-            text = (
-                f"On {arm}, {first} tuned best ({means[first]:.4f})"
-                + (
+            if second is None:
+                gap = ""
+            elif self.seeds < 2:  # no spread to judge a gap by: say so, never "clearly"
+                gap = f", ahead of {second} ({means[second]:.4f}) in one seed, too few to judge by"
+            else:
+                gap = (
                     f", {'clearly' if clear else 'within the seeds’ spread of'} "
                     f"{'ahead of ' if clear else ''}{second} ({means[second]:.4f})"
-                    if second
-                    else ""
                 )
+            text = (
+                f"On {arm}, {first} tuned best ({means[first]:.4f})"
+                + gap
                 + (f"; hoctl's IPSO ranked {ipso_rank} of {len(order)}" if ipso_rank else "")
                 + "."
             )
@@ -211,7 +215,7 @@ class TunerComparison:
         """The report section's body."""
         parts = [
             f"Every method on HOSMC-NNA's Ŵ(0) tuning problem ({self.horizon:g} s horizon), "
-            f"{self.budget} closed-loop evaluations each, {self.seeds} seeds, the design as the "
+            f"{self.budget} closed-loop evaluations each, {_seeds(self.seeds)}, the design as the "
             f"first evaluation; swarms and DE with {TUNING_POPSIZE} rows per iteration, CMA-ES "
             "with its default λ. The fitness is Σ ITAE_i/ITAE_i⁰ + 0.2 Σ TV_i/TV_i⁰ (lower is "
             "better): the untuned design scores n (1 + 0.2), 3.6 on the paper's arm.",
@@ -266,6 +270,10 @@ def _problem(arm: str, horizon: float):
     else:
         scenario = Scenario.for_robot(arm, T=horizon)
     return TuningProblem(scenario=scenario, late_start=scenario.late_window())
+
+
+def _seeds(n: int) -> str:
+    return f"{n} seed" if n == 1 else f"{n} seeds"
 
 
 def _iterations(method: str, budget: int, popsize: int | None, dim: int) -> int:
@@ -364,7 +372,7 @@ def compare_tuners(
         for method in methods:
             popsize = None if method == "cma" else TUNING_POPSIZE
             iters = _iterations(method, int(budget), popsize, problem.dim)
-            say(f"tuners: {arm} {method} ({seeds} seeds × {budget} evaluations)")
+            say(f"tuners: {arm} {method} ({_seeds(int(seeds))} × {budget} evaluations)")
             for seed in range(int(seeds)):
                 best, design, spent, hit, wall, sim = _tune_once(
                     problem, method, seed, int(budget), popsize, iters
