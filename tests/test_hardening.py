@@ -682,14 +682,18 @@ def test_a_signal_while_matplotlib_draws_lands_after_the_figure(tmp_path):
         ax.plot([0, 1], [0, 1])
         ax.add_artist(Interrupting())
         path = tmp_path / "f.png"
-        fig.savefig(path)  # completes: the signal is not raised inside it
-        plt.close(fig)
-        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        # the held signal lands in ordinary code as soon as matplotlib's frames are gone: on
+        # the very next line, or in the wait below (a race the test must not depend on)
         with pytest.raises(_signals.Interrupted) as exc:
+            fig.savefig(path)  # completes: the signal is not raised inside it
             deadline = time.monotonic() + 2.0
             while time.monotonic() < deadline:
                 time.sleep(0.005)
+        plt.close(fig)
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"  # the figure was written whole
         assert exc.value.exit_code == 130
+        where = [entry.frame.code.path for entry in exc.traceback]
+        assert not any("matplotlib" in str(f) for f in where), where  # raised outside it
     finally:
         signal.signal(signal.SIGINT, old[0])
         signal.signal(signal.SIGTERM, old[1])
