@@ -278,7 +278,8 @@ def reproduce(
     """Reproduce the paper: dynamics check, Table 2, the IPSO tuning (shipped parameters unless
     ``retune``), the four-controller comparison, figures, playback, a robustness study over
     sampled plants, IPSO against PSO, CMA-ES and differential evolution (tuning at equal
-    budgets on three arms, and the benchmark functions), and ``report.md``/``.html``.
+    budgets on the paper's arm — the three-arm comparison is ``hoctl bench-tuners`` — and the
+    benchmark functions), and ``report.md``/``.html``.
 
     Args:
         out: Output folder.
